@@ -1,0 +1,34 @@
+//! Robot descriptions for Invar.
+//!
+//! [`Robot::from_urdf_file`] parses a URDF with `urdf-rs`, resolves mesh paths, and checks the
+//! kinematic tree (one root, no cycles, every joint names known links, sane inertials). The model
+//! (`invar-model`) and the plant (`invar-plant`) are both built from the same [`Robot`], via the
+//! [`SerialChain`] that runs from the root to the tool link.
+//!
+//! ```
+//! let urdf = r#"<robot name="one">
+//!   <link name="base"/>
+//!   <link name="arm">
+//!     <inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+//!   </link>
+//!   <joint name="j" type="revolute">
+//!     <parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+//!     <limit lower="-1" upper="1" effort="5" velocity="2"/>
+//!   </joint>
+//! </robot>"#;
+//! let robot = invar_robot::Robot::from_urdf_str(urdf, None).unwrap();
+//! let chain = robot.serial_chain(None).unwrap();
+//! assert_eq!(chain.dof(), 1);
+//! assert_eq!(robot.links[chain.tool_link].name, "arm");
+//! ```
+
+mod chain;
+mod description;
+mod error;
+mod load;
+mod resolve;
+
+pub use chain::{MAX_DOF, SerialChain};
+pub use description::{Geometry, Inertial, Joint, JointKind, JointLimits, Link, Robot, Shape};
+pub use error::RobotError;
+pub use resolve::resolve_resource;
