@@ -66,22 +66,6 @@ impl Body {
         com: Vector3::new(0.0, 0.0, 0.0),
         inertia: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
     };
-
-    /// Adds a point-mass-with-inertia at `com` (body frame) to this body.
-    fn add(&mut self, mass: f64, com: Vector3<f64>, inertia: Matrix3<f64>) {
-        let total = self.mass + mass;
-        if total <= 0.0 {
-            return;
-        }
-        let c = (self.com * self.mass + com * mass) / total;
-        let shift = |m: f64, r: Vector3<f64>| {
-            (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m
-        };
-        self.inertia =
-            self.inertia + shift(self.mass, self.com - c) + inertia + shift(mass, com - c);
-        self.com = c;
-        self.mass = total;
-    }
 }
 
 /// A serial robot as the controller knows it: fixed-capacity arrays, no allocation after `new`.
@@ -202,28 +186,24 @@ impl Model {
             m.limits[k] = j.limits;
             m.joint_names.push(j.name.clone());
         }
-        for (l, link) in robot.links.iter().enumerate() {
-            let (b, pose) = chain.link_body[l];
-            let (Some(inertial), true) = (link.inertial, b > 0) else {
-                continue;
-            };
-            let scale = options.mass_scale
+        let scale = |l: usize| {
+            let name = &robot.links[l].name;
+            options.mass_scale
                 * options
                     .link_mass_scale
                     .iter()
-                    .filter(|(name, _)| *name == link.name)
+                    .filter(|(n, _)| n == name)
                     .map(|(_, s)| *s)
-                    .product::<f64>();
-            let r = pose.rotation.to_rotation_matrix();
-            let inertia = r.matrix()
-                * inertial.inertia
-                * r.matrix().transpose()
-                * (scale * options.inertia_scale);
-            m.body[b - 1].add(
-                inertial.mass * scale,
-                (pose * nalgebra::Point3::from(inertial.com)).coords,
-                inertia,
-            );
+                    .product::<f64>()
+        };
+        for k in 0..n {
+            if let Some(i) = chain.body_inertial(robot, k + 1, scale) {
+                m.body[k] = Body {
+                    mass: i.mass,
+                    com: i.com,
+                    inertia: i.inertia * options.inertia_scale,
+                };
+            }
         }
         Ok(m)
     }

@@ -170,6 +170,7 @@ fn check_mass_matrix_independent(model: &Model, q: &[f64]) {
         let mut jc = SMatrix::<f64, 3, MAX_DOF>::zeros();
         let mut jw = SMatrix::<f64, 3, MAX_DOF>::zeros();
         let pose0 = d.body_pose(b + 1);
+        let (mass, com_local, inertia_local) = body_props(model, b);
         let h = 1e-7;
         for k in 0..n {
             let mut qp = q.to_vec();
@@ -177,14 +178,12 @@ fn check_mass_matrix_independent(model: &Model, q: &[f64]) {
             let mut dp = Dynamics::default();
             model.evaluate(&qp, &zeros[..n], &mut dp);
             let pose1 = dp.body_pose(b + 1);
-            let com_local = body_com(model, b);
             let c0 = pose0 * nalgebra::Point3::from(com_local);
             let c1 = pose1 * nalgebra::Point3::from(com_local);
             jc.set_column(k, &((c1 - c0) / h));
             let dr = pose1.rotation * pose0.rotation.inverse();
             jw.set_column(k, &(dr.scaled_axis() / h));
         }
-        let (mass, inertia_local) = body_inertia(model, b);
         let r = pose0.rotation.to_rotation_matrix();
         let iw = r.matrix() * inertia_local * r.matrix().transpose();
         m += jc.transpose() * jc * mass + jw.transpose() * iw * jw;
@@ -205,19 +204,8 @@ fn check_mass_matrix_independent(model: &Model, q: &[f64]) {
     }
 }
 
-/// Body mass properties recovered from the model through its public dynamics only: the
-/// centre of mass from g(q) is not enough, so these tests use a reconstruction from the URDF.
-fn body_com(model: &Model, b: usize) -> Vector3<f64> {
-    body_props(model, b).1
-}
-
-fn body_inertia(model: &Model, b: usize) -> (f64, nalgebra::Matrix3<f64>) {
-    let (m, _, i) = body_props(model, b);
-    (m, i)
-}
-
+/// Mass, centre of mass and inertia of body `b + 1`, merged from the URDF links by the chain.
 fn body_props(model: &Model, b: usize) -> (f64, Vector3<f64>, nalgebra::Matrix3<f64>) {
-    // Rebuild the same robot and merge the links of body b + 1 independently of the model code.
     let robot = if model.dof() == 3 {
         Robot::from_urdf_file(concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -228,29 +216,8 @@ fn body_props(model: &Model, b: usize) -> (f64, Vector3<f64>, nalgebra::Matrix3<
         Robot::from_urdf_str(GENERIC, None).unwrap()
     };
     let chain = robot.serial_chain(None).unwrap();
-    let mut mass = 0.0;
-    let mut first = Vector3::zeros();
-    let mut parts = Vec::new();
-    for (l, pose) in chain.body_links(b + 1) {
-        if let Some(i) = robot.links[l].inertial {
-            let c = pose * nalgebra::Point3::from(i.com);
-            let r = pose.rotation.to_rotation_matrix();
-            mass += i.mass;
-            first += c.coords * i.mass;
-            parts.push((
-                i.mass,
-                c.coords,
-                r.matrix() * i.inertia * r.matrix().transpose(),
-            ));
-        }
-    }
-    let com = first / mass;
-    let mut inertia = nalgebra::Matrix3::zeros();
-    for (m, c, i) in parts {
-        let r = c - com;
-        inertia += i + (nalgebra::Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m;
-    }
-    (mass, com, inertia)
+    let i = chain.body_inertial(&robot, b + 1, |_| 1.0).unwrap();
+    (i.mass, i.com, i.inertia)
 }
 
 proptest! {

@@ -1,8 +1,8 @@
 //! The serial chain from the root link to the tool link: what the model and the plant simulate.
 
-use crate::description::Robot;
+use crate::description::{Inertial, Robot};
 use crate::error::RobotError;
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 
 /// Largest number of movable joints in a chain (the fixed capacity of the model and the tick frame).
 pub const MAX_DOF: usize = 8;
@@ -39,6 +39,40 @@ impl SerialChain {
             .enumerate()
             .filter(move |(_, (body, _))| *body == b)
             .map(|(l, (_, pose))| (l, pose))
+    }
+
+    /// Mass properties of body `b` in its frame: its links' inertials merged (parallel-axis
+    /// theorem), each link's mass and inertia multiplied by `scale(link)`. `None` if massless.
+    pub fn body_inertial(
+        &self,
+        robot: &Robot,
+        b: usize,
+        scale: impl Fn(usize) -> f64,
+    ) -> Option<Inertial> {
+        let mut mass = 0.0;
+        let mut first_moment = Vector3::zeros();
+        let mut parts: Vec<(f64, Vector3<f64>, Matrix3<f64>)> = Vec::new();
+        for (l, pose) in self.body_links(b) {
+            let Some(i) = robot.links[l].inertial else {
+                continue;
+            };
+            let s = scale(l);
+            let c = (pose * Point3::from(i.com)).coords;
+            let r = pose.rotation.to_rotation_matrix();
+            let m = i.mass * s;
+            mass += m;
+            first_moment += c * m;
+            parts.push((m, c, r.matrix() * i.inertia * r.matrix().transpose() * s));
+        }
+        if mass <= 0.0 {
+            return None;
+        }
+        let com = first_moment / mass;
+        let inertia = parts.iter().fold(Matrix3::zeros(), |acc, (m, c, i)| {
+            let r = c - com;
+            acc + i + (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * *m
+        });
+        Some(Inertial { mass, com, inertia })
     }
 }
 
@@ -128,5 +162,39 @@ impl Robot {
             joint_origins,
             tool: tool_pose,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::Robot;
+
+    #[test]
+    fn body_inertial_merges_with_parallel_axis() {
+        // Two 1 kg point-like links 0.2 m apart on one body: com midway, I_yy = 2 · 1 · 0.1².
+        let urdf = r#"<robot name="two">
+          <link name="base"/>
+          <link name="a"><inertial><mass value="1"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>
+          <link name="b"><inertial><mass value="1"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>
+          <joint name="j" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 1 0"/>
+            <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+          <joint name="f" type="fixed"><origin xyz="0.2 0 0" rpy="0 0 0.5"/><parent link="a"/><child link="b"/></joint>
+        </robot>"#;
+        let robot = Robot::from_urdf_str(urdf, None).unwrap();
+        let chain = robot.serial_chain(None).unwrap();
+        assert_eq!(robot.links[chain.tool_link].name, "b");
+        let i = chain.body_inertial(&robot, 1, |_| 1.0).unwrap();
+        assert!((i.mass - 2.0).abs() < 1e-15);
+        assert!((i.com.x - 0.1).abs() < 1e-15);
+        assert!((i.inertia[(1, 1)] - 0.02).abs() < 1e-15);
+        assert!((i.inertia[(2, 2)] - 0.02).abs() < 1e-15);
+        assert!(i.inertia[(0, 0)].abs() < 1e-15);
+        let half = chain
+            .body_inertial(&robot, 1, |l| {
+                if robot.links[l].name == "b" { 0.0 } else { 1.0 }
+            })
+            .unwrap();
+        assert!((half.mass - 1.0).abs() < 1e-15 && half.com.norm() < 1e-15);
+        assert!(chain.body_inertial(&robot, 0, |_| 1.0).is_none());
     }
 }

@@ -1,0 +1,533 @@
+//! The rapier multibody built from a [`SerialChain`], and its step.
+
+use crate::convert::{pose_from_rapier, pose_to_rapier, vec_from_rapier, vec_to_rapier, x_to};
+use invar_robot::{Geometry, MAX_DOF, Robot, RobotError, SerialChain};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+
+/// Why a plant could not be built or set.
+#[derive(Debug, thiserror::Error)]
+pub enum PlantError {
+    /// The robot is not a usable serial chain.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    /// An option that does not fit the robot.
+    #[error("plant option `{option}`: {reason}")]
+    Option {
+        /// The option's name.
+        option: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A collision shape the plant cannot represent.
+    #[error("link `{link}`: {reason}")]
+    Geometry {
+        /// The link.
+        link: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A state of the wrong size or with non-finite values.
+    #[error("invalid state: {0}")]
+    State(String),
+}
+
+/// How the plant is simulated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantOptions {
+    /// Step length (s).
+    pub dt: f64,
+    /// Gravity in the world frame (m/s²).
+    pub gravity: Vector3<f64>,
+    /// Per-joint reflected rotor inertia (kg·m²); empty = zero. Replaces rapier's default.
+    pub armature: Vec<f64>,
+    /// Per-joint viscous damping (N·m·s/rad); `None` = the URDF's `<dynamics damping>`.
+    /// Always replaces rapier's default per-DoF damping of 0.1.
+    pub damping: Option<Vec<f64>>,
+    /// Per-joint dry friction (N·m); `None` = the URDF's `<dynamics friction>`.
+    pub friction: Option<Vec<f64>>,
+    /// Enforce the URDF position limits as hard stops.
+    pub joint_limits: bool,
+    /// rapier's `num_solver_iterations` (substeps of the TGS solver). 1 is exact enough for a
+    /// contact-free chain; see the crate README for the measured trade-off.
+    pub solver_iterations: usize,
+}
+
+impl Default for PlantOptions {
+    fn default() -> Self {
+        PlantOptions {
+            dt: 0.0005,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            armature: Vec::new(),
+            damping: None,
+            friction: None,
+            joint_limits: true,
+            solver_iterations: 1,
+        }
+    }
+}
+
+/// The simulated robot.
+pub struct Plant {
+    world: PhysicsWorld,
+    /// Rigid body of chain body b (0 = the fixed base).
+    bodies: Vec<RigidBodyHandle>,
+    /// Any joint handle of the multibody (to find it in the joint set).
+    joint: MultibodyJointHandle,
+    /// Multibody link id of body k + 1.
+    link_ids: [usize; MAX_DOF],
+    n: usize,
+    prismatic: [bool; MAX_DOF],
+    /// Joint k's axis in body k + 1's frame.
+    axes: [Vector3<f64>; MAX_DOF],
+    tool: Vector3<f64>,
+    tau: [f64; MAX_DOF],
+    tool_force: Vector3<f64>,
+    q: [f64; MAX_DOF],
+    qd: [f64; MAX_DOF],
+    qdd: [f64; MAX_DOF],
+    time: f64,
+    link_body: Vec<(usize, Isometry3<f64>)>,
+    link_names: Vec<String>,
+    joint_names: Vec<String>,
+}
+
+fn per_joint(option: &'static str, v: &[f64], n: usize) -> Result<(), PlantError> {
+    if v.len() != n {
+        return Err(PlantError::Option {
+            option,
+            reason: format!("has {} entries for {n} joints", v.len()),
+        });
+    }
+    if v.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+        return Err(PlantError::Option {
+            option,
+            reason: "entries must be finite and non-negative".into(),
+        });
+    }
+    Ok(())
+}
+
+impl Plant {
+    /// Builds the plant for the chain from the root to `tool_link` (deepest leaf when `None`).
+    pub fn new(
+        robot: &Robot,
+        tool_link: Option<&str>,
+        options: &PlantOptions,
+    ) -> Result<Plant, PlantError> {
+        let chain = robot.serial_chain(tool_link)?;
+        Plant::from_chain(robot, &chain, options)
+    }
+
+    /// Builds the plant for an already extracted chain, at q = 0, q̇ = 0.
+    pub fn from_chain(
+        robot: &Robot,
+        chain: &SerialChain,
+        options: &PlantOptions,
+    ) -> Result<Plant, PlantError> {
+        let n = chain.dof();
+        if n == 0 {
+            return Err(PlantError::Option {
+                option: "robot",
+                reason: "the chain has no movable joint".into(),
+            });
+        }
+        if !(options.dt.is_finite() && options.dt > 0.0) {
+            return Err(PlantError::Option {
+                option: "dt",
+                reason: format!("{} must be positive", options.dt),
+            });
+        }
+        if options.solver_iterations == 0 {
+            return Err(PlantError::Option {
+                option: "solver_iterations",
+                reason: "must be at least 1".into(),
+            });
+        }
+        if !options.armature.is_empty() {
+            per_joint("armature", &options.armature, n)?;
+        }
+        let joints: Vec<_> = chain.joints.iter().map(|&j| &robot.joints[j]).collect();
+        let damping: Vec<f64> = match &options.damping {
+            Some(d) => {
+                per_joint("damping", d, n)?;
+                d.clone()
+            }
+            None => joints.iter().map(|j| j.damping).collect(),
+        };
+        let friction: Vec<f64> = match &options.friction {
+            Some(f) => {
+                per_joint("friction", f, n)?;
+                f.clone()
+            }
+            None => joints.iter().map(|j| j.friction).collect(),
+        };
+
+        let mut world = PhysicsWorld::new();
+        world.gravity = vec_to_rapier(&options.gravity);
+        world.integration_parameters.dt = options.dt;
+        world.integration_parameters.num_solver_iterations = options.solver_iterations;
+
+        // Bodies: the base is fixed at the world origin; body k + 1 starts at its q = 0 pose.
+        let mut poses = vec![Isometry3::identity(); n + 1];
+        for k in 0..n {
+            poses[k + 1] = poses[k] * chain.joint_origins[k];
+        }
+        let mut bodies = Vec::with_capacity(n + 1);
+        for (b, pose) in poses.iter().enumerate() {
+            let builder = if b == 0 {
+                RigidBodyBuilder::fixed()
+            } else {
+                RigidBodyBuilder::dynamic()
+            };
+            let mut builder = builder.pose(pose_to_rapier(pose)).can_sleep(false);
+            if b > 0 {
+                if let Some(i) = chain.body_inertial(robot, b, |_| 1.0) {
+                    let props = MassProperties::with_inertia_matrix(
+                        vec_to_rapier(&i.com),
+                        i.mass,
+                        nalgebra_to_mat3(&i.inertia),
+                    );
+                    builder = builder.additional_mass_properties(props);
+                }
+            }
+            let handle = world.insert_body(builder);
+            for (l, link_pose) in chain.body_links(b) {
+                let link = &robot.links[l];
+                for shape in &link.collisions {
+                    let collider = collider_for(&link.name, &shape.geometry)?
+                        .position(pose_to_rapier(&(link_pose * shape.origin)))
+                        .density(0.0);
+                    world.insert_collider(collider, Some(handle));
+                }
+            }
+            bodies.push(handle);
+        }
+
+        // Joints: rapier's revolute/prismatic DoF is about/along the local x axis, so both joint
+        // frames are turned to put x on the URDF axis.
+        let mut axes = [Vector3::x(); MAX_DOF];
+        let mut prismatic = [false; MAX_DOF];
+        let mut handle = None;
+        for (k, j) in joints.iter().enumerate() {
+            let axis = j.axis.into_inner();
+            axes[k] = axis;
+            prismatic[k] = !j.kind.is_rotational();
+            let to_axis = x_to(&axis);
+            let o = chain.joint_origins[k];
+            let frame1 = Isometry3::from_parts(o.translation, o.rotation * to_axis);
+            let frame2 = Isometry3::from_parts(Default::default(), to_axis);
+            let (mask, dof_axis) = if prismatic[k] {
+                (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX)
+            } else {
+                (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX)
+            };
+            let mut builder = GenericJointBuilder::new(mask)
+                .local_frame1(pose_to_rapier(&frame1))
+                .local_frame2(pose_to_rapier(&frame2))
+                .contacts_enabled(false);
+            if options.joint_limits && j.limits.lower.is_finite() && j.limits.upper.is_finite() {
+                builder = builder.limits(dof_axis, [j.limits.lower, j.limits.upper]);
+            }
+            let h = world
+                .multibody_joints
+                .insert(bodies[k], bodies[k + 1], builder.build(), true)
+                .ok_or_else(|| PlantError::Option {
+                    option: "robot",
+                    reason: format!("rapier refused joint `{}`", j.name),
+                })?;
+            handle = Some(h);
+        }
+        let joint = handle.expect("n > 0 joints were inserted");
+        let mut link_ids = [0; MAX_DOF];
+        {
+            let (mb, _) = world
+                .multibody_joints
+                .get_mut(joint)
+                .expect("just inserted");
+            mb.set_self_contacts_enabled(false);
+        }
+        for k in 0..n {
+            let link = world
+                .multibody_joints
+                .rigid_body_link(bodies[k + 1])
+                .expect("every moving body is a multibody link");
+            link_ids[k] = link.id;
+        }
+        let mut plant = Plant {
+            world,
+            bodies,
+            joint,
+            link_ids,
+            n,
+            prismatic,
+            axes,
+            tool: chain.tool.translation.vector,
+            tau: [0.0; MAX_DOF],
+            tool_force: Vector3::zeros(),
+            q: [0.0; MAX_DOF],
+            qd: [0.0; MAX_DOF],
+            qdd: [0.0; MAX_DOF],
+            time: 0.0,
+            link_body: chain.link_body.clone(),
+            link_names: robot.links.iter().map(|l| l.name.clone()).collect(),
+            joint_names: joints.iter().map(|j| j.name.clone()).collect(),
+        };
+        {
+            let (mb, _) = plant
+                .world
+                .multibody_joints
+                .get_mut(joint)
+                .expect("present");
+            for k in 0..n {
+                let a = mb.link(link_ids[k]).expect("link").assembly_id();
+                mb.damping_mut()[a] = damping[k];
+                mb.frictions_mut()[a] = friction[k];
+                mb.armature_mut()[a] = options.armature.get(k).copied().unwrap_or(0.0);
+            }
+        }
+        plant.set_state(&[0.0; MAX_DOF][..n], &[0.0; MAX_DOF][..n])?;
+        Ok(plant)
+    }
+
+    /// Number of movable joints.
+    pub fn dof(&self) -> usize {
+        self.n
+    }
+
+    /// Step length (s).
+    pub fn dt(&self) -> f64 {
+        self.world.integration_parameters.dt
+    }
+
+    /// Simulated time since construction (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Names of the movable joints, root to tool.
+    pub fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+
+    /// Joint positions.
+    pub fn q(&self) -> &[f64] {
+        &self.q[..self.n]
+    }
+
+    /// Joint velocities.
+    pub fn qd(&self) -> &[f64] {
+        &self.qd[..self.n]
+    }
+
+    /// Joint accelerations over the last step, (q̇ₖ₊₁ − q̇ₖ) / dt.
+    pub fn qdd(&self) -> &[f64] {
+        &self.qdd[..self.n]
+    }
+
+    /// Teleports the robot to (q, q̇), keeping torques and forces.
+    pub fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), PlantError> {
+        let n = self.n;
+        if q.len() != n || qd.len() != n {
+            return Err(PlantError::State(format!(
+                "expected {n} positions and velocities, got {} and {}",
+                q.len(),
+                qd.len()
+            )));
+        }
+        if q.iter().chain(qd).any(|x| !x.is_finite()) {
+            return Err(PlantError::State("non-finite position or velocity".into()));
+        }
+        let (mb, _) = self
+            .world
+            .multibody_joints
+            .get_mut(self.joint)
+            .expect("present");
+        let mut disp = [0.0; 64];
+        let ndofs = mb.ndofs();
+        for k in 0..n {
+            let link = mb.link(self.link_ids[k]).expect("link");
+            let a = link.assembly_id();
+            let coord = link.joint().coords()[if self.prismatic[k] { 0 } else { 3 }];
+            disp[a] = q[k] - coord;
+        }
+        mb.apply_displacements(&disp[..ndofs]);
+        for k in 0..n {
+            let a = mb.link(self.link_ids[k]).expect("link").assembly_id();
+            mb.generalized_velocity_mut()[a] = qd[k];
+        }
+        mb.forward_kinematics(&self.world.bodies, false);
+        mb.update_rigid_bodies(&mut self.world.bodies, false);
+        self.read_state();
+        self.qdd = [0.0; MAX_DOF];
+        Ok(())
+    }
+
+    fn read_state(&mut self) {
+        let (mb, _) = self
+            .world
+            .multibody_joints
+            .get(self.joint)
+            .expect("present");
+        for k in 0..self.n {
+            let link = mb.link(self.link_ids[k]).expect("link");
+            self.q[k] = link.joint().coords()[if self.prismatic[k] { 0 } else { 3 }];
+            self.qd[k] = mb.generalized_velocity()[link.assembly_id()];
+        }
+    }
+
+    /// Joint torques (forces for prismatic joints) for the next steps, until set again.
+    /// Entries beyond [`Plant::dof`] are ignored; missing ones are zero.
+    pub fn set_torques(&mut self, tau: &[f64]) {
+        self.tau = [0.0; MAX_DOF];
+        for (t, v) in self.tau.iter_mut().zip(tau.iter().take(self.n)) {
+            *t = *v;
+        }
+    }
+
+    /// External force (N, world frame) at the tool point for the next steps, until set again.
+    pub fn set_tool_force(&mut self, force: Vector3<f64>) {
+        self.tool_force = force;
+    }
+
+    /// The external tool force currently applied.
+    pub fn tool_force(&self) -> Vector3<f64> {
+        self.tool_force
+    }
+
+    /// World pose of chain body `b` (0 = base, k + 1 = moved by joint k).
+    pub fn body_pose(&self, b: usize) -> Isometry3<f64> {
+        pose_from_rapier(self.world.bodies[self.bodies[b]].position())
+    }
+
+    /// World pose of link `l` (index into [`Robot::links`]).
+    pub fn link_pose(&self, l: usize) -> Isometry3<f64> {
+        let (b, pose) = self.link_body[l];
+        self.body_pose(b) * pose
+    }
+
+    /// Names of all links, indexed as in [`Robot::links`].
+    pub fn link_names(&self) -> &[String] {
+        &self.link_names
+    }
+
+    /// World position of the tool point.
+    pub fn tool_position(&self) -> Vector3<f64> {
+        (self.body_pose(self.n) * nalgebra::Point3::from(self.tool)).coords
+    }
+
+    /// Advances the simulation by one step of [`Plant::dt`] under the current torques and force.
+    pub fn step(&mut self) {
+        for &h in &self.bodies {
+            let rb = &mut self.world.bodies[h];
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+        }
+        for k in 0..self.n {
+            let child = self.bodies[k + 1];
+            let pose = self.body_pose(k + 1);
+            let z = vec_to_rapier(&(pose.rotation * self.axes[k]));
+            let t = self.tau[k];
+            if self.prismatic[k] {
+                let p = vec_to_rapier(&pose.translation.vector);
+                self.world.bodies[child].add_force_at_point(z * t, p, false);
+                if k > 0 {
+                    self.world.bodies[self.bodies[k]].add_force_at_point(z * -t, p, false);
+                }
+            } else {
+                self.world.bodies[child].add_torque(z * t, false);
+                if k > 0 {
+                    self.world.bodies[self.bodies[k]].add_torque(z * -t, false);
+                }
+            }
+        }
+        if self.tool_force != Vector3::zeros() {
+            let p = vec_to_rapier(&self.tool_position());
+            let last = self.bodies[self.n];
+            self.world.bodies[last].add_force_at_point(vec_to_rapier(&self.tool_force), p, false);
+        }
+        let before = self.qd;
+        self.world.step();
+        self.read_state();
+        let dt = self.dt();
+        for k in 0..self.n {
+            self.qdd[k] = (self.qd[k] - before[k]) / dt;
+        }
+        self.time += dt;
+    }
+
+    /// rapier's inverse augmented mass matrix of the chain, (M + armature + dt·D)⁻¹ at the last
+    /// step, as a dense n × n row-major array (for checking a model against the plant).
+    pub fn inverse_augmented_mass(&self) -> Vec<f64> {
+        let (mb, _) = self
+            .world
+            .multibody_joints
+            .get(self.joint)
+            .expect("present");
+        let n = self.n;
+        let mut out = vec![0.0; n * n];
+        for c in 0..n {
+            let mut e = nalgebra::DVector::zeros(mb.ndofs());
+            let ac = mb.link(self.link_ids[c]).expect("link").assembly_id();
+            e[ac] = 1.0;
+            mb.inv_augmented_mass().solve_mut(&mut e);
+            for r in 0..n {
+                let ar = mb.link(self.link_ids[r]).expect("link").assembly_id();
+                out[r * n + c] = e[ar];
+            }
+        }
+        out
+    }
+
+    /// World axis of joint k at the current state.
+    pub fn joint_axis(&self, k: usize) -> Vector3<f64> {
+        self.body_pose(k + 1).rotation * self.axes[k]
+    }
+
+    /// Orientation of body `b`.
+    pub fn body_rotation(&self, b: usize) -> UnitQuaternion<f64> {
+        self.body_pose(b).rotation
+    }
+
+    /// The rapier rigid-body velocity of body `b` (linear at its centre of mass, angular).
+    pub fn body_velocity(&self, b: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let rb = &self.world.bodies[self.bodies[b]];
+        (vec_from_rapier(rb.linvel()), vec_from_rapier(rb.angvel()))
+    }
+}
+
+fn nalgebra_to_mat3(m: &nalgebra::Matrix3<f64>) -> rapier3d_f64::math::Matrix {
+    rapier3d_f64::math::Matrix::from_cols(
+        vec_to_rapier(&m.column(0).into_owned()),
+        vec_to_rapier(&m.column(1).into_owned()),
+        vec_to_rapier(&m.column(2).into_owned()),
+    )
+}
+
+fn collider_for(link: &str, g: &Geometry) -> Result<ColliderBuilder, PlantError> {
+    Ok(match g {
+        Geometry::Box { size } => ColliderBuilder::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0),
+        Geometry::Sphere { radius } => ColliderBuilder::ball(*radius),
+        Geometry::Capsule { radius, length } => ColliderBuilder::capsule_z(length / 2.0, *radius),
+        Geometry::Cylinder { radius, length } => {
+            // parry's cylinder is along y; URDF's along z.
+            let turn =
+                UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+            let c = ColliderBuilder::cylinder(length / 2.0, *radius);
+            let shape = c.shape.clone();
+            return Ok(ColliderBuilder::compound(vec![(
+                pose_to_rapier(&Isometry3::from_parts(Default::default(), turn)),
+                shape,
+            )]));
+        }
+        Geometry::Mesh { path, .. } => {
+            return Err(PlantError::Geometry {
+                link: link.to_string(),
+                reason: format!(
+                    "mesh collision geometry ({}) is not supported by the plant yet; use primitive shapes",
+                    path.display()
+                ),
+            });
+        }
+    })
+}
