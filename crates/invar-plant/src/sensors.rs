@@ -1,1 +1,165 @@
-//! Sensor models.
+//! Sensor models: encoder quantization and a force/torque sensor with bias and Gaussian noise.
+//!
+//! Both are deterministic (the noise comes from a seeded generator), allocation-free, and
+//! optional: a scene that configures none reads the plant's exact state.
+
+use nalgebra::Vector3;
+
+/// An incremental encoder: positions are reported in whole counts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Encoder {
+    /// Counts per joint revolution (ViSHaRD3: 2000 motor counts × gear 100 = 200 000).
+    pub counts_per_rev: f64,
+}
+
+impl Encoder {
+    /// The ViSHaRD3's encoders: 2000 counts per motor turn behind a 1:100 harmonic drive.
+    pub const VISHARD3: Encoder = Encoder {
+        counts_per_rev: 200_000.0,
+    };
+
+    /// Joint angle resolution (rad per count).
+    pub fn resolution(&self) -> f64 {
+        std::f64::consts::TAU / self.counts_per_rev
+    }
+
+    /// The angle the encoder reports for the true angle `q` (rounded to the nearest count).
+    pub fn quantize(&self, q: f64) -> f64 {
+        let r = self.resolution();
+        (q / r).round() * r
+    }
+}
+
+/// A 64-bit generator (SplitMix64 seeding xoshiro256++) with Gaussian samples: small,
+/// deterministic across platforms, no allocation.
+#[derive(Debug, Clone)]
+pub struct NoiseSource {
+    s: [u64; 4],
+    spare: Option<f64>,
+}
+
+impl NoiseSource {
+    /// A generator from a seed; equal seeds give equal sequences.
+    pub fn new(seed: u64) -> Self {
+        let mut x = seed;
+        let mut next = || {
+            x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = x;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        };
+        NoiseSource {
+            s: [next(), next(), next(), next()],
+            spare: None,
+        }
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        let s = &mut self.s;
+        let result = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        result
+    }
+
+    /// Uniform in (0, 1].
+    pub fn uniform(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
+    }
+
+    /// Standard normal sample (Box–Muller).
+    pub fn gaussian(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        let (u1, u2) = (self.uniform(), self.uniform());
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        self.spare = Some(r * s);
+        r * c
+    }
+}
+
+/// A force sensor at the tool: reading = true force + bias + N(0, σ²) per axis.
+#[derive(Debug, Clone)]
+pub struct ForceSensor {
+    /// Constant offset per axis (N).
+    pub bias: Vector3<f64>,
+    /// Standard deviation of the noise per axis (N).
+    pub noise_std: f64,
+    noise: NoiseSource,
+}
+
+impl ForceSensor {
+    /// A sensor with the given bias, noise level and seed.
+    pub fn new(bias: Vector3<f64>, noise_std: f64, seed: u64) -> Self {
+        ForceSensor {
+            bias,
+            noise_std,
+            noise: NoiseSource::new(seed),
+        }
+    }
+
+    /// The reading for the true force `f`.
+    pub fn measure(&mut self, f: &Vector3<f64>) -> Vector3<f64> {
+        let mut out = f + self.bias;
+        if self.noise_std > 0.0 {
+            for k in 0..3 {
+                out[k] += self.noise_std * self.noise.gaussian();
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn encoder_rounds_to_counts() {
+        let e = Encoder::VISHARD3;
+        let r = e.resolution();
+        assert!((r - 3.14159e-5).abs() < 1e-9);
+        for q in [0.0, 0.123456789, -2.5, 1e-6] {
+            let m = e.quantize(q);
+            assert!((m - q).abs() <= r / 2.0 + 1e-15);
+            assert!(((m / r) - (m / r).round()).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn force_noise_has_the_configured_statistics() {
+        let mut s = ForceSensor::new(Vector3::new(0.5, -0.2, 0.0), 0.3, 7);
+        let n = 200_000;
+        let (mut sum, mut sq) = (Vector3::zeros(), Vector3::zeros());
+        for _ in 0..n {
+            let m = s.measure(&Vector3::new(1.0, 2.0, 3.0));
+            sum += m;
+            sq += m.component_mul(&m);
+        }
+        let mean = sum / n as f64;
+        let var = sq / n as f64 - mean.component_mul(&mean);
+        assert!(
+            (mean - Vector3::new(1.5, 1.8, 3.0)).amax() < 0.005,
+            "mean {mean:?}"
+        );
+        for k in 0..3 {
+            assert!((var[k].sqrt() - 0.3).abs() < 0.003, "std {}", var[k].sqrt());
+        }
+        // Deterministic: the same seed gives the same readings.
+        let (mut a, mut b) = (
+            ForceSensor::new(Vector3::zeros(), 1.0, 3),
+            ForceSensor::new(Vector3::zeros(), 1.0, 3),
+        );
+        for _ in 0..10 {
+            assert_eq!(a.measure(&Vector3::zeros()), b.measure(&Vector3::zeros()));
+        }
+    }
+}

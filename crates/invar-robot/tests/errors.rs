@@ -1,0 +1,205 @@
+//! Bad URDFs give errors that name the problem; none panics.
+
+use invar_robot::Robot;
+
+const LINK: &str = r#"<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>"#;
+
+fn joint(name: &str, parent: &str, child: &str) -> String {
+    format!(
+        r#"<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/><axis xyz="0 0 1"/>
+        <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#
+    )
+}
+
+fn robot(body: &str) -> String {
+    format!(r#"<robot name="bad">{body}</robot>"#)
+}
+
+fn error_of(text: &str) -> String {
+    match Robot::from_urdf_str(text, None).and_then(|r| r.serial_chain(None).map(|_| r)) {
+        Ok(_) => panic!("expected an error for:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn missing_file() {
+    let e = Robot::from_urdf_file("/nonexistent/robot.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("/nonexistent/robot.urdf"), "{e}");
+}
+
+#[test]
+fn malformed_xml() {
+    let e = error_of("<robot name=\"x\"><link name=\"a\"></robot>");
+    assert!(e.contains("not valid URDF"), "{e}");
+}
+
+#[test]
+fn unknown_link() {
+    let e = error_of(&robot(&format!(
+        r#"<link name="a">{LINK}</link>{}"#,
+        joint("j", "a", "ghost")
+    )));
+    assert!(e.contains("ghost") && e.contains("`j`"), "{e}");
+}
+
+#[test]
+fn cycle() {
+    let body = format!(
+        r#"<link name="a">{LINK}</link><link name="b">{LINK}</link>{}{}"#,
+        joint("ab", "a", "b"),
+        joint("ba", "b", "a")
+    );
+    let e = error_of(&robot(&body));
+    assert!(e.contains("cycle"), "{e}");
+}
+
+#[test]
+fn cycle_below_a_root() {
+    let body = format!(
+        r#"<link name="r"/><link name="a">{LINK}</link><link name="b">{LINK}</link><link name="c">{LINK}</link>{}{}{}"#,
+        joint("ra", "r", "a"),
+        joint("bc", "b", "c"),
+        joint("cb", "c", "b")
+    );
+    let e = error_of(&robot(&body));
+    assert!(e.contains("cycle") || e.contains("two joints"), "{e}");
+}
+
+#[test]
+fn two_parents() {
+    let body = format!(
+        r#"<link name="a">{LINK}</link><link name="b">{LINK}</link><link name="c">{LINK}</link>{}{}"#,
+        joint("ac", "a", "c"),
+        joint("bc", "b", "c")
+    );
+    let e = error_of(&robot(&body));
+    assert!(e.contains("`c`") && e.contains("two joints"), "{e}");
+}
+
+#[test]
+fn two_roots() {
+    let e = error_of(&robot(&format!(
+        r#"<link name="a">{LINK}</link><link name="b">{LINK}</link>"#
+    )));
+    assert!(
+        e.contains("root") && e.contains('a') && e.contains('b'),
+        "{e}"
+    );
+}
+
+#[test]
+fn unresolvable_package_path() {
+    let body = r#"<link name="a"><visual><geometry><mesh filename="package://no_such_pkg/meshes/a.stl"/></geometry></visual></link>"#;
+    let e = error_of(&robot(body));
+    assert!(
+        e.contains("package://no_such_pkg/meshes/a.stl") && e.contains("no_such_pkg"),
+        "{e}"
+    );
+}
+
+#[test]
+fn package_path_resolves_next_to_the_urdf() {
+    let dir = std::env::temp_dir().join(format!("invar-pkg-{}", std::process::id()));
+    let pkg = dir.join("my_robot");
+    std::fs::create_dir_all(pkg.join("meshes")).unwrap();
+    std::fs::create_dir_all(pkg.join("urdf")).unwrap();
+    std::fs::write(pkg.join("meshes/a.stl"), b"solid a\nendsolid a\n").unwrap();
+    let urdf = pkg.join("urdf/r.urdf");
+    std::fs::write(
+        &urdf,
+        robot(r#"<link name="a"><visual><geometry><mesh filename="package://my_robot/meshes/a.stl"/></geometry></visual></link>"#),
+    )
+    .unwrap();
+    let r = Robot::from_urdf_file(&urdf).unwrap();
+    match &r.links[0].visuals[0].geometry {
+        invar_robot::Geometry::Mesh { path, .. } => {
+            assert!(path.ends_with("my_robot/meshes/a.stl"))
+        }
+        g => panic!("unexpected {g:?}"),
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn unsupported_joint_type() {
+    let body = format!(
+        r#"<link name="a">{LINK}</link><link name="b">{LINK}</link>
+        <joint name="fl" type="floating"><parent link="a"/><child link="b"/></joint>"#
+    );
+    let e = error_of(&robot(&body));
+    assert!(e.contains("`fl`") && e.contains("floating"), "{e}");
+}
+
+#[test]
+fn zero_axis() {
+    let body = format!(
+        r#"<link name="a">{LINK}</link><link name="b">{LINK}</link>
+        <joint name="z" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/>
+        <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#
+    );
+    let e = error_of(&robot(&body));
+    assert!(e.contains("`z`") && e.contains("axis"), "{e}");
+}
+
+#[test]
+fn inverted_limits() {
+    let body = format!(
+        r#"<link name="a">{LINK}</link><link name="b">{LINK}</link>
+        <joint name="l" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+        <limit lower="1" upper="-1" effort="1" velocity="1"/></joint>"#
+    );
+    let e = error_of(&robot(&body));
+    assert!(e.contains("`l`") && e.contains("limits"), "{e}");
+}
+
+#[test]
+fn unphysical_inertia() {
+    let body = r#"<link name="a"><inertial><mass value="1"/><inertia ixx="1" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>"#;
+    let e = error_of(&robot(body));
+    assert!(e.contains("`a`") && e.contains("triangle"), "{e}");
+    let body = r#"<link name="a"><inertial><mass value="-1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>"#;
+    let e = error_of(&robot(body));
+    assert!(e.contains("`a`") && e.contains("mass"), "{e}");
+}
+
+#[test]
+fn movable_side_branch_is_not_serial() {
+    let body = format!(
+        r#"<link name="r"/><link name="a">{LINK}</link><link name="b">{LINK}</link><link name="c">{LINK}</link>{}{}{}"#,
+        joint("ra", "r", "a"),
+        joint("ab", "a", "b"),
+        joint("rc", "r", "c")
+    );
+    let e = error_of(&robot(&body));
+    assert!(e.contains("serial") || e.contains("ambiguous"), "{e}");
+    let r = Robot::from_urdf_str(&robot(&body), None).unwrap();
+    let e = r.serial_chain(Some("b")).unwrap_err().to_string();
+    assert!(e.contains("`rc`"), "{e}");
+    assert!(
+        r.serial_chain(Some("nope"))
+            .unwrap_err()
+            .to_string()
+            .contains("nope")
+    );
+}
+
+#[test]
+fn shipped_robot_loads() {
+    let r = Robot::from_urdf_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/vishard3/vishard3.urdf"
+    ))
+    .unwrap();
+    let chain = r.serial_chain(None).unwrap();
+    assert_eq!(chain.dof(), 3);
+    assert_eq!(r.links[chain.tool_link].name, "tool");
+    assert!(
+        r.joints
+            .iter()
+            .filter(|j| j.kind.is_movable())
+            .all(|j| j.limits.effort == 11.0)
+    );
+}
