@@ -20,12 +20,7 @@ pub enum RobotCommand {
         /// The URDF file.
         urdf: PathBuf,
         /// Joint positions, comma-separated (rad or m).
-        #[arg(
-            long,
-            value_delimiter = ',',
-            allow_hyphen_values = true,
-            required = true
-        )]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
         q: Vec<f64>,
         /// Joint velocities, comma-separated (default zero).
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
@@ -131,13 +126,7 @@ fn print_tree(robot: &Robot, link: usize, depth: usize) {
     }
 }
 
-fn dynamics(
-    urdf: &PathBuf,
-    q: &[f64],
-    qd: &[f64],
-    tool: Option<&str>,
-    as_json: bool,
-) -> Result<()> {
+fn dynamics(urdf: &PathBuf, q: &[f64], qd: &[f64], tool: Option<&str>, as_json: bool) -> Result<()> {
     let robot = load(urdf)?;
     let model = Model::new(&robot, tool, &ModelOptions::default())
         .with_context(|| format!("building the model of {}", urdf.display()))?;
@@ -149,11 +138,7 @@ fn dynamics(
             model.joint_names().join(", ")
         );
     }
-    let qd = if qd.is_empty() {
-        vec![0.0; n]
-    } else {
-        qd.to_vec()
-    };
+    let qd = if qd.is_empty() { vec![0.0; n] } else { qd.to_vec() };
     if qd.len() != n {
         bail!("--qd has {} values; the robot has {n} joints", qd.len());
     }
@@ -186,12 +171,7 @@ fn dynamics(
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
-    let fmt = |v: &[f64]| {
-        v.iter()
-            .map(|x| format!("{x:>12.6}"))
-            .collect::<Vec<_>>()
-            .join(" ")
-    };
+    let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:>12.6}")).collect::<Vec<_>>().join(" ");
     println!(
         "robot `{}`, tool frame `{}`, joints {}",
         robot.name,

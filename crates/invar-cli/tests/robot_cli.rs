@@ -2,10 +2,7 @@
 
 use std::process::Command;
 
-const URDF: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../robots/vishard3/vishard3.urdf"
-);
+const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/vishard3/vishard3.urdf");
 
 fn invar(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_invar"))
@@ -23,9 +20,7 @@ fn invar(args: &[&str]) -> (bool, String, String) {
 fn inspect_lists_joints_and_masses() {
     let (ok, out, err) = invar(&["robot", "inspect", URDF]);
     assert!(ok, "{err}");
-    for word in [
-        "base_yaw", "shoulder", "elbow", "ft_mount", "tool", "3 DoF", "11.00",
-    ] {
+    for word in ["base_yaw", "shoulder", "elbow", "ft_mount", "tool", "3 DoF", "11.00"] {
         assert!(out.contains(word), "missing {word} in:\n{out}");
     }
 }

@@ -234,8 +234,7 @@ impl Model {
             let c = kin.com[i];
             mass += b.mass;
             h += c * b.mass;
-            inertia_o += kin.inertia[i]
-                + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * b.mass;
+            inertia_o += kin.inertia[i] + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * b.mass;
             let zi = kin.z[i];
             let oi = kin.pos[i + 1];
             // Linear momentum p and angular momentum l (about the world origin) for unit q̇_i.

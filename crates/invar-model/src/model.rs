@@ -92,21 +92,13 @@ pub struct Model {
 
 impl Model {
     /// Builds the model of the chain from the root to `tool_link` (deepest leaf when `None`).
-    pub fn new(
-        robot: &Robot,
-        tool_link: Option<&str>,
-        options: &ModelOptions,
-    ) -> Result<Model, ModelError> {
+    pub fn new(robot: &Robot, tool_link: Option<&str>, options: &ModelOptions) -> Result<Model, ModelError> {
         let chain = robot.serial_chain(tool_link)?;
         Model::from_chain(robot, &chain, options)
     }
 
     /// Builds the model of an already extracted chain.
-    pub fn from_chain(
-        robot: &Robot,
-        chain: &SerialChain,
-        options: &ModelOptions,
-    ) -> Result<Model, ModelError> {
+    pub fn from_chain(robot: &Robot, chain: &SerialChain, options: &ModelOptions) -> Result<Model, ModelError> {
         let n = chain.dof();
         let opt_err = |option, reason: String| ModelError::Option { option, reason };
         if !options.armature.is_empty() && options.armature.len() != n {
@@ -115,15 +107,8 @@ impl Model {
                 format!("has {} entries for {n} joints", options.armature.len()),
             ));
         }
-        if options
-            .armature
-            .iter()
-            .any(|a| !(a.is_finite() && *a >= 0.0))
-        {
-            return Err(opt_err(
-                "armature",
-                "entries must be finite and non-negative".into(),
-            ));
+        if options.armature.iter().any(|a| !(a.is_finite() && *a >= 0.0)) {
+            return Err(opt_err("armature", "entries must be finite and non-negative".into()));
         }
         for (name, s) in [
             ("mass_scale", options.mass_scale),
@@ -131,10 +116,7 @@ impl Model {
             ("damping_scale", options.damping_scale),
         ] {
             if !(s.is_finite() && s >= 0.0) {
-                return Err(opt_err(
-                    name,
-                    format!("{s} must be finite and non-negative"),
-                ));
+                return Err(opt_err(name, format!("{s} must be finite and non-negative")));
             }
         }
         if !options.gravity.iter().all(|g| g.is_finite()) {
@@ -142,10 +124,7 @@ impl Model {
         }
         for (name, s) in &options.link_mass_scale {
             if robot.link_index(name).is_none() {
-                return Err(opt_err(
-                    "link_mass_scale",
-                    format!("no link named `{name}`"),
-                ));
+                return Err(opt_err("link_mass_scale", format!("no link named `{name}`")));
             }
             if !(s.is_finite() && *s >= 0.0) {
                 return Err(opt_err(

@@ -7,10 +7,7 @@ use nalgebra::{SMatrix, Vector3};
 use proptest::prelude::*;
 
 fn vishard3() -> Model {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../robots/vishard3/vishard3.urdf"
-    );
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/vishard3/vishard3.urdf");
     let robot = Robot::from_urdf_file(path).expect("shipped URDF loads");
     let options = ModelOptions {
         armature: vec![0.01, 0.02, 0.03],

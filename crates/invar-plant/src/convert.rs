@@ -16,10 +16,7 @@ pub(crate) fn rot_to_rapier(r: &UnitQuaternion<f64>) -> Rotation {
 }
 
 pub(crate) fn pose_to_rapier(p: &Isometry3<f64>) -> Pose {
-    Pose::from_parts(
-        vec_to_rapier(&p.translation.vector),
-        rot_to_rapier(&p.rotation),
-    )
+    Pose::from_parts(vec_to_rapier(&p.translation.vector), rot_to_rapier(&p.rotation))
 }
 
 pub(crate) fn pose_from_rapier(p: &Pose) -> Isometry3<f64> {
@@ -33,7 +30,6 @@ pub(crate) fn pose_from_rapier(p: &Pose) -> Isometry3<f64> {
 /// A rotation taking the x axis onto the unit vector `a` (rapier's revolute and prismatic joints
 /// move about / along their local x axis).
 pub(crate) fn x_to(a: &Vector3<f64>) -> UnitQuaternion<f64> {
-    UnitQuaternion::rotation_between(&Vector3::x(), a).unwrap_or_else(|| {
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
-    })
+    UnitQuaternion::rotation_between(&Vector3::x(), a)
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI))
 }

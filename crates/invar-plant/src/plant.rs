@@ -110,21 +110,13 @@ fn per_joint(option: &'static str, v: &[f64], n: usize) -> Result<(), PlantError
 
 impl Plant {
     /// Builds the plant for the chain from the root to `tool_link` (deepest leaf when `None`).
-    pub fn new(
-        robot: &Robot,
-        tool_link: Option<&str>,
-        options: &PlantOptions,
-    ) -> Result<Plant, PlantError> {
+    pub fn new(robot: &Robot, tool_link: Option<&str>, options: &PlantOptions) -> Result<Plant, PlantError> {
         let chain = robot.serial_chain(tool_link)?;
         Plant::from_chain(robot, &chain, options)
     }
 
     /// Builds the plant for an already extracted chain, at q = 0, q̇ = 0.
-    pub fn from_chain(
-        robot: &Robot,
-        chain: &SerialChain,
-        options: &PlantOptions,
-    ) -> Result<Plant, PlantError> {
+    pub fn from_chain(robot: &Robot, chain: &SerialChain, options: &PlantOptions) -> Result<Plant, PlantError> {
         let n = chain.dof();
         if n == 0 {
             return Err(PlantError::Option {
@@ -181,15 +173,10 @@ impl Plant {
                 RigidBodyBuilder::dynamic()
             };
             let mut builder = builder.pose(pose_to_rapier(pose)).can_sleep(false);
-            if b > 0 {
-                if let Some(i) = chain.body_inertial(robot, b, |_| 1.0) {
-                    let props = MassProperties::with_inertia_matrix(
-                        vec_to_rapier(&i.com),
-                        i.mass,
-                        nalgebra_to_mat3(&i.inertia),
-                    );
-                    builder = builder.additional_mass_properties(props);
-                }
+            if let Some(i) = chain.body_inertial(robot, b, |_| 1.0).filter(|_| b > 0) {
+                let props =
+                    MassProperties::with_inertia_matrix(vec_to_rapier(&i.com), i.mass, nalgebra_to_mat3(&i.inertia));
+                builder = builder.additional_mass_properties(props);
             }
             let handle = world.insert_body(builder);
             for (l, link_pose) in chain.body_links(b) {
@@ -241,10 +228,7 @@ impl Plant {
         let joint = handle.expect("n > 0 joints were inserted");
         let mut link_ids = [0; MAX_DOF];
         {
-            let (mb, _) = world
-                .multibody_joints
-                .get_mut(joint)
-                .expect("just inserted");
+            let (mb, _) = world.multibody_joints.get_mut(joint).expect("just inserted");
             mb.set_self_contacts_enabled(false);
         }
         for k in 0..n {
@@ -274,11 +258,7 @@ impl Plant {
             joint_names: joints.iter().map(|j| j.name.clone()).collect(),
         };
         {
-            let (mb, _) = plant
-                .world
-                .multibody_joints
-                .get_mut(joint)
-                .expect("present");
+            let (mb, _) = plant.world.multibody_joints.get_mut(joint).expect("present");
             for k in 0..n {
                 let a = mb.link(link_ids[k]).expect("link").assembly_id();
                 mb.damping_mut()[a] = damping[k];
@@ -338,11 +318,7 @@ impl Plant {
         if q.iter().chain(qd).any(|x| !x.is_finite()) {
             return Err(PlantError::State("non-finite position or velocity".into()));
         }
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get_mut(self.joint)
-            .expect("present");
+        let (mb, _) = self.world.multibody_joints.get_mut(self.joint).expect("present");
         let mut disp = [0.0; 64];
         let ndofs = mb.ndofs();
         for k in 0..n {
@@ -364,11 +340,7 @@ impl Plant {
     }
 
     fn read_state(&mut self) {
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get(self.joint)
-            .expect("present");
+        let (mb, _) = self.world.multibody_joints.get(self.joint).expect("present");
         for k in 0..self.n {
             let link = mb.link(self.link_ids[k]).expect("link");
             self.q[k] = link.joint().coords()[if self.prismatic[k] { 0 } else { 3 }];
@@ -459,11 +431,7 @@ impl Plant {
     /// rapier's inverse augmented mass matrix of the chain, (M + armature + dt·D)⁻¹ at the last
     /// step, as a dense n × n row-major array (for checking a model against the plant).
     pub fn inverse_augmented_mass(&self) -> Vec<f64> {
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get(self.joint)
-            .expect("present");
+        let (mb, _) = self.world.multibody_joints.get(self.joint).expect("present");
         let n = self.n;
         let mut out = vec![0.0; n * n];
         for c in 0..n {
@@ -511,8 +479,7 @@ fn collider_for(link: &str, g: &Geometry) -> Result<ColliderBuilder, PlantError>
         Geometry::Capsule { radius, length } => ColliderBuilder::capsule_z(length / 2.0, *radius),
         Geometry::Cylinder { radius, length } => {
             // parry's cylinder is along y; URDF's along z.
-            let turn =
-                UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+            let turn = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
             let c = ColliderBuilder::cylinder(length / 2.0, *radius);
             let shape = c.shape.clone();
             return Ok(ColliderBuilder::compound(vec![(

@@ -146,10 +146,7 @@ mod tests {
         }
         let mean = sum / n as f64;
         let var = sq / n as f64 - mean.component_mul(&mean);
-        assert!(
-            (mean - Vector3::new(1.5, 1.8, 3.0)).amax() < 0.005,
-            "mean {mean:?}"
-        );
+        assert!((mean - Vector3::new(1.5, 1.8, 3.0)).amax() < 0.005, "mean {mean:?}");
         for k in 0..3 {
             assert!((var[k].sqrt() - 0.3).abs() < 0.003, "std {}", var[k].sqrt());
         }

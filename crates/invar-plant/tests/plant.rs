@@ -139,10 +139,7 @@ fn acceleration_matches_forward_dynamics() {
     assert!(coarse < 1e-3, "q̈ error {coarse} at dt = 0.5 ms");
     // First order in dt: the discrepancy is the integrator's, not a model error.
     let ratio = coarse / fine;
-    assert!(
-        (8.0..12.0).contains(&ratio),
-        "error ratio {ratio} for a 10× smaller dt"
-    );
+    assert!((8.0..12.0).contains(&ratio), "error ratio {ratio} for a 10× smaller dt");
 }
 
 fn energy(plant: &Plant, model: &Model, robot: &Robot) -> f64 {
@@ -227,10 +224,7 @@ fn resolved_acceleration_holds_pose_under_gravity() {
     // Hold a point 2 cm from the start so the loop has to work.
     let hold = model.tool_position(&q0) + Vector3::new(0.01, -0.01, 0.015);
     let errors = closed_loop(|_| (hold, Vector3::zeros(), Vector3::zeros()), 3.0, q0);
-    let steady = errors[errors.len() - 200..]
-        .iter()
-        .cloned()
-        .fold(0.0, f64::max);
+    let steady = errors[errors.len() - 200..].iter().cloned().fold(0.0, f64::max);
     eprintln!("steady-state hold error: {steady:.3e} m");
     assert!(steady <= 1e-6, "steady-state error {steady} m");
 }

@@ -43,12 +43,7 @@ impl SerialChain {
 
     /// Mass properties of body `b` in its frame: its links' inertials merged (parallel-axis
     /// theorem), each link's mass and inertia multiplied by `scale(link)`. `None` if massless.
-    pub fn body_inertial(
-        &self,
-        robot: &Robot,
-        b: usize,
-        scale: impl Fn(usize) -> f64,
-    ) -> Option<Inertial> {
+    pub fn body_inertial(&self, robot: &Robot, b: usize, scale: impl Fn(usize) -> f64) -> Option<Inertial> {
         let mut mass = 0.0;
         let mut first_moment = Vector3::zeros();
         let mut parts: Vec<(f64, Vector3<f64>, Matrix3<f64>)> = Vec::new();
@@ -100,10 +95,7 @@ impl Robot {
                 let max = leaves.iter().map(|&l| depth(l)).max().unwrap_or(0);
                 let deepest: Vec<usize> = leaves.into_iter().filter(|&l| depth(l) == max).collect();
                 if deepest.len() != 1 {
-                    let names: Vec<&str> = deepest
-                        .iter()
-                        .map(|&l| self.links[l].name.as_str())
-                        .collect();
+                    let names: Vec<&str> = deepest.iter().map(|&l| self.links[l].name.as_str()).collect();
                     return Err(RobotError::NotSerial(format!(
                         "the deepest leaf link is ambiguous ({}); name the tool frame explicitly",
                         names.join(", ")
@@ -123,9 +115,7 @@ impl Robot {
         let mut joint_origins = Vec::new();
         let mut link_body = vec![(0usize, Isometry3::identity()); self.links.len()];
         for (li, link) in self.links.iter().enumerate().skip(1) {
-            let ji = link
-                .parent_joint
-                .expect("non-root links have a parent joint");
+            let ji = link.parent_joint.expect("non-root links have a parent joint");
             let j = &self.joints[ji];
             let (pb, ppose) = link_body[j.parent];
             if j.kind.is_movable() {
@@ -190,9 +180,7 @@ mod tests {
         assert!((i.inertia[(2, 2)] - 0.02).abs() < 1e-15);
         assert!(i.inertia[(0, 0)].abs() < 1e-15);
         let half = chain
-            .body_inertial(&robot, 1, |l| {
-                if robot.links[l].name == "b" { 0.0 } else { 1.0 }
-            })
+            .body_inertial(&robot, 1, |l| if robot.links[l].name == "b" { 0.0 } else { 1.0 })
             .unwrap();
         assert!((half.mass - 1.0).abs() < 1e-15 && half.com.norm() < 1e-15);
         assert!(chain.body_inertial(&robot, 0, |_| 1.0).is_none());

@@ -176,17 +176,11 @@ impl Robot {
 
     /// The links whose parent link is `link`, with the joints between, in tree order.
     pub fn children(&self, link: usize) -> impl Iterator<Item = (usize, &Joint)> {
-        self.joints
-            .iter()
-            .enumerate()
-            .filter(move |(_, j)| j.parent == link)
+        self.joints.iter().enumerate().filter(move |(_, j)| j.parent == link)
     }
 
     /// Total mass of all links (kg).
     pub fn total_mass(&self) -> f64 {
-        self.links
-            .iter()
-            .filter_map(|l| l.inertial.map(|i| i.mass))
-            .sum()
+        self.links.iter().filter_map(|l| l.inertial.map(|i| i.mass)).sum()
     }
 }

@@ -71,9 +71,7 @@ pub enum RobotError {
         link: String,
     },
     /// More than one link has no parent joint, or none has.
-    #[error(
-        "{origin}: expected exactly one root link (a link that is no joint's child), found {found:?}"
-    )]
+    #[error("{origin}: expected exactly one root link (a link that is no joint's child), found {found:?}")]
     Roots {
         /// File name.
         origin: String,
@@ -81,9 +79,7 @@ pub enum RobotError {
         found: Vec<String>,
     },
     /// A joint type Invar does not simulate.
-    #[error(
-        "{origin}: joint `{joint}` has type `{kind}`; supported: revolute, continuous, prismatic, fixed"
-    )]
+    #[error("{origin}: joint `{joint}` has type `{kind}`; supported: revolute, continuous, prismatic, fixed")]
     UnsupportedJoint {
         /// File name.
         origin: String,

@@ -34,6 +34,11 @@ impl Robot {
     }
 }
 
+/// True for finite numbers ≥ 0 (false for NaN).
+fn finite_non_negative(x: f64) -> bool {
+    x.is_finite() && x >= 0.0
+}
+
 struct Loader {
     origin: String,
     base: Option<PathBuf>,
@@ -61,15 +66,12 @@ impl Loader {
                 });
             }
             let find = |name: &str, role| {
-                link_ids
-                    .get(name)
-                    .copied()
-                    .ok_or_else(|| RobotError::UnknownLink {
-                        origin: o(),
-                        joint: j.name.clone(),
-                        role,
-                        link: name.to_string(),
-                    })
+                link_ids.get(name).copied().ok_or_else(|| RobotError::UnknownLink {
+                    origin: o(),
+                    joint: j.name.clone(),
+                    role,
+                    link: name.to_string(),
+                })
             };
             find(&j.parent.link, "parent")?;
             let child = find(&j.child.link, "child")?;
@@ -83,9 +85,7 @@ impl Loader {
             }
             parent_of[child] = Some(ji);
         }
-        let roots: Vec<usize> = (0..urdf.links.len())
-            .filter(|&i| parent_of[i].is_none())
-            .collect();
+        let roots: Vec<usize> = (0..urdf.links.len()).filter(|&i| parent_of[i].is_none()).collect();
         if roots.len() != 1 {
             if roots.is_empty() && !urdf.links.is_empty() {
                 return Err(RobotError::Cycle {
@@ -109,9 +109,7 @@ impl Loader {
             k += 1;
         }
         if order.len() != urdf.links.len() {
-            let unreached = (0..urdf.links.len())
-                .find(|i| !order.contains(i))
-                .unwrap_or(0);
+            let unreached = (0..urdf.links.len()).find(|i| !order.contains(i)).unwrap_or(0);
             return Err(RobotError::Cycle {
                 origin: o(),
                 link: urdf.links[unreached].name.clone(),
@@ -129,11 +127,7 @@ impl Loader {
             let parent_joint = match parent_of[old] {
                 Some(ji) => {
                     let j = &urdf.joints[ji];
-                    joints.push(self.joint(
-                        j,
-                        new_index[link_ids[j.parent.link.as_str()]],
-                        new_index[old],
-                    )?);
+                    joints.push(self.joint(j, new_index[link_ids[j.parent.link.as_str()]], new_index[old])?);
                     Some(joints.len() - 1)
                 }
                 None => None,
@@ -211,17 +205,14 @@ impl Loader {
         if lower.is_nan() || upper.is_nan() || lower > upper {
             return Err(bad_limits(&format!("lower {lower} > upper {upper}")));
         }
-        if !(l.effort >= 0.0) || !(l.velocity >= 0.0) {
+        if !finite_non_negative(l.effort) || !finite_non_negative(l.velocity) {
             return Err(bad_limits(&format!(
                 "effort {} and velocity {} must be non-negative",
                 l.effort, l.velocity
             )));
         }
-        let (damping, friction) = j
-            .dynamics
-            .as_ref()
-            .map_or((0.0, 0.0), |d| (d.damping, d.friction));
-        if !(damping >= 0.0 && damping.is_finite()) || !(friction >= 0.0 && friction.is_finite()) {
+        let (damping, friction) = j.dynamics.as_ref().map_or((0.0, 0.0), |d| (d.damping, d.friction));
+        if !finite_non_negative(damping) || !finite_non_negative(friction) {
             return Err(self.bad(
                 &element,
                 format!("<dynamics> damping {damping} and friction {friction} must be finite and non-negative"),
@@ -250,11 +241,7 @@ impl Loader {
         let mut visuals = Vec::with_capacity(l.visual.len());
         for (i, v) in l.visual.iter().enumerate() {
             let element = format!("link `{}` visual {i}", l.name);
-            let color = v
-                .material
-                .as_ref()
-                .and_then(|m| m.color.as_ref())
-                .map(|c| c.rgba.0);
+            let color = v.material.as_ref().and_then(|m| m.color.as_ref()).map(|c| c.rgba.0);
             visuals.push(self.shape(&v.origin, &v.geometry, color, &element)?);
         }
         let mut collisions = Vec::with_capacity(l.collision.len());
@@ -286,9 +273,7 @@ impl Loader {
             return Ok(None);
         }
         let t = &i.inertia;
-        let local = Matrix3::new(
-            t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
-        );
+        let local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
         if !local.iter().all(|x| x.is_finite()) {
             return Err(bad("inertia has a non-finite entry".into()));
         }
@@ -334,11 +319,7 @@ impl Loader {
             urdf_rs::Geometry::Box { size } => {
                 let [x, y, z] = size.0;
                 Geometry::Box {
-                    size: Vector3::new(
-                        positive("box x", x)?,
-                        positive("box y", y)?,
-                        positive("box z", z)?,
-                    ),
+                    size: Vector3::new(positive("box x", x)?, positive("box y", y)?, positive("box z", z)?),
                 }
             }
             urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder {
@@ -353,13 +334,12 @@ impl Loader {
                 radius: positive("radius", *radius)?,
             },
             urdf_rs::Geometry::Mesh { filename, scale } => {
-                let path = resolve_resource(filename, self.base.as_deref()).map_err(|reason| {
-                    RobotError::Unresolved {
+                let path =
+                    resolve_resource(filename, self.base.as_deref()).map_err(|reason| RobotError::Unresolved {
                         origin: self.origin.clone(),
                         uri: filename.clone(),
                         reason,
-                    }
-                })?;
+                    })?;
                 let s = scale.map_or([1.0; 3], |s| s.0);
                 Geometry::Mesh {
                     path,

@@ -2,7 +2,8 @@
 
 use invar_robot::Robot;
 
-const LINK: &str = r#"<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>"#;
+const LINK: &str =
+    r#"<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>"#;
 
 fn joint(name: &str, parent: &str, child: &str) -> String {
     format!(
@@ -84,10 +85,7 @@ fn two_roots() {
     let e = error_of(&robot(&format!(
         r#"<link name="a">{LINK}</link><link name="b">{LINK}</link>"#
     )));
-    assert!(
-        e.contains("root") && e.contains('a') && e.contains('b'),
-        "{e}"
-    );
+    assert!(e.contains("root") && e.contains('a') && e.contains('b'), "{e}");
 }
 
 #[test]
@@ -178,12 +176,7 @@ fn movable_side_branch_is_not_serial() {
     let r = Robot::from_urdf_str(&robot(&body), None).unwrap();
     let e = r.serial_chain(Some("b")).unwrap_err().to_string();
     assert!(e.contains("`rc`"), "{e}");
-    assert!(
-        r.serial_chain(Some("nope"))
-            .unwrap_err()
-            .to_string()
-            .contains("nope")
-    );
+    assert!(r.serial_chain(Some("nope")).unwrap_err().to_string().contains("nope"));
 }
 
 #[test]
