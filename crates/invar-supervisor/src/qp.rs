@@ -1,0 +1,503 @@
+//! The least-distance problem of invariance control (paper eq. 13):
+//!
+//! min ‖u − u₀‖²  subject to  aᵢᵀu ≤ cᵢ,  i = 1…k
+//!
+//! solved exactly by the dual active-set method of Goldfarb and Idnani: start from the
+//! unconstrained minimiser u₀ (or a warm-start working set), repeatedly add the most violated
+//! constraint and move u in the null space of the working set, dropping working rows whose
+//! multiplier would turn negative. The working set stays linearly independent (at most m rows),
+//! so rank-deficient and duplicate rows are handled; a row dependent on the working set that
+//! cannot be met by dropping rows proves infeasibility. Infeasible problems get the elastic
+//! least-violation solution from [`elastic`](self::least_violation).
+//!
+//! Everything is fixed-capacity: no allocation.
+
+use crate::MAX_INPUTS;
+
+/// Capacity of the QP in rows: constraint rows plus two bounds per input.
+pub const QP_ROWS: usize = crate::MAX_ROWS + 2 * MAX_INPUTS;
+
+/// A problem instance: k halfspaces aᵢᵀu ≤ cᵢ in m dimensions.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// Dimension m of u.
+    pub m: usize,
+    /// Number of rows k.
+    pub k: usize,
+    /// Row normals aᵢ (first m entries used).
+    pub a: [[f64; MAX_INPUTS]; QP_ROWS],
+    /// Bounds cᵢ.
+    pub c: [f64; QP_ROWS],
+}
+
+impl Default for Problem {
+    fn default() -> Self {
+        Problem { m: 0, k: 0, a: [[0.0; MAX_INPUTS]; QP_ROWS], c: [0.0; QP_ROWS] }
+    }
+}
+
+impl Problem {
+    /// Empties the problem and sets its dimension.
+    pub fn clear(&mut self, m: usize) {
+        self.m = m;
+        self.k = 0;
+    }
+
+    /// Appends the row aᵀu ≤ c; returns false (and does nothing) when full.
+    pub fn push(&mut self, a: &[f64], c: f64) -> bool {
+        if self.k == QP_ROWS {
+            return false;
+        }
+        let row = &mut self.a[self.k];
+        *row = [0.0; MAX_INPUTS];
+        row[..self.m].copy_from_slice(&a[..self.m]);
+        self.c[self.k] = c;
+        self.k += 1;
+        true
+    }
+
+    /// aᵢᵀu − cᵢ: positive when row i is violated.
+    pub fn residual(&self, i: usize, u: &[f64]) -> f64 {
+        dot(&self.a[i][..self.m], &u[..self.m]) - self.c[i]
+    }
+}
+
+/// The solution and what the solver learned.
+#[derive(Debug, Clone, Copy)]
+pub struct Solution {
+    /// The minimiser (first m entries).
+    pub u: [f64; MAX_INPUTS],
+    /// Multiplier of every row (0 for rows not in the final working set).
+    pub lambda: [f64; QP_ROWS],
+    /// Rows in the final working set, as a bit set over row indices (`u128`).
+    pub active: u128,
+    /// Whether every row is met (to the solver tolerance); false = least-violation solution.
+    pub feasible: bool,
+    /// Add/drop iterations used.
+    pub iterations: u32,
+}
+
+impl Default for Solution {
+    fn default() -> Self {
+        Solution { u: [0.0; MAX_INPUTS], lambda: [0.0; QP_ROWS], active: 0, feasible: true, iterations: 0 }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Orthonormal basis Q of the working rows and R with A_Wᵀ = Q R (modified Gram–Schmidt with
+/// re-orthogonalisation), rebuilt whenever the working set changes: at most m ≤ 8 rows.
+#[derive(Clone, Copy)]
+struct Basis {
+    q: [[f64; MAX_INPUTS]; MAX_INPUTS],
+    r: [[f64; MAX_INPUTS]; MAX_INPUTS],
+    rows: [usize; MAX_INPUTS],
+    n: usize,
+}
+
+/// Relative size below which a projected normal counts as zero (the row is dependent).
+const DEPENDENT: f64 = 1e-10;
+
+impl Basis {
+    fn empty() -> Basis {
+        Basis { q: [[0.0; MAX_INPUTS]; MAX_INPUTS], r: [[0.0; MAX_INPUTS]; MAX_INPUTS], rows: [0; MAX_INPUTS], n: 0 }
+    }
+
+    /// Component of `a` orthogonal to the basis, and the coefficients Qᵀa.
+    fn project(&self, m: usize, a: &[f64]) -> ([f64; MAX_INPUTS], [f64; MAX_INPUTS]) {
+        let mut z = [0.0; MAX_INPUTS];
+        z[..m].copy_from_slice(&a[..m]);
+        let mut coef = [0.0; MAX_INPUTS];
+        for _pass in 0..2 {
+            for i in 0..self.n {
+                let d = dot(&self.q[i][..m], &z[..m]);
+                coef[i] += d;
+                for j in 0..m {
+                    z[j] -= d * self.q[i][j];
+                }
+            }
+        }
+        (z, coef)
+    }
+
+    /// Appends row `row` with normal `a`; false if it is (numerically) dependent.
+    fn push(&mut self, m: usize, row: usize, a: &[f64]) -> bool {
+        if self.n == m {
+            return false;
+        }
+        let norm_a = dot(&a[..m], &a[..m]).sqrt();
+        let (z, coef) = self.project(m, a);
+        let nz = dot(&z[..m], &z[..m]).sqrt();
+        if norm_a == 0.0 || nz <= DEPENDENT * norm_a {
+            return false;
+        }
+        let k = self.n;
+        for j in 0..m {
+            self.q[k][j] = z[j] / nz;
+        }
+        for i in 0..k {
+            self.r[i][k] = coef[i];
+        }
+        self.r[k][k] = nz;
+        for i in k + 1..MAX_INPUTS {
+            self.r[i][k] = 0.0;
+        }
+        self.rows[k] = row;
+        self.n += 1;
+        true
+    }
+
+    /// Solves R x = c (back substitution) for the first n entries.
+    fn solve_r(&self, c: &[f64; MAX_INPUTS]) -> [f64; MAX_INPUTS] {
+        let mut x = [0.0; MAX_INPUTS];
+        for i in (0..self.n).rev() {
+            let mut s = c[i];
+            for j in i + 1..self.n {
+                s -= self.r[i][j] * x[j];
+            }
+            x[i] = s / self.r[i][i];
+        }
+        x
+    }
+
+    /// Solves Rᵀ x = c (forward substitution).
+    fn solve_rt(&self, c: &[f64; MAX_INPUTS]) -> [f64; MAX_INPUTS] {
+        let mut x = [0.0; MAX_INPUTS];
+        for i in 0..self.n {
+            let mut s = c[i];
+            for j in 0..i {
+                s -= self.r[j][i] * x[j];
+            }
+            x[i] = s / self.r[i][i];
+        }
+        x
+    }
+
+    fn rebuild(&mut self, p: &Problem, rows: &[usize]) {
+        self.n = 0;
+        for &i in rows {
+            let pushed = self.push(p.m, i, &p.a[i]);
+            debug_assert!(pushed, "working rows stay independent");
+        }
+    }
+}
+
+/// Relative violation tolerance: a row counts as met when aᵀu − c ≤ TOL·(1 + |c| + ‖a‖‖u‖).
+const TOL: f64 = 1e-12;
+
+fn violation_scale(p: &Problem, i: usize, u: &[f64]) -> f64 {
+    let na = dot(&p.a[i][..p.m], &p.a[i][..p.m]).sqrt();
+    let nu = dot(&u[..p.m], &u[..p.m]).sqrt();
+    1.0 + p.c[i].abs() + na * nu
+}
+
+/// Solves the least-distance problem `p` from `u0`, warm-started from the rows in `warm`
+/// (a bit set, typically the previous tick's `active`). Writes the result into `out`.
+pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
+    let m = p.m;
+    *out = Solution::default();
+    out.u[..m].copy_from_slice(&u0[..m]);
+    let mut basis = Basis::empty();
+    let mut lambda = [0.0; crate::qp::QP_ROWS];
+
+    // Warm start: the equality-constrained solution on the previous working rows, dropping rows
+    // until every multiplier is non-negative (a dual-feasible start for the method).
+    if warm != 0 {
+        let mut rows = [0usize; MAX_INPUTS];
+        let mut n = 0;
+        for i in 0..p.k {
+            if warm & (1u128 << i) != 0 && n < m && basis.push(m, i, &p.a[i]) {
+                rows[n] = i;
+                n += 1;
+            }
+        }
+        loop {
+            if basis.n == 0 {
+                break;
+            }
+            // (A_W A_Wᵀ) λ = A_W u0 − c_W with A_W A_Wᵀ = RᵀR.
+            let mut rhs = [0.0; MAX_INPUTS];
+            for (j, &i) in basis.rows[..basis.n].iter().enumerate() {
+                rhs[j] = dot(&p.a[i][..m], &u0[..m]) - p.c[i];
+            }
+            let lw = basis.solve_r(&basis.solve_rt(&rhs));
+            let (worst, value) = (0..basis.n).map(|j| (j, lw[j])).fold((0, 0.0), |acc, x| if x.1 < acc.1 { x } else { acc });
+            if value < 0.0 {
+                let keep: [usize; MAX_INPUTS] = {
+                    let mut k = [0; MAX_INPUTS];
+                    let mut c = 0;
+                    for j in 0..basis.n {
+                        if j != worst {
+                            k[c] = basis.rows[j];
+                            c += 1;
+                        }
+                    }
+                    k
+                };
+                let count = basis.n - 1;
+                basis.rebuild(p, &keep[..count]);
+                continue;
+            }
+            for (j, &i) in basis.rows[..basis.n].iter().enumerate() {
+                lambda[i] = lw[j];
+                for d in 0..m {
+                    out.u[d] -= lw[j] * p.a[i][d];
+                }
+            }
+            break;
+        }
+    }
+
+    let max_iterations = 4 * (p.k + m) as u32 + 16;
+    'outer: loop {
+        // Most violated row, by violation relative to the row's norm.
+        let mut best = None;
+        let mut best_v = 0.0;
+        for i in 0..p.k {
+            if basis.rows[..basis.n].contains(&i) {
+                continue;
+            }
+            let s = p.residual(i, &out.u);
+            if s <= TOL * violation_scale(p, i, &out.u) {
+                continue;
+            }
+            let na = dot(&p.a[i][..m], &p.a[i][..m]).sqrt();
+            let v = if na > 0.0 { s / na } else { f64::INFINITY };
+            if v > best_v {
+                best_v = v;
+                best = Some(i);
+            }
+        }
+        let Some(ip) = best else { break };
+        // Add row ip, moving u along −z (z: the row's normal projected off the working set).
+        loop {
+            out.iterations += 1;
+            if out.iterations > max_iterations {
+                // Cycling through degenerate steps: give the current point, flagged.
+                out.feasible = false;
+                break 'outer;
+            }
+            let ap = &p.a[ip];
+            let (z, coef) = basis.project(m, ap);
+            let r = basis.solve_r(&coef);
+            let zz = dot(&z[..m], &ap[..m]);
+            let na2 = dot(&ap[..m], &ap[..m]);
+            let s = p.residual(ip, &out.u);
+            let t_full = if na2 > 0.0 && zz > DEPENDENT * DEPENDENT * na2 { s / zz } else { f64::INFINITY };
+            let mut t_part = f64::INFINITY;
+            let mut block = usize::MAX;
+            for j in 0..basis.n {
+                if r[j] > 0.0 {
+                    let t = lambda[basis.rows[j]] / r[j];
+                    if t < t_part {
+                        t_part = t;
+                        block = j;
+                    }
+                }
+            }
+            if !t_full.is_finite() && !t_part.is_finite() {
+                out.feasible = false;
+                break 'outer;
+            }
+            let t = t_full.min(t_part);
+            for d in 0..m {
+                out.u[d] -= t * z[d];
+            }
+            for j in 0..basis.n {
+                lambda[basis.rows[j]] -= t * r[j];
+            }
+            lambda[ip] += t;
+            if t_full <= t_part {
+                let pushed = basis.push(m, ip, ap);
+                if !pushed {
+                    // Numerically dependent after all: the row is met to rounding.
+                    lambda[ip] = 0.0;
+                }
+                break;
+            }
+            // Drop the blocking row and try again with the same row.
+            let dropped = basis.rows[block];
+            lambda[dropped] = 0.0;
+            let mut keep = [0usize; MAX_INPUTS];
+            let mut c = 0;
+            for j in 0..basis.n {
+                if j != block {
+                    keep[c] = basis.rows[j];
+                    c += 1;
+                }
+            }
+            basis.rebuild(p, &keep[..c]);
+        }
+    }
+    if out.feasible {
+        for &i in &basis.rows[..basis.n] {
+            out.active |= 1u128 << i;
+            out.lambda[i] = lambda[i].max(0.0);
+        }
+    } else {
+        least_violation(p, u0, out);
+    }
+}
+
+/// Elastic weight ρ of [`least_violation`]: violations cost ρ times more than distance.
+pub const ELASTIC_WEIGHT: f64 = 1e6;
+
+/// For an infeasible problem: the minimiser of ½‖u − u₀‖² + ½ρ Σ max(0, aᵢᵀu − cᵢ)², i.e. the
+/// least squared violation with ties broken by distance to u₀. Solved exactly through its dual,
+/// min_{λ ≥ 0} ½λᵀ(AAᵀ + I/ρ)λ − λᵀ(Au₀ − c), by a primal active-set method on the (strictly
+/// convex) dual; u = u₀ − Aᵀλ. Sets `feasible = false` and the multipliers.
+pub fn least_violation(p: &Problem, u0: &[f64], out: &mut Solution) {
+    let (m, k) = (p.m, p.k);
+    let mut h = [[0.0; QP_ROWS]; QP_ROWS];
+    let mut g = [0.0; QP_ROWS];
+    for i in 0..k {
+        for j in 0..=i {
+            let v = dot(&p.a[i][..m], &p.a[j][..m]);
+            h[i][j] = v;
+            h[j][i] = v;
+        }
+        h[i][i] += 1.0 / ELASTIC_WEIGHT;
+        g[i] = dot(&p.a[i][..m], &u0[..m]) - p.c[i];
+    }
+    let mut free = [false; QP_ROWS];
+    let mut lambda = [0.0; QP_ROWS];
+    let mut iterations = 0;
+    loop {
+        iterations += 1;
+        if iterations > 8 * k + 16 {
+            break;
+        }
+        // Solve H_FF x_F = g_F for the free set.
+        let idx: ([usize; QP_ROWS], usize) = {
+            let mut v = [0; QP_ROWS];
+            let mut n = 0;
+            for i in 0..k {
+                if free[i] {
+                    v[n] = i;
+                    n += 1;
+                }
+            }
+            (v, n)
+        };
+        let (ids, nf) = idx;
+        let x = cholesky_solve(&h, &g, &ids[..nf]);
+        // Infeasible free values: step from λ towards x until the first hits zero.
+        let mut alpha: f64 = 1.0;
+        let mut hit = usize::MAX;
+        for (j, &i) in ids[..nf].iter().enumerate() {
+            if x[j] < 0.0 {
+                let a = lambda[i] / (lambda[i] - x[j]);
+                if a < alpha {
+                    alpha = a;
+                    hit = i;
+                }
+            }
+        }
+        for (j, &i) in ids[..nf].iter().enumerate() {
+            lambda[i] += alpha * (x[j] - lambda[i]);
+        }
+        if hit != usize::MAX {
+            lambda[hit] = 0.0;
+            free[hit] = false;
+            continue;
+        }
+        // Optimal for this free set: check the bound multipliers ∂/∂λᵢ = (Hλ − g)ᵢ ≥ 0.
+        let mut worst = usize::MAX;
+        let mut worst_g = -1e-14;
+        for i in 0..k {
+            if free[i] {
+                continue;
+            }
+            let gi: f64 = (0..k).map(|j| h[i][j] * lambda[j]).sum::<f64>() - g[i];
+            if gi < worst_g {
+                worst_g = gi;
+                worst = i;
+            }
+        }
+        if worst == usize::MAX {
+            break;
+        }
+        free[worst] = true;
+    }
+    out.u = [0.0; MAX_INPUTS];
+    out.u[..m].copy_from_slice(&u0[..m]);
+    out.active = 0;
+    out.lambda = [0.0; QP_ROWS];
+    for i in 0..k {
+        if lambda[i] > 0.0 {
+            out.active |= 1u128 << i;
+            out.lambda[i] = lambda[i];
+            for d in 0..m {
+                out.u[d] -= lambda[i] * p.a[i][d];
+            }
+        }
+    }
+    out.feasible = false;
+}
+
+/// Solves the symmetric positive definite sub-system H[ids, ids] x = g[ids] (Cholesky).
+fn cholesky_solve(h: &[[f64; QP_ROWS]; QP_ROWS], g: &[f64; QP_ROWS], ids: &[usize]) -> [f64; QP_ROWS] {
+    let n = ids.len();
+    let mut l = [[0.0; QP_ROWS]; QP_ROWS];
+    for i in 0..n {
+        for j in 0..=i {
+            let mut s = h[ids[i]][ids[j]];
+            for t in 0..j {
+                s -= l[i][t] * l[j][t];
+            }
+            if i == j {
+                l[i][i] = s.max(1e-300).sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    }
+    let mut y = [0.0; QP_ROWS];
+    for i in 0..n {
+        let mut s = g[ids[i]];
+        for t in 0..i {
+            s -= l[i][t] * y[t];
+        }
+        y[i] = s / l[i][i];
+    }
+    let mut x = [0.0; QP_ROWS];
+    for i in (0..n).rev() {
+        let mut s = y[i];
+        for t in i + 1..n {
+            s -= l[t][i] * x[t];
+        }
+        x[i] = s / l[i][i];
+    }
+    x
+}
+
+/// The paper's closed form (14) on the rows in `rows`: u = u₀ + Aᵀ(AAᵀ)⁻¹(c − Au₀), treating
+/// every listed row as an equality. Exact for (13) only when `rows` is the optimal active set.
+/// Rank-deficient AAᵀ is regularised (1e-12) rather than refused.
+pub fn closed_form(p: &Problem, rows: &[usize], u0: &[f64], u: &mut [f64]) {
+    let m = p.m;
+    u[..m].copy_from_slice(&u0[..m]);
+    let n = rows.len();
+    if n == 0 {
+        return;
+    }
+    let mut h = [[0.0; QP_ROWS]; QP_ROWS];
+    let mut g = [0.0; QP_ROWS];
+    let mut ids = [0usize; QP_ROWS];
+    for (j, &i) in rows.iter().enumerate() {
+        ids[j] = j;
+        g[j] = p.c[i] - dot(&p.a[i][..m], &u0[..m]);
+        for (t, &r) in rows.iter().enumerate() {
+            h[j][t] = dot(&p.a[i][..m], &p.a[r][..m]);
+        }
+        h[j][j] += 1e-12 * (1.0 + h[j][j]);
+    }
+    let x = cholesky_solve(&h, &g, &ids[..n]);
+    for (j, &i) in rows.iter().enumerate() {
+        for d in 0..m {
+            u[d] += x[j] * p.a[i][d];
+        }
+    }
+}

@@ -1,0 +1,59 @@
+//! One constraint row as the supervisor sees it.
+
+use crate::MAX_INPUTS;
+
+/// A constraint hᵢ(x) ≤ 0 at the current state: y and its derivatives below the relative degree
+/// r, the design parameter γ, and y⁽ʳ⁾ = b + aᵀu.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// y, ẏ, ÿ: the first `degree` entries are used.
+    pub y: [f64; 3],
+    /// Relative degree r (1, 2 or 3).
+    pub degree: u8,
+    /// γ: 0 for r = 1, negative for r ≥ 2 (the braking bound on y⁽ʳ⁾).
+    pub gamma: f64,
+    /// aᵢ = L_g L_f^{r−1} h: the input gain of y⁽ʳ⁾ (entries beyond the input count are ignored).
+    pub a: [f64; MAX_INPUTS],
+    /// bᵢ = L_f^r h: the drift of y⁽ʳ⁾.
+    pub b: f64,
+}
+
+impl Row {
+    fn gain(a: &[f64]) -> [f64; MAX_INPUTS] {
+        let mut out = [0.0; MAX_INPUTS];
+        for (o, v) in out.iter_mut().zip(a) {
+            *o = *v;
+        }
+        out
+    }
+
+    /// A relative-degree-1 row: y, and ẏ = b + aᵀu.
+    pub fn new1(y: f64, a: &[f64], b: f64) -> Row {
+        Row { y: [y, 0.0, 0.0], degree: 1, gamma: 0.0, a: Row::gain(a), b }
+    }
+
+    /// A relative-degree-2 row: y, ẏ, γ < 0, and ÿ = b + aᵀu.
+    pub fn new2(y: f64, yd: f64, gamma: f64, a: &[f64], b: f64) -> Row {
+        Row { y: [y, yd, 0.0], degree: 2, gamma, a: Row::gain(a), b }
+    }
+
+    /// A relative-degree-3 row: y, ẏ, ÿ, γ < 0, and y⃛ = b + aᵀu.
+    pub fn new3(y: [f64; 3], gamma: f64, a: &[f64], b: f64) -> Row {
+        Row { y, degree: 3, gamma, a: Row::gain(a), b }
+    }
+
+    /// Φ of this row (see [`crate::phi::phi`]).
+    pub fn phi(&self) -> f64 {
+        crate::phi::phi(self.degree, &self.y, self.gamma)
+    }
+
+    /// True when some derivative y⁽ʲ⁾, 1 ≤ j < r, is positive (the second half of (10)).
+    pub fn rising(&self) -> bool {
+        self.y[1..self.degree as usize].iter().any(|&d| d > 0.0)
+    }
+
+    /// y⁽ʳ⁾ under input u.
+    pub fn output_rate(&self, u: &[f64]) -> f64 {
+        self.b + self.a.iter().zip(u).map(|(a, u)| a * u).sum::<f64>()
+    }
+}

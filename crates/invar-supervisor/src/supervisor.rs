@@ -1,0 +1,342 @@
+//! The supervisor tick: which rows constrain u, with which bound, and the QP that applies them.
+
+use crate::phi::phi;
+use crate::qp::{self, Problem, Solution};
+use crate::{MAX_INPUTS, MAX_ROWS, Row, SupervisorError};
+
+/// How a sampled-data prediction steps the supervised system over one tick with y⁽ʳ⁾ held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Discretization {
+    /// Exact zero-order hold of the chain of integrators: y⁺ = y + dt ẏ + dt²/2 ÿ + …
+    #[default]
+    ZeroOrderHold,
+    /// Semi-implicit Euler, as rapier integrates a multibody with one substep: the highest
+    /// derivative is updated first and each lower one with the updated value.
+    SemiImplicitEuler,
+}
+
+/// Which rule turns rows into constraints on u.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Mode {
+    /// The continuous-time rule (8), y⁽ʳ⁾ ≤ γ, on every row in G⁺ (10) or already violated,
+    /// whatever u_nom does, solved exactly. Violates by O(dt) under sampling.
+    Exact,
+    /// One-step-ahead invariance: every row must satisfy Φ(x⁺) ≤ 0 at the next sample. For
+    /// r ≤ 3 this is one halfspace aᵀu ≤ e* − b per row (Φ(x⁺) grows monotonically with aᵀu),
+    /// with e* in closed form for r = 1, 2 and by bisection for r = 3. The row model (a, b) is
+    /// held constant over the tick.
+    Sampled {
+        /// The tick length (s).
+        dt: f64,
+        /// How the prediction integrates.
+        discretization: Discretization,
+    },
+    /// The paper literally: active set (10)–(11), closed form (14).
+    Paper,
+    /// Baseline: high-order control barrier function y⁽ʳ⁾ ≤ −Σ eₖ(α) y⁽ʳ⁻ᵏ⁾ (the chain
+    /// ψ₀ = −y, ψₖ = ψ̇ₖ₋₁ + αₖψₖ₋₁ ≥ 0), every row, same exact QP.
+    CbfQp {
+        /// Class-K gains α₁…α₃ (1/s), positive.
+        alpha: [f64; 3],
+    },
+}
+
+/// Supervisor settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SupervisorConfig {
+    /// Number of inputs m (≤ [`MAX_INPUTS`]).
+    pub inputs: usize,
+    /// The rule.
+    pub mode: Mode,
+    /// Optional box bounds on u, (lower, upper), added to the QP as rows.
+    pub input_bounds: Option<([f64; MAX_INPUTS], [f64; MAX_INPUTS])>,
+}
+
+impl Default for SupervisorConfig {
+    fn default() -> Self {
+        SupervisorConfig { inputs: 3, mode: Mode::Exact, input_bounds: None }
+    }
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Report {
+    /// Rows that entered the QP (bit i = row i).
+    pub considered: u64,
+    /// Rows whose constraint binds at the solution (positive multiplier).
+    pub binding: u64,
+    /// Proposition 1 over the binding rows: aᵢᵀaⱼ ≥ 0 for every pair.
+    pub proposition1: bool,
+    /// All constraints met; false means the output is the least-violation input.
+    pub feasible: bool,
+    /// QP iterations.
+    pub iterations: u32,
+    /// max Φᵢ over all rows at the current state (−∞ without rows).
+    pub phi_max: f64,
+    /// Whether u differs from u_nom.
+    pub corrected: bool,
+}
+
+/// The invariance supervisor: configuration plus the warm start carried between ticks.
+#[derive(Debug, Clone)]
+pub struct Supervisor {
+    config: SupervisorConfig,
+    warm: u128,
+    problem: Problem,
+    solution: Solution,
+    /// QP row → constraint row (or `usize::MAX` for bound rows).
+    origin: [usize; qp::QP_ROWS],
+}
+
+impl Supervisor {
+    /// Checks the configuration and builds a supervisor.
+    pub fn new(config: SupervisorConfig) -> Result<Supervisor, SupervisorError> {
+        if config.inputs == 0 || config.inputs > MAX_INPUTS {
+            return Err(SupervisorError::Config("inputs must be between 1 and MAX_INPUTS"));
+        }
+        match config.mode {
+            Mode::Sampled { dt, .. } if !(dt.is_finite() && dt > 0.0) => {
+                return Err(SupervisorError::Config("sampled mode needs a positive finite dt"));
+            }
+            Mode::CbfQp { alpha } if alpha.iter().any(|a| !(a.is_finite() && *a > 0.0)) => {
+                return Err(SupervisorError::Config("CBF gains must be positive and finite"));
+            }
+            _ => {}
+        }
+        if let Some((lo, hi)) = config.input_bounds {
+            let m = config.inputs;
+            if lo[..m].iter().chain(&hi[..m]).any(|v| v.is_nan()) || lo[..m].iter().zip(&hi[..m]).any(|(l, h)| l > h) {
+                return Err(SupervisorError::Config("input bounds must satisfy lower ≤ upper"));
+            }
+        }
+        Ok(Supervisor {
+            config,
+            warm: 0,
+            problem: Problem::default(),
+            solution: Solution::default(),
+            origin: [usize::MAX; qp::QP_ROWS],
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SupervisorConfig {
+        &self.config
+    }
+
+    /// Forgets the warm start (e.g. after the constraint set changed its rows).
+    pub fn reset(&mut self) {
+        self.warm = 0;
+    }
+
+    /// The QP of the last step (for inspection and tests).
+    pub fn last_problem(&self) -> &Problem {
+        &self.problem
+    }
+
+    /// The multiplier of constraint row `i` in the last step (0 if it did not bind).
+    pub fn multiplier(&self, i: usize) -> f64 {
+        (0..self.problem.k).find(|&q| self.origin[q] == i).map_or(0.0, |q| self.solution.lambda[q])
+    }
+
+    fn validate(&self, u_nom: &[f64], rows: &[Row], u: &[f64]) -> Result<(), SupervisorError> {
+        let m = self.config.inputs;
+        if u_nom.len() < m || u.len() < m {
+            return Err(SupervisorError::Dimension("u_nom and u need at least `inputs` entries"));
+        }
+        if rows.len() > MAX_ROWS {
+            return Err(SupervisorError::Dimension("more than MAX_ROWS rows"));
+        }
+        if u_nom[..m].iter().any(|v| !v.is_finite()) {
+            return Err(SupervisorError::NonFinite("u_nom"));
+        }
+        for (i, r) in rows.iter().enumerate() {
+            if !(1..=3).contains(&r.degree) {
+                return Err(SupervisorError::BadRow { row: i, reason: "relative degree must be 1, 2 or 3" });
+            }
+            let d = r.degree as usize;
+            if r.y[..d].iter().chain(&r.a[..m]).any(|v| !v.is_finite()) || !r.b.is_finite() || !r.gamma.is_finite() {
+                return Err(SupervisorError::NonFinite("constraint row"));
+            }
+            if d >= 2 && r.gamma >= 0.0 {
+                return Err(SupervisorError::BadRow { row: i, reason: "γ must be negative for relative degree 2 and 3" });
+            }
+            if d == 1 && r.gamma > 0.0 {
+                return Err(SupervisorError::BadRow { row: i, reason: "γ must be ≤ 0 for relative degree 1" });
+            }
+        }
+        Ok(())
+    }
+
+    /// Computes the corrected input `u` from `u_nom` and the rows of this tick.
+    ///
+    /// Errors only for malformed input (non-finite values, bad dimensions or rows); an
+    /// infeasible row set yields the least-violation input and `feasible = false`.
+    pub fn step(&mut self, u_nom: &[f64], rows: &[Row], u: &mut [f64]) -> Result<Report, SupervisorError> {
+        self.validate(u_nom, rows, u)?;
+        let m = self.config.inputs;
+        let mut report = Report { proposition1: true, feasible: true, phi_max: f64::NEG_INFINITY, ..Report::default() };
+        self.problem.clear(m);
+        for (i, r) in rows.iter().enumerate() {
+            let phi_i = r.phi();
+            report.phi_max = report.phi_max.max(phi_i);
+            // The bound e on y⁽ʳ⁾ = b + aᵀu, if the row constrains u this tick.
+            let bound = match self.config.mode {
+                Mode::Exact | Mode::Paper => {
+                    let in_g_plus = phi_i >= 0.0 && (r.rising() || r.degree == 1);
+                    let violated = r.y[0] > 0.0;
+                    let keep = match self.config.mode {
+                        // (10) and (11): only rows u_nom would drive outwards.
+                        Mode::Paper => in_g_plus && r.output_rate(&u_nom[..m]) > r.gamma,
+                        _ => in_g_plus || violated,
+                    };
+                    keep.then_some(r.gamma)
+                }
+                Mode::Sampled { dt, discretization } => Some(sampled_bound(r, dt, discretization)),
+                Mode::CbfQp { alpha } => Some(cbf_bound(r, &alpha)),
+            };
+            if let Some(e) = bound {
+                self.origin[self.problem.k] = i;
+                self.problem.push(&r.a, e - r.b);
+                report.considered |= 1 << i;
+            }
+        }
+        if let Some((lo, hi)) = self.config.input_bounds {
+            for d in 0..m {
+                let mut e = [0.0; MAX_INPUTS];
+                e[d] = 1.0;
+                if hi[d].is_finite() {
+                    self.origin[self.problem.k] = usize::MAX;
+                    self.problem.push(&e, hi[d]);
+                }
+                e[d] = -1.0;
+                if lo[d].is_finite() {
+                    self.origin[self.problem.k] = usize::MAX;
+                    self.problem.push(&e, -lo[d]);
+                }
+            }
+        }
+
+        if let Mode::Paper = self.config.mode {
+            let mut ids = [0usize; qp::QP_ROWS];
+            let n = self.problem.k;
+            for (j, id) in ids.iter_mut().enumerate().take(n) {
+                *id = j;
+            }
+            // (14) on the rows only; the box bounds are not part of the paper's method.
+            let n_rows = (0..n).filter(|&q| self.origin[q] != usize::MAX).count();
+            qp::closed_form(&self.problem, &ids[..n_rows], u_nom, u);
+            report.binding = report.considered;
+            report.feasible = (0..n).all(|q| self.problem.residual(q, u) <= 1e-9 * (1.0 + self.problem.c[q].abs()));
+            report.iterations = 0;
+        } else {
+            qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
+            self.warm = self.solution.active;
+            u[..m].copy_from_slice(&self.solution.u[..m]);
+            report.feasible = self.solution.feasible;
+            report.iterations = self.solution.iterations;
+            for q in 0..self.problem.k {
+                if self.solution.lambda[q] > 0.0 && self.origin[q] != usize::MAX {
+                    report.binding |= 1 << self.origin[q];
+                }
+            }
+        }
+        // Proposition 1 over the binding rows.
+        for i in 0..rows.len() {
+            for j in 0..i {
+                if report.binding & (1 << i) != 0 && report.binding & (1 << j) != 0 {
+                    let d: f64 = rows[i].a[..m].iter().zip(&rows[j].a[..m]).map(|(x, y)| x * y).sum();
+                    if d < 0.0 {
+                        report.proposition1 = false;
+                    }
+                }
+            }
+        }
+        report.corrected = u[..m] != u_nom[..m];
+        Ok(report)
+    }
+}
+
+/// The state of a row one tick ahead with y⁽ʳ⁾ = e held.
+pub fn predict(row: &Row, e: f64, dt: f64, d: Discretization) -> [f64; 3] {
+    let [y, y1, y2] = row.y;
+    match (row.degree, d) {
+        (1, _) => [y + dt * e, 0.0, 0.0],
+        (2, Discretization::ZeroOrderHold) => [y + dt * y1 + 0.5 * dt * dt * e, y1 + dt * e, 0.0],
+        (2, Discretization::SemiImplicitEuler) => {
+            let v = y1 + dt * e;
+            [y + dt * v, v, 0.0]
+        }
+        (_, Discretization::ZeroOrderHold) => [
+            y + dt * y1 + dt * dt / 2.0 * y2 + dt * dt * dt / 6.0 * e,
+            y1 + dt * y2 + dt * dt / 2.0 * e,
+            y2 + dt * e,
+        ],
+        (_, Discretization::SemiImplicitEuler) => {
+            let a = y2 + dt * e;
+            let v = y1 + dt * a;
+            [y + dt * v, v, a]
+        }
+    }
+}
+
+/// The largest y⁽ʳ⁾ = e with Φ(x⁺(e)) ≤ 0 (Φ(x⁺) is non-decreasing in e).
+pub fn sampled_bound(row: &Row, dt: f64, d: Discretization) -> f64 {
+    let [y, y1, _] = row.y;
+    match row.degree {
+        1 => -y / dt,
+        2 => {
+            let g = -row.gamma;
+            let kappa = match d {
+                Discretization::ZeroOrderHold => 0.5,
+                Discretization::SemiImplicitEuler => 1.0,
+            };
+            // Below e0 = −ẏ/dt the next velocity is ≤ 0 and Φ(x⁺) = y⁺ (linear in e).
+            let e0 = -y1 / dt;
+            let y_at_e0 = predict(row, e0, dt, d)[0];
+            if y_at_e0 >= 0.0 {
+                -(y + dt * y1) / (kappa * dt * dt)
+            } else {
+                // y⁺ + (ẏ⁺)²/(2g) = 0 with w = ẏ⁺ ≥ 0: w²/(2g) + κ dt w + y⁺(e0) = 0.
+                let w = g * (-kappa * dt + (kappa * kappa * dt * dt - 2.0 * y_at_e0 / g).sqrt());
+                (w - y1) / dt
+            }
+        }
+        _ => {
+            let f = |e: f64| {
+                let s = predict(row, e, dt, d);
+                phi(3, &s, row.gamma)
+            };
+            let scale = row.gamma.abs().max(1.0);
+            let (mut lo, mut hi) = (-scale, scale);
+            let mut n = 0;
+            while f(hi) <= 0.0 && n < 200 {
+                hi *= 2.0;
+                n += 1;
+            }
+            n = 0;
+            while f(lo) > 0.0 && n < 200 {
+                lo *= 2.0;
+                n += 1;
+            }
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if f(mid) <= 0.0 { lo = mid } else { hi = mid }
+            }
+            lo
+        }
+    }
+}
+
+/// The CBF bound: y⁽ʳ⁾ ≤ −Σₖ eₖ(α₁…α_r) y⁽ʳ⁻ᵏ⁾ with eₖ the elementary symmetric polynomials.
+pub fn cbf_bound(row: &Row, alpha: &[f64; 3]) -> f64 {
+    let [a1, a2, a3] = *alpha;
+    let [y, y1, y2] = row.y;
+    match row.degree {
+        1 => -a1 * y,
+        2 => -(a1 + a2) * y1 - a1 * a2 * y,
+        _ => -(a1 + a2 + a3) * y2 - (a1 * a2 + a1 * a3 + a2 * a3) * y1 - a1 * a2 * a3 * y,
+    }
+}
