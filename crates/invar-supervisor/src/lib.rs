@@ -31,7 +31,7 @@ mod row;
 mod supervisor;
 
 pub use error::SupervisorError;
-pub use row::Row;
+pub use row::{DoubleIntegratorTerms, Row};
 pub use supervisor::{Discretization, Mode, Report, Supervisor, SupervisorConfig, cbf_bound, predict, sampled_bound};
 
 /// Largest number of inputs u (the QP's dimension).

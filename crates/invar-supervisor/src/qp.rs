@@ -32,7 +32,12 @@ pub struct Problem {
 
 impl Default for Problem {
     fn default() -> Self {
-        Problem { m: 0, k: 0, a: [[0.0; MAX_INPUTS]; QP_ROWS], c: [0.0; QP_ROWS] }
+        Problem {
+            m: 0,
+            k: 0,
+            a: [[0.0; MAX_INPUTS]; QP_ROWS],
+            c: [0.0; QP_ROWS],
+        }
     }
 }
 
@@ -79,7 +84,13 @@ pub struct Solution {
 
 impl Default for Solution {
     fn default() -> Self {
-        Solution { u: [0.0; MAX_INPUTS], lambda: [0.0; QP_ROWS], active: 0, feasible: true, iterations: 0 }
+        Solution {
+            u: [0.0; MAX_INPUTS],
+            lambda: [0.0; QP_ROWS],
+            active: 0,
+            feasible: true,
+            iterations: 0,
+        }
     }
 }
 
@@ -102,7 +113,12 @@ const DEPENDENT: f64 = 1e-10;
 
 impl Basis {
     fn empty() -> Basis {
-        Basis { q: [[0.0; MAX_INPUTS]; MAX_INPUTS], r: [[0.0; MAX_INPUTS]; MAX_INPUTS], rows: [0; MAX_INPUTS], n: 0 }
+        Basis {
+            q: [[0.0; MAX_INPUTS]; MAX_INPUTS],
+            r: [[0.0; MAX_INPUTS]; MAX_INPUTS],
+            rows: [0; MAX_INPUTS],
+            n: 0,
+        }
     }
 
     /// Component of `a` orthogonal to the basis, and the coefficients Qᵀa.
@@ -223,7 +239,9 @@ pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
                 rhs[j] = dot(&p.a[i][..m], &u0[..m]) - p.c[i];
             }
             let lw = basis.solve_r(&basis.solve_rt(&rhs));
-            let (worst, value) = (0..basis.n).map(|j| (j, lw[j])).fold((0, 0.0), |acc, x| if x.1 < acc.1 { x } else { acc });
+            let (worst, value) = (0..basis.n)
+                .map(|j| (j, lw[j]))
+                .fold((0, 0.0), |acc, x| if x.1 < acc.1 { x } else { acc });
             if value < 0.0 {
                 let keep: [usize; MAX_INPUTS] = {
                     let mut k = [0; MAX_INPUTS];
@@ -285,7 +303,11 @@ pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
             let zz = dot(&z[..m], &ap[..m]);
             let na2 = dot(&ap[..m], &ap[..m]);
             let s = p.residual(ip, &out.u);
-            let t_full = if na2 > 0.0 && zz > DEPENDENT * DEPENDENT * na2 { s / zz } else { f64::INFINITY };
+            let t_full = if na2 > 0.0 && zz > DEPENDENT * DEPENDENT * na2 {
+                s / zz
+            } else {
+                f64::INFINITY
+            };
             let mut t_part = f64::INFINITY;
             let mut block = usize::MAX;
             for j in 0..basis.n {
@@ -382,7 +404,7 @@ pub fn least_violation(p: &Problem, u0: &[f64], out: &mut Solution) {
             (v, n)
         };
         let (ids, nf) = idx;
-        let x = cholesky_solve(&h, &g, &ids[..nf]);
+        let x: [f64; QP_ROWS] = cholesky_solve(|i, j| h[ids[i]][ids[j]], |i| g[ids[i]], nf);
         // Infeasible free values: step from λ towards x until the first hits zero.
         let mut alpha: f64 = 1.0;
         let mut hit = usize::MAX;
@@ -437,13 +459,13 @@ pub fn least_violation(p: &Problem, u0: &[f64], out: &mut Solution) {
     out.feasible = false;
 }
 
-/// Solves the symmetric positive definite sub-system H[ids, ids] x = g[ids] (Cholesky).
-fn cholesky_solve(h: &[[f64; QP_ROWS]; QP_ROWS], g: &[f64; QP_ROWS], ids: &[usize]) -> [f64; QP_ROWS] {
-    let n = ids.len();
-    let mut l = [[0.0; QP_ROWS]; QP_ROWS];
+/// Solves the symmetric positive definite n × n system H x = g (Cholesky), n ≤ N, with H and g
+/// given by accessors so callers need not copy into an N × N buffer first.
+fn cholesky_solve<const N: usize>(h: impl Fn(usize, usize) -> f64, g: impl Fn(usize) -> f64, n: usize) -> [f64; N] {
+    let mut l = [[0.0; N]; N];
     for i in 0..n {
         for j in 0..=i {
-            let mut s = h[ids[i]][ids[j]];
+            let mut s = h(i, j);
             for t in 0..j {
                 s -= l[i][t] * l[j][t];
             }
@@ -454,15 +476,15 @@ fn cholesky_solve(h: &[[f64; QP_ROWS]; QP_ROWS], g: &[f64; QP_ROWS], ids: &[usiz
             }
         }
     }
-    let mut y = [0.0; QP_ROWS];
+    let mut y = [0.0; N];
     for i in 0..n {
-        let mut s = g[ids[i]];
+        let mut s = g(i);
         for t in 0..i {
             s -= l[i][t] * y[t];
         }
         y[i] = s / l[i][i];
     }
-    let mut x = [0.0; QP_ROWS];
+    let mut x = [0.0; N];
     for i in (0..n).rev() {
         let mut s = y[i];
         for t in i + 1..n {
@@ -483,21 +505,23 @@ pub fn closed_form(p: &Problem, rows: &[usize], u0: &[f64], u: &mut [f64]) {
     if n == 0 {
         return;
     }
-    let mut h = [[0.0; QP_ROWS]; QP_ROWS];
-    let mut g = [0.0; QP_ROWS];
-    let mut ids = [0usize; QP_ROWS];
-    for (j, &i) in rows.iter().enumerate() {
-        ids[j] = j;
-        g[j] = p.c[i] - dot(&p.a[i][..m], &u0[..m]);
-        for (t, &r) in rows.iter().enumerate() {
-            h[j][t] = dot(&p.a[i][..m], &p.a[r][..m]);
+    let gram = |j: usize, t: usize| {
+        let v = dot(&p.a[rows[j]][..m], &p.a[rows[t]][..m]);
+        if j == t { v + 1e-12 * (1.0 + v) } else { v }
+    };
+    let rhs = |j: usize| p.c[rows[j]] - dot(&p.a[rows[j]][..m], &u0[..m]);
+    let mut apply = |x: &[f64]| {
+        for (j, &i) in rows.iter().enumerate() {
+            for d in 0..m {
+                u[d] += x[j] * p.a[i][d];
+            }
         }
-        h[j][j] += 1e-12 * (1.0 + h[j][j]);
-    }
-    let x = cholesky_solve(&h, &g, &ids[..n]);
-    for (j, &i) in rows.iter().enumerate() {
-        for d in 0..m {
-            u[d] += x[j] * p.a[i][d];
-        }
+    };
+    if n <= MAX_INPUTS {
+        let x: [f64; MAX_INPUTS] = cholesky_solve(gram, rhs, n);
+        apply(&x);
+    } else {
+        let x: [f64; QP_ROWS] = cholesky_solve(gram, rhs, n);
+        apply(&x);
     }
 }

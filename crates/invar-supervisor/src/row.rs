@@ -16,6 +16,20 @@ pub struct Row {
     pub a: [f64; MAX_INPUTS],
     /// bᵢ = L_f^r h: the drift of y⁽ʳ⁾.
     pub b: f64,
+    /// For a position constraint y = h(p) on a double integrator p̈ = u (r = 2): the velocity and
+    /// Hessian of h, which let the sampled mode predict y and ẏ one tick ahead exactly (for
+    /// quadratic h; to second order in the step otherwise) instead of holding (a, b) constant.
+    pub double_integrator: Option<DoubleIntegratorTerms>,
+}
+
+/// Second-order data of a double-integrator position constraint y = h(p): ẏ = ∇hᵀv,
+/// ÿ = ∇hᵀu + vᵀ∇²h v.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DoubleIntegratorTerms {
+    /// The velocity v of the supervised double integrator.
+    pub velocity: [f64; MAX_INPUTS],
+    /// The Hessian ∇²h at the current position (row-major, symmetric).
+    pub hessian: [[f64; MAX_INPUTS]; MAX_INPUTS],
 }
 
 impl Row {
@@ -29,17 +43,62 @@ impl Row {
 
     /// A relative-degree-1 row: y, and ẏ = b + aᵀu.
     pub fn new1(y: f64, a: &[f64], b: f64) -> Row {
-        Row { y: [y, 0.0, 0.0], degree: 1, gamma: 0.0, a: Row::gain(a), b }
+        Row {
+            y: [y, 0.0, 0.0],
+            degree: 1,
+            gamma: 0.0,
+            a: Row::gain(a),
+            b,
+            double_integrator: None,
+        }
     }
 
     /// A relative-degree-2 row: y, ẏ, γ < 0, and ÿ = b + aᵀu.
     pub fn new2(y: f64, yd: f64, gamma: f64, a: &[f64], b: f64) -> Row {
-        Row { y: [y, yd, 0.0], degree: 2, gamma, a: Row::gain(a), b }
+        Row {
+            y: [y, yd, 0.0],
+            degree: 2,
+            gamma,
+            a: Row::gain(a),
+            b,
+            double_integrator: None,
+        }
     }
 
     /// A relative-degree-3 row: y, ẏ, ÿ, γ < 0, and y⃛ = b + aᵀu.
     pub fn new3(y: [f64; 3], gamma: f64, a: &[f64], b: f64) -> Row {
-        Row { y, degree: 3, gamma, a: Row::gain(a), b }
+        Row {
+            y,
+            degree: 3,
+            gamma,
+            a: Row::gain(a),
+            b,
+            double_integrator: None,
+        }
+    }
+
+    /// A double-integrator position row from h(p), ∇h(p), ∇²h(p) and the velocity v (first `m`
+    /// entries used): y = h, ẏ = ∇hᵀv, a = ∇h, b = vᵀ∇²h v, with the terms for exact sampling.
+    pub fn position(
+        h: f64,
+        gradient: &[f64],
+        hessian: &[[f64; MAX_INPUTS]; MAX_INPUTS],
+        velocity: &[f64],
+        gamma: f64,
+    ) -> Row {
+        let m = gradient.len().min(velocity.len()).min(MAX_INPUTS);
+        let mut v = [0.0; MAX_INPUTS];
+        v[..m].copy_from_slice(&velocity[..m]);
+        let yd: f64 = (0..m).map(|i| gradient[i] * v[i]).sum();
+        let b: f64 = (0..m)
+            .map(|i| (0..m).map(|j| v[i] * hessian[i][j] * v[j]).sum::<f64>())
+            .sum();
+        let mut row = Row::new2(h, yd, gamma, &gradient[..m], b);
+        row.double_integrator = Some(DoubleIntegratorTerms {
+            velocity: v,
+            hessian: *hessian,
+        });
+        row
     }
 
     /// Φ of this row (see [`crate::phi::phi`]).

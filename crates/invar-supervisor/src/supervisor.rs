@@ -23,8 +23,10 @@ pub enum Mode {
     Exact,
     /// One-step-ahead invariance: every row must satisfy Φ(x⁺) ≤ 0 at the next sample. For
     /// r ≤ 3 this is one halfspace aᵀu ≤ e* − b per row (Φ(x⁺) grows monotonically with aᵀu),
-    /// with e* in closed form for r = 1, 2 and by bisection for r = 3. The row model (a, b) is
-    /// held constant over the tick.
+    /// with e* in closed form for r = 1, 2 and by bisection for r = 3, holding the row model
+    /// (a, b) over the tick. Rows that carry [`crate::DoubleIntegratorTerms`] are then refined:
+    /// Φ(x⁺(u)) with the exact one-step prediction of h is linearised at the current solution and
+    /// the QP re-solved (two passes), which removes the third-order residual on curved rows.
     Sampled {
         /// The tick length (s).
         dt: f64,
@@ -54,7 +56,11 @@ pub struct SupervisorConfig {
 
 impl Default for SupervisorConfig {
     fn default() -> Self {
-        SupervisorConfig { inputs: 3, mode: Mode::Exact, input_bounds: None }
+        SupervisorConfig {
+            inputs: 3,
+            mode: Mode::Exact,
+            input_bounds: None,
+        }
     }
 }
 
@@ -86,6 +92,8 @@ pub struct Supervisor {
     solution: Solution,
     /// QP row → constraint row (or `usize::MAX` for bound rows).
     origin: [usize; qp::QP_ROWS],
+    /// The last output, where sampled mode first linearises the exact one-step prediction.
+    last_u: Option<[f64; MAX_INPUTS]>,
 }
 
 impl Supervisor {
@@ -115,6 +123,7 @@ impl Supervisor {
             problem: Problem::default(),
             solution: Solution::default(),
             origin: [usize::MAX; qp::QP_ROWS],
+            last_u: None,
         })
     }
 
@@ -126,6 +135,7 @@ impl Supervisor {
     /// Forgets the warm start (e.g. after the constraint set changed its rows).
     pub fn reset(&mut self) {
         self.warm = 0;
+        self.last_u = None;
     }
 
     /// The QP of the last step (for inspection and tests).
@@ -135,7 +145,9 @@ impl Supervisor {
 
     /// The multiplier of constraint row `i` in the last step (0 if it did not bind).
     pub fn multiplier(&self, i: usize) -> f64 {
-        (0..self.problem.k).find(|&q| self.origin[q] == i).map_or(0.0, |q| self.solution.lambda[q])
+        (0..self.problem.k)
+            .find(|&q| self.origin[q] == i)
+            .map_or(0.0, |q| self.solution.lambda[q])
     }
 
     fn validate(&self, u_nom: &[f64], rows: &[Row], u: &[f64]) -> Result<(), SupervisorError> {
@@ -151,17 +163,26 @@ impl Supervisor {
         }
         for (i, r) in rows.iter().enumerate() {
             if !(1..=3).contains(&r.degree) {
-                return Err(SupervisorError::BadRow { row: i, reason: "relative degree must be 1, 2 or 3" });
+                return Err(SupervisorError::BadRow {
+                    row: i,
+                    reason: "relative degree must be 1, 2 or 3",
+                });
             }
             let d = r.degree as usize;
             if r.y[..d].iter().chain(&r.a[..m]).any(|v| !v.is_finite()) || !r.b.is_finite() || !r.gamma.is_finite() {
                 return Err(SupervisorError::NonFinite("constraint row"));
             }
             if d >= 2 && r.gamma >= 0.0 {
-                return Err(SupervisorError::BadRow { row: i, reason: "γ must be negative for relative degree 2 and 3" });
+                return Err(SupervisorError::BadRow {
+                    row: i,
+                    reason: "γ must be negative for relative degree 2 and 3",
+                });
             }
             if d == 1 && r.gamma > 0.0 {
-                return Err(SupervisorError::BadRow { row: i, reason: "γ must be ≤ 0 for relative degree 1" });
+                return Err(SupervisorError::BadRow {
+                    row: i,
+                    reason: "γ must be ≤ 0 for relative degree 1",
+                });
             }
         }
         Ok(())
@@ -174,7 +195,12 @@ impl Supervisor {
     pub fn step(&mut self, u_nom: &[f64], rows: &[Row], u: &mut [f64]) -> Result<Report, SupervisorError> {
         self.validate(u_nom, rows, u)?;
         let m = self.config.inputs;
-        let mut report = Report { proposition1: true, feasible: true, phi_max: f64::NEG_INFINITY, ..Report::default() };
+        let mut report = Report {
+            proposition1: true,
+            feasible: true,
+            phi_max: f64::NEG_INFINITY,
+            ..Report::default()
+        };
         self.problem.clear(m);
         for (i, r) in rows.iter().enumerate() {
             let phi_i = r.phi();
@@ -216,6 +242,55 @@ impl Supervisor {
             }
         }
 
+        if let Mode::Sampled { dt, discretization } = self.config.mode
+            && rows.iter().any(|r| r.double_integrator.is_some())
+        {
+            // Start from the tangent at the last tick's input, close to this tick's answer.
+            if let Some(prev) = self.last_u {
+                for q in 0..self.problem.k {
+                    let i = self.origin[q];
+                    if i == usize::MAX {
+                        continue;
+                    }
+                    if let Some((g, c, _)) = linearised_next_phi(&rows[i], &prev[..m], dt, discretization) {
+                        self.problem.a[q] = [0.0; MAX_INPUTS];
+                        self.problem.a[q][..m].copy_from_slice(&g[..m]);
+                        self.problem.c[q] = c;
+                    }
+                }
+            }
+            qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
+            self.warm = self.solution.active;
+            // Refine until every row meets Φ(x⁺) ≤ 0 under the exact one-step prediction: rows
+            // that bind or would be violated get the tangent halfspace at the current solution.
+            for _pass in 0..3 {
+                let current = self.solution.u;
+                let mut changed = false;
+                for q in 0..self.problem.k {
+                    let i = self.origin[q];
+                    if i == usize::MAX {
+                        continue;
+                    }
+                    let Some((g, c, f)) = linearised_next_phi(&rows[i], &current[..m], dt, discretization) else {
+                        continue;
+                    };
+                    let scale = 1e-14 * (1.0 + rows[i].y[0].abs());
+                    if f > -scale || self.solution.lambda[q] > 0.0 {
+                        self.problem.a[q] = [0.0; MAX_INPUTS];
+                        self.problem.a[q][..m].copy_from_slice(&g[..m]);
+                        self.problem.c[q] = c;
+                        // A re-solve is owed only where Φ(x⁺) > 0 beyond rounding.
+                        changed |= f > scale;
+                    }
+                }
+                if !changed {
+                    break;
+                }
+                qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
+                self.warm = self.solution.active;
+            }
+        }
+
         if let Mode::Paper = self.config.mode {
             let mut ids = [0usize; qp::QP_ROWS];
             let n = self.problem.k;
@@ -229,8 +304,12 @@ impl Supervisor {
             report.feasible = (0..n).all(|q| self.problem.residual(q, u) <= 1e-9 * (1.0 + self.problem.c[q].abs()));
             report.iterations = 0;
         } else {
-            qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
-            self.warm = self.solution.active;
+            let refined =
+                matches!(self.config.mode, Mode::Sampled { .. }) && rows.iter().any(|r| r.double_integrator.is_some());
+            if !refined {
+                qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
+                self.warm = self.solution.active;
+            }
             u[..m].copy_from_slice(&self.solution.u[..m]);
             report.feasible = self.solution.feasible;
             report.iterations = self.solution.iterations;
@@ -252,8 +331,60 @@ impl Supervisor {
             }
         }
         report.corrected = u[..m] != u_nom[..m];
+        let mut last = [0.0; MAX_INPUTS];
+        last[..m].copy_from_slice(&u[..m]);
+        self.last_u = Some(last);
         Ok(report)
     }
+}
+
+/// For a double-integrator row: Φ(x⁺(u)) ≤ 0 linearised at `u0`, as the halfspace gᵀu ≤ c, and
+/// the value Φ(x⁺(u0)).
+/// x⁺ comes from the exact step of the position, δ = dt v + κ dt² u (κ = ½ for zero-order hold,
+/// 1 for semi-implicit Euler), with y⁺ = y + ∇hᵀδ + ½δᵀHδ and ẏ⁺ = (∇h + Hδ)ᵀ(v + dt u).
+fn linearised_next_phi(row: &Row, u0: &[f64], dt: f64, d: Discretization) -> Option<([f64; MAX_INPUTS], f64, f64)> {
+    let di = row.double_integrator.as_ref()?;
+    let m = u0.len();
+    // A linear h (zero Hessian) is predicted exactly by the held row model already.
+    if row.degree != 2 || di.hessian[..m].iter().all(|r| r[..m].iter().all(|&e| e == 0.0)) {
+        return None;
+    }
+    let kappa = match d {
+        Discretization::ZeroOrderHold => 0.5,
+        Discretization::SemiImplicitEuler => 1.0,
+    };
+    let v = &di.velocity;
+    let h = &di.hessian;
+    let mut delta = [0.0; MAX_INPUTS];
+    let mut v_next = [0.0; MAX_INPUTS];
+    for i in 0..m {
+        delta[i] = dt * v[i] + kappa * dt * dt * u0[i];
+        v_next[i] = v[i] + dt * u0[i];
+    }
+    // ∇h at the next position (to first order): ∇h + Hδ.
+    let mut grad_next = [0.0; MAX_INPUTS];
+    let mut h_vnext = [0.0; MAX_INPUTS];
+    for i in 0..m {
+        grad_next[i] = row.a[i] + (0..m).map(|j| h[i][j] * delta[j]).sum::<f64>();
+        h_vnext[i] = (0..m).map(|j| h[i][j] * v_next[j]).sum::<f64>();
+    }
+    let dhd: f64 = (0..m)
+        .map(|i| delta[i] * (0..m).map(|j| h[i][j] * delta[j]).sum::<f64>())
+        .sum();
+    let y_next = row.y[0] + (0..m).map(|i| row.a[i] * delta[i]).sum::<f64>() + 0.5 * dhd;
+    let yd_next: f64 = (0..m).map(|i| grad_next[i] * v_next[i]).sum();
+    let g = -row.gamma;
+    // Φ = y⁺ + max(0, ẏ⁺)²/(2g) and its gradient in u.
+    let rise = yd_next.max(0.0);
+    let f = y_next + rise * rise / (2.0 * g);
+    let mut grad = [0.0; MAX_INPUTS];
+    for i in 0..m {
+        let dy = kappa * dt * dt * grad_next[i];
+        let dyd = kappa * dt * dt * h_vnext[i] + dt * grad_next[i];
+        grad[i] = dy + rise / g * dyd;
+    }
+    let c = (0..m).map(|i| grad[i] * u0[i]).sum::<f64>() - f;
+    Some((grad, c, f))
 }
 
 /// The state of a row one tick ahead with y⁽ʳ⁾ = e held.

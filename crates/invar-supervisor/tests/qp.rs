@@ -31,8 +31,14 @@ fn brute_force(p: &Problem, u0: &[f64]) -> Option<Vec<f64>> {
         }
         let a = DMatrix::from_fn(ids.len(), m, |r, c| p.a[ids[r]][c]);
         let g = &a * a.transpose();
-        let rhs = DVector::from_fn(ids.len(), |r, _| (0..m).map(|c| p.a[ids[r]][c] * u0[c]).sum::<f64>() - p.c[ids[r]]);
-        let Some(lambda) = (if ids.is_empty() { Some(DVector::zeros(0)) } else { g.clone().cholesky().map(|ch| ch.solve(&rhs)) }) else {
+        let rhs = DVector::from_fn(ids.len(), |r, _| {
+            (0..m).map(|c| p.a[ids[r]][c] * u0[c]).sum::<f64>() - p.c[ids[r]]
+        });
+        let Some(lambda) = (if ids.is_empty() {
+            Some(DVector::zeros(0))
+        } else {
+            g.clone().cholesky().map(|ch| ch.solve(&rhs))
+        }) else {
             continue;
         };
         if g.nrows() > 0 && g.clone().svd(false, false).singular_values.min() < 1e-9 * g.amax() {
@@ -41,7 +47,9 @@ fn brute_force(p: &Problem, u0: &[f64]) -> Option<Vec<f64>> {
         if lambda.iter().any(|l| *l < -1e-9) {
             continue;
         }
-        let u: Vec<f64> = (0..m).map(|c| u0[c] - (0..ids.len()).map(|r| lambda[r] * p.a[ids[r]][c]).sum::<f64>()).collect();
+        let u: Vec<f64> = (0..m)
+            .map(|c| u0[c] - (0..ids.len()).map(|r| lambda[r] * p.a[ids[r]][c]).sum::<f64>())
+            .collect();
         let feasible = (0..k).all(|i| p.residual(i, &u) <= 1e-8 * (1.0 + p.c[i].abs()));
         if feasible {
             let d = dist2(&u, u0);
@@ -55,12 +63,18 @@ fn brute_force(p: &Problem, u0: &[f64]) -> Option<Vec<f64>> {
 
 fn check_kkt(p: &Problem, u0: &[f64], s: &Solution) {
     let m = p.m;
-    let scale = 1.0 + u0[..m].iter().fold(0.0f64, |a, b| a.max(b.abs())) + p.c[..p.k].iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    let scale = 1.0
+        + u0[..m].iter().fold(0.0f64, |a, b| a.max(b.abs()))
+        + p.c[..p.k].iter().fold(0.0f64, |a, b| a.max(b.abs()));
     for i in 0..p.k {
         let r = p.residual(i, &s.u);
         assert!(r <= 1e-9 * scale, "row {i} violated by {r}");
         assert!(s.lambda[i] >= 0.0, "λ{i} = {}", s.lambda[i]);
-        assert!((s.lambda[i] * r).abs() <= 1e-9 * scale * (1.0 + s.lambda[i]), "complementarity row {i}: λ {} r {r}", s.lambda[i]);
+        assert!(
+            (s.lambda[i] * r).abs() <= 1e-9 * scale * (1.0 + s.lambda[i]),
+            "complementarity row {i}: λ {} r {r}",
+            s.lambda[i]
+        );
     }
     for d in 0..m {
         let g = s.u[d] - u0[d] + (0..p.k).map(|i| s.lambda[i] * p.a[i][d]).sum::<f64>();
@@ -85,7 +99,13 @@ fn feasible_problem() -> impl Strategy<Value = (Problem, Vec<f64>)> {
                 for i in 1..rows.len() {
                     match twist[i] {
                         0 => rows[i] = rows[i - 1].clone(),
-                        1 if i >= 2 => rows[i] = rows[i - 1].iter().zip(&rows[i - 2]).map(|(a, b)| 0.5 * a - 2.0 * b).collect(),
+                        1 if i >= 2 => {
+                            rows[i] = rows[i - 1]
+                                .iter()
+                                .zip(&rows[i - 2])
+                                .map(|(a, b)| 0.5 * a - 2.0 * b)
+                                .collect()
+                        }
                         _ => {}
                     }
                 }
@@ -162,7 +182,11 @@ fn closed_form_is_suboptimal_when_a_satisfied_row_binds() {
     assert!(p.residual(1, &u14) > 0.4, "(14) violates the second row");
     let mut s = Solution::default();
     solve(&p, &u0, 0, &mut s);
-    assert!(s.feasible && (s.u[0] + 1.0).abs() < 1e-12 && (s.u[1] - 0.5).abs() < 1e-12, "{:?}", &s.u[..2]);
+    assert!(
+        s.feasible && (s.u[0] + 1.0).abs() < 1e-12 && (s.u[1] - 0.5).abs() < 1e-12,
+        "{:?}",
+        &s.u[..2]
+    );
     check_kkt(&p, &u0, &s);
     // And with both rows violated, (14) on both can be farther than needed: the multiplier of
     // one row is negative, so the exact optimum drops it.
@@ -170,7 +194,12 @@ fn closed_form_is_suboptimal_when_a_satisfied_row_binds() {
     let u0 = [0.0, 0.0];
     closed_form(&p, &[0, 1], &u0, &mut u14);
     solve(&p, &u0, 0, &mut s);
-    assert!(dist2(&s.u[..2], &u0) < dist2(&u14[..2], &u0) - 0.1, "exact {:?} vs (14) {:?}", &s.u[..2], &u14[..2]);
+    assert!(
+        dist2(&s.u[..2], &u0) < dist2(&u14[..2], &u0) - 0.1,
+        "exact {:?} vs (14) {:?}",
+        &s.u[..2],
+        &u14[..2]
+    );
 }
 
 #[test]
@@ -187,7 +216,10 @@ fn infeasible_and_degenerate_problems_are_flagged() {
     solve(&p, &[1.0, 2.0], 0, &mut s);
     assert!(!s.feasible && s.u[..2].iter().all(|v| v.is_finite()));
     // More rows than inputs, all consistent: feasible.
-    let p = problem(1, &[(vec![1.0], 1.0), (vec![2.0], 2.0), (vec![1.0], 0.5), (vec![1.0], 0.5)]);
+    let p = problem(
+        1,
+        &[(vec![1.0], 1.0), (vec![2.0], 2.0), (vec![1.0], 0.5), (vec![1.0], 0.5)],
+    );
     solve(&p, &[3.0], 0, &mut s);
     assert!(s.feasible && (s.u[0] - 0.5).abs() < 1e-12);
     // No rows at all.

@@ -1,0 +1,200 @@
+//! The supervisor on a 3-D double integrator (zero-order hold, no plant) with the six rows of
+//! the paper's cylinder sector (eq. 20), driven by a PD controller towards random references
+//! that leave the set through walls, edges and corners.
+
+use invar_supervisor::{Discretization, MAX_INPUTS, Mode, Row, Supervisor, SupervisorConfig};
+
+/// The sector: x1 ≥ 0.05, x2 ≥ 0.05, 0.2 ≤ x3 ≤ 0.6, 0.25 ≤ r ≤ 0.55 with r² = x1² + x2².
+const WALL: f64 = 0.05;
+const BOTTOM: f64 = 0.2;
+const TOP: f64 = 0.6;
+const R_IN: f64 = 0.25;
+const R_OUT: f64 = 0.55;
+const GAMMA_PLANE: f64 = -20.0;
+/// Per-axis bound of the nominal input (m/s²).
+const U_MAX: f64 = 20.0;
+/// ÿ of r² is about 2r·(radial acceleration): the same braking at mid radius.
+const GAMMA_RADIUS: f64 = -2.0 * 0.4 * 20.0;
+
+/// The six rows (20) at position x, velocity v, written out by hand (h, ∇h, ∇²h).
+fn rows(x: [f64; 3], v: [f64; 3]) -> [Row; 6] {
+    let r2 = x[0] * x[0] + x[1] * x[1];
+    let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];
+    let mut radial = zero;
+    radial[0][0] = 2.0;
+    radial[1][1] = 2.0;
+    let neg_radial = radial.map(|r| r.map(|e| -e));
+    [
+        Row::position(-x[0] + WALL, &[-1.0, 0.0, 0.0], &zero, &v, GAMMA_PLANE),
+        Row::position(-x[1] + WALL, &[0.0, -1.0, 0.0], &zero, &v, GAMMA_PLANE),
+        Row::position(x[2] - TOP, &[0.0, 0.0, 1.0], &zero, &v, GAMMA_PLANE),
+        Row::position(-x[2] + BOTTOM, &[0.0, 0.0, -1.0], &zero, &v, GAMMA_PLANE),
+        Row::position(
+            -r2 + R_IN * R_IN,
+            &[-2.0 * x[0], -2.0 * x[1], 0.0],
+            &neg_radial,
+            &v,
+            GAMMA_RADIUS,
+        ),
+        Row::position(
+            r2 - R_OUT * R_OUT,
+            &[2.0 * x[0], 2.0 * x[1], 0.0],
+            &radial,
+            &v,
+            GAMMA_RADIUS,
+        ),
+    ]
+}
+
+/// The same rows without the second-order terms: the row model is held over the tick.
+fn held_rows(x: [f64; 3], v: [f64; 3]) -> [Row; 6] {
+    rows(x, v).map(|mut r| {
+        r.double_integrator = None;
+        r
+    })
+}
+
+/// Violations in metres: the four planes, and the two radii (radial distance).
+fn violations(x: [f64; 3]) -> ([f64; 4], [f64; 2]) {
+    let r = (x[0] * x[0] + x[1] * x[1]).sqrt();
+    (
+        [WALL - x[0], WALL - x[1], x[2] - TOP, BOTTOM - x[2]],
+        [R_IN - r, r - R_OUT],
+    )
+}
+
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+struct Outcome {
+    plane: f64,
+    radius: f64,
+    outside_reference_ticks: usize,
+    corner_ticks: usize,
+}
+
+/// Runs `steps` ticks of length dt; returns the largest violations (may be negative = inside).
+fn run(mode: Mode, dt: f64, steps: usize, seed: u64) -> Outcome {
+    run_with(mode, dt, steps, seed, rows)
+}
+
+fn run_with(mode: Mode, dt: f64, steps: usize, seed: u64, rows: fn([f64; 3], [f64; 3]) -> [Row; 6]) -> Outcome {
+    let mut sup = Supervisor::new(SupervisorConfig {
+        inputs: 3,
+        mode,
+        input_bounds: None,
+    })
+    .unwrap();
+    let mut rng = Rng(seed);
+    let (mut x, mut v) = ([0.3, 0.25, 0.4], [0.0; 3]);
+    let mut target = x;
+    let (kp, kd) = (200.0, 2.0 * 200f64.sqrt());
+    let hold = (0.3 / dt) as usize;
+    let mut out = Outcome {
+        plane: f64::NEG_INFINITY,
+        radius: f64::NEG_INFINITY,
+        outside_reference_ticks: 0,
+        corner_ticks: 0,
+    };
+    let mut u = [0.0; 3];
+    for k in 0..steps {
+        if k % hold == 0 {
+            // References in a box around the sector: many lie outside, through walls, edges and corners.
+            target = [
+                rng.uniform(-0.15, 0.7),
+                rng.uniform(-0.15, 0.7),
+                rng.uniform(0.05, 0.75),
+            ];
+        }
+        let (tp, tr) = violations(target);
+        if tp.iter().chain(&tr).any(|&e| e > 0.0) {
+            out.outside_reference_ticks += 1;
+        }
+        // Bounded nominal input: PD towards the reference, saturated per axis.
+        let u_nom: Vec<f64> = (0..3)
+            .map(|i| (kp * (target[i] - x[i]) - kd * v[i]).clamp(-U_MAX, U_MAX))
+            .collect();
+        let rs = rows(x, v);
+        let report = sup.step(&u_nom, &rs, &mut u).unwrap();
+        assert!(report.feasible, "infeasible at tick {k}, x = {x:?}");
+        if report.binding.count_ones() >= 2 {
+            out.corner_ticks += 1;
+        }
+        for i in 0..3 {
+            x[i] += dt * v[i] + 0.5 * dt * dt * u[i];
+            v[i] += dt * u[i];
+        }
+        let (p, r) = violations(x);
+        out.plane = p.iter().fold(out.plane, |m, e| m.max(*e));
+        out.radius = r.iter().fold(out.radius, |m, e| m.max(*e));
+    }
+    out
+}
+
+#[test]
+fn sampled_mode_keeps_the_sampled_system_in_the_set() {
+    let mode = Mode::Sampled {
+        dt: 0.0005,
+        discretization: Discretization::ZeroOrderHold,
+    };
+    let o = run(mode, 0.0005, 100_000, 0x5EED);
+    eprintln!(
+        "sampled, 1e5 ticks at 2 kHz: max plane violation {:.3e} m, max radius violation {:.3e} m ({} ticks with the reference outside, {} with ≥ 2 binding rows)",
+        o.plane, o.radius, o.outside_reference_ticks, o.corner_ticks
+    );
+    // The reference really leaves the set, and edges/corners really bind.
+    assert!(o.outside_reference_ticks > 30_000);
+    assert!(o.corner_ticks > 1_000);
+    assert!(o.plane <= 1e-12, "plane rows violated by {} m", o.plane);
+    // Curved rows: the row model (a, b) is held over the tick, leaving a third-order residual.
+    assert!(o.radius <= 1e-10, "radius rows violated by {} m", o.radius);
+    // Holding the row model over the tick instead leaves a third-order residual on the radii.
+    let held = run_with(mode, 0.0005, 100_000, 0x5EED, held_rows);
+    eprintln!(
+        "sampled with held row model: planes {:.3e} m, radii {:.3e} m",
+        held.plane, held.radius
+    );
+    assert!(held.plane <= 1e-12);
+    assert!(
+        held.radius > o.radius.max(1e-12),
+        "the exact prediction should do better than the held model"
+    );
+}
+
+#[test]
+fn paper_mode_violates_and_the_violation_shrinks_with_dt() {
+    let mut last = f64::INFINITY;
+    for dt in [0.002, 0.001, 0.0005] {
+        let o = run(Mode::Paper, dt, (10.0 / dt) as usize, 0xBEEF);
+        let worst = o.plane.max(o.radius);
+        eprintln!(
+            "paper mode at dt = {dt}: max violation {worst:.3e} m (planes {:.3e}, radii {:.3e})",
+            o.plane, o.radius
+        );
+        assert!(worst > 0.0, "the continuous-time rule should overshoot under sampling");
+        assert!(
+            worst < last,
+            "violation {worst} did not shrink from {last} with dt = {dt}"
+        );
+        last = worst;
+    }
+}
+
+#[test]
+fn exact_mode_violation_is_small_and_first_order() {
+    let coarse = run(Mode::Exact, 0.001, 10_000, 0xC0DE);
+    let fine = run(Mode::Exact, 0.0005, 20_000, 0xC0DE);
+    let (c, f) = (coarse.plane.max(coarse.radius), fine.plane.max(fine.radius));
+    eprintln!("exact mode: max violation {c:.3e} m at 1 kHz, {f:.3e} m at 2 kHz");
+    assert!(
+        f > 0.0 && f < c,
+        "exact-mode overshoot should be positive and shrink with dt"
+    );
+}

@@ -1,0 +1,221 @@
+//! The supervisor's handling of malformed, degenerate and infeasible inputs, its diagnostics,
+//! and the baseline modes.
+
+use invar_supervisor::{Discretization, MAX_INPUTS, Mode, Row, Supervisor, SupervisorConfig, SupervisorError};
+
+fn sup(mode: Mode, inputs: usize) -> Supervisor {
+    Supervisor::new(SupervisorConfig {
+        inputs,
+        mode,
+        input_bounds: None,
+    })
+    .unwrap()
+}
+
+const SAMPLED: Mode = Mode::Sampled {
+    dt: 0.0005,
+    discretization: Discretization::ZeroOrderHold,
+};
+
+#[test]
+fn non_finite_and_malformed_inputs_are_errors() {
+    let mut s = sup(SAMPLED, 2);
+    let mut u = [0.0; 2];
+    let ok = Row::new2(-0.1, 0.0, -10.0, &[1.0, 0.0], 0.0);
+    assert_eq!(
+        s.step(&[f64::NAN, 0.0], &[ok], &mut u),
+        Err(SupervisorError::NonFinite("u_nom"))
+    );
+    let mut bad = ok;
+    bad.a[1] = f64::INFINITY;
+    assert!(matches!(
+        s.step(&[0.0, 0.0], &[bad], &mut u),
+        Err(SupervisorError::NonFinite(_))
+    ));
+    let mut bad = ok;
+    bad.y[1] = f64::NAN;
+    assert!(matches!(
+        s.step(&[0.0, 0.0], &[bad], &mut u),
+        Err(SupervisorError::NonFinite(_))
+    ));
+    let mut bad = ok;
+    bad.gamma = 1.0;
+    assert!(matches!(
+        s.step(&[0.0, 0.0], &[bad], &mut u),
+        Err(SupervisorError::BadRow { row: 0, .. })
+    ));
+    let mut bad = ok;
+    bad.degree = 4;
+    assert!(matches!(
+        s.step(&[0.0, 0.0], &[ok, bad], &mut u),
+        Err(SupervisorError::BadRow { row: 1, .. })
+    ));
+    assert!(matches!(
+        s.step(&[0.0], &[ok], &mut u),
+        Err(SupervisorError::Dimension(_))
+    ));
+    let many = [ok; 65];
+    assert!(matches!(
+        s.step(&[0.0, 0.0], &many, &mut u),
+        Err(SupervisorError::Dimension(_))
+    ));
+    assert!(
+        Supervisor::new(SupervisorConfig {
+            inputs: 0,
+            ..Default::default()
+        })
+        .is_err()
+    );
+    assert!(
+        Supervisor::new(SupervisorConfig {
+            inputs: MAX_INPUTS + 1,
+            ..Default::default()
+        })
+        .is_err()
+    );
+    assert!(
+        Supervisor::new(SupervisorConfig {
+            mode: Mode::Sampled {
+                dt: 0.0,
+                discretization: Discretization::ZeroOrderHold
+            },
+            ..Default::default()
+        })
+        .is_err()
+    );
+    assert!(
+        Supervisor::new(SupervisorConfig {
+            mode: Mode::CbfQp {
+                alpha: [1.0, -1.0, 1.0]
+            },
+            ..Default::default()
+        })
+        .is_err()
+    );
+}
+
+#[test]
+fn no_rows_passes_the_nominal_input_through() {
+    for mode in [Mode::Exact, SAMPLED, Mode::Paper, Mode::CbfQp { alpha: [10.0; 3] }] {
+        let mut s = sup(mode, 3);
+        let mut u = [0.0; 3];
+        let r = s.step(&[1.0, -2.0, 3.0], &[], &mut u).unwrap();
+        assert_eq!(u, [1.0, -2.0, 3.0]);
+        assert!(r.feasible && !r.corrected && r.binding == 0 && r.phi_max == f64::NEG_INFINITY);
+    }
+}
+
+#[test]
+fn parallel_opposing_rows_are_flagged_infeasible_with_a_finite_input() {
+    // Two walls 1 cm apart in the wrong order (x ≤ 0 and x ≥ 0.01) with the state at x = 0.005:
+    // both violated, no input can fix both.
+    let rows = [
+        Row::new2(0.005, 0.5, -10.0, &[1.0], 0.0),
+        Row::new2(0.005, -0.5, -10.0, &[-1.0], 0.0),
+    ];
+    for mode in [Mode::Exact, SAMPLED, Mode::CbfQp { alpha: [10.0; 3] }] {
+        let mut s = sup(mode, 1);
+        let mut u = [0.0];
+        let r = s.step(&[3.0], &rows, &mut u).unwrap();
+        assert!(!r.feasible, "{mode:?}");
+        assert!(u[0].is_finite());
+    }
+}
+
+#[test]
+fn more_rows_than_inputs_and_duplicates() {
+    // Three identical rows and one parallel looser row on one input.
+    let row = Row::new2(0.0, 1.0, -10.0, &[1.0], 0.0);
+    let loose = Row::new2(-1.0, 1.0, -10.0, &[2.0], 0.0);
+    let mut s = sup(Mode::Exact, 1);
+    let mut u = [0.0];
+    let r = s.step(&[5.0], &[row, row, row, loose], &mut u).unwrap();
+    assert!(r.feasible && (u[0] - -10.0).abs() < 1e-12, "u = {}", u[0]);
+    assert!(r.proposition1);
+}
+
+#[test]
+fn proposition_1_is_reported() {
+    // Two binding rows whose gains point at more than 90° from each other.
+    let rows = [
+        Row::new2(0.0, 1.0, -10.0, &[1.0, 0.2], 0.0),
+        Row::new2(0.0, 1.0, -10.0, &[-1.0, 1.0], 0.0),
+    ];
+    let mut s = sup(Mode::Exact, 2);
+    let mut u = [0.0; 2];
+    let r = s.step(&[5.0, 5.0], &rows, &mut u).unwrap();
+    assert_eq!(r.binding, 0b11);
+    assert!(!r.proposition1);
+    let rows = [
+        Row::new2(0.0, 1.0, -10.0, &[1.0, 0.2], 0.0),
+        Row::new2(0.0, 1.0, -10.0, &[0.3, 1.0], 0.0),
+    ];
+    let r = s.step(&[5.0, 5.0], &rows, &mut u).unwrap();
+    assert!(r.proposition1 && r.binding == 0b11);
+}
+
+#[test]
+fn input_bounds_make_braking_infeasible() {
+    // At the boundary moving out at 1 m/s with γ = −10 but |u| ≤ 1: the sampled condition needs
+    // far more braking than the bounds allow.
+    let row = Row::new2(-0.05, 1.0, -10.0, &[1.0], 0.0);
+    let mut s = Supervisor::new(SupervisorConfig {
+        inputs: 1,
+        mode: SAMPLED,
+        input_bounds: Some(([-1.0; MAX_INPUTS], [1.0; MAX_INPUTS])),
+    })
+    .unwrap();
+    let mut u = [0.0];
+    let r = s.step(&[0.0], &[row], &mut u).unwrap();
+    assert!(!r.feasible && u[0].is_finite() && u[0] < -0.9);
+    // Within bounds when the demand is mild.
+    let row = Row::new2(-0.5, 0.1, -10.0, &[1.0], 0.0);
+    let r = s.step(&[5.0], &[row], &mut u).unwrap();
+    assert!(r.feasible && u[0] == 1.0);
+}
+
+#[test]
+fn paper_mode_only_acts_on_rows_the_nominal_input_violates() {
+    // On the boundary, rising: u_nom = −20 already brakes harder than γ = −10, so (11) leaves
+    // it alone; u_nom = +5 is corrected to exactly γ by (14).
+    let row = Row::new2(0.0, 1.0, -10.0, &[1.0], 0.0);
+    let mut s = sup(Mode::Paper, 1);
+    let mut u = [0.0];
+    let r = s.step(&[-20.0], &[row], &mut u).unwrap();
+    assert!(!r.corrected && u[0] == -20.0);
+    let r = s.step(&[5.0], &[row], &mut u).unwrap();
+    assert!(r.corrected && (u[0] + 10.0).abs() < 1e-9);
+}
+
+#[test]
+fn cbf_baseline_bounds_the_output_rate() {
+    // r = 2: ÿ ≤ −(α1 + α2) ẏ − α1 α2 y.
+    let row = Row::new2(-0.1, 0.5, -10.0, &[1.0], 0.0);
+    let mut s = sup(
+        Mode::CbfQp {
+            alpha: [10.0, 20.0, 1.0],
+        },
+        1,
+    );
+    let mut u = [0.0];
+    s.step(&[100.0], &[row], &mut u).unwrap();
+    let bound = -(30.0) * 0.5 - 200.0 * -0.1;
+    assert!((u[0] - bound).abs() < 1e-9, "u = {} bound {bound}", u[0]);
+}
+
+#[test]
+fn relative_degree_1_and_3_rows_in_sampled_mode() {
+    // r = 1: y⁺ = y + dt·u ≤ 0.
+    let mut s = sup(SAMPLED, 1);
+    let mut u = [0.0];
+    s.step(&[10.0], &[Row::new1(-0.001, &[1.0], 0.0)], &mut u).unwrap();
+    assert!((u[0] - 2.0).abs() < 1e-9, "u = {}", u[0]);
+    // r = 3: after the step, Φ3 of the predicted state is 0 (to bisection accuracy).
+    // Start exactly on ∂G: y = −(peak rise of (0, 0.2, 0) under jerk −100).
+    let y0 = -invar_supervisor::phi::phi3(0.0, 0.2, 0.0, -100.0);
+    let row = Row::new3([y0, 0.2, 0.0], -100.0, &[1.0], 0.0);
+    s.step(&[50.0], &[row], &mut u).unwrap();
+    let next = invar_supervisor::predict(&row, u[0], 0.0005, Discretization::ZeroOrderHold);
+    let phi = invar_supervisor::phi::phi3(next[0], next[1], next[2], -100.0);
+    assert!(phi.abs() < 1e-12 && u[0] < 50.0, "Φ3(x⁺) = {phi}, u = {}", u[0]);
+}
