@@ -1,0 +1,118 @@
+//! The paper's haptic environment (section V-B): a cuboid whose bottom is a two-dimensional
+//! cosine wave, as constraints on the admittance's reference position x_d.
+
+use crate::{Gamma, ParameterError, check};
+use invar_supervisor::{MAX_INPUTS, Row};
+use serde::Deserialize;
+
+/// Six rows on the position p = x_d (the paper's table with its typos fixed):
+///
+/// | row | output |
+/// |---|---|
+/// | lower x₁ | y₁ = −x₁ + x1_min |
+/// | upper x₁ | y₂ = x₁ − x1_max |
+/// | lower x₂ | y₃ = −x₂ + x2_min |
+/// | upper x₂ | y₄ = x₂ − x2_max (the paper prints `+ ŷ₄`) |
+/// | upper x₃ | y₅ = x₃ − x3_max (the paper prints `x_{d,2}`) |
+/// | cosine floor | y₆ = −x₃ + floor + μ cos(ω₁(x₁ − x1_min)) + ν cos(ω₂(x₂ − x2_min)) |
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxCosineFloor {
+    /// Lower x₁ limit (m).
+    pub x1_min: f64,
+    /// Upper x₁ limit (m).
+    pub x1_max: f64,
+    /// Lower x₂ limit (m).
+    pub x2_min: f64,
+    /// Upper x₂ limit (m).
+    pub x2_max: f64,
+    /// Upper x₃ limit, the lid (m).
+    pub x3_max: f64,
+    /// Mean height of the floor, ŷ₆ (m).
+    pub floor: f64,
+    /// Amplitude μ of the cosine along x₁ (m).
+    pub mu: f64,
+    /// Amplitude ν of the cosine along x₂ (m).
+    pub nu: f64,
+    /// Spatial frequency ω₁ along x₁ (rad/m).
+    pub omega1: f64,
+    /// Spatial frequency ω₂ along x₂ (rad/m).
+    pub omega2: f64,
+    /// γ for all rows or per row (m/s²); the paper uses 40 in magnitude.
+    pub gamma: Gamma,
+}
+
+impl BoxCosineFloor {
+    /// Row names, in row order.
+    pub const NAMES: [&'static str; 6] = [
+        "lower_x1",
+        "upper_x1",
+        "lower_x2",
+        "upper_x2",
+        "upper_x3",
+        "cosine_floor",
+    ];
+
+    /// Checks the parameters (finite, non-empty box, floor below the lid) and resolves γ.
+    pub fn validate(&self) -> Result<[f64; 6], ParameterError> {
+        let all = [
+            self.x1_min,
+            self.x1_max,
+            self.x2_min,
+            self.x2_max,
+            self.x3_max,
+            self.floor,
+            self.mu,
+            self.nu,
+            self.omega1,
+            self.omega2,
+        ];
+        check(
+            all.iter().all(|v| v.is_finite()),
+            "box-cosine-floor",
+            "all parameters must be finite",
+        )?;
+        check(
+            self.x1_min < self.x1_max,
+            "x1_min",
+            format!("{} must be below x1_max {}", self.x1_min, self.x1_max),
+        )?;
+        check(
+            self.x2_min < self.x2_max,
+            "x2_min",
+            format!("{} must be below x2_max {}", self.x2_min, self.x2_max),
+        )?;
+        let top_of_floor = self.floor + self.mu.abs() + self.nu.abs();
+        check(
+            top_of_floor < self.x3_max,
+            "floor",
+            format!("the floor reaches {top_of_floor}, above the lid x3_max {}", self.x3_max),
+        )?;
+        self.gamma.resolve::<6>()
+    }
+
+    /// The floor height at (x₁, x₂).
+    pub fn floor_height(&self, x1: f64, x2: f64) -> f64 {
+        self.floor
+            + self.mu * (self.omega1 * (x1 - self.x1_min)).cos()
+            + self.nu * (self.omega2 * (x2 - self.x2_min)).cos()
+    }
+
+    /// Writes the six rows at position `p`, velocity `v` into `out` (hand-written derivatives).
+    pub fn rows(&self, gamma: &[f64; 6], p: [f64; 3], v: [f64; 3], out: &mut [Row; 6]) {
+        let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];
+        out[0] = Row::position(-p[0] + self.x1_min, &[-1.0, 0.0, 0.0], &zero, &v, gamma[0]);
+        out[1] = Row::position(p[0] - self.x1_max, &[1.0, 0.0, 0.0], &zero, &v, gamma[1]);
+        out[2] = Row::position(-p[1] + self.x2_min, &[0.0, -1.0, 0.0], &zero, &v, gamma[2]);
+        out[3] = Row::position(p[1] - self.x2_max, &[0.0, 1.0, 0.0], &zero, &v, gamma[3]);
+        out[4] = Row::position(p[2] - self.x3_max, &[0.0, 0.0, 1.0], &zero, &v, gamma[4]);
+        let (s1, c1) = (self.omega1 * (p[0] - self.x1_min)).sin_cos();
+        let (s2, c2) = (self.omega2 * (p[1] - self.x2_min)).sin_cos();
+        let h = -p[2] + self.floor + self.mu * c1 + self.nu * c2;
+        let grad = [-self.mu * self.omega1 * s1, -self.nu * self.omega2 * s2, -1.0];
+        let mut hess = zero;
+        hess[0][0] = -self.mu * self.omega1 * self.omega1 * c1;
+        hess[1][1] = -self.nu * self.omega2 * self.omega2 * c2;
+        out[5] = Row::position(h, &grad, &hess, &v, gamma[5]);
+    }
+}
