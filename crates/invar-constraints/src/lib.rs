@@ -17,9 +17,9 @@
 //! /// Stay inside a sphere of radius 0.5 around the origin: h = |p|² − 0.25.
 //! struct Ball;
 //! impl PositionConstraint for Ball {
-//!     fn h<D: DualNum<Primitive = f64> + Clone>(&self, p: [D; 3]) -> D {
+//!     fn h<D: DualNum<Primitive = f64> + Copy>(&self, p: [D; 3]) -> D {
 //!         let [x, y, z] = p;
-//!         x.clone() * x + y.clone() * y + z.clone() * z - 0.25
+//!         x * x + y * y + z * z - 0.25
 //!     }
 //! }
 //! let row = position_row(&Ball, [0.3, 0.0, 0.4], [1.0, 0.0, 0.0], -10.0);

@@ -37,12 +37,12 @@ fn floor() -> BoxCosineFloor {
 /// Row `k` of the sector, as the constraint author would write it.
 struct SectorRow(CylinderSector, usize);
 impl PositionConstraint for SectorRow {
-    fn h<D: DualNum<Primitive = f64> + Clone>(&self, p: [D; 3]) -> D {
+    fn h<D: DualNum<Primitive = f64> + Copy>(&self, p: [D; 3]) -> D {
         let s = &self.0;
         let [x, y, z] = p;
-        let dx = x.clone() - s.center[0];
-        let dy = y.clone() - s.center[1];
-        let r2 = dx.clone() * dx + dy.clone() * dy;
+        let dx = x - s.center[0];
+        let dy = y - s.center[1];
+        let r2 = dx * dx + dy * dy;
         match self.1 {
             0 => -x + s.x1_min,
             1 => -y + s.x2_min,
@@ -56,7 +56,7 @@ impl PositionConstraint for SectorRow {
 
 struct FloorRow(BoxCosineFloor, usize);
 impl PositionConstraint for FloorRow {
-    fn h<D: DualNum<Primitive = f64> + Clone>(&self, p: [D; 3]) -> D {
+    fn h<D: DualNum<Primitive = f64> + Copy>(&self, p: [D; 3]) -> D {
         let b = &self.0;
         let [x, y, z] = p;
         match self.1 {
