@@ -24,6 +24,8 @@
 //! assert!(u[0] < 0.0 && report.feasible); // brakes instead of accelerating outwards
 //! ```
 
+#[cfg(feature = "abi")]
+pub mod abi;
 mod error;
 pub mod phi;
 pub mod qp;

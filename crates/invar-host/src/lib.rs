@@ -1,0 +1,24 @@
+//! The Invar host: scene files, plugin loading through the C ABI, the deterministic tick loop
+//! with its fault policy, and the run report.
+//!
+//! Headless scene tests use this crate directly:
+//!
+//! ```no_run
+//! let report = invar_host::run_scene("scenes/trajectory_supervision.toml", &Default::default()).unwrap();
+//! assert!(report.max_violation_m <= 1e-6);
+//! ```
+
+mod error;
+mod plugin;
+mod report;
+mod run;
+mod scene;
+
+pub use error::{HostError, Location};
+pub use plugin::{Declaration, load_declaration};
+pub use report::{ConstraintReport, Fault, Percentiles, PluginReport, RealtimeReport, Report};
+pub use run::{BRAKE_TIME_CONSTANT, RunOptions, Simulation, check_scene, default_plugin_dirs, run_scene};
+pub use scene::{
+    ControlSection, Kind, ModelSection, PlantSection, PluginEntry, Scene, SceneFile, SensorSection, Supervised,
+    library_file_name, plugin_candidates,
+};

@@ -1,0 +1,254 @@
+//! Loading plugin libraries and calling them through the C ABI.
+//!
+//! Libraries are loaded once per path and never unloaded (their code may run until the process
+//! ends). The declaration's version and size are read before anything else.
+
+use invar_abi::{
+    ABI_VERSION, CreateInfo, CreateResult, DECLARATION_SYMBOL, DeclarationFn, ERROR_BYTES, Frame, LogLevel, MAX_ROWS,
+    NAME_BYTES, PluginDeclaration, PluginKind, RowSlot, Status,
+};
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::ffi::{CStr, c_void};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// A checked declaration from a loaded library.
+#[derive(Clone, Copy)]
+pub struct Declaration {
+    raw: &'static PluginDeclaration,
+}
+
+impl Declaration {
+    /// The plugin's own name.
+    pub fn name(&self) -> String {
+        // SAFETY: checked non-null and NUL-terminated UTF-8 in `load_declaration`.
+        unsafe { CStr::from_ptr(self.raw.name) }.to_string_lossy().into_owned()
+    }
+
+    /// The declared kind.
+    pub fn kind(&self) -> PluginKind {
+        PluginKind::from_raw(self.raw.kind).expect("checked at load")
+    }
+
+    /// Fields read.
+    pub fn reads(&self) -> u64 {
+        self.raw.reads
+    }
+
+    /// Fields written.
+    pub fn writes(&self) -> u64 {
+        self.raw.writes
+    }
+}
+
+static LIBRARIES: Mutex<Option<HashMap<PathBuf, Declaration>>> = Mutex::new(None);
+
+/// Loads `path` (once per canonical path) and checks its declaration. The error explains what is
+/// wrong: missing file or symbol, ABI version or declaration size mismatch, bad kind or name.
+pub fn load_declaration(path: &Path) -> Result<Declaration, String> {
+    let canonical = path
+        .canonicalize()
+        .map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+    let mut guard = LIBRARIES.lock().unwrap_or_else(|p| p.into_inner());
+    let cache = guard.get_or_insert_with(HashMap::new);
+    if let Some(d) = cache.get(&canonical) {
+        return Ok(*d);
+    }
+    // SAFETY: loading a library runs its initialisers; plugin libraries are trusted code the
+    // scene names explicitly, resolved only from the scene directory and the plugin directories.
+    let library = unsafe { libloading::Library::new(&canonical) }
+        .map_err(|e| format!("cannot load {}: {e}", canonical.display()))?;
+    // Never unloaded: the library's code may run (and its instances live) until the process ends.
+    let library: &'static libloading::Library = Box::leak(Box::new(library));
+    // SAFETY: the symbol's type is fixed by the ABI (`DeclarationFn`); a library exporting the
+    // name with another type is not an Invar plugin and breaks the ABI contract.
+    let get: libloading::Symbol<'static, DeclarationFn> = unsafe { library.get(DECLARATION_SYMBOL) }.map_err(|_| {
+        format!(
+            "{} is not an Invar plugin: it does not export `invar_plugin_declaration`",
+            canonical.display()
+        )
+    })?;
+    // SAFETY: calling the exported declaration function takes no arguments and returns a pointer.
+    let ptr = unsafe { get() };
+    if ptr.is_null() {
+        return Err("the plugin returned a null declaration".into());
+    }
+    // Version and size first, read as plain u32s before the rest of the struct is trusted.
+    // SAFETY: every declaration of every ABI version starts with these two u32 fields.
+    let (version, size) = unsafe {
+        (
+            std::ptr::read(ptr as *const u32),
+            std::ptr::read((ptr as *const u32).add(1)),
+        )
+    };
+    if version != ABI_VERSION {
+        return Err(format!(
+            "ABI version {version}, but this host speaks version {ABI_VERSION}: rebuild the plugin against this invar-abi"
+        ));
+    }
+    let expected = std::mem::size_of::<PluginDeclaration>() as u32;
+    if size != expected {
+        return Err(format!(
+            "declaration size {size} bytes, but ABI version {ABI_VERSION} declarations are {expected} bytes: the plugin was built against a different invar-abi"
+        ));
+    }
+    // SAFETY: version and size match this host's definition, so the struct layout is ours; it
+    // is static data of a library that is never unloaded.
+    let raw: &'static PluginDeclaration = unsafe { &*ptr };
+    if raw.frame_size != std::mem::size_of::<Frame>() as u32 {
+        return Err(format!(
+            "frame size {} bytes, host frame is {} bytes",
+            raw.frame_size,
+            std::mem::size_of::<Frame>()
+        ));
+    }
+    if PluginKind::from_raw(raw.kind).is_none() {
+        return Err(format!("unknown plugin kind {}", raw.kind));
+    }
+    if raw.name.is_null() {
+        return Err("the declaration has no name".into());
+    }
+    // SAFETY: non-null; the ABI requires a NUL-terminated static string.
+    if unsafe { CStr::from_ptr(raw.name) }.to_str().is_err() {
+        return Err("the plugin name is not UTF-8".into());
+    }
+    let d = Declaration { raw };
+    cache.insert(canonical, d);
+    Ok(d)
+}
+
+/// Per-instance context of the logging callback: the entry name and its last error message.
+pub struct LogContext {
+    plugin: String,
+    last_error: RefCell<String>,
+}
+
+/// The host's logging callback: plugin log lines into `tracing`.
+///
+/// # Safety
+/// `context` must be a `LogContext` pointer handed out by [`Instance::create`], and `message`
+/// must point to `len` readable bytes.
+unsafe extern "C" fn host_log(context: *mut c_void, level: u32, message: *const u8, len: usize) {
+    if context.is_null() || message.is_null() {
+        return;
+    }
+    // SAFETY: guaranteed by the caller (see # Safety).
+    let (ctx, bytes) = unsafe {
+        (
+            &*(context as *const LogContext),
+            std::slice::from_raw_parts(message, len),
+        )
+    };
+    let text = String::from_utf8_lossy(bytes);
+    match level {
+        l if l == LogLevel::Error as u32 => {
+            tracing::error!(plugin = %ctx.plugin, "{text}");
+            if let Ok(mut e) = ctx.last_error.try_borrow_mut() {
+                e.clear();
+                e.push_str(&text);
+            }
+        }
+        l if l == LogLevel::Warn as u32 => tracing::warn!(plugin = %ctx.plugin, "{text}"),
+        l if l == LogLevel::Info as u32 => tracing::info!(plugin = %ctx.plugin, "{text}"),
+        _ => tracing::debug!(plugin = %ctx.plugin, "{text}"),
+    }
+}
+
+/// A created plugin instance.
+pub struct Instance {
+    decl: Declaration,
+    instance: *mut c_void,
+    /// The instance's row slot in the frame.
+    pub slot: RowSlot,
+    /// Names of its rows.
+    pub row_names: Vec<String>,
+    log: Box<LogContext>,
+}
+
+fn c_text(buf: &[u8]) -> String {
+    let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
+    String::from_utf8_lossy(&buf[..end]).into_owned()
+}
+
+impl Instance {
+    /// Calls the plugin's `create` with its TOML table as text.
+    pub fn create(
+        decl: Declaration,
+        entry_name: &str,
+        config: &str,
+        mut info: CreateInfo,
+        row_offset: u32,
+    ) -> Result<Instance, String> {
+        let log = Box::new(LogContext {
+            plugin: entry_name.to_string(),
+            last_error: RefCell::new(String::new()),
+        });
+        info.log = host_log;
+        info.log_context = &*log as *const LogContext as *mut c_void;
+        info.row_offset = row_offset;
+        let mut out = Box::new(CreateResult {
+            instance: std::ptr::null_mut(),
+            row_count: 0,
+            row_names: [[0; NAME_BYTES]; MAX_ROWS],
+            error: [0; ERROR_BYTES],
+        });
+        // SAFETY: all pointers are valid for the call; `config` is readable for its length.
+        let status = unsafe { (decl.raw.create)(config.as_ptr(), config.len(), &info, &mut *out) };
+        if !status.is_ok() {
+            let msg = c_text(&out.error);
+            let what = if status == Status::PANIC {
+                "panicked in create"
+            } else if status == Status::BAD_CONFIG {
+                "bad config"
+            } else {
+                "create failed"
+            };
+            return Err(if msg.is_empty() {
+                what.to_string()
+            } else if msg.starts_with("panicked") {
+                msg
+            } else {
+                format!("{what}: {msg}")
+            });
+        }
+        if out.instance.is_null() {
+            return Err("create returned no instance".into());
+        }
+        let count = out.row_count.min(MAX_ROWS as u32);
+        let row_names = (0..count as usize).map(|i| c_text(&out.row_names[i])).collect();
+        Ok(Instance {
+            decl,
+            instance: out.instance,
+            slot: RowSlot {
+                offset: row_offset,
+                count,
+            },
+            row_names,
+            log,
+        })
+    }
+
+    /// One tick; on failure the plugin's last error message.
+    pub fn tick(&mut self, frame: &mut Frame) -> Result<(), String> {
+        // SAFETY: `instance` came from this declaration's `create` and is alive; `frame` is
+        // exclusively borrowed for the call.
+        let status = unsafe { (self.decl.raw.tick)(self.instance, frame, self.slot) };
+        if status.is_ok() {
+            return Ok(());
+        }
+        let msg = self.log.last_error.borrow().clone();
+        Err(if msg.is_empty() {
+            format!("tick returned error code {}", status.code)
+        } else {
+            msg
+        })
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        // SAFETY: `instance` came from `create` and is destroyed exactly once, here.
+        unsafe { (self.decl.raw.destroy)(self.instance) };
+    }
+}

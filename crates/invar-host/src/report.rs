@@ -1,0 +1,168 @@
+//! The run report: what a headless run measured, as a typed struct and as JSON.
+
+use serde::Serialize;
+
+/// Percentiles of a duration series (µs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Percentiles {
+    /// Median.
+    pub p50: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+impl Percentiles {
+    /// From raw samples (sorted in place).
+    pub fn of(samples: &mut [f32]) -> Percentiles {
+        if samples.is_empty() {
+            return Percentiles::default();
+        }
+        samples.sort_by(|a, b| a.total_cmp(b));
+        let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize] as f64;
+        Percentiles {
+            p50: at(0.5),
+            p99: at(0.99),
+            max: at(1.0),
+        }
+    }
+}
+
+/// A loaded plugin.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PluginReport {
+    /// Scene entry name.
+    pub name: String,
+    /// Kind.
+    pub kind: String,
+    /// The library file.
+    pub path: String,
+}
+
+/// One constraint row over the run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConstraintReport {
+    /// `plugin/row`.
+    pub name: String,
+    /// max yᵢ on the robot's real coordinates (position rows: yᵢ/‖∇hᵢ‖, metres).
+    pub max_y: f64,
+    /// max yᵢ on the reference coordinates, when the supervised system is a reference.
+    pub max_y_reference: Option<f64>,
+    /// Ticks in which the row bound the supervisor's solution.
+    pub active_ticks: u64,
+    /// Number of separate spans of binding.
+    pub activations: u64,
+}
+
+/// A plugin fault.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fault {
+    /// Tick of the fault.
+    pub tick: u64,
+    /// Scene entry name.
+    pub plugin: String,
+    /// What happened and what the host did.
+    pub message: String,
+}
+
+/// Pacing statistics of a `--realtime` run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RealtimeReport {
+    /// Ticks that started after their deadline.
+    pub deadline_misses: u64,
+    /// Lateness of tick starts against the schedule (µs).
+    pub jitter_us: Percentiles,
+}
+
+/// The report of a run (the `--report` JSON; the schema is documented in the README).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// Scene name.
+    pub scene: String,
+    /// Tick length (s).
+    pub dt_s: f64,
+    /// Ticks run.
+    pub ticks: u64,
+    /// Simulated time (s).
+    pub sim_time_s: f64,
+    /// Wall-clock time of the tick loop (s).
+    pub wall_time_s: f64,
+    /// sim_time / wall_time.
+    pub realtime_factor: f64,
+    /// Whole-tick time (sense to plant step), µs.
+    pub tick_us: Percentiles,
+    /// Supervisor plugin call time, µs.
+    pub supervisor_us: Percentiles,
+    /// Plugins in tick order.
+    pub plugins: Vec<PluginReport>,
+    /// Every constraint row.
+    pub constraints: Vec<ConstraintReport>,
+    /// max(0, max over position rows of max_y), metres.
+    pub max_violation_m: f64,
+    /// RMS distance of the tool from the reference (when a reference plugin runs).
+    pub tracking_rmse_m: Option<f64>,
+    /// Ticks in which the supervisor's problem was infeasible.
+    pub infeasible_ticks: u64,
+    /// Ticks in which resolved acceleration control saturated a joint.
+    pub saturated_ticks: u64,
+    /// Ticks near a kinematic singularity (damped least squares used).
+    pub singular_ticks: u64,
+    /// Largest number of rows binding at once.
+    pub max_active_constraints: u32,
+    /// Plugin faults.
+    pub faults: Vec<Fault>,
+    /// Whether any fault happened.
+    pub faulted: bool,
+    /// Pacing, for `--realtime` runs.
+    pub realtime: Option<RealtimeReport>,
+}
+
+impl Report {
+    /// The report as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("reports serialise")
+    }
+
+    /// A one-screen summary.
+    pub fn summary(&self) -> String {
+        let mut s = format!(
+            "scene {}: {} ticks of {} ms, {:.3} s simulated in {:.3} s (realtime ×{:.1})\n",
+            self.scene,
+            self.ticks,
+            self.dt_s * 1e3,
+            self.sim_time_s,
+            self.wall_time_s,
+            self.realtime_factor
+        );
+        s += &format!(
+            "tick p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs; supervisor p50 {:.2} µs, p99 {:.2} µs\n",
+            self.tick_us.p50, self.tick_us.p99, self.tick_us.max, self.supervisor_us.p50, self.supervisor_us.p99
+        );
+        s += &format!("max violation {:.3e} m", self.max_violation_m);
+        if let Some(t) = self.tracking_rmse_m {
+            s += &format!(", tracking RMSE {t:.3e} m");
+        }
+        s += &format!(
+            ", up to {} constraints active, {} infeasible, {} saturated, {} singular ticks\n",
+            self.max_active_constraints, self.infeasible_ticks, self.saturated_ticks, self.singular_ticks
+        );
+        if !self.constraints.is_empty() {
+            s += &format!(
+                "  {:<32} {:>12} {:>12} {:>9} {:>6}\n",
+                "constraint", "max_y", "max_y_ref", "active", "spans"
+            );
+            for c in &self.constraints {
+                let r = c.max_y_reference.map_or("-".to_string(), |v| format!("{v:.3e}"));
+                s += &format!(
+                    "  {:<32} {:>12.3e} {:>12} {:>9} {:>6}\n",
+                    c.name, c.max_y, r, c.active_ticks, c.activations
+                );
+            }
+        }
+        for f in &self.faults {
+            s += &format!("FAULT at tick {}: {}: {}\n", f.tick, f.plugin, f.message);
+        }
+        s
+    }
+}

@@ -1,0 +1,270 @@
+//! Scene files: the TOML schema, loading with file:line:column errors, and path resolution.
+
+use crate::error::{HostError, Location};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// A scene as written in its TOML file. Unknown keys anywhere are errors.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Display name (default: the file stem).
+    pub name: Option<String>,
+    /// URDF path, relative to the scene file.
+    pub robot: Spanned<String>,
+    /// The tool link (default: the deepest leaf).
+    pub tool_frame: Option<String>,
+    /// Tick length (s).
+    pub dt: f64,
+    /// Run length (s).
+    pub duration: f64,
+    /// Initial joint positions.
+    pub initial_q: Spanned<Vec<f64>>,
+    /// Initial joint velocities (default zero).
+    pub initial_qd: Option<Vec<f64>>,
+    /// Per-joint torque saturation (default: the URDF efforts).
+    pub torque_limits: Option<Spanned<Vec<f64>>>,
+    /// Plant options.
+    #[serde(default)]
+    pub plant: PlantSection,
+    /// The controller's model (deliberate model error goes here).
+    #[serde(default)]
+    pub model: ModelSection,
+    /// Sensor models.
+    #[serde(default)]
+    pub sensors: SensorSection,
+    /// Which system is supervised and what runs after the supervisor.
+    #[serde(default)]
+    pub control: ControlSection,
+    /// The plugins, in order within each kind.
+    #[serde(default)]
+    pub plugins: Vec<PluginEntry>,
+}
+
+/// `[plant]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSection {
+    /// Viscous damping per joint (default: URDF `<dynamics damping>`).
+    pub damping: Option<Vec<f64>>,
+    /// Dry friction per joint (default: URDF `<dynamics friction>`).
+    pub friction: Option<Vec<f64>>,
+    /// Armature per joint (default zero).
+    pub armature: Option<Vec<f64>>,
+    /// rapier solver iterations (default 1).
+    pub solver_iterations: Option<usize>,
+    /// Hard stops at the URDF limits (default true).
+    pub joint_limits: Option<bool>,
+}
+
+/// `[model]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    /// Factor on every link mass (and inertia).
+    pub mass_scale: Option<f64>,
+    /// Extra factor on every link inertia.
+    pub inertia_scale: Option<f64>,
+    /// Factor on the URDF damping the model assumes.
+    pub damping_scale: Option<f64>,
+    /// Armature the model assumes (default: the plant's).
+    pub armature: Option<Vec<f64>>,
+}
+
+/// `[sensors]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSection {
+    /// Encoder counts per joint revolution (ViSHaRD3: 200000); none = exact angles.
+    pub encoder_counts_per_rev: Option<f64>,
+    /// F/T sensor noise standard deviation per axis (N).
+    pub force_noise_std: Option<f64>,
+    /// F/T sensor bias (N).
+    pub force_bias: Option<[f64; 3]>,
+    /// Seed of the noise.
+    pub seed: Option<u64>,
+}
+
+/// Which double integrator the supervisor acts on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Supervised {
+    /// Fig. 1: the robot's tool under resolved acceleration control; ẍ_c = u_cor.
+    #[default]
+    Robot,
+    /// Fig. 6: a reference (x_d, ẋ_d) the host integrates with u_cor, tracked by the inner
+    /// position loop (22).
+    Reference,
+}
+
+/// `[control]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSection {
+    /// The supervised system.
+    #[serde(default)]
+    pub supervised: Supervised,
+    /// Inner loop stiffness k_p (reference mode; 1/s²).
+    pub inner_kp: Option<f64>,
+    /// Inner loop damping (default 2√k_p).
+    pub inner_kd: Option<f64>,
+    /// Add −Jᵀf̂ (measured force) to the torque (eq. 23).
+    #[serde(default)]
+    pub force_compensation: bool,
+}
+
+/// Plugin kinds as written in scenes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kind {
+    /// Reference signals.
+    Reference,
+    /// Nominal controller.
+    Nominal,
+    /// Constraint set.
+    Constraint,
+    /// Supervisor.
+    Supervisor,
+    /// Operator (world).
+    Operator,
+}
+
+impl Kind {
+    /// The ABI kind.
+    pub fn abi(self) -> invar_abi::PluginKind {
+        match self {
+            Kind::Reference => invar_abi::PluginKind::Reference,
+            Kind::Nominal => invar_abi::PluginKind::Nominal,
+            Kind::Constraint => invar_abi::PluginKind::Constraint,
+            Kind::Supervisor => invar_abi::PluginKind::Supervisor,
+            Kind::Operator => invar_abi::PluginKind::Operator,
+        }
+    }
+
+    /// The scene spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Kind::Reference => "reference",
+            Kind::Nominal => "nominal",
+            Kind::Constraint => "constraint",
+            Kind::Supervisor => "supervisor",
+            Kind::Operator => "operator",
+        }
+    }
+}
+
+/// One `[[plugins]]` entry.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PluginEntry {
+    /// The entry's name in logs and reports (default: the plugin's own name).
+    pub name: Option<String>,
+    /// The expected kind (checked against the library's declaration).
+    pub kind: Spanned<Kind>,
+    /// Library file, or a bare library name (`invar_plugin_pd` → `libinvar_plugin_pd.so`).
+    pub path: Spanned<String>,
+    /// The plugin's own configuration table.
+    #[serde(default)]
+    pub config: Option<Spanned<toml::Table>>,
+}
+
+/// A scene file read from disk: its text (for error locations) and parsed content.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The file.
+    pub path: PathBuf,
+    /// Its text.
+    pub text: String,
+    /// The parsed scene.
+    pub file: SceneFile,
+}
+
+impl Scene {
+    /// Reads and parses a scene file; errors carry file:line:column.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scene, HostError> {
+        let path = path.as_ref().to_path_buf();
+        let text = std::fs::read_to_string(&path).map_err(|e| HostError::Io {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        Scene::parse(path, text)
+    }
+
+    /// Parses scene text that came from `path`.
+    pub fn parse(path: PathBuf, text: String) -> Result<Scene, HostError> {
+        let file: SceneFile = toml::from_str(&text).map_err(|e| {
+            let at = e
+                .span()
+                .map(|s| Location::at(&path, &text, s.start))
+                .unwrap_or_else(|| Location::file(&path));
+            HostError::Scene {
+                at,
+                message: e.message().to_string(),
+            }
+        })?;
+        let scene = Scene { path, text, file };
+        scene.check_values()?;
+        Ok(scene)
+    }
+
+    /// Location of a byte offset in the scene text.
+    pub fn location(&self, offset: usize) -> Location {
+        Location::at(&self.path, &self.text, offset)
+    }
+
+    fn check_values(&self) -> Result<(), HostError> {
+        let f = &self.file;
+        let whole = || Location::file(&self.path);
+        let bad = |message: String| Err(HostError::Scene { at: whole(), message });
+        if !(f.dt.is_finite() && f.dt > 0.0) {
+            return bad(format!("dt = {} must be positive", f.dt));
+        }
+        if !(f.duration.is_finite() && f.duration > 0.0) {
+            return bad(format!("duration = {} must be positive", f.duration));
+        }
+        if f.initial_q.get_ref().iter().any(|v| !v.is_finite()) {
+            return Err(HostError::Scene {
+                at: self.location(f.initial_q.span().start),
+                message: "initial_q must be finite".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The scene's display name.
+    pub fn name(&self) -> String {
+        self.file.name.clone().unwrap_or_else(|| {
+            self.path
+                .file_stem()
+                .map_or("scene".into(), |s| s.to_string_lossy().into_owned())
+        })
+    }
+
+    /// The scene file's directory.
+    pub fn dir(&self) -> PathBuf {
+        self.path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+    }
+}
+
+/// The platform file name of a library called `name` (`libname.so`, `libname.dylib`, `name.dll`).
+pub fn library_file_name(name: &str) -> String {
+    format!("{}{name}{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX)
+}
+
+/// Candidate files for a plugin `path`: relative to the scene directory, then in each plugin
+/// directory. A bare name without extension or directory is a library name.
+pub fn plugin_candidates(path: &str, scene_dir: &Path, plugin_dirs: &[PathBuf]) -> Vec<PathBuf> {
+    let p = Path::new(path);
+    let file = if p.extension().is_none() && p.parent().is_none_or(|d| d.as_os_str().is_empty()) {
+        PathBuf::from(library_file_name(path))
+    } else {
+        p.to_path_buf()
+    };
+    if file.is_absolute() {
+        return vec![file];
+    }
+    let mut out = vec![scene_dir.join(&file)];
+    out.extend(plugin_dirs.iter().map(|d| d.join(&file)));
+    out
+}

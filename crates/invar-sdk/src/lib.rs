@@ -1,0 +1,116 @@
+//! The plugin SDK: implement [`Plugin`] for one struct and add [`export_plugin!`]; the SDK
+//! generates the `extern "C"` declaration and shims.
+//!
+//! The shims parse the plugin's TOML table into `Plugin::Config` (with `deny_unknown_fields`
+//! on the author's struct, unknown keys are errors that name the key), catch every panic at the
+//! boundary (`catch_unwind`, turned into [`Status::PANIC`]), and route [`Context`] logs to the
+//! host's `tracing` through the host-owned callback. Plugins get time from the frame and never
+//! read a clock.
+//!
+//! ```
+//! use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+//!
+//! /// u_nom = k (x_d − x): a proportional controller.
+//! pub struct Proportional { k: f64 }
+//!
+//! #[derive(serde::Deserialize)]
+//! #[serde(deny_unknown_fields)]
+//! pub struct Config { k: f64 }
+//!
+//! impl Plugin for Proportional {
+//!     type Config = Config;
+//!     const NAME: &'static core::ffi::CStr = c"proportional";
+//!     const KIND: PluginKind = PluginKind::Nominal;
+//!     const READS: u64 = fields::STATE | fields::REFERENCE;
+//!     const WRITES: u64 = fields::U_NOMINAL;
+//!     fn create(config: Config, _ctx: &Context) -> Result<Self, String> {
+//!         Ok(Proportional { k: config.k })
+//!     }
+//!     fn tick(&mut self, f: &mut Frame, _slot: RowSlot, _ctx: &Context) -> Result<(), String> {
+//!         for i in 0..3 {
+//!             f.u_nominal[i] = self.k * (f.reference_position[i] - f.state_position[i]);
+//!         }
+//!         Ok(())
+//!     }
+//! }
+//! invar_sdk::export_plugin!(Proportional);
+//! ```
+
+pub mod shim;
+
+pub use invar_abi as abi;
+pub use invar_abi::{AbiRow, CreateInfo, Frame, MAX_DOF, MAX_ROWS, PluginKind, RowSlot, Status, fields};
+
+use invar_abi::LogLevel;
+
+/// What a plugin instance knows about its host: the creation info and the logging callback.
+pub struct Context {
+    info: CreateInfo,
+}
+
+impl Context {
+    /// Wraps the host's creation info.
+    pub fn new(info: CreateInfo) -> Context {
+        Context { info }
+    }
+
+    /// The creation info (dt, joint count and limits, row slot offset).
+    pub fn info(&self) -> &CreateInfo {
+        &self.info
+    }
+
+    /// Sends a log line to the host.
+    pub fn log(&self, level: LogLevel, message: &str) {
+        // SAFETY: the host guarantees `log` and `log_context` stay valid for the instance's life.
+        unsafe { (self.info.log)(self.info.log_context, level as u32, message.as_ptr(), message.len()) }
+    }
+
+    /// Logs at info level.
+    pub fn info_log(&self, message: &str) {
+        self.log(LogLevel::Info, message);
+    }
+
+    /// Logs at warning level.
+    pub fn warn(&self, message: &str) {
+        self.log(LogLevel::Warn, message);
+    }
+}
+
+/// A plugin: one struct, one implementation.
+pub trait Plugin: Sized + 'static {
+    /// The plugin's TOML table, deserialised (use `#[serde(deny_unknown_fields)]`).
+    type Config: serde::de::DeserializeOwned;
+    /// Name, as shown in logs and reports.
+    const NAME: &'static core::ffi::CStr;
+    /// Kind: fixes the tick phase.
+    const KIND: PluginKind;
+    /// [`fields`] read.
+    const READS: u64;
+    /// [`fields`] written.
+    const WRITES: u64;
+
+    /// Builds an instance from its configuration; an `Err` message names the offending key.
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+
+    /// Names of the rows this plugin writes each tick (constraint sets); none by default.
+    fn row_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+
+    /// One tick: read the declared fields, write the declared outputs (rows only in `slot`).
+    fn tick(&mut self, frame: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), String>;
+}
+
+/// Exports `$ty: Plugin` from this library as Invar's plugin declaration.
+#[macro_export]
+macro_rules! export_plugin {
+    ($ty:ty) => {
+        static INVAR_DECLARATION: $crate::abi::PluginDeclaration = $crate::shim::declaration::<$ty>();
+
+        /// The plugin declaration Invar's host looks up.
+        #[unsafe(no_mangle)]
+        pub extern "C" fn invar_plugin_declaration() -> *const $crate::abi::PluginDeclaration {
+            &INVAR_DECLARATION
+        }
+    };
+}

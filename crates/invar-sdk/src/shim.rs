@@ -1,0 +1,165 @@
+//! The `extern "C"` entry points generated for a [`Plugin`]: every one catches panics.
+
+use crate::{Context, Plugin};
+use core::ffi::c_void;
+use invar_abi::{
+    ABI_VERSION, CreateInfo, CreateResult, ERROR_BYTES, Frame, LogLevel, NAME_BYTES, PluginDeclaration, RowSlot, Status,
+};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+struct Instance<T> {
+    plugin: T,
+    ctx: Context,
+}
+
+/// The declaration for `T` (used by [`crate::export_plugin!`]).
+pub const fn declaration<T: Plugin>() -> PluginDeclaration {
+    PluginDeclaration {
+        abi_version: ABI_VERSION,
+        declaration_size: core::mem::size_of::<PluginDeclaration>() as u32,
+        frame_size: core::mem::size_of::<Frame>() as u32,
+        kind: T::KIND as u32,
+        name: T::NAME.as_ptr(),
+        reads: T::READS,
+        writes: T::WRITES,
+        create: create::<T>,
+        tick: tick::<T>,
+        destroy: destroy::<T>,
+        save_state: None,
+        load_state: None,
+    }
+}
+
+fn write_message(buf: &mut [u8], message: &str) {
+    let n = message.len().min(buf.len() - 1);
+    // Cut at a character boundary.
+    let n = (0..=n).rev().find(|&i| message.is_char_boundary(i)).unwrap_or(0);
+    buf[..n].copy_from_slice(&message.as_bytes()[..n]);
+    buf[n] = 0;
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "panic with a non-string payload".to_string()
+    }
+}
+
+/// Silences this library's default panic output: panics are caught and reported through the
+/// host's log instead.
+fn quiet_panics() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| std::panic::set_hook(Box::new(|_| {})));
+}
+
+/// # Safety
+/// `config` must point to `config_len` readable bytes, `info` to a valid [`CreateInfo`] and
+/// `out` to a writable [`CreateResult`], all for the duration of the call.
+unsafe extern "C" fn create<T: Plugin>(
+    config: *const u8,
+    config_len: usize,
+    info: *const CreateInfo,
+    out: *mut CreateResult,
+) -> Status {
+    quiet_panics();
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: guaranteed by the caller (see # Safety).
+        let (bytes, info, out) = unsafe { (std::slice::from_raw_parts(config, config_len), *info, &mut *out) };
+        out.instance = core::ptr::null_mut();
+        out.row_count = 0;
+        out.error[0] = 0;
+        let text = match std::str::from_utf8(bytes) {
+            Ok(t) => t,
+            Err(_) => {
+                write_message(&mut out.error, "configuration is not UTF-8");
+                return Status::BAD_CONFIG;
+            }
+        };
+        let config: T::Config = match toml::from_str(text) {
+            Ok(c) => c,
+            Err(e) => {
+                write_message(&mut out.error, e.message());
+                return Status::BAD_CONFIG;
+            }
+        };
+        let ctx = Context::new(info);
+        let plugin = match T::create(config, &ctx) {
+            Ok(p) => p,
+            Err(e) => {
+                write_message(&mut out.error, &e);
+                return Status::BAD_CONFIG;
+            }
+        };
+        let names = plugin.row_names();
+        if names.len() > invar_abi::MAX_ROWS {
+            write_message(&mut out.error, "more rows than the frame's capacity");
+            return Status::BAD_CONFIG;
+        }
+        out.row_count = names.len() as u32;
+        for (slot, name) in out.row_names.iter_mut().zip(&names) {
+            let mut buf = [0u8; NAME_BYTES];
+            write_message(&mut buf, name);
+            *slot = buf;
+        }
+        out.instance = Box::into_raw(Box::new(Instance { plugin, ctx })) as *mut c_void;
+        Status::OK
+    }));
+    match result {
+        Ok(status) => status,
+        Err(payload) => {
+            let msg = format!("panicked in create: {}", panic_message(payload.as_ref()));
+            // SAFETY: `out` is valid per the caller's contract.
+            unsafe {
+                let out = &mut *out;
+                let mut buf = [0u8; ERROR_BYTES];
+                write_message(&mut buf, &msg);
+                out.error = buf;
+                out.instance = core::ptr::null_mut();
+            }
+            Status::PANIC
+        }
+    }
+}
+
+/// # Safety
+/// `instance` must come from this library's `create` and not be destroyed; `frame` must point
+/// to a valid, exclusively borrowed [`Frame`].
+unsafe extern "C" fn tick<T: Plugin>(instance: *mut c_void, frame: *mut Frame, slot: RowSlot) -> Status {
+    if instance.is_null() || frame.is_null() {
+        return Status::ERROR;
+    }
+    // SAFETY: guaranteed by the caller (see # Safety).
+    let inst = unsafe { &mut *(instance as *mut Instance<T>) };
+    // SAFETY: as above.
+    let frame = unsafe { &mut *frame };
+    let result = catch_unwind(AssertUnwindSafe(|| inst.plugin.tick(frame, slot, &inst.ctx)));
+    match result {
+        Ok(Ok(())) => Status::OK,
+        Ok(Err(message)) => {
+            inst.ctx.log(LogLevel::Error, &message);
+            Status::ERROR
+        }
+        Err(payload) => {
+            inst.ctx.log(
+                LogLevel::Error,
+                &format!("panicked in tick: {}", panic_message(payload.as_ref())),
+            );
+            Status::PANIC
+        }
+    }
+}
+
+/// # Safety
+/// `instance` must come from this library's `create` and not be used afterwards.
+unsafe extern "C" fn destroy<T: Plugin>(instance: *mut c_void) {
+    if instance.is_null() {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: guaranteed by the caller (see # Safety): ownership returns to Rust once.
+        drop(unsafe { Box::from_raw(instance as *mut Instance<T>) });
+    }));
+}

@@ -1,0 +1,103 @@
+//! `invariance`: the invariance-control supervisor (paper section II) on the frame's rows.
+//!
+//! ```toml
+//! [plugins.config]
+//! mode = "sampled"          # "exact" | "sampled" | "paper"
+//! discretization = "zoh"    # sampled mode: "zoh" (exact double integrator) | "semi_implicit_euler"
+//! input_bounds = [-50.0, 50.0]   # optional, per axis
+//! ```
+
+use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use invar_supervisor::{Discretization, MAX_INPUTS, MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig};
+
+/// The supervisor and its row buffer.
+pub struct Invariance {
+    supervisor: Supervisor,
+    rows: Box<[Row; MAX_ROWS]>,
+}
+
+/// Which rule the supervisor applies.
+#[derive(serde::Deserialize, Clone, Copy)]
+#[serde(rename_all = "snake_case")]
+pub enum ModeName {
+    /// Continuous-time rule, exact QP.
+    Exact,
+    /// One-step-ahead invariance, exact QP (default).
+    Sampled,
+    /// The paper's (10), (11) and (14).
+    Paper,
+}
+
+/// How sampled mode predicts one tick.
+#[derive(serde::Deserialize, Clone, Copy, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DiscretizationName {
+    /// Zero-order hold of the double integrator.
+    #[default]
+    Zoh,
+    /// Semi-implicit Euler (rapier's multibody integration with one substep).
+    SemiImplicitEuler,
+}
+
+/// The plugin's TOML table.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// The rule (default sampled).
+    pub mode: Option<ModeName>,
+    /// Sampled-mode prediction.
+    #[serde(default)]
+    pub discretization: DiscretizationName,
+    /// Symmetric per-axis bounds [lower, upper] on u (m/s²), optional.
+    pub input_bounds: Option<[f64; 2]>,
+}
+
+/// Builds the supervisor for a plugin from its mode and options (shared with tests).
+pub fn build(config: &Config, dt: f64) -> Result<Supervisor, String> {
+    let discretization = match config.discretization {
+        DiscretizationName::Zoh => Discretization::ZeroOrderHold,
+        DiscretizationName::SemiImplicitEuler => Discretization::SemiImplicitEuler,
+    };
+    let mode = match config.mode.unwrap_or(ModeName::Sampled) {
+        ModeName::Exact => Mode::Exact,
+        ModeName::Sampled => Mode::Sampled { dt, discretization },
+        ModeName::Paper => Mode::Paper,
+    };
+    let input_bounds = config.input_bounds.map(|[lo, hi]| ([lo; MAX_INPUTS], [hi; MAX_INPUTS]));
+    Supervisor::new(SupervisorConfig {
+        inputs: 3,
+        mode,
+        input_bounds,
+    })
+    .map_err(|e| format!("input_bounds or mode: {e}"))
+}
+
+impl Plugin for Invariance {
+    type Config = Config;
+    const NAME: &'static core::ffi::CStr = c"invariance";
+    const KIND: PluginKind = PluginKind::Supervisor;
+    const READS: u64 = fields::TIME | fields::STATE | fields::U_NOMINAL | fields::ROWS;
+    const WRITES: u64 = fields::U_CORRECTED;
+
+    fn create(config: Config, ctx: &Context) -> Result<Self, String> {
+        Ok(Invariance {
+            supervisor: build(&config, ctx.info().dt)?,
+            rows: Box::new([Row::new1(0.0, &[0.0], 0.0); MAX_ROWS]),
+        })
+    }
+
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+        let n = invar_supervisor::abi::rows_from_frame(f, &mut self.rows);
+        let u_nom = f.u_nominal;
+        let mut u = [0.0; 3];
+        let report = self
+            .supervisor
+            .step(&u_nom, &self.rows[..n], &mut u)
+            .map_err(|e| e.to_string())?;
+        f.u_corrected = u;
+        f.supervisor = invar_supervisor::abi::status(&report);
+        Ok(())
+    }
+}
+
+invar_sdk::export_plugin!(Invariance);
