@@ -345,6 +345,9 @@ pub type SaveStateFn =
 /// `load_state(instance, buffer, len)`: restore what `save_state` wrote (optional).
 pub type LoadStateFn = unsafe extern "C" fn(instance: *mut c_void, buffer: *const u8, len: usize) -> Status;
 
+/// `allocations()`: the library's heap allocation count so far.
+pub type AllocationsFn = unsafe extern "C" fn() -> u64;
+
 /// The declaration a plugin library exports. `abi_version` and `declaration_size` come first
 /// and never move, so any host can check them before reading the rest.
 #[repr(C)]
@@ -373,6 +376,9 @@ pub struct PluginDeclaration {
     pub save_state: Option<SaveStateFn>,
     /// Optional state loading.
     pub load_state: Option<LoadStateFn>,
+    /// Optional: heap allocations the library has made so far (the SDK's counting allocator),
+    /// so hosts and tests can check that ticks do not allocate.
+    pub allocations: Option<AllocationsFn>,
 }
 
 // SAFETY: a declaration is immutable static data (function pointers and a pointer to a static

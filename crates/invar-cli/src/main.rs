@@ -1,6 +1,7 @@
 //! `invar`: the command-line front end of Invar.
 
 mod robot_cmd;
+mod run_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -15,6 +16,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a scene headless and print its summary (`--report FILE` for JSON).
+    Run(run_cmd::RunArgs),
+    /// Validate a scene and its plugin wiring without running it.
+    Check(run_cmd::CheckArgs),
     /// Inspect a robot description.
     #[command(subcommand)]
     Robot(robot_cmd::RobotCommand),
@@ -22,7 +27,13 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
+        .init();
     let result = match cli.command {
+        Command::Run(args) => run_cmd::run(args),
+        Command::Check(args) => run_cmd::check(args),
         Command::Robot(cmd) => robot_cmd::run(cmd),
     };
     match result {

@@ -40,6 +40,17 @@ impl Declaration {
     pub fn writes(&self) -> u64 {
         self.raw.writes
     }
+
+    /// The library's allocation count, if it keeps one.
+    pub fn allocations(&self) -> Option<u64> {
+        // SAFETY: an ABI function pointer of a library that is never unloaded.
+        self.raw.allocations.map(|f| unsafe { f() })
+    }
+
+    /// A value identifying the library (its declaration's address).
+    pub fn identity(&self) -> *const () {
+        self.raw as *const PluginDeclaration as *const ()
+    }
 }
 
 static LIBRARIES: Mutex<Option<HashMap<PathBuf, Declaration>>> = Mutex::new(None);
@@ -227,6 +238,11 @@ impl Instance {
             row_names,
             log,
         })
+    }
+
+    /// The declaration.
+    pub fn declaration(&self) -> Declaration {
+        self.decl
     }
 
     /// One tick; on failure the plugin's last error message.

@@ -556,9 +556,34 @@ impl Simulation {
         }
     }
 
-    /// One tick: sense, plugins by phase, actuation, plant step.
+    /// One tick: [`Simulation::control_phase`] then [`Simulation::plant_phase`].
     pub fn step(&mut self) {
         let start = Instant::now();
+        let supervisor_time = self.control_phase();
+        self.plant_phase();
+        self.tick_us.push(start.elapsed().as_secs_f32() * 1e6);
+        self.supervisor_us.push(supervisor_time);
+    }
+
+    /// Heap allocations made so far inside the loaded plugin libraries (each library's SDK
+    /// counter, once per library), or `None` if a library does not count.
+    pub fn plugin_allocations(&self) -> Option<u64> {
+        let mut seen: Vec<*const ()> = Vec::new();
+        let mut total = 0;
+        for s in &self.slots {
+            let d = s.instance.declaration();
+            let key = d.identity();
+            if !seen.contains(&key) {
+                seen.push(key);
+                total += d.allocations()?;
+            }
+        }
+        Some(total)
+    }
+
+    /// The control part of a tick: sense, plugins by phase, actuation (torques and operator
+    /// force set on the plant). Returns the supervisor call's time (µs).
+    pub fn control_phase(&mut self) -> f32 {
         let n = self.model.dof();
         // Sense.
         let mut q = [0.0; MAX_DOF];
@@ -679,10 +704,14 @@ impl Simulation {
         }
         self.plant.set_torques(&self.rac_out.tau[..n]);
         self.plant.set_tool_force(Vector3::from(fr.operator_force));
+        supervisor_time
+    }
+
+    /// The plant part of a tick: one rapier step under the torques and force set by
+    /// [`Simulation::control_phase`].
+    pub fn plant_phase(&mut self) {
         self.plant.step();
         self.frame.tick += 1;
-        self.tick_us.push(start.elapsed().as_secs_f32() * 1e6);
-        self.supervisor_us.push(supervisor_time);
     }
 
     fn record_rows(&mut self) {

@@ -101,11 +101,31 @@ pub trait Plugin: Sized + 'static {
     fn tick(&mut self, frame: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), String>;
 }
 
-/// Exports `$ty: Plugin` from this library as Invar's plugin declaration.
+/// Exports `$ty: Plugin` from this library as Invar's plugin declaration, and installs the
+/// SDK's [`CountingAllocator`] as the library's global allocator so the host can verify that
+/// ticks do not allocate. `export_plugin!(T, own_allocator)` leaves the allocator to the author.
 #[macro_export]
 macro_rules! export_plugin {
     ($ty:ty) => {
-        static INVAR_DECLARATION: $crate::abi::PluginDeclaration = $crate::shim::declaration::<$ty>();
+        #[global_allocator]
+        static INVAR_ALLOCATOR: $crate::CountingAllocator = $crate::CountingAllocator::new();
+
+        /// Allocations made by this library so far.
+        extern "C" fn invar_allocations() -> u64 {
+            INVAR_ALLOCATOR.count()
+        }
+
+        static INVAR_DECLARATION: $crate::abi::PluginDeclaration =
+            $crate::shim::declaration::<$ty>(Some(invar_allocations));
+
+        /// The plugin declaration Invar's host looks up.
+        #[unsafe(no_mangle)]
+        pub extern "C" fn invar_plugin_declaration() -> *const $crate::abi::PluginDeclaration {
+            &INVAR_DECLARATION
+        }
+    };
+    ($ty:ty, own_allocator) => {
+        static INVAR_DECLARATION: $crate::abi::PluginDeclaration = $crate::shim::declaration::<$ty>(None);
 
         /// The plugin declaration Invar's host looks up.
         #[unsafe(no_mangle)]
@@ -114,3 +134,55 @@ macro_rules! export_plugin {
         }
     };
 }
+
+/// The system allocator with a relaxed atomic count of allocations.
+pub struct CountingAllocator {
+    count: std::sync::atomic::AtomicU64,
+}
+
+impl CountingAllocator {
+    /// A counter at zero.
+    pub const fn new() -> CountingAllocator {
+        CountingAllocator { count: std::sync::atomic::AtomicU64::new(0) }
+    }
+
+    /// Allocations (including reallocations) so far.
+    pub fn count(&self) -> u64 {
+        self.count.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+impl Default for CountingAllocator {
+    fn default() -> Self {
+        CountingAllocator::new()
+    }
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator; the counter has no
+// effect on the memory handed out.
+unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        self.count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: std::alloc::Layout) -> *mut u8 {
+        self.count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { std::alloc::System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        self.count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { std::alloc::System.realloc(ptr, layout, new_size) }
+    }
+}
+
+pub mod testing;

@@ -13,7 +13,7 @@ struct Instance<T> {
 }
 
 /// The declaration for `T` (used by [`crate::export_plugin!`]).
-pub const fn declaration<T: Plugin>() -> PluginDeclaration {
+pub const fn declaration<T: Plugin>(allocations: Option<invar_abi::AllocationsFn>) -> PluginDeclaration {
     PluginDeclaration {
         abi_version: ABI_VERSION,
         declaration_size: core::mem::size_of::<PluginDeclaration>() as u32,
@@ -27,6 +27,7 @@ pub const fn declaration<T: Plugin>() -> PluginDeclaration {
         destroy: destroy::<T>,
         save_state: None,
         load_state: None,
+        allocations,
     }
 }
 

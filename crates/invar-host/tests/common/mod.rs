@@ -1,0 +1,50 @@
+//! Scene files written for the tests.
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+/// Absolute path of the shipped ViSHaRD3 URDF.
+pub fn urdf() -> String {
+    format!("{}/../../robots/vishard3/vishard3.urdf", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Writes `body` (after a standard header) to a fresh scene file and returns its path.
+pub fn scene(name: &str, body: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("invar-host-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.toml"));
+    let text = format!(
+        "robot = \"{}\"\ndt = 0.0005\nduration = 0.5\ninitial_q = [0.7, 0.8, -1.8]\n[plant]\nfriction = [0.0, 0.0, 0.0]\n{body}",
+        urdf()
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// A plugin entry.
+pub fn plugin(kind: &str, path: &str, config: &str) -> String {
+    format!("\n[[plugins]]\nkind = \"{kind}\"\npath = \"{path}\"\n[plugins.config]\n{config}\n")
+}
+
+/// The standard chain: a PD towards a point above the ceiling, a ceiling, the invariance
+/// supervisor.
+pub fn standard(nominal: &str, constraint: &str, supervisor: &str) -> String {
+    let reference = plugin("reference", "invar_plugin_spline", "waypoints = [[0.0, 0.288, 0.242, 0.374], [0.3, 0.288, 0.242, 0.45]]");
+    format!("{reference}{nominal}{constraint}{supervisor}")
+}
+
+/// The PD nominal entry.
+pub fn pd() -> String {
+    plugin("nominal", "invar_plugin_pd", "kp = 200.0")
+}
+
+/// A ceiling at 0.40 m from the faulty constraint plugin (behaving unless `faults` says so).
+pub fn ceiling(faults: &str) -> String {
+    plugin("constraint", "invar_plugin_test_faulty_constraint", &format!("height = 0.40\n{faults}"))
+}
+
+/// The invariance supervisor entry.
+pub fn invariance() -> String {
+    plugin("supervisor", "invar_plugin_invariance", "mode = \"sampled\"\ndiscretization = \"semi_implicit_euler\"")
+}

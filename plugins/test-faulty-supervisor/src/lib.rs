@@ -1,0 +1,28 @@
+//! Test plugin: a passthrough supervisor with injectable faults.
+
+use invar_sdk::testing::Faults;
+use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+
+/// The plugin.
+pub struct Faulty(Faults);
+
+impl Plugin for Faulty {
+    type Config = Faults;
+    const NAME: &'static core::ffi::CStr = c"test-faulty-supervisor";
+    const KIND: PluginKind = PluginKind::Supervisor;
+    const READS: u64 = fields::U_NOMINAL;
+    const WRITES: u64 = fields::U_CORRECTED;
+
+    fn create(c: Faults, _: &Context) -> Result<Self, String> {
+        c.at_create()?;
+        Ok(Faulty(c))
+    }
+
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+        let nan = self.0.at_tick(f.tick)?;
+        f.u_corrected = if nan { [f64::NAN; 3] } else { f.u_nominal };
+        Ok(())
+    }
+}
+
+invar_sdk::export_plugin!(Faulty);
