@@ -47,7 +47,11 @@ pub struct CheckArgs {
 fn options(plugin_dir: &[PathBuf], duration: Option<f64>, realtime: bool) -> RunOptions {
     let mut dirs = plugin_dir.to_vec();
     dirs.extend(invar_host::default_plugin_dirs());
-    RunOptions { duration, plugin_dirs: dirs, realtime }
+    RunOptions {
+        duration,
+        plugin_dirs: dirs,
+        realtime,
+    }
 }
 
 /// Runs a scene and prints its summary.
@@ -58,7 +62,11 @@ pub fn run(args: RunArgs) -> Result<()> {
     let scene = Scene::load(&args.scene)?;
     let sim = Simulation::new(&scene, &options(&args.plugin_dir, args.duration, args.realtime))?;
     let show = !args.quiet && std::io::stderr().is_terminal();
-    let bar = if show { indicatif::ProgressBar::new(sim.total_ticks()) } else { indicatif::ProgressBar::hidden() };
+    let bar = if show {
+        indicatif::ProgressBar::new(sim.total_ticks())
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
     let report = sim.run(|done, _| bar.set_position(done));
     bar.finish_and_clear();
     if let Some(path) = &args.report {

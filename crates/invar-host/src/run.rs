@@ -568,13 +568,14 @@ impl Simulation {
     /// Heap allocations made so far inside the loaded plugin libraries (each library's SDK
     /// counter, once per library), or `None` if a library does not count.
     pub fn plugin_allocations(&self) -> Option<u64> {
-        let mut seen: Vec<*const ()> = Vec::new();
         let mut total = 0;
-        for s in &self.slots {
+        for (i, s) in self.slots.iter().enumerate() {
             let d = s.instance.declaration();
-            let key = d.identity();
-            if !seen.contains(&key) {
-                seen.push(key);
+            // Count each library once (instances of one library share its allocator).
+            if self.slots[..i]
+                .iter()
+                .all(|o| o.instance.declaration().identity() != d.identity())
+            {
                 total += d.allocations()?;
             }
         }

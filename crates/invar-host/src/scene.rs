@@ -198,9 +198,12 @@ impl Scene {
                 .span()
                 .map(|s| Location::at(&path, &text, s.start))
                 .unwrap_or_else(|| Location::file(&path));
+            // Quote the offending line under the message.
+            let line = text.lines().nth(at.line.saturating_sub(1)).filter(|_| at.line > 0);
+            let quoted = line.map_or(String::new(), |l| format!("\n    | {l}"));
             HostError::Scene {
                 at,
-                message: e.message().to_string(),
+                message: format!("{}{quoted}", e.message()),
             }
         })?;
         let scene = Scene { path, text, file };

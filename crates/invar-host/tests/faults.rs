@@ -14,34 +14,60 @@ fn run(name: &str, body: &str) -> invar_host::Report {
 fn healthy_chain_has_no_faults_and_respects_the_ceiling() {
     let r = run("healthy", &standard(&pd(), &ceiling(""), &invariance()));
     assert!(r.faults.is_empty(), "{:?}", r.faults);
-    assert!(r.constraints[0].active_ticks > 100, "the reference rises above the ceiling: {:?}", r.constraints);
+    assert!(
+        r.constraints[0].active_ticks > 100,
+        "the reference rises above the ceiling: {:?}",
+        r.constraints
+    );
     assert!(r.max_violation_m < 1e-6, "{}", r.max_violation_m);
 }
 
 #[test]
 fn panicking_nominal_is_isolated_and_the_supervisor_still_acts() {
-    let faulty = plugin("nominal", "invar_plugin_test_faulty_nominal", "fault = \"panic_tick\"\nfrom_tick = 100");
+    let faulty = plugin(
+        "nominal",
+        "invar_plugin_test_faulty_nominal",
+        "fault = \"panic_tick\"\nfrom_tick = 100",
+    );
     let r = run("nominal-panic", &standard(&faulty, &ceiling(""), &invariance()));
     assert_eq!(r.faults.len(), 1, "{:?}", r.faults);
     let f = &r.faults[0];
     assert_eq!(f.tick, 100);
-    assert!(f.plugin.contains("test-faulty-nominal") && f.message.contains("panicked") && f.message.contains("braking"), "{f:?}");
+    assert!(
+        f.plugin.contains("test-faulty-nominal") && f.message.contains("panicked") && f.message.contains("braking"),
+        "{f:?}"
+    );
     assert_eq!(r.ticks, 1000);
     assert!(r.max_violation_m < 1e-6);
 }
 
 #[test]
 fn nan_from_a_nominal_is_a_fault() {
-    let faulty = plugin("nominal", "invar_plugin_test_faulty_nominal", "fault = \"nan\"\nfrom_tick = 10");
+    let faulty = plugin(
+        "nominal",
+        "invar_plugin_test_faulty_nominal",
+        "fault = \"nan\"\nfrom_tick = 10",
+    );
     let r = run("nominal-nan", &standard(&faulty, &ceiling(""), &invariance()));
     assert_eq!(r.faults.len(), 1);
-    assert!(r.faults[0].message.contains("non-finite") && r.faults[0].tick == 10, "{:?}", r.faults);
+    assert!(
+        r.faults[0].message.contains("non-finite") && r.faults[0].tick == 10,
+        "{:?}",
+        r.faults
+    );
 }
 
 #[test]
 fn failing_constraint_keeps_its_last_rows() {
-    let r = run("constraint-error", &standard(&pd(), &ceiling("fault = \"error_tick\"\nfrom_tick = 50"), &invariance()));
-    assert!(r.faulted && r.faults[0].tick == 50 && r.faults[0].message.contains("injected error"), "{:?}", r.faults);
+    let r = run(
+        "constraint-error",
+        &standard(&pd(), &ceiling("fault = \"error_tick\"\nfrom_tick = 50"), &invariance()),
+    );
+    assert!(
+        r.faulted && r.faults[0].tick == 50 && r.faults[0].message.contains("injected error"),
+        "{:?}",
+        r.faults
+    );
     assert!(r.faults[0].message.contains("last valid rows"));
     // The run completes on the held rows (stale: they describe tick 49's state).
     assert_eq!(r.ticks, 1000);
@@ -49,7 +75,11 @@ fn failing_constraint_keeps_its_last_rows() {
 
 #[test]
 fn panicking_supervisor_makes_the_host_brake_to_rest() {
-    let sup = plugin("supervisor", "invar_plugin_test_faulty_supervisor", "fault = \"panic_tick\"\nfrom_tick = 200");
+    let sup = plugin(
+        "supervisor",
+        "invar_plugin_test_faulty_supervisor",
+        "fault = \"panic_tick\"\nfrom_tick = 200",
+    );
     let path = scene("supervisor-panic", &standard(&pd(), &ceiling(""), &sup));
     let scene = Scene::load(&path).unwrap();
     let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
@@ -60,17 +90,35 @@ fn panicking_supervisor_makes_the_host_brake_to_rest() {
     assert!(speed < 1e-3, "the arm should be at rest, tool speed {speed} m/s");
     let r = sim.report(0.0);
     assert_eq!(r.faults.len(), 1);
-    assert!(r.faults[0].message.contains("brakes") && r.faults[0].tick == 200, "{:?}", r.faults);
+    assert!(
+        r.faults[0].message.contains("brakes") && r.faults[0].tick == 200,
+        "{:?}",
+        r.faults
+    );
 }
 
 #[test]
 fn panicking_and_failing_create_are_load_errors() {
-    let sup = plugin("supervisor", "invar_plugin_test_faulty_supervisor", "fault = \"panic_create\"");
-    let e = Scene::load(scene("create-panic", &standard(&pd(), &ceiling(""), &sup))).and_then(|s| Simulation::new(&s, &RunOptions::default()).map(|_| ())).unwrap_err().to_string();
+    let sup = plugin(
+        "supervisor",
+        "invar_plugin_test_faulty_supervisor",
+        "fault = \"panic_create\"",
+    );
+    let e = Scene::load(scene("create-panic", &standard(&pd(), &ceiling(""), &sup)))
+        .and_then(|s| Simulation::new(&s, &RunOptions::default()).map(|_| ()))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("panicked in create") && e.contains("injected panic"), "{e}");
     assert!(e.contains(".toml:"), "names the scene location: {e}");
-    let sup = plugin("supervisor", "invar_plugin_test_faulty_supervisor", "fault = \"error_create\"");
-    let e = Scene::load(scene("create-error", &standard(&pd(), &ceiling(""), &sup))).and_then(|s| Simulation::new(&s, &RunOptions::default()).map(|_| ())).unwrap_err().to_string();
+    let sup = plugin(
+        "supervisor",
+        "invar_plugin_test_faulty_supervisor",
+        "fault = \"error_create\"",
+    );
+    let e = Scene::load(scene("create-error", &standard(&pd(), &ceiling(""), &sup)))
+        .and_then(|s| Simulation::new(&s, &RunOptions::default()).map(|_| ()))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("injected error in create"), "{e}");
 }
 
@@ -98,5 +146,8 @@ fn wrong_declaration_size_is_refused() {
 #[test]
 fn missing_symbol_is_refused() {
     let e = load_error("no-symbol", "invar_plugin_test_no_symbol");
-    assert!(e.contains("not an Invar plugin") && e.contains("invar_plugin_declaration"), "{e}");
+    assert!(
+        e.contains("not an Invar plugin") && e.contains("invar_plugin_declaration"),
+        "{e}"
+    );
 }

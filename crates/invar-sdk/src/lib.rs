@@ -143,7 +143,9 @@ pub struct CountingAllocator {
 impl CountingAllocator {
     /// A counter at zero.
     pub const fn new() -> CountingAllocator {
-        CountingAllocator { count: std::sync::atomic::AtomicU64::new(0) }
+        CountingAllocator {
+            count: std::sync::atomic::AtomicU64::new(0),
+        }
     }
 
     /// Allocations (including reallocations) so far.

@@ -29,7 +29,10 @@ impl Plugin for Faulty {
 
     fn create(c: Config, _: &Context) -> Result<Self, String> {
         c.faults.at_create()?;
-        Ok(Faulty { faults: c.faults, height: c.height })
+        Ok(Faulty {
+            faults: c.faults,
+            height: c.height,
+        })
     }
 
     fn row_names(&self) -> Vec<String> {
@@ -38,7 +41,13 @@ impl Plugin for Faulty {
 
     fn tick(&mut self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
         let nan = self.faults.at_tick(f.tick)?;
-        let mut row = AbiRow { y: [f.state_position[2] - self.height, f.state_velocity[2], 0.0], degree: 2, has_hessian: 1, gamma: -10.0, ..AbiRow::EMPTY };
+        let mut row = AbiRow {
+            y: [f.state_position[2] - self.height, f.state_velocity[2], 0.0],
+            degree: 2,
+            has_hessian: 1,
+            gamma: -10.0,
+            ..AbiRow::EMPTY
+        };
         row.a[2] = 1.0;
         if nan {
             row.y[0] = f64::NAN;

@@ -30,7 +30,11 @@ pub fn plugin(kind: &str, path: &str, config: &str) -> String {
 /// The standard chain: a PD towards a point above the ceiling, a ceiling, the invariance
 /// supervisor.
 pub fn standard(nominal: &str, constraint: &str, supervisor: &str) -> String {
-    let reference = plugin("reference", "invar_plugin_spline", "waypoints = [[0.0, 0.288, 0.242, 0.374], [0.3, 0.288, 0.242, 0.45]]");
+    let reference = plugin(
+        "reference",
+        "invar_plugin_spline",
+        "waypoints = [[0.0, 0.288, 0.242, 0.374], [0.3, 0.288, 0.242, 0.45]]",
+    );
     format!("{reference}{nominal}{constraint}{supervisor}")
 }
 
@@ -41,10 +45,18 @@ pub fn pd() -> String {
 
 /// A ceiling at 0.40 m from the faulty constraint plugin (behaving unless `faults` says so).
 pub fn ceiling(faults: &str) -> String {
-    plugin("constraint", "invar_plugin_test_faulty_constraint", &format!("height = 0.40\n{faults}"))
+    plugin(
+        "constraint",
+        "invar_plugin_test_faulty_constraint",
+        &format!("height = 0.40\n{faults}"),
+    )
 }
 
 /// The invariance supervisor entry.
 pub fn invariance() -> String {
-    plugin("supervisor", "invar_plugin_invariance", "mode = \"sampled\"\ndiscretization = \"semi_implicit_euler\"")
+    plugin(
+        "supervisor",
+        "invar_plugin_invariance",
+        "mode = \"sampled\"\ndiscretization = \"semi_implicit_euler\"",
+    )
 }

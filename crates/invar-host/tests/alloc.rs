@@ -1,0 +1,66 @@
+//! Zero heap allocations in the control part of the tick after warm-up, on the shipped
+//! trajectory scene: counted in the host (this binary's global allocator) and inside every
+//! plugin library (the SDK's counting allocator, read through the ABI).
+
+use invar_host::{RunOptions, Scene, Simulation};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+struct Counting;
+static HOST_ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+// SAFETY: forwards every call unchanged to the system allocator.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        HOST_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        HOST_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn control_phase_does_not_allocate_after_warm_up() {
+    let path = format!(
+        "{}/../../scenes/trajectory_supervision.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let scene = Scene::load(&path).unwrap();
+    let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
+    // The plugins' counters are live: creating the instances allocated.
+    assert!(sim.plugin_allocations().unwrap() > 0);
+    for _ in 0..200 {
+        sim.step();
+    }
+    let (mut host, mut plugins, mut plant) = (0, 0, 0);
+    // 10 s of the scene: the reference leaves the sector through walls, an edge and a corner.
+    for _ in 0..20_000 {
+        let h0 = HOST_ALLOCATIONS.load(Ordering::Relaxed);
+        let p0 = sim.plugin_allocations().expect("SDK plugins count allocations");
+        sim.control_phase();
+        host += HOST_ALLOCATIONS.load(Ordering::Relaxed) - h0;
+        plugins += sim.plugin_allocations().unwrap() - p0;
+        let r0 = HOST_ALLOCATIONS.load(Ordering::Relaxed);
+        sim.plant_phase();
+        plant += HOST_ALLOCATIONS.load(Ordering::Relaxed) - r0;
+    }
+    eprintln!(
+        "allocations over 20000 ticks: control phase {host} (host) + {plugins} (plugins); rapier plant step {plant}"
+    );
+    assert_eq!(host, 0, "the host's control phase allocated");
+    assert_eq!(plugins, 0, "the plugins allocated in tick");
+    // rapier's multibody step allocates internally (LU factorisation, temporaries): recorded,
+    // not Invar's to fix; it must at least be bounded per step.
+    assert!(plant <= 20_000 * 64, "rapier allocations per step grew: {plant}");
+}
