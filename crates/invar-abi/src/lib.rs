@@ -372,13 +372,14 @@ pub struct PluginDeclaration {
     pub tick: TickFn,
     /// Frees an instance.
     pub destroy: DestroyFn,
-    /// Optional state saving.
-    pub save_state: Option<SaveStateFn>,
-    /// Optional state loading.
-    pub load_state: Option<LoadStateFn>,
-    /// Optional: heap allocations the library has made so far (the SDK's counting allocator),
-    /// so hosts and tests can check that ticks do not allocate.
-    pub allocations: Option<AllocationsFn>,
+    /// Optional state saving (a [`SaveStateFn`]; null if absent).
+    pub save_state: Option<unsafe extern "C" fn(instance: *mut c_void, buffer: *mut u8, capacity: usize, written: *mut usize) -> Status>,
+    /// Optional state loading (a [`LoadStateFn`]; null if absent).
+    pub load_state: Option<unsafe extern "C" fn(instance: *mut c_void, buffer: *const u8, len: usize) -> Status>,
+    /// Optional: heap allocations the library has made so far (an [`AllocationsFn`], the SDK's
+    /// counting allocator; null if absent), so hosts and tests can check that ticks do not
+    /// allocate.
+    pub allocations: Option<unsafe extern "C" fn() -> u64>,
 }
 
 // SAFETY: a declaration is immutable static data (function pointers and a pointer to a static
