@@ -14,6 +14,10 @@ use nalgebra::Vector3;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// Ticks whose timings are kept for the report's percentiles (the buffers never grow in the
+/// tick loop): the first 4 million, about 33 minutes at 2 kHz.
+pub const TIMING_SAMPLES: usize = 4_000_000;
+
 /// Time constant of the host's safe braking (s): ẍ = −ẋ / τ.
 pub const BRAKE_TIME_CONSTANT: f64 = 0.1;
 
@@ -455,15 +459,15 @@ impl Simulation {
             has_reference,
             tracking_sq: 0.0,
             tracking_n: 0,
-            tick_us: Vec::with_capacity(ticks_total as usize),
-            supervisor_us: Vec::with_capacity(ticks_total as usize),
+            tick_us: Vec::with_capacity((ticks_total as usize).min(TIMING_SAMPLES)),
+            supervisor_us: Vec::with_capacity((ticks_total as usize).min(TIMING_SAMPLES)),
             infeasible_ticks: 0,
             saturated_ticks: 0,
             singular_ticks: 0,
             max_active: 0,
             faults: Vec::new(),
             realtime: options.realtime,
-            lateness_us: Vec::with_capacity(if options.realtime { ticks_total as usize } else { 0 }),
+            lateness_us: Vec::with_capacity(if options.realtime { (ticks_total as usize).min(TIMING_SAMPLES) } else { 0 }),
             deadline_misses: 0,
         })
     }
@@ -561,8 +565,11 @@ impl Simulation {
         let start = Instant::now();
         let supervisor_time = self.control_phase();
         self.plant_phase();
-        self.tick_us.push(start.elapsed().as_secs_f32() * 1e6);
-        self.supervisor_us.push(supervisor_time);
+        // Never beyond the preallocated capacity: no allocation in the loop.
+        if self.tick_us.len() < self.tick_us.capacity() {
+            self.tick_us.push(start.elapsed().as_secs_f32() * 1e6);
+            self.supervisor_us.push(supervisor_time);
+        }
     }
 
     /// Heap allocations made so far inside the loaded plugin libraries (each library's SDK
@@ -790,7 +797,9 @@ impl Simulation {
                 if late > dt {
                     self.deadline_misses += 1;
                 }
-                self.lateness_us.push(late.as_secs_f32() * 1e6);
+                if self.lateness_us.len() < self.lateness_us.capacity() {
+                    self.lateness_us.push(late.as_secs_f32() * 1e6);
+                }
             }
             self.step();
             if k % 1000 == 999 {

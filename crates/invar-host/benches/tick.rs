@@ -1,0 +1,48 @@
+//! Host benchmarks: the whole tick of the shipped trajectory scene (headless, no recording),
+//! and the cost of calling a plugin through the loaded C ABI against calling it statically.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use invar_host::{Instance, RunOptions, Scene, Simulation, default_plugin_dirs, library_file_name, load_declaration};
+use invar_sdk::abi::{CreateInfo, Frame, MAX_DOF, RowSlot};
+use invar_sdk::{Context, Plugin};
+use std::hint::black_box;
+
+unsafe extern "C" fn no_log(_: *mut std::ffi::c_void, _: u32, _: *const u8, _: usize) {}
+
+fn info() -> CreateInfo {
+    CreateInfo {
+        dt: 0.0005,
+        dof: 3,
+        row_offset: 0,
+        joint_lower: [-1.0; MAX_DOF],
+        joint_upper: [1.0; MAX_DOF],
+        joint_velocity: [8.0; MAX_DOF],
+        joint_effort: [11.0; MAX_DOF],
+        log: no_log,
+        log_context: std::ptr::null_mut(),
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let path = format!("{}/../../scenes/trajectory_supervision.toml", env!("CARGO_MANIFEST_DIR"));
+    let scene = Scene::load(&path).unwrap();
+    let mut sim = Simulation::new(&scene, &RunOptions { duration: Some(1e6), ..Default::default() }).unwrap();
+    c.bench_function("host/tick trajectory_supervision (headless)", |b| b.iter(|| sim.step()));
+
+    let mut frame = Frame::new(3, 0.0005);
+    frame.reference_position = [0.3, 0.2, 0.4];
+    frame.state_position = [0.29, 0.21, 0.41];
+    // The pd plugin, loaded from its library through the ABI.
+    let lib = default_plugin_dirs().into_iter().map(|d| d.join(library_file_name("invar_plugin_pd"))).find(|p| p.is_file()).expect("pd plugin built");
+    let decl = load_declaration(&lib).unwrap();
+    let mut dynamic = Instance::create(decl, "pd", "kp = 200.0", info(), 0).unwrap();
+    c.bench_function("host/pd plugin tick, dynamic (C ABI)", |b| b.iter(|| dynamic.tick(black_box(&mut frame)).unwrap()));
+    // The same plugin linked statically and called as a Rust trait object would be.
+    let ctx = Context::new(info());
+    let mut stat = invar_plugin_pd::Pd::create(invar_plugin_pd::Config { kp: 200.0, kd: None }, &ctx).unwrap();
+    let slot = RowSlot { offset: 0, count: 0 };
+    c.bench_function("host/pd plugin tick, static", |b| b.iter(|| stat.tick(black_box(&mut frame), slot, &ctx).unwrap()));
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
