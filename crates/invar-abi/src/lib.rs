@@ -373,7 +373,9 @@ pub struct PluginDeclaration {
     /// Frees an instance.
     pub destroy: DestroyFn,
     /// Optional state saving (a [`SaveStateFn`]; null if absent).
-    pub save_state: Option<unsafe extern "C" fn(instance: *mut c_void, buffer: *mut u8, capacity: usize, written: *mut usize) -> Status>,
+    pub save_state: Option<
+        unsafe extern "C" fn(instance: *mut c_void, buffer: *mut u8, capacity: usize, written: *mut usize) -> Status,
+    >,
     /// Optional state loading (a [`LoadStateFn`]; null if absent).
     pub load_state: Option<unsafe extern "C" fn(instance: *mut c_void, buffer: *const u8, len: usize) -> Status>,
     /// Optional: heap allocations the library has made so far (an [`AllocationsFn`], the SDK's

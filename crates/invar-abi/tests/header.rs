@@ -15,25 +15,54 @@ fn c_header_is_current() {
     };
     // Every ABI type, whether or not a function in this crate mentions it; all names get the
     // `Invar` prefix so that C plugins do not collide with other headers.
-    config.export.include = ["PluginDeclaration", "Frame", "AbiRow", "CreateInfo", "CreateResult", "RowSlot", "Status", "SupervisorStatus", "PluginKind", "LogLevel"]
-        .map(String::from)
-        .to_vec();
+    config.export.include = [
+        "PluginDeclaration",
+        "Frame",
+        "AbiRow",
+        "CreateInfo",
+        "CreateResult",
+        "RowSlot",
+        "Status",
+        "SupervisorStatus",
+        "PluginKind",
+        "LogLevel",
+    ]
+    .map(String::from)
+    .to_vec();
     config.export.prefix = Some("Invar".into());
     let mut generated = Vec::new();
-    cbindgen::Builder::new().with_crate(crate_dir).with_config(config).generate().expect("cbindgen parses invar-abi").write(&mut generated);
+    cbindgen::Builder::new()
+        .with_crate(crate_dir)
+        .with_config(config)
+        .generate()
+        .expect("cbindgen parses invar-abi")
+        .write(&mut generated);
     let generated = String::from_utf8(generated).unwrap();
     let path = format!("{crate_dir}/include/invar_plugin.h");
     if std::env::var_os("INVAR_BLESS").is_some() {
         std::fs::write(&path, &generated).unwrap();
     }
     let committed = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(committed == generated, "include/invar_plugin.h is stale: rerun with INVAR_BLESS=1");
+    assert!(
+        committed == generated,
+        "include/invar_plugin.h is stale: rerun with INVAR_BLESS=1"
+    );
     // It is valid C (and C++) for plugin authors.
-    let status = std::process::Command::new("cc").args(["-fsyntax-only", "-Wall", "-Werror", "-x", "c", &path]).status();
+    let status = std::process::Command::new("cc")
+        .args(["-fsyntax-only", "-Wall", "-Werror", "-x", "c", &path])
+        .status();
     if let Ok(status) = status {
         assert!(status.success(), "the header does not compile as C");
     }
-    for name in ["InvarPluginDeclaration", "InvarFrame", "InvarAbiRow", "InvarCreateInfo", "InvarCreateResult", "InvarABI_VERSION", "InvarMAX_ROWS"] {
+    for name in [
+        "InvarPluginDeclaration",
+        "InvarFrame",
+        "InvarAbiRow",
+        "InvarCreateInfo",
+        "InvarCreateResult",
+        "InvarABI_VERSION",
+        "InvarMAX_ROWS",
+    ] {
         assert!(generated.contains(name), "{name} missing from the header");
     }
 }

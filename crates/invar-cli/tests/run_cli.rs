@@ -3,8 +3,15 @@
 use std::process::Command;
 
 fn invar(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_invar")).args(args).output().expect("invar runs");
-    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+    let out = Command::new(env!("CARGO_BIN_EXE_invar"))
+        .args(args)
+        .output()
+        .expect("invar runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
 }
 
 fn scene(name: &str) -> String {
@@ -14,11 +21,37 @@ fn scene(name: &str) -> String {
 #[test]
 fn run_writes_the_report_and_a_summary() {
     let report = std::env::temp_dir().join(format!("invar-cli-report-{}.json", std::process::id()));
-    let (ok, out, err) = invar(&["run", &scene("trajectory_supervision.toml"), "--headless", "--no-record", "--duration", "0.5", "--report", report.to_str().unwrap()]);
+    let (ok, out, err) = invar(&[
+        "run",
+        &scene("trajectory_supervision.toml"),
+        "--headless",
+        "--no-record",
+        "--duration",
+        "0.5",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
     assert!(ok, "{err}");
-    assert!(out.contains("scene trajectory_supervision") && out.contains("max violation"), "{out}");
+    assert!(
+        out.contains("scene trajectory_supervision") && out.contains("max violation"),
+        "{out}"
+    );
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
-    for key in ["scene", "dt_s", "ticks", "sim_time_s", "wall_time_s", "realtime_factor", "tick_us", "supervisor_us", "plugins", "constraints", "max_violation_m", "tracking_rmse_m", "faults"] {
+    for key in [
+        "scene",
+        "dt_s",
+        "ticks",
+        "sim_time_s",
+        "wall_time_s",
+        "realtime_factor",
+        "tick_us",
+        "supervisor_us",
+        "plugins",
+        "constraints",
+        "max_violation_m",
+        "tracking_rmse_m",
+        "faults",
+    ] {
         assert!(json.get(key).is_some(), "report lacks `{key}`");
     }
     assert_eq!(json["ticks"], 1000);
@@ -26,7 +59,13 @@ fn run_writes_the_report_and_a_summary() {
     for p in ["p50", "p99", "max"] {
         assert!(json["tick_us"][p].as_f64().unwrap() > 0.0);
     }
-    let (ok, out, _) = invar(&["run", &scene("trajectory_supervision.toml"), "--duration", "0.1", "--quiet"]);
+    let (ok, out, _) = invar(&[
+        "run",
+        &scene("trajectory_supervision.toml"),
+        "--duration",
+        "0.1",
+        "--quiet",
+    ]);
     assert!(ok && out.is_empty(), "quiet prints nothing: {out}");
 }
 
@@ -37,7 +76,10 @@ fn check_accepts_shipped_scenes_and_rejects_bad_ones() {
         assert!(ok && out.contains("ok (4 plugins)"), "{s}: {out}{err}");
     }
     let bad = std::env::temp_dir().join(format!("invar-cli-bad-{}.toml", std::process::id()));
-    let text = std::fs::read_to_string(scene("trajectory_supervision.toml")).unwrap().replace("../robots", &format!("{}/../../robots", env!("CARGO_MANIFEST_DIR"))).replace("kp = 200.0", "kp = 200.0\nki = 3.0");
+    let text = std::fs::read_to_string(scene("trajectory_supervision.toml"))
+        .unwrap()
+        .replace("../robots", &format!("{}/../../robots", env!("CARGO_MANIFEST_DIR")))
+        .replace("kp = 200.0", "kp = 200.0\nki = 3.0");
     std::fs::write(&bad, text).unwrap();
     let (ok, _, err) = invar(&["check", bad.to_str().unwrap()]);
     assert!(!ok, "check must fail");

@@ -24,24 +24,42 @@ fn info() -> CreateInfo {
 }
 
 fn bench(c: &mut Criterion) {
-    let path = format!("{}/../../scenes/trajectory_supervision.toml", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../../scenes/trajectory_supervision.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let scene = Scene::load(&path).unwrap();
-    let mut sim = Simulation::new(&scene, &RunOptions { duration: Some(1e6), ..Default::default() }).unwrap();
+    let mut sim = Simulation::new(
+        &scene,
+        &RunOptions {
+            duration: Some(1e6),
+            ..Default::default()
+        },
+    )
+    .unwrap();
     c.bench_function("host/tick trajectory_supervision (headless)", |b| b.iter(|| sim.step()));
 
     let mut frame = Frame::new(3, 0.0005);
     frame.reference_position = [0.3, 0.2, 0.4];
     frame.state_position = [0.29, 0.21, 0.41];
     // The pd plugin, loaded from its library through the ABI.
-    let lib = default_plugin_dirs().into_iter().map(|d| d.join(library_file_name("invar_plugin_pd"))).find(|p| p.is_file()).expect("pd plugin built");
+    let lib = default_plugin_dirs()
+        .into_iter()
+        .map(|d| d.join(library_file_name("invar_plugin_pd")))
+        .find(|p| p.is_file())
+        .expect("pd plugin built");
     let decl = load_declaration(&lib).unwrap();
     let mut dynamic = Instance::create(decl, "pd", "kp = 200.0", info(), 0).unwrap();
-    c.bench_function("host/pd plugin tick, dynamic (C ABI)", |b| b.iter(|| dynamic.tick(black_box(&mut frame)).unwrap()));
+    c.bench_function("host/pd plugin tick, dynamic (C ABI)", |b| {
+        b.iter(|| dynamic.tick(black_box(&mut frame)).unwrap())
+    });
     // The same plugin linked statically and called as a Rust trait object would be.
     let ctx = Context::new(info());
     let mut stat = invar_plugin_pd::Pd::create(invar_plugin_pd::Config { kp: 200.0, kd: None }, &ctx).unwrap();
     let slot = RowSlot { offset: 0, count: 0 };
-    c.bench_function("host/pd plugin tick, static", |b| b.iter(|| stat.tick(black_box(&mut frame), slot, &ctx).unwrap()));
+    c.bench_function("host/pd plugin tick, static", |b| {
+        b.iter(|| stat.tick(black_box(&mut frame), slot, &ctx).unwrap())
+    });
 }
 
 criterion_group!(benches, bench);

@@ -17,7 +17,9 @@ mod scene;
 pub use error::{HostError, Location};
 pub use plugin::{Declaration, Instance, load_declaration};
 pub use report::{ConstraintReport, Fault, Percentiles, PluginReport, RealtimeReport, Report};
-pub use run::{BRAKE_TIME_CONSTANT, RunOptions, TIMING_SAMPLES, Simulation, check_scene, default_plugin_dirs, run_scene};
+pub use run::{
+    BRAKE_TIME_CONSTANT, RunOptions, Simulation, TIMING_SAMPLES, check_scene, default_plugin_dirs, run_scene,
+};
 pub use scene::{
     ControlSection, Kind, ModelSection, PlantSection, PluginEntry, Scene, SceneFile, SensorSection, Supervised,
     library_file_name, plugin_candidates,

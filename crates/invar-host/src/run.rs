@@ -467,7 +467,11 @@ impl Simulation {
             max_active: 0,
             faults: Vec::new(),
             realtime: options.realtime,
-            lateness_us: Vec::with_capacity(if options.realtime { (ticks_total as usize).min(TIMING_SAMPLES) } else { 0 }),
+            lateness_us: Vec::with_capacity(if options.realtime {
+                (ticks_total as usize).min(TIMING_SAMPLES)
+            } else {
+                0
+            }),
             deadline_misses: 0,
         })
     }
