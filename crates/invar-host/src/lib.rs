@@ -16,7 +16,7 @@ mod scene;
 
 pub use error::{HostError, Location};
 pub use plugin::{Declaration, Instance, load_declaration};
-pub use report::{ConstraintReport, Fault, Percentiles, PluginReport, RealtimeReport, Report};
+pub use report::{ConstraintReport, CorrectiveWork, Fault, Percentiles, PluginReport, RealtimeReport, Report};
 pub use run::{
     BRAKE_TIME_CONSTANT, RunOptions, Simulation, TIMING_SAMPLES, check_scene, default_plugin_dirs, run_scene,
 };

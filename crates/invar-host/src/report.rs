@@ -66,6 +66,16 @@ pub struct Fault {
     pub message: String,
 }
 
+/// Work of the corrective input u_cor − u_nom on the supervised reference (reference mode):
+/// m (u_cor − u_nom) · Δx_d summed over ticks. Passivity: net ≤ 0, positive part small.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CorrectiveWork {
+    /// Net work (J).
+    pub net_j: f64,
+    /// Sum of the ticks with positive work (J).
+    pub positive_j: f64,
+}
+
 /// Pacing statistics of a `--realtime` run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RealtimeReport {
@@ -114,6 +124,8 @@ pub struct Report {
     pub faults: Vec<Fault>,
     /// Whether any fault happened.
     pub faulted: bool,
+    /// Corrective work on the reference, for `supervised = "reference"` scenes.
+    pub corrective_work: Option<CorrectiveWork>,
     /// Pacing, for `--realtime` runs.
     pub realtime: Option<RealtimeReport>,
 }
@@ -159,6 +171,12 @@ impl Report {
                     c.name, c.max_y, r, c.active_ticks, c.activations
                 );
             }
+        }
+        if let Some(w) = self.corrective_work {
+            s += &format!(
+                "corrective work on the reference: net {:.3e} J, positive part {:.3e} J\n",
+                w.net_j, w.positive_j
+            );
         }
         for f in &self.faults {
             s += &format!("FAULT at tick {}: {}: {}\n", f.tick, f.plugin, f.message);

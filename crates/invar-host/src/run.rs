@@ -2,7 +2,7 @@
 
 use crate::error::{HostError, Location};
 use crate::plugin::{Instance, load_declaration};
-use crate::report::{ConstraintReport, Fault, Percentiles, PluginReport, RealtimeReport, Report};
+use crate::report::{ConstraintReport, CorrectiveWork, Fault, Percentiles, PluginReport, RealtimeReport, Report};
 use crate::scene::{Kind, Scene, Supervised, plugin_candidates};
 use invar_abi::{AbiRow, CreateInfo, Frame, MAX_DOF, MAX_ROWS, fields};
 use invar_model::rac::{RacOptions, RacOutput, resolve};
@@ -108,6 +108,9 @@ pub struct Simulation {
     singular_ticks: u64,
     max_active: u32,
     faults: Vec<Fault>,
+    reference_mass: f64,
+    work_net: f64,
+    work_positive: f64,
     realtime: bool,
     lateness_us: Vec<f32>,
     deadline_misses: u64,
@@ -466,6 +469,9 @@ impl Simulation {
             singular_ticks: 0,
             max_active: 0,
             faults: Vec::new(),
+            reference_mass: f.control.reference_mass.unwrap_or(1.0),
+            work_net: 0.0,
+            work_positive: 0.0,
             realtime: options.realtime,
             lateness_us: Vec::with_capacity(if options.realtime {
                 (ticks_total as usize).min(TIMING_SAMPLES)
@@ -691,7 +697,11 @@ impl Simulation {
             Supervised::Reference => {
                 let cmd = (self.x_d - x) * self.inner_kp + (self.v_d - v) * self.inner_kd + u;
                 // The reference integrates exactly as the sampled supervisor predicts (ZOH).
-                self.x_d += self.v_d * self.dt + u * (0.5 * self.dt * self.dt);
+                let step = self.v_d * self.dt + u * (0.5 * self.dt * self.dt);
+                let work = self.reference_mass * (u - Vector3::from(fr.u_nominal)).dot(&step);
+                self.work_net += work;
+                self.work_positive += work.max(0.0);
+                self.x_d += step;
                 self.v_d += u * self.dt;
                 cmd
             }
@@ -862,6 +872,10 @@ impl Simulation {
             max_active_constraints: self.max_active,
             faulted: !self.faults.is_empty(),
             faults: self.faults.clone(),
+            corrective_work: reference_mode.then_some(CorrectiveWork {
+                net_j: self.work_net,
+                positive_j: self.work_positive,
+            }),
             realtime: self.realtime.then(|| RealtimeReport {
                 deadline_misses: self.deadline_misses,
                 jitter_us: Percentiles::of(&mut self.lateness_us.clone()),

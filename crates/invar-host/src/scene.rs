@@ -112,6 +112,9 @@ pub struct ControlSection {
     /// Add −Jᵀf̂ (measured force) to the torque (eq. 23).
     #[serde(default)]
     pub force_compensation: bool,
+    /// Mass of the supervised reference (kg, reference mode) for the report's corrective work;
+    /// default 1 (the work is then per kg).
+    pub reference_mass: Option<f64>,
 }
 
 /// Plugin kinds as written in scenes.

@@ -58,3 +58,24 @@ fn runs_are_deterministic() {
     };
     assert_eq!(strip(&a), strip(&b));
 }
+
+#[test]
+fn haptic_scene_renders_the_floor_rigidly_in_reference_coordinates() {
+    let r = run_scene(scene("haptic_rendering.toml"), &RunOptions::default()).unwrap();
+    eprintln!("{}", r.summary());
+    assert!(r.faults.is_empty(), "{:?}", r.faults);
+    let floor = r.constraints.iter().find(|c| c.name.ends_with("cosine_floor")).unwrap();
+    // The supervised reference x_d never enters the floor (the host integrates it exactly as the
+    // sampled supervisor predicts).
+    let y_ref = floor.max_y_reference.unwrap();
+    assert!(y_ref <= 1e-9, "y6 in reference coordinates {y_ref}");
+    assert!(
+        floor.active_ticks > 10_000,
+        "the hand presses on the floor most of the run"
+    );
+    // The corner: three constraints at once.
+    assert_eq!(r.max_active_constraints, 3);
+    // Passivity: the corrective input dissipates on balance.
+    let w = r.corrective_work.unwrap();
+    assert!(w.net_j < 0.0, "net corrective work {} J", w.net_j);
+}

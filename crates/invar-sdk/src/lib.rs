@@ -187,4 +187,5 @@ unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
     }
 }
 
+pub mod spline;
 pub mod testing;

@@ -9,80 +9,12 @@
 //! ]
 //! ```
 
+use invar_sdk::spline::Path3;
 use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
 
-/// One axis of a clamped cubic spline: knots t, values y, second derivatives m.
-#[derive(Debug, Clone)]
-pub struct Spline {
-    t: Vec<f64>,
-    y: Vec<f64>,
-    m: Vec<f64>,
-}
-
-impl Spline {
-    /// The clamped cubic spline (y'(t₀) = y'(t_n) = 0) through (tᵢ, yᵢ); t strictly increasing,
-    /// at least two knots.
-    pub fn clamped(t: &[f64], y: &[f64]) -> Spline {
-        let n = t.len();
-        // Tridiagonal system for the second derivatives (Thomas algorithm).
-        let mut a = vec![0.0; n];
-        let mut b = vec![0.0; n];
-        let mut c = vec![0.0; n];
-        let mut d = vec![0.0; n];
-        let h: Vec<f64> = (0..n - 1).map(|i| t[i + 1] - t[i]).collect();
-        b[0] = h[0] / 3.0;
-        c[0] = h[0] / 6.0;
-        d[0] = (y[1] - y[0]) / h[0];
-        for i in 1..n - 1 {
-            a[i] = h[i - 1] / 6.0;
-            b[i] = (h[i - 1] + h[i]) / 3.0;
-            c[i] = h[i] / 6.0;
-            d[i] = (y[i + 1] - y[i]) / h[i] - (y[i] - y[i - 1]) / h[i - 1];
-        }
-        a[n - 1] = h[n - 2] / 6.0;
-        b[n - 1] = h[n - 2] / 3.0;
-        d[n - 1] = -(y[n - 1] - y[n - 2]) / h[n - 2];
-        for i in 1..n {
-            let w = a[i] / b[i - 1];
-            b[i] -= w * c[i - 1];
-            d[i] -= w * d[i - 1];
-        }
-        let mut m = vec![0.0; n];
-        m[n - 1] = d[n - 1] / b[n - 1];
-        for i in (0..n - 1).rev() {
-            m[i] = (d[i] - c[i] * m[i + 1]) / b[i];
-        }
-        Spline {
-            t: t.to_vec(),
-            y: y.to_vec(),
-            m,
-        }
-    }
-
-    /// Value, first and second derivative at time `s`.
-    pub fn eval(&self, s: f64) -> [f64; 3] {
-        let n = self.t.len();
-        if s <= self.t[0] {
-            return [self.y[0], 0.0, 0.0];
-        }
-        if s >= self.t[n - 1] {
-            return [self.y[n - 1], 0.0, 0.0];
-        }
-        let i = self.t.partition_point(|&k| k <= s).saturating_sub(1).min(n - 2);
-        let h = self.t[i + 1] - self.t[i];
-        let (a, b) = ((self.t[i + 1] - s) / h, (s - self.t[i]) / h);
-        let (m0, m1) = (self.m[i], self.m[i + 1]);
-        let value = a * self.y[i] + b * self.y[i + 1] + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
-        let slope =
-            (self.y[i + 1] - self.y[i]) / h - (3.0 * a * a - 1.0) * h / 6.0 * m0 + (3.0 * b * b - 1.0) * h / 6.0 * m1;
-        let curvature = a * m0 + b * m1;
-        [value, slope, curvature]
-    }
-}
-
-/// Three splines, one per axis.
+/// The reference path.
 pub struct Reference {
-    axes: [Spline; 3],
+    path: Path3,
 }
 
 /// The plugin's TOML table.
@@ -101,66 +33,18 @@ impl Plugin for Reference {
     const WRITES: u64 = fields::REFERENCE;
 
     fn create(c: Config, _: &Context) -> Result<Self, String> {
-        let w = &c.waypoints;
-        if w.len() < 2 {
-            return Err(format!("waypoints: need at least 2, got {}", w.len()));
-        }
-        if w.iter().flatten().any(|v| !v.is_finite()) {
-            return Err("waypoints: values must be finite".into());
-        }
-        if let Some(i) = (1..w.len()).find(|&i| w[i][0] <= w[i - 1][0]) {
-            return Err(format!(
-                "waypoints: times must increase strictly (waypoint {i} at t = {} after t = {})",
-                w[i][0],
-                w[i - 1][0]
-            ));
-        }
-        let t: Vec<f64> = w.iter().map(|p| p[0]).collect();
-        let axis = |k: usize| Spline::clamped(&t, &w.iter().map(|p| p[k + 1]).collect::<Vec<_>>());
         Ok(Reference {
-            axes: [axis(0), axis(1), axis(2)],
+            path: Path3::through(&c.waypoints).map_err(|e| format!("waypoints: {e}"))?,
         })
     }
 
     fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
-        for k in 0..3 {
-            let [p, v, a] = self.axes[k].eval(f.time);
-            f.reference_position[k] = p;
-            f.reference_velocity[k] = v;
-            f.reference_acceleration[k] = a;
-        }
+        let [p, v, a] = self.path.eval(f.time);
+        f.reference_position = p;
+        f.reference_velocity = v;
+        f.reference_acceleration = a;
         Ok(())
     }
 }
 
 invar_sdk::export_plugin!(Reference);
-
-#[cfg(test)]
-mod tests {
-    use super::Spline;
-
-    #[test]
-    fn clamped_spline_interpolates_with_zero_end_slopes_and_matches_its_derivatives() {
-        let t = [0.0, 1.0, 2.5, 3.0];
-        let y = [0.0, 1.0, -0.5, 0.2];
-        let s = Spline::clamped(&t, &y);
-        for (ti, yi) in t.iter().zip(&y) {
-            assert!((s.eval(*ti)[0] - yi).abs() < 1e-12);
-        }
-        assert!(s.eval(1e-9)[1].abs() < 1e-6 && s.eval(3.0 - 1e-9)[1].abs() < 1e-6);
-        let h = 1e-6;
-        for x in [0.3, 1.2, 2.0, 2.9] {
-            let [_, v, a] = s.eval(x);
-            let fd_v = (s.eval(x + h)[0] - s.eval(x - h)[0]) / (2.0 * h);
-            let fd_a = (s.eval(x + h)[1] - s.eval(x - h)[1]) / (2.0 * h);
-            assert!(
-                (v - fd_v).abs() < 1e-6 && (a - fd_a).abs() < 1e-5,
-                "at {x}: {v} {fd_v} {a} {fd_a}"
-            );
-        }
-        // C²: second derivative continuous at interior knots.
-        for k in [1.0, 2.5] {
-            assert!((s.eval(k - 1e-9)[2] - s.eval(k + 1e-9)[2]).abs() < 1e-6);
-        }
-    }
-}
