@@ -79,3 +79,72 @@ fn haptic_scene_renders_the_floor_rigidly_in_reference_coordinates() {
     let w = r.corrective_work.unwrap();
     assert!(w.net_j < 0.0, "net corrective work {} J", w.net_j);
 }
+
+/// A shipped scene with `from` replaced by `to`, written next to the test's temp files (the
+/// robot path made absolute).
+fn variant(name: &str, from: &str, to: &str) -> String {
+    let text = std::fs::read_to_string(scene(name)).unwrap();
+    assert!(text.contains(from), "{name} has no `{from}`");
+    let robots = format!("{}/../../robots", env!("CARGO_MANIFEST_DIR"));
+    let text = text.replace(from, to).replace("../robots", &robots);
+    let dir = std::env::temp_dir().join(format!("invar-scene-variants-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{}-{}.toml", name.trim_end_matches(".toml"), to.len()));
+    std::fs::write(&path, text).unwrap();
+    path.to_string_lossy().into_owned()
+}
+
+#[test]
+fn passthrough_reference_really_leaves_the_sector() {
+    let r = run_scene(scene("trajectory_passthrough.toml"), &RunOptions::default()).unwrap();
+    assert!(
+        r.max_violation_m >= 0.01,
+        "the unsupervised run should violate by ≥ 1 cm, got {}",
+        r.max_violation_m
+    );
+    // At least three rows are violated (three separate phases through different walls).
+    assert!(
+        r.constraints.iter().filter(|c| c.max_y > 0.01).count() >= 3,
+        "{:?}",
+        r.constraints
+    );
+}
+
+#[test]
+fn paper_mode_violates_by_the_papers_order() {
+    let path = variant("trajectory_supervision.toml", "mode = \"sampled\"", "mode = \"paper\"");
+    let r = run_scene(&path, &RunOptions::default()).unwrap();
+    assert!(
+        r.max_violation_m > 1e-6 && r.max_violation_m < 1e-3,
+        "paper mode: {}",
+        r.max_violation_m
+    );
+}
+
+#[test]
+fn supervised_run_equals_the_passthrough_run_until_the_first_activation() {
+    use invar_host::{Scene, Simulation};
+    let sup = Scene::load(scene("trajectory_supervision.toml")).unwrap();
+    let pass = Scene::load(scene("trajectory_passthrough.toml")).unwrap();
+    let mut a = Simulation::new(&sup, &RunOptions::default()).unwrap();
+    let mut b = Simulation::new(&pass, &RunOptions::default()).unwrap();
+    let mut ticks = 0;
+    loop {
+        a.step();
+        b.step();
+        if a.frame().supervisor.binding != 0 || a.frame().u_corrected != a.frame().u_nominal {
+            break;
+        }
+        assert_eq!(
+            a.plant().q(),
+            b.plant().q(),
+            "diverged at tick {ticks} before any activation"
+        );
+        assert_eq!(a.plant().qd(), b.plant().qd());
+        ticks += 1;
+    }
+    assert!(
+        ticks > 500,
+        "the first activation comes after the reference nears a wall, at tick {ticks}"
+    );
+}
