@@ -148,3 +148,16 @@ fn supervised_run_equals_the_passthrough_run_until_the_first_activation() {
         "the first activation comes after the reference nears a wall, at tick {ticks}"
     );
 }
+
+#[test]
+fn model_error_scenes_stay_within_a_tenth_of_a_millimetre() {
+    for name in ["trajectory_model_error.toml", "haptic_model_error.toml"] {
+        let r = run_scene(scene(name), &RunOptions::default()).unwrap();
+        assert!(r.faults.is_empty(), "{name}: {:?}", r.faults);
+        assert!(
+            r.max_violation_m <= 1e-4,
+            "{name}: max violation {} m",
+            r.max_violation_m
+        );
+    }
+}
