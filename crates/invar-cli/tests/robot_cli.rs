@@ -1,20 +1,10 @@
 //! The `invar robot` commands, run as a user would.
 
-use std::process::Command;
+mod common;
+
+use common::invar;
 
 const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/vishard3/vishard3.urdf");
-
-fn invar(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_invar"))
-        .args(args)
-        .output()
-        .expect("invar runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
 
 #[test]
 fn inspect_lists_joints_and_masses() {

@@ -1,18 +1,8 @@
 //! `invar run` and `invar check` as a user runs them.
 
-use std::process::Command;
+mod common;
 
-fn invar(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_invar"))
-        .args(args)
-        .output()
-        .expect("invar runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+use common::invar;
 
 fn scene(name: &str) -> String {
     format!("{}/../../scenes/{name}", env!("CARGO_MANIFEST_DIR"))

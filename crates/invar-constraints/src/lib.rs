@@ -32,13 +32,19 @@ mod autodiff;
 mod cosine_box;
 mod gamma;
 mod joint_limits;
+#[cfg(feature = "plugin")]
+mod plugin;
 mod sector;
+mod set;
 
 pub use autodiff::{PositionConstraint, position_row};
 pub use cosine_box::BoxCosineFloor;
 pub use gamma::Gamma;
 pub use joint_limits::JointLimits;
+#[cfg(feature = "plugin")]
+pub use plugin::SetPlugin;
 pub use sector::CylinderSector;
+pub use set::PositionSet;
 
 /// Why a constraint set's parameters were refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -1,0 +1,43 @@
+//! A constraint-set plugin for any [`PositionSet`] (feature `plugin`): the set's rows on the
+//! supervised position, written into the plugin's slot of the frame.
+
+use crate::PositionSet;
+use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use invar_supervisor::Row;
+
+/// The plugin for set `S`: export it with `invar_sdk::export_plugin!(SetPlugin<S>)`.
+pub struct SetPlugin<S: PositionSet> {
+    set: S,
+    gamma: [f64; 6],
+    rows: [Row; 6],
+}
+
+impl<S: PositionSet> Plugin for SetPlugin<S> {
+    type Config = S;
+    const NAME: &'static core::ffi::CStr = S::PLUGIN;
+    const KIND: PluginKind = PluginKind::Constraint;
+    const READS: u64 = fields::STATE;
+    const WRITES: u64 = fields::ROWS;
+
+    fn create(set: S, _: &Context) -> Result<Self, String> {
+        let gamma = set.checked_gamma().map_err(|e| e.to_string())?;
+        Ok(SetPlugin {
+            set,
+            gamma,
+            rows: [Row::new1(0.0, &[0.0], 0.0); 6],
+        })
+    }
+
+    fn row_names(&self) -> Vec<String> {
+        S::names().iter().map(|s| s.to_string()).collect()
+    }
+
+    fn tick(&mut self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
+        self.set
+            .write_rows(&self.gamma, f.state_position, f.state_velocity, &mut self.rows);
+        for (k, r) in self.rows.iter().enumerate() {
+            f.rows[slot.offset as usize + k] = invar_supervisor::abi::row_to_abi(r);
+        }
+        Ok(())
+    }
+}
