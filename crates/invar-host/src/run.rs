@@ -272,8 +272,8 @@ impl Simulation {
         })?;
         let mut rac = RacOptions::default();
         rac.torque_limits[..n].copy_from_slice(&torque_limits[..n]);
-        // The model's damping is what the plant is told the URDF has (unless the scene overrides
-        // the plant's damping: then the model still assumes the URDF's, scaled).
+        // The model assumes the URDF's damping (× [model] damping_scale) even where [plant]
+        // overrides the plant's: what the controller knows is the URDF.
         let encoder = f.sensors.encoder_counts_per_rev.map(|c| Encoder { counts_per_rev: c });
         let force_sensor = if f.sensors.force_noise_std.is_some() || f.sensors.force_bias.is_some() {
             Some(ForceSensor::new(

@@ -55,3 +55,44 @@ impl Faults {
         }
     }
 }
+
+/// A plugin the host must refuse before calling it; used with [`export_refused_declaration!`].
+pub struct Refused;
+
+/// No configuration.
+#[derive(serde::Deserialize)]
+pub struct NoConfig {}
+
+impl crate::Plugin for Refused {
+    type Config = NoConfig;
+    const NAME: &'static core::ffi::CStr = c"refused";
+    const KIND: crate::PluginKind = crate::PluginKind::Supervisor;
+    const READS: u64 = crate::fields::U_NOMINAL;
+    const WRITES: u64 = crate::fields::U_CORRECTED;
+
+    fn create(_: NoConfig, _: &crate::Context) -> Result<Self, String> {
+        panic!("the host must not call create on a refused declaration")
+    }
+
+    fn tick(&mut self, _: &mut crate::Frame, _: crate::RowSlot, _: &crate::Context) -> Result<(), String> {
+        panic!("the host must not call tick on a refused declaration")
+    }
+}
+
+/// Exports a declaration with one field overridden (e.g. `abi_version: 42`), for testing that
+/// hosts refuse bad declarations before calling anything.
+#[macro_export]
+macro_rules! export_refused_declaration {
+    ($field:ident : $value:expr) => {
+        static DECLARATION: $crate::abi::PluginDeclaration = $crate::abi::PluginDeclaration {
+            $field: $value,
+            ..$crate::shim::declaration::<$crate::testing::Refused>(None)
+        };
+
+        /// The (wrong) declaration.
+        #[unsafe(no_mangle)]
+        pub extern "C" fn invar_plugin_declaration() -> *const $crate::abi::PluginDeclaration {
+            &DECLARATION
+        }
+    };
+}
