@@ -125,3 +125,53 @@ fn bad_parameters_name_the_key() {
     b.floor = 0.59;
     assert_eq!(b.validate().unwrap_err().parameter, "floor");
 }
+
+#[test]
+fn joint_limit_rows_predict_the_joint_motion() {
+    use invar_constraints::JointLimits;
+    // q̈ = J⁻¹(u − J̇q̇): with J⁻¹ and J⁻¹J̇q̇ given, the rows' y⁽ʳ⁾ = b + aᵀu must equal ±q̈ᵢ
+    // (position rows) and ±q̈ᵢ (velocity rows) for any u.
+    let jinv = [[1.0, 0.2, -0.3], [0.1, 2.0, 0.5], [-0.4, 0.3, 1.5]];
+    let bias = [0.3, -0.2, 0.1];
+    let (q, qd) = ([0.5, -1.0, 2.0], [0.3, -0.4, 0.2]);
+    let set = JointLimits {
+        margin: 0.05,
+        gamma: -20.0,
+        velocity_scale: 0.5,
+    };
+    set.validate().unwrap();
+    let mut rows = [Row::new1(0.0, &[0.0], 0.0); 12];
+    set.rows(
+        &q,
+        &qd,
+        &jinv,
+        &bias,
+        &[-1.0; 3],
+        &[1.0, 1.0, 2.5],
+        &[8.0; 3],
+        &mut rows,
+    );
+    let u = [1.5, -2.0, 0.7];
+    for i in 0..3 {
+        let qdd: f64 = (0..3).map(|c| jinv[i][c] * (u[c] - 0.0)).sum::<f64>() - bias[i];
+        assert!((rows[4 * i].output_rate(&u) - qdd).abs() < 1e-12);
+        assert!((rows[4 * i + 1].output_rate(&u) + qdd).abs() < 1e-12);
+        assert!((rows[4 * i + 2].output_rate(&u) - qdd).abs() < 1e-12);
+        assert!((rows[4 * i + 3].output_rate(&u) + qdd).abs() < 1e-12);
+        // Outputs: q − (upper − margin), (lower + margin) − q, ±q̇ − 0.5·8.
+        assert!((rows[4 * i].y[0] - (q[i] - ([1.0, 1.0, 2.5][i] - 0.05))).abs() < 1e-15);
+        assert!((rows[4 * i + 1].y[0] - (-0.95 - q[i])).abs() < 1e-15);
+        assert!((rows[4 * i + 2].y[0] - (qd[i] - 4.0)).abs() < 1e-15);
+    }
+    // q₂ = 2.0 > upper − margin = 2.45? no; q₀ = 0.5 inside; q₁ = −1.0 below lower + margin.
+    assert!(rows[4].y[0] < 0.0 && rows[5].y[0] > 0.0);
+    assert!(
+        JointLimits {
+            margin: -1.0,
+            gamma: -1.0,
+            velocity_scale: 1.0
+        }
+        .validate()
+        .is_err()
+    );
+}

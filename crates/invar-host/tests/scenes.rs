@@ -80,16 +80,19 @@ fn haptic_scene_renders_the_floor_rigidly_in_reference_coordinates() {
     assert!(w.net_j < 0.0, "net corrective work {} J", w.net_j);
 }
 
-/// A shipped scene with `from` replaced by `to`, written next to the test's temp files (the
-/// robot path made absolute).
-fn variant(name: &str, from: &str, to: &str) -> String {
-    let text = std::fs::read_to_string(scene(name)).unwrap();
-    assert!(text.contains(from), "{name} has no `{from}`");
+/// A shipped scene with text replaced and `extra` appended, written to a temp file (the robot
+/// path made absolute).
+fn variant(name: &str, replace: &[(&str, &str)], extra: &str) -> String {
+    let mut text = std::fs::read_to_string(scene(name)).unwrap();
+    for (from, to) in replace {
+        assert!(text.contains(from), "{name} has no `{from}`");
+        text = text.replace(from, to);
+    }
     let robots = format!("{}/../../robots", env!("CARGO_MANIFEST_DIR"));
-    let text = text.replace(from, to).replace("../robots", &robots);
+    let text = text.replace("../robots", &robots) + extra;
     let dir = std::env::temp_dir().join(format!("invar-scene-variants-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(format!("{}-{}.toml", name.trim_end_matches(".toml"), to.len()));
+    let path = dir.join(format!("{}-{}.toml", name.trim_end_matches(".toml"), text.len()));
     std::fs::write(&path, text).unwrap();
     path.to_string_lossy().into_owned()
 }
@@ -112,7 +115,11 @@ fn passthrough_reference_really_leaves_the_sector() {
 
 #[test]
 fn paper_mode_violates_by_the_papers_order() {
-    let path = variant("trajectory_supervision.toml", "mode = \"sampled\"", "mode = \"paper\"");
+    let path = variant(
+        "trajectory_supervision.toml",
+        &[("mode = \"sampled\"", "mode = \"paper\"")],
+        "",
+    );
     let r = run_scene(&path, &RunOptions::default()).unwrap();
     assert!(
         r.max_violation_m > 1e-6 && r.max_violation_m < 1e-3,
@@ -160,4 +167,28 @@ fn model_error_scenes_stay_within_a_tenth_of_a_millimetre() {
             r.max_violation_m
         );
     }
+}
+
+#[test]
+fn cbf_baseline_and_joint_limits_run_on_the_trajectory_scene() {
+    let path = variant(
+        "trajectory_supervision.toml",
+        &[
+            ("invar_plugin_invariance", "invar_plugin_cbf_qp"),
+            ("mode = \"sampled\"", "alpha = [20.0, 20.0, 20.0]"),
+            ("discretization = \"semi_implicit_euler\"", ""),
+        ],
+        "\n[[plugins]]\nkind = \"constraint\"\npath = \"invar_plugin_joint_limits\"\n[plugins.config]\ngamma = -20.0\nmargin = 0.05\n",
+    );
+    let r = run_scene(&path, &RunOptions::default()).unwrap();
+    assert!(r.faults.is_empty(), "{:?}", r.faults);
+    assert_eq!(r.constraints.len(), 6 + 12, "sector rows and 4 rows per joint");
+    assert!(r.constraints.iter().any(|c| c.name.contains("joint-limits/q1_upper")));
+    // The CBF filter is a different rule, but it must keep the sector to the paper's order too.
+    assert!(r.max_violation_m < 1e-3, "cbf-qp violation {}", r.max_violation_m);
+    assert!(
+        r.plugins
+            .iter()
+            .any(|p| p.name == "supervisor" && p.path.contains("cbf_qp"))
+    );
 }
