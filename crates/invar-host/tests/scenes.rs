@@ -192,3 +192,67 @@ fn cbf_baseline_and_joint_limits_run_on_the_trajectory_scene() {
             .any(|p| p.name == "supervisor" && p.path.contains("cbf_qp"))
     );
 }
+
+/// Projection onto the trajectory scene's sector (x1, x2 ≥ 0.05; 0.30 ≤ z ≤ 0.60;
+/// 0.30 ≤ r ≤ 0.52) by alternating projections onto its walls.
+fn project_on_sector(p: [f64; 3]) -> [f64; 3] {
+    let mut q = p;
+    q[2] = q[2].clamp(0.30, 0.60);
+    for _ in 0..50 {
+        let r = (q[0] * q[0] + q[1] * q[1]).sqrt();
+        let s = r.clamp(0.30, 0.52) / r;
+        q[0] *= s;
+        q[1] *= s;
+        q[0] = q[0].max(0.05);
+        q[1] = q[1].max(0.05);
+    }
+    q
+}
+
+#[test]
+fn on_the_boundary_the_tool_follows_the_projected_reference() {
+    use invar_host::{Scene, Simulation};
+    let scene = Scene::load(scene("trajectory_supervision.toml")).unwrap();
+    let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
+    let (mut tool, mut reference) = (Vec::new(), Vec::new());
+    for _ in 0..sim.total_ticks() {
+        sim.step();
+        tool.push(sim.frame().tool_position);
+        reference.push(sim.frame().reference_position);
+    }
+    let dist =
+        |a: [f64; 3], b: [f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    let outside: Vec<bool> = reference
+        .iter()
+        .map(|r| dist(*r, project_on_sector(*r)) > 0.005)
+        .collect();
+    // Ticks well inside an excursion: the reference has been outside for 0.5 s (transient over)
+    // and stays outside for another 0.3 s (not the re-entry, where the paper also sees a
+    // tracking error).
+    let (before, after) = (1000, 600);
+    // Worst distance on plane walls only, and on the curved (radius) walls.
+    let (mut planes, mut curved): (f64, f64) = (0.0, 0.0);
+    let mut checked = 0;
+    for k in before..outside.len() - after {
+        if outside[k - before..k + after].iter().all(|&o| o) {
+            let p = project_on_sector(reference[k]);
+            let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
+            let d = dist(tool[k], p);
+            if (r - 0.30).abs() < 1e-9 || (r - 0.52).abs() < 1e-9 {
+                curved = curved.max(d);
+            } else {
+                planes = planes.max(d);
+            }
+            checked += 1;
+        }
+    }
+    eprintln!(
+        "{checked} ticks on the boundary; distance from the projected reference: planes {planes:.3e} m, radii {curved:.3e} m"
+    );
+    assert!(checked > 2000, "the excursions are long enough to test");
+    assert!(planes <= 1e-3, "tool {planes} m from the projection on a plane wall");
+    // On the radius walls the PD's velocity feed-forward is the reference's own tangential
+    // velocity, not the projection's (ω·r_ref instead of ω·r_wall): the tool lags along the
+    // wall. Recorded, bounded loosely here; see the issue note.
+    assert!(curved <= 5e-3, "tool {curved} m from the projection on a radius wall");
+}
