@@ -256,3 +256,31 @@ fn on_the_boundary_the_tool_follows_the_projected_reference() {
     // wall. Recorded, bounded loosely here; see the issue note.
     assert!(curved <= 5e-3, "tool {curved} m from the projection on a radius wall");
 }
+
+#[test]
+fn realtime_runs_are_paced_to_the_wall_clock() {
+    let r = run_scene(
+        scene("trajectory_supervision.toml"),
+        &RunOptions {
+            duration: Some(0.25),
+            realtime: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(r.ticks, 500);
+    assert!(r.wall_time_s >= 0.24, "a paced 0.25 s run took {} s", r.wall_time_s);
+    assert!(r.realtime_factor <= 1.05, "realtime factor {}", r.realtime_factor);
+    let rt = r.realtime.expect("pacing statistics");
+    assert!(rt.jitter_us.max >= 0.0 && rt.deadline_misses <= r.ticks);
+    // Unpaced runs report no pacing.
+    let r = run_scene(
+        scene("trajectory_supervision.toml"),
+        &RunOptions {
+            duration: Some(0.05),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(r.realtime.is_none());
+}

@@ -93,6 +93,23 @@ fn bench(c: &mut Criterion) {
         .collect();
     let binding = ticks.iter().filter(|t| t.2).count();
     eprintln!("recorded {} ticks, {binding} with a binding row", ticks.len());
+    {
+        let mut sup = Supervisor::new(SupervisorConfig {
+            inputs: 3,
+            mode: SAMPLED,
+            input_bounds: None,
+        })
+        .unwrap();
+        let mut u = [0.0; 3];
+        let solves: u32 = ticks
+            .iter()
+            .map(|(rows, u_nom, _)| sup.step(u_nom, rows, &mut u).unwrap().solves)
+            .sum();
+        eprintln!(
+            "sampled with exact prediction: {:.2} QP solves per tick on average",
+            solves as f64 / ticks.len() as f64
+        );
+    }
     for (name, mode, data) in [
         ("supervisor/6 rows 3 inputs/exact", Mode::Exact, &held),
         ("supervisor/6 rows 3 inputs/sampled, held rows", SAMPLED, &held),

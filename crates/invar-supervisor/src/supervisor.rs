@@ -75,8 +75,10 @@ pub struct Report {
     pub proposition1: bool,
     /// All constraints met; false means the output is the least-violation input.
     pub feasible: bool,
-    /// QP iterations.
+    /// QP iterations (summed over solves).
     pub iterations: u32,
+    /// QP solves this step (more than one when sampled mode refines its prediction).
+    pub solves: u32,
     /// max Φᵢ over all rows at the current state (−∞ without rows).
     pub phi_max: f64,
     /// Whether u differs from u_nom.
@@ -261,6 +263,7 @@ impl Supervisor {
             }
             qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
             self.warm = self.solution.active;
+            report.solves += 1;
             // Refine until every row meets Φ(x⁺) ≤ 0 under the exact one-step prediction: rows
             // that bind or would be violated get the tangent halfspace at the current solution.
             for _pass in 0..3 {
@@ -274,7 +277,7 @@ impl Supervisor {
                     let Some((g, c, f)) = linearised_next_phi(&rows[i], &current[..m], dt, discretization) else {
                         continue;
                     };
-                    let scale = 1e-14 * (1.0 + rows[i].y[0].abs());
+                    let scale = 1e-11 * (1.0 + rows[i].y[0].abs());
                     if f > -scale || self.solution.lambda[q] > 0.0 {
                         self.problem.a[q] = [0.0; MAX_INPUTS];
                         self.problem.a[q][..m].copy_from_slice(&g[..m]);
@@ -288,6 +291,7 @@ impl Supervisor {
                 }
                 qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
                 self.warm = self.solution.active;
+                report.solves += 1;
             }
         }
 
@@ -309,6 +313,7 @@ impl Supervisor {
             if !refined {
                 qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
                 self.warm = self.solution.active;
+                report.solves += 1;
             }
             u[..m].copy_from_slice(&self.solution.u[..m]);
             report.feasible = self.solution.feasible;
