@@ -45,6 +45,7 @@ fn run_writes_the_report_and_a_summary() {
         assert!(json.get(key).is_some(), "report lacks `{key}`");
     }
     assert_eq!(json["ticks"], 1000);
+    assert_eq!(json["paper"][0]["paper"], 4e-4);
     assert_eq!(json["constraints"].as_array().unwrap().len(), 6);
     for p in ["p50", "p99", "max"] {
         assert!(json["tick_us"][p].as_f64().unwrap() > 0.0);

@@ -16,11 +16,13 @@ mod scene;
 
 pub use error::{HostError, Location};
 pub use plugin::{Declaration, Instance, load_declaration};
-pub use report::{ConstraintReport, CorrectiveWork, Fault, Percentiles, PluginReport, RealtimeReport, Report};
+pub use report::{
+    ConstraintReport, CorrectiveWork, Fault, PaperComparison, Percentiles, PluginReport, RealtimeReport, Report,
+};
 pub use run::{
     BRAKE_TIME_CONSTANT, RunOptions, Simulation, TIMING_SAMPLES, check_scene, default_plugin_dirs, run_scene,
 };
 pub use scene::{
-    ControlSection, Kind, ModelSection, PlantSection, PluginEntry, Scene, SceneFile, SensorSection, Supervised,
-    library_file_name, plugin_candidates,
+    ControlSection, Kind, ModelSection, PaperSection, PlantSection, PluginEntry, Scene, SceneFile, SensorSection,
+    Supervised, library_file_name, plugin_candidates,
 };

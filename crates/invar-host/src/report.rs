@@ -76,6 +76,17 @@ pub struct CorrectiveWork {
     pub positive_j: f64,
 }
 
+/// One published figure beside the run's value.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PaperComparison {
+    /// What is compared.
+    pub quantity: String,
+    /// The published value.
+    pub paper: f64,
+    /// This run's value.
+    pub ours: f64,
+}
+
 /// Pacing statistics of a `--realtime` run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RealtimeReport {
@@ -124,6 +135,13 @@ pub struct Report {
     pub faults: Vec<Fault>,
     /// Whether any fault happened.
     pub faulted: bool,
+    /// RMS distance between the tool and the supervised reference x_d (reference mode): the
+    /// inner position loop's error.
+    pub inner_loop_rmse_m: Option<f64>,
+    /// The scene's `[paper]` figures beside this run's.
+    pub paper: Vec<PaperComparison>,
+    /// Where the paper's figures come from.
+    pub paper_source: Option<String>,
     /// Corrective work on the reference, for `supervised = "reference"` scenes.
     pub corrective_work: Option<CorrectiveWork>,
     /// Pacing, for `--realtime` runs.
@@ -170,6 +188,17 @@ impl Report {
                     "  {:<32} {:>12.3e} {:>12} {:>9} {:>6}\n",
                     c.name, c.max_y, r, c.active_ticks, c.activations
                 );
+            }
+        }
+        if !self.paper.is_empty() {
+            s += &format!(
+                "  {:<44} {:>12} {:>12}\n",
+                format!("vs the paper ({})", self.paper_source.as_deref().unwrap_or("published")),
+                "paper",
+                "ours"
+            );
+            for c in &self.paper {
+                s += &format!("  {:<44} {:>12.3e} {:>12.3e}\n", c.quantity, c.paper, c.ours);
             }
         }
         if let Some(w) = self.corrective_work {

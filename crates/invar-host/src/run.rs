@@ -2,8 +2,10 @@
 
 use crate::error::{HostError, Location};
 use crate::plugin::{Instance, load_declaration};
-use crate::report::{ConstraintReport, CorrectiveWork, Fault, Percentiles, PluginReport, RealtimeReport, Report};
-use crate::scene::{Kind, Scene, Supervised, plugin_candidates};
+use crate::report::{
+    ConstraintReport, CorrectiveWork, Fault, PaperComparison, Percentiles, PluginReport, RealtimeReport, Report,
+};
+use crate::scene::{Kind, PaperSection, Scene, Supervised, plugin_candidates};
 use invar_abi::{AbiRow, CreateInfo, Frame, MAX_DOF, MAX_ROWS, fields};
 use invar_model::rac::{RacOptions, RacOutput, resolve};
 use invar_model::{Dynamics, Model, ModelOptions};
@@ -109,6 +111,8 @@ pub struct Simulation {
     max_active: u32,
     faults: Vec<Fault>,
     reference_mass: f64,
+    inner_sq: f64,
+    paper: Option<PaperSection>,
     work_net: f64,
     work_positive: f64,
     realtime: bool,
@@ -470,6 +474,8 @@ impl Simulation {
             max_active: 0,
             faults: Vec::new(),
             reference_mass: f.control.reference_mass.unwrap_or(1.0),
+            inner_sq: 0.0,
+            paper: f.paper.clone(),
             work_net: 0.0,
             work_positive: 0.0,
             realtime: options.realtime,
@@ -696,6 +702,7 @@ impl Simulation {
             Supervised::Robot => u,
             Supervised::Reference => {
                 let cmd = (self.x_d - x) * self.inner_kp + (self.v_d - v) * self.inner_kd + u;
+                self.inner_sq += (self.x_d - x).norm_squared();
                 // The reference integrates exactly as the sampled supervisor predicts (ZOH).
                 let step = self.v_d * self.dt + u * (0.5 * self.dt * self.dt);
                 let work = self.reference_mass * (u - Vector3::from(fr.u_nominal)).dot(&step);
@@ -841,6 +848,11 @@ impl Simulation {
                 activations: self.rows[i].activations,
             })
             .collect();
+        let inner_loop_rmse_m = (reference_mode && ticks > 0).then(|| (self.inner_sq / ticks as f64).sqrt());
+        let max_active = self.max_active;
+        let max_reference = (0..self.row_names.len())
+            .map(|i| self.rows[i].max_y_reference)
+            .fold(0.0f64, f64::max);
         let max_violation_m = (0..self.row_names.len())
             .filter(|&i| self.row_position[i])
             .map(|i| self.rows[i].max_y)
@@ -872,6 +884,41 @@ impl Simulation {
             max_active_constraints: self.max_active,
             faulted: !self.faults.is_empty(),
             faults: self.faults.clone(),
+            inner_loop_rmse_m,
+            paper_source: self.paper.as_ref().and_then(|p| p.source.clone()),
+            paper: self.paper.as_ref().map_or_else(Vec::new, |p| {
+                let mut out = Vec::new();
+                let mut add = |quantity: &str, paper: Option<f64>, ours: Option<f64>| {
+                    if let (Some(paper), Some(ours)) = (paper, ours) {
+                        out.push(PaperComparison {
+                            quantity: quantity.into(),
+                            paper,
+                            ours,
+                        });
+                    }
+                };
+                add(
+                    "overshoot on the real coordinates (m)",
+                    p.overshoot_m,
+                    Some(max_violation_m),
+                );
+                add(
+                    "chattering on the reference coordinates (m)",
+                    p.reference_chatter_m,
+                    reference_mode.then_some(max_reference),
+                );
+                add(
+                    "inner-loop position error (m, RMS)",
+                    p.steady_state_error_m,
+                    inner_loop_rmse_m,
+                );
+                add(
+                    "constraints active at once",
+                    p.max_active_constraints.map(f64::from),
+                    Some(max_active as f64),
+                );
+                out
+            }),
             corrective_work: reference_mode.then_some(CorrectiveWork {
                 net_j: self.work_net,
                 positive_j: self.work_positive,

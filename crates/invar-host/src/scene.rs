@@ -40,6 +40,24 @@ pub struct SceneFile {
     /// The plugins, in order within each kind.
     #[serde(default)]
     pub plugins: Vec<PluginEntry>,
+    /// Published figures to print beside the run's own (`invar run` summary, report `paper`).
+    pub paper: Option<PaperSection>,
+}
+
+/// `[paper]`: the figures a scene reproduces, as published. Every key is optional.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PaperSection {
+    /// Where the figures come from (e.g. "Fig. 5").
+    pub source: Option<String>,
+    /// Worst overshoot beyond a constraint on the robot's real coordinates (m).
+    pub overshoot_m: Option<f64>,
+    /// Largest excursion beyond a constraint on the supervised reference (m): the chattering.
+    pub reference_chatter_m: Option<f64>,
+    /// Tool-to-reference position error of the inner loop during contact (m).
+    pub steady_state_error_m: Option<f64>,
+    /// Most constraints active at once.
+    pub max_active_constraints: Option<u32>,
 }
 
 /// `[plant]`.
