@@ -2,22 +2,21 @@
 //! supervised position, written into the plugin's slot of the frame.
 
 use crate::PositionSet;
-use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use invar_sdk::{AbiRow, Constraint, Context, Frame, fields};
 use invar_supervisor::Row;
 
-/// The plugin for set `S`: export it with `invar_sdk::export_plugin!(SetPlugin<S>)`.
+/// The constraint set `S` as a plugin: export it with
+/// `invar_sdk::export_plugin!(invar_sdk::ConstraintPlugin<SetPlugin<S>>)`.
 pub struct SetPlugin<S: PositionSet> {
     set: S,
     gamma: [f64; 6],
     rows: [Row; 6],
 }
 
-impl<S: PositionSet> Plugin for SetPlugin<S> {
+impl<S: PositionSet> Constraint for SetPlugin<S> {
     type Config = S;
     const NAME: &'static core::ffi::CStr = S::PLUGIN;
-    const KIND: PluginKind = PluginKind::Constraint;
     const READS: u64 = fields::STATE;
-    const WRITES: u64 = fields::ROWS;
 
     fn create(set: S, _: &Context) -> Result<Self, String> {
         let gamma = set.checked_gamma().map_err(|e| e.to_string())?;
@@ -32,11 +31,11 @@ impl<S: PositionSet> Plugin for SetPlugin<S> {
         S::names().iter().map(|s| s.to_string()).collect()
     }
 
-    fn tick(&mut self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
+    fn rows(&mut self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
         self.set
             .write_rows(&self.gamma, f.state_position, f.state_velocity, &mut self.rows);
-        for (k, r) in self.rows.iter().enumerate() {
-            f.rows[slot.offset as usize + k] = invar_supervisor::abi::row_to_abi(r);
+        for (o, r) in out.iter_mut().zip(&self.rows) {
+            *o = invar_supervisor::abi::row_to_abi(r);
         }
         Ok(())
     }

@@ -87,6 +87,8 @@ fn same(hand: &Row, auto: &Row) {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig { rng_seed: proptest::test_runner::RngSeed::Fixed(0x1_4A7A), ..ProptestConfig::default() })]
+
     #[test]
     fn sector_rows_match_autodiff(p in proptest::array::uniform3(-0.7..0.7f64), v in proptest::array::uniform3(-2.0..2.0f64)) {
         let s = sector();

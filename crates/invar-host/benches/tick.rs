@@ -55,7 +55,9 @@ fn bench(c: &mut Criterion) {
     });
     // The same plugin linked statically and called as a Rust trait object would be.
     let ctx = Context::new(info());
-    let mut stat = invar_plugin_pd::Pd::create(invar_plugin_pd::Config { kp: 200.0, kd: None }, &ctx).unwrap();
+    let mut stat =
+        invar_sdk::NominalPlugin::<invar_plugin_pd::Pd>::create(invar_plugin_pd::Config { kp: 200.0, kd: None }, &ctx)
+            .unwrap();
     let slot = RowSlot { offset: 0, count: 0 };
     c.bench_function("host/pd plugin tick, static", |b| {
         b.iter(|| stat.tick(black_box(&mut frame), slot, &ctx).unwrap())

@@ -218,7 +218,7 @@ fn body_props(model: &Model, b: usize) -> (f64, Vector3<f64>, nalgebra::Matrix3<
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(ProptestConfig { cases: 300, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1_4A7A), ..ProptestConfig::default() })]
 
     #[test]
     fn vishard3_rnea_matches_crba((q, qd, qdd) in state(3)) {

@@ -7,8 +7,13 @@
 //! host's `tracing` through the host-owned callback. Plugins get time from the frame and never
 //! read a clock.
 //!
+//! A plugin implements the trait of its kind — [`Reference`], [`Nominal`], [`Constraint`],
+//! [`Supervisor`] or [`Operator`] — which sees the frame read-only and returns its own output;
+//! the kind's wrapper declares the fields it writes. (The lower-level [`Plugin`] trait is what
+//! the wrappers implement; it is there for plugins that need the whole frame.)
+//!
 //! ```
-//! use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+//! use invar_sdk::{Context, Frame, Nominal, NominalPlugin, fields};
 //!
 //! /// u_nom = k (x_d − x): a proportional controller.
 //! pub struct Proportional { k: f64 }
@@ -17,29 +22,29 @@
 //! #[serde(deny_unknown_fields)]
 //! pub struct Config { k: f64 }
 //!
-//! impl Plugin for Proportional {
+//! impl Nominal for Proportional {
 //!     type Config = Config;
 //!     const NAME: &'static core::ffi::CStr = c"proportional";
-//!     const KIND: PluginKind = PluginKind::Nominal;
 //!     const READS: u64 = fields::STATE | fields::REFERENCE;
-//!     const WRITES: u64 = fields::U_NOMINAL;
 //!     fn create(config: Config, _ctx: &Context) -> Result<Self, String> {
 //!         Ok(Proportional { k: config.k })
 //!     }
-//!     fn tick(&mut self, f: &mut Frame, _slot: RowSlot, _ctx: &Context) -> Result<(), String> {
-//!         for i in 0..3 {
-//!             f.u_nominal[i] = self.k * (f.reference_position[i] - f.state_position[i]);
-//!         }
-//!         Ok(())
+//!     fn nominal(&mut self, f: &Frame) -> Result<[f64; 3], String> {
+//!         Ok(std::array::from_fn(|i| self.k * (f.reference_position[i] - f.state_position[i])))
 //!     }
 //! }
-//! invar_sdk::export_plugin!(Proportional);
+//! invar_sdk::export_plugin!(NominalPlugin<Proportional>);
 //! ```
 
+mod kinds;
 pub mod shim;
 
 pub use invar_abi as abi;
 pub use invar_abi::{AbiRow, CreateInfo, Frame, MAX_DOF, MAX_ROWS, PluginKind, RowSlot, Status, fields};
+pub use kinds::{
+    Constraint, ConstraintPlugin, Nominal, NominalPlugin, Operator, OperatorPlugin, Reference, ReferencePlugin,
+    Supervisor, SupervisorPlugin,
+};
 
 use invar_abi::LogLevel;
 

@@ -497,7 +497,7 @@ fn cholesky_solve<const N: usize>(h: impl Fn(usize, usize) -> f64, g: impl Fn(us
 
 /// The paper's closed form (14) on the rows in `rows`: u = u₀ + Aᵀ(AAᵀ)⁻¹(c − Au₀), treating
 /// every listed row as an equality. Exact for (13) only when `rows` is the optimal active set.
-/// Rank-deficient AAᵀ is regularised (1e-12) rather than refused.
+/// Rank-deficient AAᵀ is regularised (1e-12 of its largest diagonal) rather than refused.
 pub fn closed_form(p: &Problem, rows: &[usize], u0: &[f64], u: &mut [f64]) {
     let m = p.m;
     u[..m].copy_from_slice(&u0[..m]);
@@ -505,10 +505,16 @@ pub fn closed_form(p: &Problem, rows: &[usize], u0: &[f64], u: &mut [f64]) {
     if n == 0 {
         return;
     }
+    // Regularised relative to the rows' own scale, so tiny rows are not distorted.
+    let scale = rows
+        .iter()
+        .map(|&i| dot(&p.a[i][..m], &p.a[i][..m]))
+        .fold(0.0f64, f64::max);
     let gram = |j: usize, t: usize| {
         let v = dot(&p.a[rows[j]][..m], &p.a[rows[t]][..m]);
-        if j == t { v + 1e-12 * (1.0 + v) } else { v }
+        if j == t { v + 1e-12 * scale + 1e-300 } else { v }
     };
+
     let rhs = |j: usize| p.c[rows[j]] - dot(&p.a[rows[j]][..m], &u0[..m]);
     let mut apply = |x: &[f64]| {
         for (j, &i) in rows.iter().enumerate() {

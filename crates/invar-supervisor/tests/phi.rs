@@ -32,7 +32,7 @@ fn brute_max(y: [f64; 3], gamma: f64, r: u8) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(3000))]
+    #![proptest_config(ProptestConfig { cases: 3000, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1_4A7A), ..ProptestConfig::default() })]
 
     #[test]
     fn phi2_is_the_peak_of_the_braked_output(y in -1.0..1.0f64, yd in -3.0..3.0f64, gamma in -50.0..-0.5f64) {

@@ -120,7 +120,7 @@ fn feasible_problem() -> impl Strategy<Value = (Problem, Vec<f64>)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(4000))]
+    #![proptest_config(ProptestConfig { cases: 4000, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1_4A7A), ..ProptestConfig::default() })]
 
     #[test]
     fn exact_solution_satisfies_kkt_and_matches_brute_force((p, u0) in feasible_problem()) {
@@ -229,7 +229,7 @@ fn infeasible_and_degenerate_problems_are_flagged() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(1000))]
+    #![proptest_config(ProptestConfig { cases: 1000, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1_4A7A), ..ProptestConfig::default() })]
 
     /// Infeasible problems (a row and its negation, pushed apart): the output is finite, flagged,
     /// and satisfies the elastic problem's optimality u = u₀ − Aᵀλ, λᵢ = ρ·max(0, aᵢᵀu − cᵢ).

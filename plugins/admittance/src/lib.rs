@@ -8,7 +8,7 @@
 //! damping = 5.0     # K_VE per axis (kg/s)
 //! ```
 
-use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use invar_sdk::{Context, Frame, Nominal, NominalPlugin, fields};
 
 /// The admittance.
 pub struct Admittance {
@@ -26,12 +26,10 @@ pub struct Config {
     pub damping: f64,
 }
 
-impl Plugin for Admittance {
+impl Nominal for Admittance {
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"admittance";
-    const KIND: PluginKind = PluginKind::Nominal;
     const READS: u64 = fields::FORCE | fields::STATE;
-    const WRITES: u64 = fields::U_NOMINAL;
 
     fn create(c: Config, _: &Context) -> Result<Self, String> {
         if !(c.mass.is_finite() && c.mass > 0.0) {
@@ -46,12 +44,11 @@ impl Plugin for Admittance {
         })
     }
 
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
-        for i in 0..3 {
-            f.u_nominal[i] = (f.measured_force[i] - self.damping * f.state_velocity[i]) / self.mass;
-        }
-        Ok(())
+    fn nominal(&mut self, f: &Frame) -> Result<[f64; 3], String> {
+        Ok(std::array::from_fn(|i| {
+            (f.measured_force[i] - self.damping * f.state_velocity[i]) / self.mass
+        }))
     }
 }
 
-invar_sdk::export_plugin!(Admittance);
+invar_sdk::export_plugin!(NominalPlugin<Admittance>);

@@ -6,7 +6,7 @@
 //! alpha = [20.0, 20.0, 20.0]   # class-K gains α₁…α₃ (1/s)
 //! ```
 
-use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use invar_sdk::{Context, Frame, Supervisor as SupervisorKind, SupervisorPlugin, fields};
 use invar_supervisor::{MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig};
 
 /// The CBF-QP supervisor.
@@ -23,12 +23,10 @@ pub struct Config {
     pub alpha: [f64; 3],
 }
 
-impl Plugin for CbfQp {
+impl SupervisorKind for CbfQp {
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"cbf-qp";
-    const KIND: PluginKind = PluginKind::Supervisor;
     const READS: u64 = fields::STATE | fields::U_NOMINAL | fields::ROWS;
-    const WRITES: u64 = fields::U_CORRECTED;
 
     fn create(config: Config, _: &Context) -> Result<Self, String> {
         let supervisor = Supervisor::new(SupervisorConfig {
@@ -43,17 +41,15 @@ impl Plugin for CbfQp {
         })
     }
 
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+    fn supervise(&mut self, f: &Frame) -> Result<([f64; 3], invar_sdk::abi::SupervisorStatus), String> {
         let n = invar_supervisor::abi::rows_from_frame(f, &mut self.rows);
         let mut u = [0.0; 3];
         let report = self
             .supervisor
             .step(&f.u_nominal, &self.rows[..n], &mut u)
             .map_err(|e| e.to_string())?;
-        f.u_corrected = u;
-        f.supervisor = invar_supervisor::abi::status(&report);
-        Ok(())
+        Ok((u, invar_supervisor::abi::status(&report)))
     }
 }
 
-invar_sdk::export_plugin!(CbfQp);
+invar_sdk::export_plugin!(SupervisorPlugin<CbfQp>);

@@ -11,7 +11,7 @@
 //! ```
 
 use invar_sdk::spline::Path3;
-use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use invar_sdk::{Context, Frame, Operator, OperatorPlugin, fields};
 
 /// The hand model.
 pub struct Hand {
@@ -35,12 +35,10 @@ pub struct Config {
     pub waypoints: Vec<[f64; 4]>,
 }
 
-impl Plugin for Hand {
+impl Operator for Hand {
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"hand";
-    const KIND: PluginKind = PluginKind::Operator;
     const READS: u64 = fields::TIME | fields::ROBOT;
-    const WRITES: u64 = fields::OPERATOR_FORCE;
 
     fn create(c: Config, _: &Context) -> Result<Self, String> {
         for (name, v) in [
@@ -61,7 +59,7 @@ impl Plugin for Hand {
         })
     }
 
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+    fn force(&mut self, f: &Frame) -> Result<[f64; 3], String> {
         let [p, v, _] = self.path.eval(f.time);
         let mut force = [0.0; 3];
         for i in 0..3 {
@@ -73,9 +71,8 @@ impl Plugin for Hand {
                 *v *= self.max_force / norm;
             }
         }
-        f.operator_force = force;
-        Ok(())
+        Ok(force)
     }
 }
 
-invar_sdk::export_plugin!(Hand);
+invar_sdk::export_plugin!(OperatorPlugin<Hand>);

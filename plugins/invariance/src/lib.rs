@@ -7,7 +7,7 @@
 //! input_bounds = [-50.0, 50.0]   # optional, per axis
 //! ```
 
-use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use invar_sdk::{Context, Frame, Supervisor as SupervisorKind, SupervisorPlugin, fields};
 use invar_supervisor::{Discretization, MAX_INPUTS, MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig};
 
 /// The supervisor and its row buffer.
@@ -72,12 +72,10 @@ pub fn build(config: &Config, dt: f64) -> Result<Supervisor, String> {
     .map_err(|e| format!("input_bounds or mode: {e}"))
 }
 
-impl Plugin for Invariance {
+impl SupervisorKind for Invariance {
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"invariance";
-    const KIND: PluginKind = PluginKind::Supervisor;
     const READS: u64 = fields::TIME | fields::STATE | fields::U_NOMINAL | fields::ROWS;
-    const WRITES: u64 = fields::U_CORRECTED;
 
     fn create(config: Config, ctx: &Context) -> Result<Self, String> {
         Ok(Invariance {
@@ -86,7 +84,7 @@ impl Plugin for Invariance {
         })
     }
 
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+    fn supervise(&mut self, f: &Frame) -> Result<([f64; 3], invar_sdk::abi::SupervisorStatus), String> {
         let n = invar_supervisor::abi::rows_from_frame(f, &mut self.rows);
         let u_nom = f.u_nominal;
         let mut u = [0.0; 3];
@@ -94,10 +92,8 @@ impl Plugin for Invariance {
             .supervisor
             .step(&u_nom, &self.rows[..n], &mut u)
             .map_err(|e| e.to_string())?;
-        f.u_corrected = u;
-        f.supervisor = invar_supervisor::abi::status(&report);
-        Ok(())
+        Ok((u, invar_supervisor::abi::status(&report)))
     }
 }
 
-invar_sdk::export_plugin!(Invariance);
+invar_sdk::export_plugin!(SupervisorPlugin<Invariance>);

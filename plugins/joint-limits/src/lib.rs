@@ -3,7 +3,7 @@
 //! square Jacobian. Parameters: see [`invar_constraints::JointLimits`].
 
 use invar_constraints::JointLimits;
-use invar_sdk::{Context, Frame, MAX_DOF, Plugin, PluginKind, RowSlot, fields};
+use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, fields};
 use invar_supervisor::Row;
 
 /// The constraint set with the robot's limits.
@@ -34,12 +34,10 @@ fn invert3(j: &[[f64; MAX_DOF]; 3]) -> Option<[[f64; 3]; 3]> {
     Some(inv)
 }
 
-impl Plugin for Limits {
+impl Constraint for Limits {
     type Config = JointLimits;
     const NAME: &'static core::ffi::CStr = c"joint-limits";
-    const KIND: PluginKind = PluginKind::Constraint;
     const READS: u64 = fields::ROBOT;
-    const WRITES: u64 = fields::ROWS;
 
     fn create(set: JointLimits, ctx: &Context) -> Result<Self, String> {
         set.validate().map_err(|e| e.to_string())?;
@@ -65,7 +63,7 @@ impl Plugin for Limits {
         self.names.clone()
     }
 
-    fn tick(&mut self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
+    fn rows(&mut self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
         let inv = invert3(&f.jacobian).ok_or("the Jacobian is singular")?;
         let bias: [f64; 3] = std::array::from_fn(|r| (0..3).map(|c| inv[r][c] * f.jdot_qdot[c]).sum());
         self.set.rows(
@@ -78,11 +76,11 @@ impl Plugin for Limits {
             &self.velocity[..3],
             &mut self.rows,
         );
-        for (k, r) in self.rows.iter().enumerate() {
-            f.rows[slot.offset as usize + k] = invar_supervisor::abi::row_to_abi(r);
+        for (o, r) in out.iter_mut().zip(&self.rows) {
+            *o = invar_supervisor::abi::row_to_abi(r);
         }
         Ok(())
     }
 }
 
-invar_sdk::export_plugin!(Limits);
+invar_sdk::export_plugin!(ConstraintPlugin<Limits>);

@@ -1,6 +1,6 @@
 //! `passthrough`: a supervisor that leaves the nominal input alone, u_cor = u_nom.
 
-use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use invar_sdk::{Context, Frame, Supervisor, SupervisorPlugin, fields};
 
 /// The passthrough supervisor.
 pub struct Passthrough;
@@ -10,27 +10,24 @@ pub struct Passthrough;
 #[serde(deny_unknown_fields)]
 pub struct Config {}
 
-impl Plugin for Passthrough {
+impl Supervisor for Passthrough {
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"passthrough";
-    const KIND: PluginKind = PluginKind::Supervisor;
     const READS: u64 = fields::U_NOMINAL;
-    const WRITES: u64 = fields::U_CORRECTED;
 
     fn create(_: Config, _: &Context) -> Result<Self, String> {
         Ok(Passthrough)
     }
 
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
-        f.u_corrected = f.u_nominal;
-        f.supervisor = invar_sdk::abi::SupervisorStatus {
+    fn supervise(&mut self, f: &Frame) -> Result<([f64; 3], invar_sdk::abi::SupervisorStatus), String> {
+        let status = invar_sdk::abi::SupervisorStatus {
             feasible: 1,
             proposition1: 1,
             phi_max: f64::NEG_INFINITY,
             ..Default::default()
         };
-        Ok(())
+        Ok((f.u_nominal, status))
     }
 }
 
-invar_sdk::export_plugin!(Passthrough);
+invar_sdk::export_plugin!(SupervisorPlugin<Passthrough>);

@@ -7,7 +7,7 @@
 //! kd = 28.28      # 1/s; default 2·√kp (critical damping)
 //! ```
 
-use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use invar_sdk::{Context, Frame, Nominal, NominalPlugin, fields};
 
 /// The PD controller.
 pub struct Pd {
@@ -25,12 +25,10 @@ pub struct Config {
     pub kd: Option<f64>,
 }
 
-impl Plugin for Pd {
+impl Nominal for Pd {
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"pd";
-    const KIND: PluginKind = PluginKind::Nominal;
     const READS: u64 = fields::STATE | fields::REFERENCE;
-    const WRITES: u64 = fields::U_NOMINAL;
 
     fn create(c: Config, _: &Context) -> Result<Self, String> {
         if !(c.kp.is_finite() && c.kp > 0.0) {
@@ -43,14 +41,13 @@ impl Plugin for Pd {
         Ok(Pd { kp: c.kp, kd })
     }
 
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
-        for i in 0..3 {
-            f.u_nominal[i] = self.kp * (f.reference_position[i] - f.state_position[i])
+    fn nominal(&mut self, f: &Frame) -> Result<[f64; 3], String> {
+        Ok(std::array::from_fn(|i| {
+            self.kp * (f.reference_position[i] - f.state_position[i])
                 + self.kd * (f.reference_velocity[i] - f.state_velocity[i])
-                + f.reference_acceleration[i];
-        }
-        Ok(())
+                + f.reference_acceleration[i]
+        }))
     }
 }
 
-invar_sdk::export_plugin!(Pd);
+invar_sdk::export_plugin!(NominalPlugin<Pd>);

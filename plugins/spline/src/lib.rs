@@ -10,7 +10,7 @@
 //! ```
 
 use invar_sdk::spline::Path3;
-use invar_sdk::{Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use invar_sdk::{Context, Reference as ReferenceKind, ReferencePlugin};
 
 /// The reference path.
 pub struct Reference {
@@ -25,12 +25,9 @@ pub struct Config {
     pub waypoints: Vec<[f64; 4]>,
 }
 
-impl Plugin for Reference {
+impl ReferenceKind for Reference {
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"spline";
-    const KIND: PluginKind = PluginKind::Reference;
-    const READS: u64 = fields::TIME;
-    const WRITES: u64 = fields::REFERENCE;
 
     fn create(c: Config, _: &Context) -> Result<Self, String> {
         Ok(Reference {
@@ -38,13 +35,9 @@ impl Plugin for Reference {
         })
     }
 
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
-        let [p, v, a] = self.path.eval(f.time);
-        f.reference_position = p;
-        f.reference_velocity = v;
-        f.reference_acceleration = a;
-        Ok(())
+    fn reference(&mut self, t: f64) -> Result<[[f64; 3]; 3], String> {
+        Ok(self.path.eval(t))
     }
 }
 
-invar_sdk::export_plugin!(Reference);
+invar_sdk::export_plugin!(ReferencePlugin<Reference>);

@@ -1,0 +1,199 @@
+//! One trait per plugin kind. Each sees the frame read-only and returns only its own output,
+//! so it cannot write outside it; the matching wrapper (`NominalPlugin<T>`, …) implements
+//! [`Plugin`] with the right kind, fields and phase. Export with
+//! `invar_sdk::export_plugin!(invar_sdk::NominalPlugin<MyController>)`.
+
+use crate::{AbiRow, Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use invar_abi::SupervisorStatus;
+use std::ffi::CStr;
+
+macro_rules! kind_wrapper {
+    ($(#[$doc:meta])* $wrapper:ident, $kind_trait:ident) => {
+        $(#[$doc])*
+        pub struct $wrapper<T: $kind_trait>(pub T);
+    };
+}
+
+/// A reference generator: x_d(t), ẋ_d(t), ẍ_d(t).
+pub trait Reference: Sized + 'static {
+    /// The TOML table.
+    type Config: serde::de::DeserializeOwned;
+    /// Plugin name.
+    const NAME: &'static CStr;
+    /// Builds the generator.
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+    /// Position, velocity and acceleration at time `t` (s).
+    fn reference(&mut self, t: f64) -> Result<[[f64; 3]; 3], String>;
+}
+
+/// A nominal controller: u_nom from the frame (supervised state, reference, force, robot).
+pub trait Nominal: Sized + 'static {
+    /// The TOML table.
+    type Config: serde::de::DeserializeOwned;
+    /// Plugin name.
+    const NAME: &'static CStr;
+    /// The frame fields it reads.
+    const READS: u64;
+    /// Builds the controller.
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+    /// The nominal input.
+    fn nominal(&mut self, frame: &Frame) -> Result<[f64; 3], String>;
+}
+
+/// A constraint set: a fixed number of rows, named at creation.
+pub trait Constraint: Sized + 'static {
+    /// The TOML table.
+    type Config: serde::de::DeserializeOwned;
+    /// Plugin name.
+    const NAME: &'static CStr;
+    /// The frame fields it reads.
+    const READS: u64;
+    /// Builds the set.
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+    /// Names of the rows, in order (their number is the slot size).
+    fn row_names(&self) -> Vec<String>;
+    /// Writes the rows (exactly `row_names().len()` of them) into `out`.
+    fn rows(&mut self, frame: &Frame, out: &mut [AbiRow]) -> Result<(), String>;
+}
+
+/// A supervisor: u_cor from u_nom and the rows.
+pub trait Supervisor: Sized + 'static {
+    /// The TOML table.
+    type Config: serde::de::DeserializeOwned;
+    /// Plugin name.
+    const NAME: &'static CStr;
+    /// The frame fields it reads.
+    const READS: u64;
+    /// Builds the supervisor.
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+    /// The corrected input and the step's status.
+    fn supervise(&mut self, frame: &Frame) -> Result<([f64; 3], SupervisorStatus), String>;
+}
+
+/// An operator acting on the world: the external force at the tool for the next plant step.
+pub trait Operator: Sized + 'static {
+    /// The TOML table.
+    type Config: serde::de::DeserializeOwned;
+    /// Plugin name.
+    const NAME: &'static CStr;
+    /// The frame fields it reads.
+    const READS: u64;
+    /// Builds the operator.
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+    /// The force (N, world frame).
+    fn force(&mut self, frame: &Frame) -> Result<[f64; 3], String>;
+}
+
+kind_wrapper!(
+    /// [`Plugin`] for a [`Reference`].
+    ReferencePlugin,
+    Reference
+);
+kind_wrapper!(
+    /// [`Plugin`] for a [`Nominal`] controller.
+    NominalPlugin,
+    Nominal
+);
+/// [`Plugin`] for a [`Constraint`] set (with a buffer for its rows, sized at creation).
+pub struct ConstraintPlugin<T: Constraint> {
+    inner: T,
+    rows: Vec<AbiRow>,
+}
+kind_wrapper!(
+    /// [`Plugin`] for a [`Supervisor`].
+    SupervisorPlugin,
+    Supervisor
+);
+kind_wrapper!(
+    /// [`Plugin`] for an [`Operator`].
+    OperatorPlugin,
+    Operator
+);
+
+impl<T: Reference> Plugin for ReferencePlugin<T> {
+    type Config = T::Config;
+    const NAME: &'static CStr = T::NAME;
+    const KIND: PluginKind = PluginKind::Reference;
+    const READS: u64 = fields::TIME;
+    const WRITES: u64 = fields::REFERENCE;
+    fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
+        T::create(config, ctx).map(ReferencePlugin)
+    }
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+        let [p, v, a] = self.0.reference(f.time)?;
+        f.reference_position = p;
+        f.reference_velocity = v;
+        f.reference_acceleration = a;
+        Ok(())
+    }
+}
+
+impl<T: Nominal> Plugin for NominalPlugin<T> {
+    type Config = T::Config;
+    const NAME: &'static CStr = T::NAME;
+    const KIND: PluginKind = PluginKind::Nominal;
+    const READS: u64 = T::READS;
+    const WRITES: u64 = fields::U_NOMINAL;
+    fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
+        T::create(config, ctx).map(NominalPlugin)
+    }
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+        f.u_nominal = self.0.nominal(f)?;
+        Ok(())
+    }
+}
+
+impl<T: Constraint> Plugin for ConstraintPlugin<T> {
+    type Config = T::Config;
+    const NAME: &'static CStr = T::NAME;
+    const KIND: PluginKind = PluginKind::Constraint;
+    const READS: u64 = T::READS;
+    const WRITES: u64 = fields::ROWS;
+    fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
+        let inner = T::create(config, ctx)?;
+        let rows = vec![AbiRow::EMPTY; inner.row_names().len()];
+        Ok(ConstraintPlugin { inner, rows })
+    }
+    fn row_names(&self) -> Vec<String> {
+        self.inner.row_names()
+    }
+    fn tick(&mut self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
+        let (o, c) = (slot.offset as usize, (slot.count as usize).min(self.rows.len()));
+        // Rows go into the plugin's own buffer first, so the set sees the frame read-only.
+        self.inner.rows(f, &mut self.rows[..c])?;
+        f.rows[o..o + c].copy_from_slice(&self.rows[..c]);
+        Ok(())
+    }
+}
+
+impl<T: Supervisor> Plugin for SupervisorPlugin<T> {
+    type Config = T::Config;
+    const NAME: &'static CStr = T::NAME;
+    const KIND: PluginKind = PluginKind::Supervisor;
+    const READS: u64 = T::READS;
+    const WRITES: u64 = fields::U_CORRECTED;
+    fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
+        T::create(config, ctx).map(SupervisorPlugin)
+    }
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+        let (u, status) = self.0.supervise(f)?;
+        f.u_corrected = u;
+        f.supervisor = status;
+        Ok(())
+    }
+}
+
+impl<T: Operator> Plugin for OperatorPlugin<T> {
+    type Config = T::Config;
+    const NAME: &'static CStr = T::NAME;
+    const KIND: PluginKind = PluginKind::Operator;
+    const READS: u64 = T::READS;
+    const WRITES: u64 = fields::OPERATOR_FORCE;
+    fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
+        T::create(config, ctx).map(OperatorPlugin)
+    }
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+        f.operator_force = self.0.force(f)?;
+        Ok(())
+    }
+}
