@@ -78,6 +78,8 @@ fn haptic_scene_renders_the_floor_rigidly_in_reference_coordinates() {
     // Passivity: the corrective input dissipates on balance.
     let w = r.corrective_work.unwrap();
     assert!(w.net_j < 0.0, "net corrective work {} J", w.net_j);
+    // Tick by tick nearly passive: the positive part stays below a microjoule.
+    assert!(w.positive_j < 1e-6, "positive corrective work {} J", w.positive_j);
 }
 
 /// A shipped scene with text replaced and `extra` appended, written to a temp file (the robot

@@ -26,7 +26,11 @@ pub enum Mode {
     /// with e* in closed form for r = 1, 2 and by bisection for r = 3, holding the row model
     /// (a, b) over the tick. Rows that carry [`crate::DoubleIntegratorTerms`] are then refined:
     /// Φ(x⁺(u)) with the exact one-step prediction of h is linearised at the current solution and
-    /// the QP re-solved (two passes), which removes the third-order residual on curved rows.
+    /// the QP re-solved (up to three passes), which removes the third-order residual on curved
+    /// rows. The refined halfspace's normal is ∇h at the middle of the step, so the correction is
+    /// normal to the chord the state travels and does (to second order) no work: a pressed
+    /// reference sliding over a curved surface is then passive tick by tick, where the
+    /// endpoint gradient would make it gain or lose ½ F ΔxᵀHΔx per tick.
     Sampled {
         /// The tick length (s).
         dt: f64,
@@ -384,7 +388,10 @@ fn linearised_next_phi(row: &Row, u0: &[f64], dt: f64, d: Discretization) -> Opt
     let f = y_next + rise * rise / (2.0 * g);
     let mut grad = [0.0; MAX_INPUTS];
     for i in 0..m {
-        let dy = kappa * dt * dt * grad_next[i];
+        // The normal of the halfspace: ∇h at the middle of the step, so that the corrective
+        // input is normal to the chord the state travels (no work by it to second order).
+        let mid = row.a[i] + 0.5 * (0..m).map(|j| h[i][j] * delta[j]).sum::<f64>();
+        let dy = kappa * dt * dt * mid;
         let dyd = kappa * dt * dt * h_vnext[i] + dt * grad_next[i];
         grad[i] = dy + rise / g * dyd;
     }
