@@ -156,6 +156,39 @@ impl Supervisor {
             .map_or(0.0, |q| self.solution.lambda[q])
     }
 
+    /// One warm-started QP solve, counted in the report.
+    fn solve(&mut self, u_nom: &[f64], report: &mut Report) {
+        qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
+        self.warm = self.solution.active;
+        report.solves += 1;
+        report.iterations += self.solution.iterations;
+    }
+
+    /// Replaces the halfspaces of double-integrator rows by Φ(x⁺(u)) ≤ 0 linearised at `at`:
+    /// all of them (`only_needed = false`), or only those that bind or would be violated. Returns
+    /// whether some row's Φ(x⁺(at)) exceeds 0 beyond rounding (a re-solve is owed).
+    fn relinearise(&mut self, rows: &[Row], at: &[f64], dt: f64, d: Discretization, only_needed: bool) -> bool {
+        let m = self.config.inputs;
+        let mut violated = false;
+        for q in 0..self.problem.k {
+            let i = self.origin[q];
+            if i == usize::MAX {
+                continue;
+            }
+            let Some((g, c, f)) = linearised_next_phi(&rows[i], at, dt, d) else {
+                continue;
+            };
+            let scale = 1e-11 * (1.0 + rows[i].y[0].abs());
+            if !only_needed || f > -scale || self.solution.lambda[q] > 0.0 {
+                self.problem.a[q] = [0.0; MAX_INPUTS];
+                self.problem.a[q][..m].copy_from_slice(&g[..m]);
+                self.problem.c[q] = c;
+                violated |= f > scale;
+            }
+        }
+        violated
+    }
+
     fn validate(&self, u_nom: &[f64], rows: &[Row], u: &[f64]) -> Result<(), SupervisorError> {
         let m = self.config.inputs;
         if u_nom.len() < m || u.len() < m {
@@ -248,57 +281,6 @@ impl Supervisor {
             }
         }
 
-        if let Mode::Sampled { dt, discretization } = self.config.mode
-            && rows.iter().any(|r| r.double_integrator.is_some())
-        {
-            // Start from the tangent at the last tick's input, close to this tick's answer.
-            if let Some(prev) = self.last_u {
-                for q in 0..self.problem.k {
-                    let i = self.origin[q];
-                    if i == usize::MAX {
-                        continue;
-                    }
-                    if let Some((g, c, _)) = linearised_next_phi(&rows[i], &prev[..m], dt, discretization) {
-                        self.problem.a[q] = [0.0; MAX_INPUTS];
-                        self.problem.a[q][..m].copy_from_slice(&g[..m]);
-                        self.problem.c[q] = c;
-                    }
-                }
-            }
-            qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
-            self.warm = self.solution.active;
-            report.solves += 1;
-            // Refine until every row meets Φ(x⁺) ≤ 0 under the exact one-step prediction: rows
-            // that bind or would be violated get the tangent halfspace at the current solution.
-            for _pass in 0..3 {
-                let current = self.solution.u;
-                let mut changed = false;
-                for q in 0..self.problem.k {
-                    let i = self.origin[q];
-                    if i == usize::MAX {
-                        continue;
-                    }
-                    let Some((g, c, f)) = linearised_next_phi(&rows[i], &current[..m], dt, discretization) else {
-                        continue;
-                    };
-                    let scale = 1e-11 * (1.0 + rows[i].y[0].abs());
-                    if f > -scale || self.solution.lambda[q] > 0.0 {
-                        self.problem.a[q] = [0.0; MAX_INPUTS];
-                        self.problem.a[q][..m].copy_from_slice(&g[..m]);
-                        self.problem.c[q] = c;
-                        // A re-solve is owed only where Φ(x⁺) > 0 beyond rounding.
-                        changed |= f > scale;
-                    }
-                }
-                if !changed {
-                    break;
-                }
-                qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
-                self.warm = self.solution.active;
-                report.solves += 1;
-            }
-        }
-
         if let Mode::Paper = self.config.mode {
             let mut ids = [0usize; qp::QP_ROWS];
             let n = self.problem.k;
@@ -310,18 +292,30 @@ impl Supervisor {
             qp::closed_form(&self.problem, &ids[..n_rows], u_nom, u);
             report.binding = report.considered;
             report.feasible = (0..n).all(|q| self.problem.residual(q, u) <= 1e-9 * (1.0 + self.problem.c[q].abs()));
-            report.iterations = 0;
         } else {
-            let refined =
-                matches!(self.config.mode, Mode::Sampled { .. }) && rows.iter().any(|r| r.double_integrator.is_some());
-            if !refined {
-                qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
-                self.warm = self.solution.active;
-                report.solves += 1;
+            let refine = match self.config.mode {
+                Mode::Sampled { dt, discretization } if rows.iter().any(|r| r.double_integrator.is_some()) => {
+                    Some((dt, discretization))
+                }
+                _ => None,
+            };
+            // Sampled mode starts from the tangent at the last tick's input, close to this one's.
+            if let (Some((dt, d)), Some(prev)) = (refine, self.last_u) {
+                self.relinearise(rows, &prev[..m], dt, d, false);
+            }
+            self.solve(u_nom, &mut report);
+            // Refine until every row meets Φ(x⁺) ≤ 0 under the exact one-step prediction.
+            if let Some((dt, d)) = refine {
+                for _pass in 0..3 {
+                    let current = self.solution.u;
+                    if !self.relinearise(rows, &current[..m], dt, d, true) {
+                        break;
+                    }
+                    self.solve(u_nom, &mut report);
+                }
             }
             u[..m].copy_from_slice(&self.solution.u[..m]);
             report.feasible = self.solution.feasible;
-            report.iterations = self.solution.iterations;
             for q in 0..self.problem.k {
                 if self.solution.lambda[q] > 0.0 && self.origin[q] != usize::MAX {
                     report.binding |= 1 << self.origin[q];
