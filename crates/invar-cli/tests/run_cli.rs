@@ -62,9 +62,17 @@ fn run_writes_the_report_and_a_summary() {
 
 #[test]
 fn check_accepts_shipped_scenes_and_rejects_bad_ones() {
-    for s in ["trajectory_supervision.toml", "trajectory_passthrough.toml"] {
-        let (ok, out, err) = invar(&["check", &scene(s)]);
-        assert!(ok && out.contains("ok (4 plugins)"), "{s}: {out}{err}");
+    let dir = format!("{}/../../scenes", env!("CARGO_MANIFEST_DIR"));
+    let mut scenes: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    scenes.sort();
+    assert!(scenes.len() >= 7, "{scenes:?}");
+    for s in &scenes {
+        let (ok, out, err) = invar(&["check", s.to_str().unwrap()]);
+        assert!(ok && out.contains(": ok ("), "{}: {out}{err}", s.display());
     }
     let bad = std::env::temp_dir().join(format!("invar-cli-bad-{}.toml", std::process::id()));
     let text = std::fs::read_to_string(scene("trajectory_supervision.toml"))

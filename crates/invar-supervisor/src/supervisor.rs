@@ -167,12 +167,20 @@ impl Supervisor {
     /// Replaces the halfspaces of double-integrator rows by Φ(x⁺(u)) ≤ 0 linearised at `at`:
     /// all of them (`only_needed = false`), or only those that bind or would be violated. Returns
     /// whether some row's Φ(x⁺(at)) exceeds 0 beyond rounding (a re-solve is owed).
-    fn relinearise(&mut self, rows: &[Row], at: &[f64], dt: f64, d: Discretization, only_needed: bool) -> bool {
+    fn relinearise(
+        &mut self,
+        rows: &[Row],
+        curved: u64,
+        at: &[f64],
+        dt: f64,
+        d: Discretization,
+        only_needed: bool,
+    ) -> bool {
         let m = self.config.inputs;
         let mut violated = false;
         for q in 0..self.problem.k {
             let i = self.origin[q];
-            if i == usize::MAX {
+            if i == usize::MAX || curved & (1 << i) == 0 {
                 continue;
             }
             let Some((g, c, f)) = linearised_next_phi(&rows[i], at, dt, d) else {
@@ -293,22 +301,31 @@ impl Supervisor {
             report.binding = report.considered;
             report.feasible = (0..n).all(|q| self.problem.residual(q, u) <= 1e-9 * (1.0 + self.problem.c[q].abs()));
         } else {
+            // Rows whose held model is not exact: double-integrator rows with a curved h.
+            let curved = match self.config.mode {
+                Mode::Sampled { .. } => rows.iter().enumerate().fold(0u64, |acc, (i, r)| {
+                    let bent = r
+                        .double_integrator
+                        .as_ref()
+                        .is_some_and(|di| di.hessian[..m].iter().any(|h| h[..m].iter().any(|&e| e != 0.0)));
+                    acc | ((bent && r.degree == 2) as u64) << i
+                }),
+                _ => 0,
+            };
             let refine = match self.config.mode {
-                Mode::Sampled { dt, discretization } if rows.iter().any(|r| r.double_integrator.is_some()) => {
-                    Some((dt, discretization))
-                }
+                Mode::Sampled { dt, discretization } if curved != 0 => Some((dt, discretization)),
                 _ => None,
             };
             // Sampled mode starts from the tangent at the last tick's input, close to this one's.
             if let (Some((dt, d)), Some(prev)) = (refine, self.last_u) {
-                self.relinearise(rows, &prev[..m], dt, d, false);
+                self.relinearise(rows, curved, &prev[..m], dt, d, false);
             }
             self.solve(u_nom, &mut report);
             // Refine until every row meets Φ(x⁺) ≤ 0 under the exact one-step prediction.
             if let Some((dt, d)) = refine {
                 for _pass in 0..3 {
                     let current = self.solution.u;
-                    if !self.relinearise(rows, &current[..m], dt, d, true) {
+                    if !self.relinearise(rows, curved, &current[..m], dt, d, true) {
                         break;
                     }
                     self.solve(u_nom, &mut report);
