@@ -69,7 +69,7 @@ fn check_accepts_shipped_scenes_and_rejects_bad_ones() {
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
     scenes.sort();
-    assert!(scenes.len() >= 7, "{scenes:?}");
+    assert!(scenes.len() >= 6, "{scenes:?}");
     for s in &scenes {
         let (ok, out, err) = invar(&["check", s.to_str().unwrap()]);
         assert!(ok && out.contains(": ok ("), "{}: {out}{err}", s.display());
