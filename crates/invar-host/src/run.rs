@@ -488,6 +488,16 @@ impl Simulation {
         })
     }
 
+    /// The loaded plugins in tick order.
+    pub fn plugin_reports(&self) -> Vec<PluginReport> {
+        let report = |s: &Slot| PluginReport {
+            name: s.name.clone(),
+            kind: s.kind.as_str().into(),
+            path: s.path.display().to_string(),
+        };
+        self.slots.iter().map(report).collect()
+    }
+
     /// Ticks the run will take.
     pub fn total_ticks(&self) -> u64 {
         self.ticks_total
@@ -866,15 +876,7 @@ impl Simulation {
             realtime_factor: if wall_time_s > 0.0 { sim / wall_time_s } else { 0.0 },
             tick_us: Percentiles::of(&mut self.tick_us.clone()),
             supervisor_us: Percentiles::of(&mut self.supervisor_us.clone()),
-            plugins: self
-                .slots
-                .iter()
-                .map(|s| PluginReport {
-                    name: s.name.clone(),
-                    kind: s.kind.as_str().into(),
-                    path: s.path.display().to_string(),
-                })
-                .collect(),
+            plugins: self.plugin_reports(),
             constraints,
             max_violation_m,
             tracking_rmse_m: (self.tracking_n > 0).then(|| (self.tracking_sq / self.tracking_n as f64).sqrt()),
@@ -945,13 +947,5 @@ pub fn run_scene(path: impl AsRef<std::path::Path>, options: &RunOptions) -> Res
 pub fn check_scene(path: impl AsRef<std::path::Path>, options: &RunOptions) -> Result<Vec<PluginReport>, HostError> {
     let scene = Scene::load(path)?;
     let sim = Simulation::new(&scene, options)?;
-    Ok(sim
-        .slots
-        .iter()
-        .map(|s| PluginReport {
-            name: s.name.clone(),
-            kind: s.kind.as_str().into(),
-            path: s.path.display().to_string(),
-        })
-        .collect())
+    Ok(sim.plugin_reports())
 }
