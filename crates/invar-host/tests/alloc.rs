@@ -32,10 +32,14 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn control_phase_does_not_allocate_after_warm_up() {
-    let path = format!(
-        "{}/../../scenes/trajectory_supervision.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    // Fig. 1 (supervised robot) and Fig. 6 (supervised reference, operator, real-coordinate rows).
+    for name in ["trajectory_supervision.toml", "haptic_rendering.toml"] {
+        check(name);
+    }
+}
+
+fn check(name: &str) {
+    let path = format!("{}/../../scenes/{name}", env!("CARGO_MANIFEST_DIR"));
     let scene = Scene::load(&path).unwrap();
     let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
     // The plugins' counters are live: creating the instances allocated.
@@ -44,7 +48,7 @@ fn control_phase_does_not_allocate_after_warm_up() {
         sim.step();
     }
     let (mut host, mut plugins, mut plant) = (0, 0, 0);
-    // 10 s of the scene: the reference leaves the sector through walls, an edge and a corner.
+    // 10 s of the scene: walls, edges and corners are reached.
     for _ in 0..20_000 {
         let h0 = HOST_ALLOCATIONS.load(Ordering::Relaxed);
         let p0 = sim.plugin_allocations().expect("SDK plugins count allocations");
@@ -56,10 +60,10 @@ fn control_phase_does_not_allocate_after_warm_up() {
         plant += HOST_ALLOCATIONS.load(Ordering::Relaxed) - r0;
     }
     eprintln!(
-        "allocations over 20000 ticks: control phase {host} (host) + {plugins} (plugins); rapier plant step {plant}"
+        "{name}: allocations over 20000 ticks: control phase {host} (host) + {plugins} (plugins); rapier plant step {plant}"
     );
-    assert_eq!(host, 0, "the host's control phase allocated");
-    assert_eq!(plugins, 0, "the plugins allocated in tick");
+    assert_eq!(host, 0, "{name}: the host's control phase allocated");
+    assert_eq!(plugins, 0, "{name}: the plugins allocated in tick");
     // rapier's multibody step allocates internally (LU factorisation, temporaries): recorded,
     // not Invar's to fix; it must at least be bounded per step.
     assert!(plant <= 20_000 * 64, "rapier allocations per step grew: {plant}");
