@@ -11,12 +11,24 @@ use std::path::PathBuf;
 pub struct RunArgs {
     /// The scene file.
     pub scene: PathBuf,
-    /// Start no viewer (runs are headless until recording lands; accepted now).
+    /// Start no viewer (the recording is still written unless `--no-record`).
     #[arg(long)]
     pub headless: bool,
-    /// Log nothing to a recording (accepted now; recording is not implemented yet).
+    /// Record nothing (what tests and benchmarks use).
     #[arg(long)]
     pub no_record: bool,
+    /// Write the recording here (default: `<scene name>.rrd` in the current directory).
+    #[arg(long, value_name = "PATH")]
+    pub save: Option<PathBuf>,
+    /// Start a Rerun viewer (`rerun` on PATH) and stream to it.
+    #[arg(long, conflicts_with_all = ["headless", "connect"])]
+    pub spawn: bool,
+    /// Stream to a running Rerun viewer (default: its loopback address).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "")]
+    pub connect: Option<String>,
+    /// 3D frames per second of simulated time in the recording.
+    #[arg(long, default_value_t = 60.0)]
+    pub rate_3d: f64,
     /// Override the scene's duration (s).
     #[arg(long)]
     pub duration: Option<f64>,
@@ -61,14 +73,29 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
     let scene = Scene::load(&args.scene)?;
     let sim = Simulation::new(&scene, &options(&args.plugin_dir, args.duration, args.realtime))?;
+    let mut recorder = recorder(&args, &sim)?;
     let show = !args.quiet && std::io::stderr().is_terminal();
     let bar = if show {
         indicatif::ProgressBar::new(sim.total_ticks())
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let report = sim.run(|done, _| bar.set_position(done));
+    let report = sim.run_observed(
+        |done, _| bar.set_position(done),
+        |sim| {
+            // Recording must never stop the control loop: on an error, warn once and stop recording.
+            if let Some(r) = recorder.as_mut()
+                && let Err(e) = r.tick(sim)
+            {
+                tracing::warn!("recording stopped: {e}");
+                recorder = None;
+            }
+        },
+    );
     bar.finish_and_clear();
+    if let Some(r) = recorder {
+        r.finish()?;
+    }
     if let Some(path) = &args.report {
         std::fs::write(path, report.to_json()).with_context(|| format!("writing the report to {}", path.display()))?;
     }
@@ -76,6 +103,39 @@ pub fn run(args: RunArgs) -> Result<()> {
         print!("{}", report.summary());
     }
     Ok(())
+}
+
+/// The recording sink the flags ask for, if any.
+fn recorder(args: &RunArgs, sim: &Simulation) -> Result<Option<invar_rerun::Recorder>> {
+    use invar_rerun::{Recorder, Sink};
+    if args.no_record {
+        return Ok(None);
+    }
+    let file = args
+        .save
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{}.rrd", sim.name())));
+    let sink = if args.spawn {
+        if which("rerun") {
+            Sink::Spawn
+        } else {
+            eprintln!(
+                "no `rerun` viewer on PATH (install it with `pip install rerun-sdk==0.36.3`); writing {} instead",
+                file.display()
+            );
+            Sink::File(file)
+        }
+    } else if let Some(url) = &args.connect {
+        Sink::Connect((!url.is_empty()).then(|| url.clone()))
+    } else {
+        Sink::File(file)
+    };
+    Ok(Some(Recorder::new(sim, &sink, args.rate_3d)?))
+}
+
+/// Whether an executable is on PATH.
+fn which(name: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(name).is_file()))
 }
 
 /// Validates a scene and its wiring without running it.

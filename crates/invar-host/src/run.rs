@@ -78,6 +78,7 @@ struct RowStats {
 /// A scene, built and ready to tick.
 pub struct Simulation {
     name: String,
+    robot: Robot,
     dt: f64,
     ticks_total: u64,
     model: Model,
@@ -435,6 +436,7 @@ impl Simulation {
         frame.row_count = row_offset;
         let scratch = frame.clone();
         Ok(Simulation {
+            robot,
             name: scene.name(),
             dt: f.dt,
             ticks_total,
@@ -486,6 +488,36 @@ impl Simulation {
             }),
             deadline_misses: 0,
         })
+    }
+
+    /// The scene's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The robot description the plant and the model were built from.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// Names of the movable joints, root to tool.
+    pub fn joint_names(&self) -> &[String] {
+        self.model.joint_names()
+    }
+
+    /// Joint torques commanded in the last tick (saturated), N·m.
+    pub fn torques(&self) -> &[f64] {
+        &self.rac_out.tau[..self.model.dof()]
+    }
+
+    /// Whether the supervised system is a reference (Fig. 6) rather than the robot (Fig. 1).
+    pub fn supervises_reference(&self) -> bool {
+        self.supervised == Supervised::Reference
+    }
+
+    /// Tick length (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
     }
 
     /// The loaded plugins in tick order.
@@ -814,7 +846,13 @@ impl Simulation {
 
     /// Runs every tick (pacing to wall-clock when asked) and reports. `progress` is called
     /// every 1000 ticks with (done, total).
-    pub fn run(mut self, mut progress: impl FnMut(u64, u64)) -> Report {
+    pub fn run(self, progress: impl FnMut(u64, u64)) -> Report {
+        self.run_observed(progress, |_| {})
+    }
+
+    /// [`Simulation::run`] with `observe` called after every tick (outside the control phase),
+    /// e.g. to record; its cost counts in the report's wall time and realtime factor.
+    pub fn run_observed(mut self, mut progress: impl FnMut(u64, u64), mut observe: impl FnMut(&Simulation)) -> Report {
         let start = Instant::now();
         let dt = Duration::from_secs_f64(self.dt);
         for k in 0..self.ticks_total {
@@ -833,6 +871,7 @@ impl Simulation {
                 }
             }
             self.step();
+            observe(&self);
             if k % 1000 == 999 {
                 progress(k + 1, self.ticks_total);
             }
