@@ -8,7 +8,7 @@
 //!
 //! Entity paths:
 //! - `world/robot/<link>` — link poses; `.../visual_<k>` — the URDF's visual shapes (static).
-//! - `world/tool`, `world/reference`, `world/state` — points; `world/paths/*` — the paths so far.
+//! - `world/tool`, `world/reference`, `world/state` — points; `world/paths/*` — the whole paths, logged once at the end.
 //! - `plots/y/<plugin>/<row>` — every constraint output yᵢ as the supervisor saw it (on the
 //!   reference coordinates in Fig. 6 scenes); position rows as yᵢ/‖∇hᵢ‖ (m).
 //! - `plots/u_nominal/{x,y,z}`, `plots/u_corrected/{x,y,z}`, `plots/tau/<joint>`,
@@ -43,6 +43,15 @@ pub enum RecordError {
 
 fn rr<E: std::fmt::Display>(e: E) -> RecordError {
     RecordError::Rerun(e.to_string())
+}
+
+/// A pose as a Rerun transform.
+fn transform(p: &nalgebra::Isometry3<f64>) -> rerun::Transform3D {
+    let (t, q) = (p.translation.vector, p.rotation);
+    rerun::Transform3D::from_translation_rotation(
+        [t.x as f32, t.y as f32, t.z as f32],
+        rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
+    )
 }
 
 /// One buffered scalar time series.
@@ -126,13 +135,9 @@ impl Recorder {
         for (l, link) in sim.robot().links.iter().enumerate() {
             for (k, shape) in link.visuals.iter().enumerate() {
                 let path = format!("{}/visual_{k}", self.links[l]);
-                let t = shape.origin.translation.vector;
-                let q = shape.origin.rotation;
-                let pose = rerun::Transform3D::from_translation_rotation(
-                    [t.x as f32, t.y as f32, t.z as f32],
-                    rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
-                );
-                self.rec.log_static(path.clone(), &pose).map_err(rr)?;
+                self.rec
+                    .log_static(path.clone(), &transform(&shape.origin))
+                    .map_err(rr)?;
                 let color = shape.color.map_or(rerun::Color::from_rgb(160, 160, 170), |c| {
                     rerun::Color::from_unmultiplied_rgba(
                         (c[0] * 255.0) as u8,
@@ -221,13 +226,9 @@ impl Recorder {
         if f.tick.is_multiple_of(self.every_3d) {
             self.rec.set_duration_secs("sim_time", t);
             for (l, path) in self.links.iter().enumerate() {
-                let p = sim.plant().link_pose(l);
-                let (tr, q) = (p.translation.vector, p.rotation);
-                let pose = rerun::Transform3D::from_translation_rotation(
-                    [tr.x as f32, tr.y as f32, tr.z as f32],
-                    rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
-                );
-                self.rec.log(path.as_str(), &pose).map_err(rr)?;
+                self.rec
+                    .log(path.as_str(), &transform(&sim.plant().link_pose(l)))
+                    .map_err(rr)?;
             }
             let point = |v: [f64; 3]| [v[0] as f32, v[1] as f32, v[2] as f32];
             self.tool_path.push(point(f.tool_position));
@@ -249,17 +250,6 @@ impl Recorder {
                     .log(
                         "world/reference",
                         &rerun::Points3D::new([point(f.reference_position)]).with_radii([0.005]),
-                    )
-                    .map_err(rr)?;
-            }
-            self.rec
-                .log("world/paths/tool", &rerun::LineStrips3D::new([self.tool_path.clone()]))
-                .map_err(rr)?;
-            if !self.reference_path.is_empty() {
-                self.rec
-                    .log(
-                        "world/paths/reference",
-                        &rerun::LineStrips3D::new([self.reference_path.clone()]),
                     )
                     .map_err(rr)?;
             }
@@ -289,9 +279,21 @@ impl Recorder {
         Ok(())
     }
 
-    /// Sends what is buffered and closes the recording.
+    /// Sends what is buffered, logs the whole tool and reference paths (static, as in the
+    /// paper's Fig. 3), and closes the recording.
     pub fn finish(mut self) -> Result<(), RecordError> {
         self.flush()?;
+        self.rec
+            .log_static("world/paths/tool", &rerun::LineStrips3D::new([self.tool_path.clone()]))
+            .map_err(rr)?;
+        if !self.reference_path.is_empty() {
+            self.rec
+                .log_static(
+                    "world/paths/reference",
+                    &rerun::LineStrips3D::new([self.reference_path.clone()]),
+                )
+                .map_err(rr)?;
+        }
         self.rec.flush_blocking().map_err(rr)?;
         Ok(())
     }
