@@ -254,9 +254,10 @@ fn on_the_boundary_the_tool_follows_the_projected_reference() {
     assert!(checked > 2000, "the excursions are long enough to test");
     assert!(planes <= 1e-3, "tool {planes} m from the projection on a plane wall");
     // On the radius walls the PD's velocity feed-forward is the reference's own tangential
-    // velocity, not the projection's (ω·r_ref instead of ω·r_wall): the tool lags along the
-    // wall. Recorded, bounded loosely here; see the issue note.
-    assert!(curved <= 5e-3, "tool {curved} m from the projection on a radius wall");
+    // velocity, not the projection's (ω·r_ref instead of ω·r_wall), so the tool lags along the
+    // wall by an amount that grows with the excursion's depth: 2.5e-3 m for a reference 9 cm
+    // inside the inner radius, 6e-4 m for the shipped 3.8 cm.
+    assert!(curved <= 1e-3, "tool {curved} m from the projection on a radius wall");
 }
 
 #[test]
@@ -285,4 +286,27 @@ fn realtime_runs_are_paced_to_the_wall_clock() {
     )
     .unwrap();
     assert!(r.realtime.is_none());
+}
+
+#[test]
+fn the_trajectory_variants_run_the_same_reference() {
+    use invar_host::Scene;
+    let reference = |name: &str| {
+        let s = Scene::load(scene(name)).unwrap();
+        let entry = s
+            .file
+            .plugins
+            .iter()
+            .find(|p| p.path.get_ref() == "invar_plugin_spline")
+            .unwrap_or_else(|| panic!("{name} has a spline reference"));
+        entry.config.as_ref().unwrap().get_ref().clone()
+    };
+    let shipped = reference("trajectory_supervision.toml");
+    for name in [
+        "trajectory_passthrough.toml",
+        "trajectory_model_error.toml",
+        "trajectory_cbf.toml",
+    ] {
+        assert_eq!(reference(name), shipped, "{name} compares against another reference");
+    }
 }
