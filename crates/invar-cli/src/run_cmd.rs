@@ -72,8 +72,15 @@ pub fn run(args: RunArgs) -> Result<()> {
         anyhow::ensure!(d.is_finite() && d > 0.0, "--duration must be positive, got {d}");
     }
     let scene = Scene::load(&args.scene)?;
-    let sim = Simulation::new(&scene, &options(&args.plugin_dir, args.duration, args.realtime))?;
+    let opts = options(&args.plugin_dir, args.duration, args.realtime);
+    let sim = Simulation::new(&scene, &opts)?;
     let mut recorder = recorder(&args, &sim)?;
+    if let (Some(r), Some(ghost)) = (recorder.as_mut(), scene.ghost()) {
+        // The companion run (e.g. unsupervised) first, headless, for its path.
+        let samples = invar_rerun::ghost_samples(&ghost, &opts, args.rate_3d)
+            .with_context(|| format!("running the ghost scene {}", ghost.display()))?;
+        r.set_ghost(samples)?;
+    }
     let show = !args.quiet && std::io::stderr().is_terminal();
     let bar = if show {
         indicatif::ProgressBar::new(sim.total_ticks())

@@ -9,6 +9,8 @@
 //! - [`JointLimits`]: joint position and velocity limits for a Cartesian double integrator driven
 //!   through resolved acceleration control.
 //!
+//! - [`Mesh`]: each row's boundary surface (`CylinderSector::surfaces`, `BoxCosineFloor::surfaces`), for drawing.
+//!
 //! The sets use hand-written derivatives (fast); the tests check them against [`position_row`].
 //!
 //! ```
@@ -36,6 +38,7 @@ mod joint_limits;
 mod plugin;
 mod sector;
 mod set;
+mod surface;
 
 pub use autodiff::{PositionConstraint, position_row};
 pub use cosine_box::BoxCosineFloor;
@@ -45,6 +48,7 @@ pub use joint_limits::JointLimits;
 pub use plugin::SetPlugin;
 pub use sector::CylinderSector;
 pub use set::PositionSet;
+pub use surface::Mesh;
 
 /// Why a constraint set's parameters were refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

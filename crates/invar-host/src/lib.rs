@@ -20,9 +20,10 @@ pub use report::{
     ConstraintReport, CorrectiveWork, Fault, PaperComparison, Percentiles, PluginReport, RealtimeReport, Report,
 };
 pub use run::{
-    BRAKE_TIME_CONSTANT, RunOptions, Simulation, TIMING_SAMPLES, check_scene, default_plugin_dirs, run_scene,
+    BRAKE_TIME_CONSTANT, ConstraintSet, RunOptions, Simulation, TIMING_SAMPLES, check_scene, default_plugin_dirs,
+    run_scene,
 };
 pub use scene::{
-    ControlSection, Kind, ModelSection, PaperSection, PlantSection, PluginEntry, Scene, SceneFile, SensorSection,
-    Supervised, library_file_name, plugin_candidates,
+    ControlSection, Kind, ModelSection, PaperSection, PlantSection, PluginEntry, RecordingSection, Scene, SceneFile,
+    SensorSection, Supervised, library_file_name, plugin_candidates,
 };

@@ -59,11 +59,28 @@ struct Slot {
     name: String,
     kind: Kind,
     path: PathBuf,
+    /// The scene's config table for the plugin (empty if none).
+    config: toml::Table,
     instance: Instance,
     faulted: bool,
     /// Last valid rows (constraint sets) or reference (reference plugins).
     backup_rows: [AbiRow; MAX_ROWS],
     backup_reference: [[f64; 3]; 3],
+}
+
+/// A constraint-set plugin of a running scene (see [`Simulation::constraint_sets`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstraintSet {
+    /// Scene entry name (the prefix of its row names).
+    pub name: String,
+    /// The library's declared plugin name, e.g. `cylinder-sector`.
+    pub plugin: String,
+    /// Its config table from the scene.
+    pub config: toml::Table,
+    /// Index of its first row in [`Frame::rows`].
+    pub first_row: usize,
+    /// Its number of rows.
+    pub row_count: usize,
 }
 
 /// Per-row statistics.
@@ -106,6 +123,7 @@ pub struct Simulation {
     tracking_n: u64,
     tick_us: Vec<f32>,
     supervisor_us: Vec<f32>,
+    last_supervisor_us: f32,
     infeasible_ticks: u64,
     saturated_ticks: u64,
     singular_ticks: u64,
@@ -404,6 +422,7 @@ impl Simulation {
                 name,
                 kind,
                 path,
+                config: entry.config.as_ref().map(|c| c.get_ref().clone()).unwrap_or_default(),
                 instance,
                 faulted: false,
                 backup_rows: [AbiRow::EMPTY; MAX_ROWS],
@@ -470,6 +489,7 @@ impl Simulation {
             tracking_n: 0,
             tick_us: Vec::with_capacity((ticks_total as usize).min(TIMING_SAMPLES)),
             supervisor_us: Vec::with_capacity((ticks_total as usize).min(TIMING_SAMPLES)),
+            last_supervisor_us: 0.0,
             infeasible_ticks: 0,
             saturated_ticks: 0,
             singular_ticks: 0,
@@ -530,6 +550,11 @@ impl Simulation {
         self.slots.iter().map(report).collect()
     }
 
+    /// Torque limits per joint (N·m), as the actuation saturates.
+    pub fn torque_limits(&self) -> &[f64] {
+        &self.rac.torque_limits[..self.model.dof()]
+    }
+
     /// Ticks the run will take.
     pub fn total_ticks(&self) -> u64 {
         self.ticks_total
@@ -548,6 +573,33 @@ impl Simulation {
     /// Names of the constraint rows, `plugin/row`, in frame order.
     pub fn row_names(&self) -> &[String] {
         &self.row_names
+    }
+
+    /// The constraint-set plugins, in frame order, with their rows' place in the frame.
+    pub fn constraint_sets(&self) -> Vec<ConstraintSet> {
+        self.slots
+            .iter()
+            .filter(|s| s.kind == Kind::Constraint)
+            .map(|s| ConstraintSet {
+                name: s.name.clone(),
+                plugin: s.instance.declaration().name(),
+                config: s.config.clone(),
+                first_row: s.instance.slot.offset as usize,
+                row_count: s.instance.slot.count as usize,
+            })
+            .collect()
+    }
+
+    /// The constraint rows evaluated on the robot's real coordinates (tool position and
+    /// velocity) when the supervised system is a reference (Fig. 6); `None` in Fig. 1 scenes,
+    /// where [`Frame::rows`] already are. Updated each tick.
+    pub fn real_rows(&self) -> Option<&[AbiRow]> {
+        (self.supervised == Supervised::Reference).then(|| &self.scratch.rows[..self.frame.row_count as usize])
+    }
+
+    /// The supervisor call's time in the last tick (µs).
+    pub fn last_supervisor_us(&self) -> f32 {
+        self.last_supervisor_us
     }
 
     /// The supervised reference state (x_d, ẋ_d) in reference mode.
@@ -623,6 +675,7 @@ impl Simulation {
         let start = Instant::now();
         let supervisor_time = self.control_phase();
         self.plant_phase();
+        self.last_supervisor_us = supervisor_time;
         // Never beyond the preallocated capacity: no allocation in the loop.
         if self.tick_us.len() < self.tick_us.capacity() {
             self.tick_us.push(start.elapsed().as_secs_f32() * 1e6);

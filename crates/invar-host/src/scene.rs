@@ -42,6 +42,18 @@ pub struct SceneFile {
     pub plugins: Vec<PluginEntry>,
     /// Published figures to print beside the run's own (`invar run` summary, report `paper`).
     pub paper: Option<PaperSection>,
+    /// What a recording adds (the Rerun recorder reads it; runs without recording ignore it).
+    #[serde(default)]
+    pub recording: RecordingSection,
+}
+
+/// `[recording]`: extras for the recorder.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordingSection {
+    /// A companion scene (relative to this file) run beforehand, whose tool path is drawn as a
+    /// ghost beside this run's, e.g. the unsupervised run (the paper's Fig. 3).
+    pub ghost: Option<Spanned<String>>,
 }
 
 /// `[paper]`: the figures a scene reproduces, as published. Every key is optional.
@@ -247,6 +259,14 @@ impl Scene {
         if !(f.duration.is_finite() && f.duration > 0.0) {
             return bad(format!("duration = {} must be positive", f.duration));
         }
+        if let Some(g) = &f.recording.ghost
+            && !self.dir().join(g.get_ref()).is_file()
+        {
+            return Err(HostError::Scene {
+                at: self.location(g.span().start),
+                message: format!("ghost scene {} not found next to the scene", g.get_ref()),
+            });
+        }
         if f.initial_q.get_ref().iter().any(|v| !v.is_finite()) {
             return Err(HostError::Scene {
                 at: self.location(f.initial_q.span().start),
@@ -263,6 +283,11 @@ impl Scene {
                 .file_stem()
                 .map_or("scene".into(), |s| s.to_string_lossy().into_owned())
         })
+    }
+
+    /// The ghost scene's file (`[recording] ghost`), resolved against the scene's directory.
+    pub fn ghost(&self) -> Option<PathBuf> {
+        self.file.recording.ghost.as_ref().map(|g| self.dir().join(g.get_ref()))
     }
 
     /// The scene file's directory.

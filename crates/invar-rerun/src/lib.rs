@@ -3,24 +3,41 @@
 //!
 //! A [`Recorder`] observes a [`Simulation`] after each tick; it never runs inside the control
 //! phase. Time series are kept in buffers reserved at start and sent in columns
-//! (`send_columns`) every [`FLUSH_TICKS`] ticks; the 3D scene (link poses, tool, reference) is
-//! logged at a configurable rate of simulated time. Everything is on the timeline `sim_time`.
+//! (`send_columns`) every [`FLUSH_TICKS`] ticks; the 3D scene (link poses, tool, reference,
+//! constraint colours) is logged at a configurable rate of simulated time. Everything is on the
+//! timeline `sim_time`. A blueprint puts the 3D view beside the paper's plots.
 //!
 //! Entity paths:
 //! - `world/robot/<link>` — link poses; `.../visual_<k>` — the URDF's visual shapes (static).
-//! - `world/tool`, `world/reference`, `world/state` — points; `world/paths/*` — the whole paths, logged once at the end.
-//! - `plots/y/<plugin>/<row>` — every constraint output yᵢ as the supervisor saw it (on the
-//!   reference coordinates in Fig. 6 scenes); position rows as yᵢ/‖∇hᵢ‖ (m).
+//! - `world/constraints/<set>/<row>` — each row's boundary surface (static mesh; orange while
+//!   the row binds), for the constraint sets the recorder knows (`cylinder-sector`,
+//!   `box-cosine-floor`).
+//! - `world/tool`, `world/reference`, `world/state`, `world/ghost` — points;
+//!   `world/paths/{tool,reference,ghost}` — the whole paths (static, at the end);
+//!   `world/phases` — labelled markers where each invariance-control phase starts and ends.
+//! - `events` — a text line at each phase's start and end.
+//! - `plots/y/<set>/<row>` — every constraint output yᵢ on the robot's real coordinates;
+//!   `plots/y_reference/<set>/<row>` — on the supervised reference (Fig. 6 scenes only);
+//!   `plots/phi/<set>/<row>` — Φᵢ; position rows as yᵢ/‖∇hᵢ‖ and Φᵢ/‖∇hᵢ‖ (m).
 //! - `plots/u_nominal/{x,y,z}`, `plots/u_corrected/{x,y,z}`, `plots/tau/<joint>`,
-//!   `plots/operator_force/{x,y,z}`, `plots/active_constraints`, `plots/phi_max`.
+//!   `plots/tau_limits/<joint>/{upper,lower}`, `plots/operator_force/{x,y,z}`,
+//!   `plots/active_constraints`, `plots/phi_max`, `plots/supervisor_us`.
 
-use invar_host::Simulation;
-use invar_robot::Geometry;
+mod geometry;
+mod ghost;
+mod layout;
+mod phases;
+mod series;
+mod shapes;
+
+pub use ghost::ghost_samples;
+pub use phases::MERGE_GAP_S;
+pub use series::FLUSH_TICKS;
+
+use invar_abi::AbiRow;
+use invar_host::{Kind, Simulation};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use std::path::PathBuf;
-
-/// Ticks between two column sends of the time series.
-pub const FLUSH_TICKS: usize = 10_000;
 
 /// Where the recording goes.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,41 +58,53 @@ pub enum RecordError {
     Rerun(String),
 }
 
-fn rr<E: std::fmt::Display>(e: E) -> RecordError {
+pub(crate) fn rr<E: std::fmt::Display>(e: E) -> RecordError {
     RecordError::Rerun(e.to_string())
 }
 
-/// A pose as a Rerun transform.
-fn transform(p: &nalgebra::Isometry3<f64>) -> rerun::Transform3D {
-    let (t, q) = (p.translation.vector, p.rotation);
-    rerun::Transform3D::from_translation_rotation(
-        [t.x as f32, t.y as f32, t.z as f32],
-        rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
-    )
+/// Ticks between two 3D frames at `rate_hz` of simulated time.
+pub(crate) fn frames_every(rate_hz: f64, dt: f64) -> u64 {
+    ((1.0 / rate_hz.max(1e-6)) / dt).round().max(1.0) as u64
 }
 
-/// One buffered scalar time series.
-struct Series {
-    path: String,
-    values: Vec<f64>,
+/// y of a row in metres for position rows (yᵢ/‖∇hᵢ‖), else as it is; the same scaling for Φᵢ.
+fn metres(r: &AbiRow, v: f64) -> f64 {
+    let n = (r.a[0] * r.a[0] + r.a[1] * r.a[1] + r.a[2] * r.a[2]).sqrt();
+    if r.has_hessian == 1 && n > 0.0 { v / n } else { v }
+}
+
+fn phi(r: &AbiRow) -> f64 {
+    let degree = r.degree.clamp(1, 3) as u8;
+    metres(r, invar_supervisor::phi::phi(degree, &r.y, r.gamma))
+}
+
+fn point(v: [f64; 3]) -> [f32; 3] {
+    [v[0] as f32, v[1] as f32, v[2] as f32]
 }
 
 /// Records a simulation to Rerun.
 pub struct Recorder {
     rec: RecordingStream,
     every_3d: u64,
-    times: Vec<f64>,
-    series: Vec<Series>,
+    series: series::SeriesBuffer,
+    surfaces: geometry::Surfaces,
+    phases: phases::Phases,
     tool_path: Vec<[f32; 3]>,
     reference_path: Vec<[f32; 3]>,
+    ghost: Vec<(f64, [f32; 3])>,
+    ghost_next: usize,
     links: Vec<String>,
+    joints: Vec<String>,
+    torque_limits: Vec<f64>,
     rows: usize,
-    dof: usize,
+    reference: bool,
+    last_time: f64,
 }
 
 impl Recorder {
-    /// Opens the sink and logs what does not change: the robot's visual shapes.
-    /// `rate_3d_hz` is the 3D frame rate in simulated time (60 by default in the CLI).
+    /// Opens the sink and logs what does not change: the blueprint, the robot's visual shapes
+    /// and the constraint surfaces. `rate_3d_hz` is the 3D frame rate in simulated time (60 by
+    /// default in the CLI).
     pub fn new(sim: &Simulation, sink: &Sink, rate_3d_hz: f64) -> Result<Recorder, RecordError> {
         let builder = RecordingStreamBuilder::new("invar").recording_name(sim.name());
         let rec = match sink {
@@ -84,108 +113,62 @@ impl Recorder {
             Sink::Connect(None) => builder.connect_grpc().map_err(rr)?,
             Sink::Connect(Some(url)) => builder.connect_grpc_opts(url.clone()).map_err(rr)?,
         };
-        let every_3d = ((1.0 / rate_3d_hz.max(1e-6)) / sim.dt()).round().max(1.0) as u64;
         let links: Vec<String> = sim
             .robot()
             .links
             .iter()
             .map(|l| format!("world/robot/{}", l.name))
             .collect();
-        let mut series = Vec::new();
-        for name in sim.row_names() {
-            series.push(format!("plots/y/{name}"));
+        let reference = sim.supervises_reference();
+        let names = sim.row_names();
+        let mut paths: Vec<String> = names.iter().map(|n| format!("plots/y/{n}")).collect();
+        if reference {
+            paths.extend(names.iter().map(|n| format!("plots/y_reference/{n}")));
         }
-        for axis in ["x", "y", "z"] {
-            series.push(format!("plots/u_nominal/{axis}"));
+        paths.extend(names.iter().map(|n| format!("plots/phi/{n}")));
+        for prefix in ["u_nominal", "u_corrected"] {
+            paths.extend(["x", "y", "z"].map(|a| format!("plots/{prefix}/{a}")));
         }
-        for axis in ["x", "y", "z"] {
-            series.push(format!("plots/u_corrected/{axis}"));
+        paths.extend(sim.joint_names().iter().map(|j| format!("plots/tau/{j}")));
+        paths.extend(["x", "y", "z"].map(|a| format!("plots/operator_force/{a}")));
+        paths.extend(["active_constraints", "phi_max", "supervisor_us"].map(|s| format!("plots/{s}")));
+        layout::Layout {
+            reference,
+            operator: sim.plugin_reports().iter().any(|p| p.kind == Kind::Operator.as_str()),
         }
-        for j in sim.joint_names() {
-            series.push(format!("plots/tau/{j}"));
-        }
-        for axis in ["x", "y", "z"] {
-            series.push(format!("plots/operator_force/{axis}"));
-        }
-        series.push("plots/active_constraints".into());
-        series.push("plots/phi_max".into());
-        let capacity = FLUSH_TICKS;
-        let recorder = Recorder {
+        .send(&rec)?;
+        shapes::log_robot(&rec, sim, &links)?;
+        let surfaces = geometry::Surfaces::log(&rec, sim)?;
+        Ok(Recorder {
             rec,
-            every_3d,
-            times: Vec::with_capacity(capacity),
-            series: series
-                .into_iter()
-                .map(|path| Series {
-                    path,
-                    values: Vec::with_capacity(capacity),
-                })
-                .collect(),
+            every_3d: frames_every(rate_3d_hz, sim.dt()),
+            series: series::SeriesBuffer::new(paths),
+            surfaces,
+            phases: phases::Phases::new(names.to_vec()),
             tool_path: Vec::new(),
             reference_path: Vec::new(),
+            ghost: Vec::new(),
+            ghost_next: 0,
             links,
-            rows: sim.row_names().len(),
-            dof: sim.joint_names().len(),
-        };
-        recorder.log_robot_shapes(sim)?;
-        Ok(recorder)
+            joints: sim.joint_names().to_vec(),
+            torque_limits: sim.torque_limits().to_vec(),
+            rows: names.len(),
+            reference,
+            last_time: 0.0,
+        })
     }
 
-    fn log_robot_shapes(&self, sim: &Simulation) -> Result<(), RecordError> {
-        for (l, link) in sim.robot().links.iter().enumerate() {
-            for (k, shape) in link.visuals.iter().enumerate() {
-                let path = format!("{}/visual_{k}", self.links[l]);
-                self.rec
-                    .log_static(path.clone(), &transform(&shape.origin))
-                    .map_err(rr)?;
-                let color = shape.color.map_or(rerun::Color::from_rgb(160, 160, 170), |c| {
-                    rerun::Color::from_unmultiplied_rgba(
-                        (c[0] * 255.0) as u8,
-                        (c[1] * 255.0) as u8,
-                        (c[2] * 255.0) as u8,
-                        (c[3] * 255.0) as u8,
-                    )
-                });
-                match &shape.geometry {
-                    Geometry::Box { size } => {
-                        let half = [size.x as f32 / 2.0, size.y as f32 / 2.0, size.z as f32 / 2.0];
-                        self.rec
-                            .log_static(
-                                path,
-                                &rerun::Boxes3D::from_half_sizes([half])
-                                    .with_colors([color])
-                                    .with_fill_mode(rerun::FillMode::Solid),
-                            )
-                            .map_err(rr)?;
-                    }
-                    Geometry::Sphere { radius } => {
-                        self.rec
-                            .log_static(
-                                path,
-                                &rerun::Ellipsoids3D::from_radii([*radius as f32])
-                                    .with_colors([color])
-                                    .with_fill_mode(rerun::FillMode::Solid),
-                            )
-                            .map_err(rr)?;
-                    }
-                    Geometry::Cylinder { radius, length } | Geometry::Capsule { radius, length } => {
-                        self.rec
-                            .log_static(
-                                path,
-                                &rerun::Cylinders3D::from_lengths_and_radii([*length as f32], [*radius as f32])
-                                    .with_colors([color])
-                                    .with_fill_mode(rerun::FillMode::Solid),
-                            )
-                            .map_err(rr)?;
-                    }
-                    Geometry::Mesh { path: file, .. } => {
-                        self.rec
-                            .log_static(path, &rerun::Asset3D::from_file_path(file).map_err(rr)?)
-                            .map_err(rr)?;
-                    }
-                }
-            }
-        }
+    /// Draws a ghost path beside the tool's: (time, position) samples, e.g. from
+    /// [`ghost_samples`]. The whole path is logged now (static); the ghost's point moves with
+    /// the 3D frames.
+    pub fn set_ghost(&mut self, samples: Vec<(f64, [f32; 3])>) -> Result<(), RecordError> {
+        let path: Vec<[f32; 3]> = samples.iter().map(|(_, p)| *p).collect();
+        let strip = rerun::LineStrips3D::new([path])
+            .with_colors([rerun::Color::from_unmultiplied_rgba(150, 150, 150, 160)])
+            .with_radii([0.0015]);
+        self.rec.log_static("world/paths/ghost", &strip).map_err(rr)?;
+        self.ghost = samples;
+        self.ghost_next = 0;
         Ok(())
     }
 
@@ -193,108 +176,119 @@ impl Recorder {
     pub fn tick(&mut self, sim: &Simulation) -> Result<(), RecordError> {
         let f = sim.frame();
         let t = f.time;
-        self.times.push(t);
-        let mut k = 0;
-        let mut push = |v: f64| {
-            self.series[k].values.push(v);
-            k += 1;
-        };
-        for i in 0..self.rows {
-            let r = &f.rows[i];
-            let n = (r.a[0] * r.a[0] + r.a[1] * r.a[1] + r.a[2] * r.a[2]).sqrt();
-            push(if r.has_hessian == 1 && n > 0.0 {
-                r.y[0] / n
-            } else {
-                r.y[0]
-            });
+        self.last_time = t;
+        let s = &mut self.series;
+        s.start(t);
+        let rows = &f.rows[..self.rows];
+        let real = sim.real_rows().unwrap_or(rows);
+        for r in real {
+            s.push(metres(r, r.y[0]));
         }
-        for v in f.u_nominal {
-            push(v);
+        if self.reference {
+            for r in rows {
+                s.push(metres(r, r.y[0]));
+            }
         }
-        for v in f.u_corrected {
-            push(v);
+        for r in rows {
+            s.push(phi(r));
         }
-        for v in &sim.torques()[..self.dof] {
-            push(*v);
+        for v in f.u_nominal.iter().chain(&f.u_corrected) {
+            s.push(*v);
+        }
+        for v in &sim.torques()[..self.joints.len()] {
+            s.push(*v);
         }
         for v in f.operator_force {
-            push(v);
+            s.push(v);
         }
-        push(f.supervisor.binding.count_ones() as f64);
-        push(f.supervisor.phi_max);
+        s.push(f.supervisor.binding.count_ones() as f64);
+        s.push(f.supervisor.phi_max);
+        s.push(sim.last_supervisor_us() as f64);
+        let binding = f.supervisor.binding;
+        self.phases.tick(&self.rec, t, binding, point(f.tool_position))?;
 
         if f.tick.is_multiple_of(self.every_3d) {
-            self.rec.set_duration_secs("sim_time", t);
-            for (l, path) in self.links.iter().enumerate() {
-                self.rec
-                    .log(path.as_str(), &transform(&sim.plant().link_pose(l)))
-                    .map_err(rr)?;
-            }
-            let point = |v: [f64; 3]| [v[0] as f32, v[1] as f32, v[2] as f32];
-            self.tool_path.push(point(f.tool_position));
-            self.rec
-                .log(
-                    "world/tool",
-                    &rerun::Points3D::new([point(f.tool_position)]).with_radii([0.006]),
-                )
-                .map_err(rr)?;
-            self.rec
-                .log(
-                    "world/state",
-                    &rerun::Points3D::new([point(f.state_position)]).with_radii([0.004]),
-                )
-                .map_err(rr)?;
-            if f.reference_position != [0.0; 3] {
-                self.reference_path.push(point(f.reference_position));
-                self.rec
-                    .log(
-                        "world/reference",
-                        &rerun::Points3D::new([point(f.reference_position)]).with_radii([0.005]),
-                    )
-                    .map_err(rr)?;
-            }
+            self.frame_3d(sim)?;
         }
-        if self.times.len() == FLUSH_TICKS {
-            self.flush()?;
+        if self.series.full() {
+            self.series.flush(&self.rec)?;
         }
         Ok(())
     }
 
-    /// Sends the buffered time series as columns.
-    fn flush(&mut self) -> Result<(), RecordError> {
-        if self.times.is_empty() {
-            return Ok(());
-        }
-        let time = rerun::TimeColumn::new_duration_secs("sim_time", self.times.iter().copied());
-        for s in &mut self.series {
-            let columns = rerun::Scalars::new(s.values.iter().copied())
-                .columns_of_unit_batches()
+    /// One 3D frame: link poses, points, constraint colours.
+    fn frame_3d(&mut self, sim: &Simulation) -> Result<(), RecordError> {
+        let f = sim.frame();
+        let rec = &self.rec;
+        rec.set_duration_secs("sim_time", f.time);
+        for (l, path) in self.links.iter().enumerate() {
+            rec.log(path.as_str(), &shapes::transform(&sim.plant().link_pose(l)))
                 .map_err(rr)?;
-            self.rec
-                .send_columns(s.path.as_str(), [time.clone()], columns)
-                .map_err(rr)?;
-            s.values.clear();
         }
-        self.times.clear();
-        Ok(())
+        let tool = point(f.tool_position);
+        self.tool_path.push(tool);
+        rec.log(
+            "world/tool",
+            &rerun::Points3D::new([tool])
+                .with_radii([0.006])
+                .with_colors([rerun::Color::from_rgb(20, 90, 220)]),
+        )
+        .map_err(rr)?;
+        rec.log(
+            "world/state",
+            &rerun::Points3D::new([point(f.state_position)]).with_radii([0.004]),
+        )
+        .map_err(rr)?;
+        if f.reference_position != [0.0; 3] {
+            let reference = point(f.reference_position);
+            self.reference_path.push(reference);
+            rec.log(
+                "world/reference",
+                &rerun::Points3D::new([reference])
+                    .with_radii([0.005])
+                    .with_colors([rerun::Color::from_rgb(30, 170, 60)]),
+            )
+            .map_err(rr)?;
+        }
+        while self.ghost_next < self.ghost.len() && self.ghost[self.ghost_next].0 <= f.time + 1e-12 {
+            let (_, p) = self.ghost[self.ghost_next];
+            rec.log(
+                "world/ghost",
+                &rerun::Points3D::new([p])
+                    .with_radii([0.005])
+                    .with_colors([rerun::Color::from_unmultiplied_rgba(150, 150, 150, 200)]),
+            )
+            .map_err(rr)?;
+            self.ghost_next += 1;
+        }
+        self.surfaces.update(rec, f.supervisor.binding)
     }
 
     /// Sends what is buffered, logs the whole tool and reference paths (static, as in the
-    /// paper's Fig. 3), and closes the recording.
+    /// paper's Fig. 3), the phase markers and the torque limits, and closes the recording.
     pub fn finish(mut self) -> Result<(), RecordError> {
-        self.flush()?;
-        self.rec
-            .log_static("world/paths/tool", &rerun::LineStrips3D::new([self.tool_path.clone()]))
-            .map_err(rr)?;
+        self.series.flush(&self.rec)?;
+        let rec = &self.rec;
+        let strip = rerun::LineStrips3D::new([self.tool_path.clone()])
+            .with_colors([rerun::Color::from_rgb(20, 90, 220)])
+            .with_radii([0.0015]);
+        rec.log_static("world/paths/tool", &strip).map_err(rr)?;
         if !self.reference_path.is_empty() {
-            self.rec
-                .log_static(
-                    "world/paths/reference",
-                    &rerun::LineStrips3D::new([self.reference_path.clone()]),
-                )
-                .map_err(rr)?;
+            let strip = rerun::LineStrips3D::new([self.reference_path.clone()])
+                .with_colors([rerun::Color::from_rgb(30, 170, 60)])
+                .with_radii([0.001]);
+            rec.log_static("world/paths/reference", &strip).map_err(rr)?;
         }
-        self.rec.flush_blocking().map_err(rr)?;
+        self.phases.finish(rec)?;
+        let time = rerun::TimeColumn::new_duration_secs("sim_time", [0.0, self.last_time]);
+        for (j, limit) in self.joints.iter().zip(&self.torque_limits) {
+            for (side, v) in [("upper", *limit), ("lower", -*limit)] {
+                let columns = rerun::Scalars::new([v, v]).columns_of_unit_batches().map_err(rr)?;
+                rec.send_columns(format!("plots/tau_limits/{j}/{side}"), [time.clone()], columns)
+                    .map_err(rr)?;
+            }
+        }
+        rec.flush_blocking().map_err(rr)?;
         Ok(())
     }
 }

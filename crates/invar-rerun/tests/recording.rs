@@ -1,28 +1,36 @@
-//! A short scene recorded to `.rrd` and read back with Rerun's own decoder: entity paths, rows
-//! per time series, and a value that must equal the run report's.
+//! Short scenes recorded to `.rrd` and read back with Rerun's own decoder: entity paths, rows
+//! per time series, the blueprint, and values that must equal the run report's.
 
-use invar_host::{RunOptions, Scene, Simulation};
+use invar_host::{Report, RunOptions, Scene, Simulation};
 use invar_rerun::{Recorder, Sink};
-use re_chunk::external::re_log_types::LogMsg;
+use re_chunk::external::re_log_types::{LogMsg, StoreKind};
 use std::collections::HashMap;
 
-#[test]
-fn recording_reads_back_with_the_report_values() {
-    let scene = Scene::load(format!(
-        "{}/../../scenes/trajectory_supervision.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
-    let mut sim = Simulation::new(
-        &scene,
-        &RunOptions {
-            duration: Some(3.0),
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let path = std::env::temp_dir().join(format!("invar-recording-{}.rrd", std::process::id()));
+/// What a recording holds, decoded.
+struct Decoded {
+    /// Rows per entity in the recording store.
+    rows: HashMap<String, usize>,
+    /// Every scalar value per entity, in order.
+    values: HashMap<String, Vec<f64>>,
+    /// Entities of the blueprint store.
+    blueprint_entities: usize,
+}
+
+/// Records `duration` s of a shipped scene and decodes the file.
+fn record(scene: &str, duration: f64, ghost: bool) -> (Report, u64, Decoded) {
+    let scene = Scene::load(format!("{}/../../scenes/{scene}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let options = RunOptions {
+        duration: Some(duration),
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(&scene, &options).unwrap();
+    let path = std::env::temp_dir().join(format!("invar-recording-{}-{}.rrd", scene.name(), std::process::id()));
     let mut rec = Recorder::new(&sim, &Sink::File(path.clone()), 60.0).unwrap();
+    if ghost {
+        let samples = invar_rerun::ghost_samples(&scene.ghost().unwrap(), &options, 60.0).unwrap();
+        assert_eq!(samples.len(), (duration * 60.0).round() as usize + 1);
+        rec.set_ghost(samples).unwrap();
+    }
     let ticks = sim.total_ticks();
     for _ in 0..ticks {
         sim.step();
@@ -31,28 +39,60 @@ fn recording_reads_back_with_the_report_values() {
     rec.finish().unwrap();
     let report = sim.report(0.0);
 
-    // Decode: rows per entity and every scalar value per entity.
     let file = std::io::BufReader::new(std::fs::File::open(&path).unwrap());
-    let mut rows: HashMap<String, usize> = HashMap::new();
-    let mut values: HashMap<String, Vec<f64>> = HashMap::new();
+    let mut decoded = Decoded {
+        rows: HashMap::new(),
+        values: HashMap::new(),
+        blueprint_entities: 0,
+    };
     let scalar = rerun::Scalars::descriptor_scalars().component;
     for msg in re_log_encoding::Decoder::<LogMsg>::decode_lazy(file) {
-        let LogMsg::ArrowMsg(_, arrow) = msg.unwrap() else {
+        let LogMsg::ArrowMsg(store, arrow) = msg.unwrap() else {
             continue;
         };
         let chunk = re_chunk::Chunk::from_arrow_msg(&arrow).unwrap();
+        if store.kind() == StoreKind::Blueprint {
+            decoded.blueprint_entities += 1;
+            continue;
+        }
         let entity = chunk.entity_path().to_string();
-        *rows.entry(entity.clone()).or_default() += chunk.num_rows();
+        *decoded.rows.entry(entity.clone()).or_default() += chunk.num_rows();
         for slice in chunk.iter_slices::<f64>(scalar) {
-            values.entry(entity.clone()).or_default().extend_from_slice(slice);
+            decoded
+                .values
+                .entry(entity.clone())
+                .or_default()
+                .extend_from_slice(slice);
         }
     }
+    std::fs::remove_file(&path).ok();
+    (report, ticks, decoded)
+}
+
+fn max(v: &[f64]) -> f64 {
+    v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+}
+
+#[test]
+fn trajectory_recording_reads_back_with_the_report_values() {
+    let (report, ticks, d) = record("trajectory_supervision.toml", 3.0, true);
+    let (rows, values) = (&d.rows, &d.values);
     for entity in [
         "/world/robot/base_link/visual_0",
         "/world/robot/forearm",
         "/world/tool",
         "/plots/u_corrected/z",
         "/plots/tau/elbow",
+        "/plots/tau_limits/elbow/upper",
+        "/plots/phi/sector/outer_radius",
+        "/plots/supervisor_us",
+        "/world/constraints/sector/left_wall",
+        "/world/constraints/sector/outer_radius",
+        "/world/paths/tool",
+        "/world/paths/ghost",
+        "/world/ghost",
+        "/world/phases",
+        "/events",
     ] {
         assert!(
             rows.contains_key(entity),
@@ -68,11 +108,42 @@ fn recording_reads_back_with_the_report_values() {
     assert!((180..=181).contains(&frames), "{frames} 3D frames");
     // A known value: the largest recorded y of a row equals the report's max_y.
     for c in &report.constraints {
-        let recorded = values[&format!("/plots/y/{}", c.name)]
-            .iter()
-            .cloned()
-            .fold(f64::NEG_INFINITY, f64::max);
+        let recorded = max(&values[&format!("/plots/y/{}", c.name)]);
         assert_eq!(recorded, c.max_y, "{}", c.name);
     }
-    std::fs::remove_file(&path).ok();
+    // The first 3 s hold IC1 (the outer radius): its surface turns orange and back.
+    assert!(
+        rows["/world/constraints/sector/outer_radius"] >= 3,
+        "mesh, then recoloured on and off"
+    );
+    assert!(rows["/events"] >= 1, "an IC phase starts within 3 s");
+    assert!(
+        !rows.contains_key("/plots/y_reference/sector/top_wall"),
+        "a robot-supervised scene"
+    );
+    // The supervisor's max Φ bounds every plane row's Φ (unit gradients: no rescaling), and
+    // the outer radius, which binds in IC1, reaches Φ ≥ 0.
+    let phi_max = &values["/plots/phi_max"];
+    assert_eq!(phi_max.len(), ticks as usize);
+    for wall in ["left_wall", "right_wall", "top_wall", "bottom_wall"] {
+        let phi = &values[&format!("/plots/phi/sector/{wall}")];
+        assert!(phi.iter().zip(phi_max).all(|(p, m)| *p <= *m + 1e-12), "{wall}");
+    }
+    assert!(max(&values["/plots/phi/sector/outer_radius"]) >= 0.0);
+    assert!(d.blueprint_entities > 0, "the blueprint is in the file");
+}
+
+#[test]
+fn haptic_recording_has_both_coordinates_of_the_floor() {
+    let (report, ticks, d) = record("haptic_rendering.toml", 4.0, false);
+    for c in &report.constraints {
+        let real = max(&d.values[&format!("/plots/y/{}", c.name)]);
+        let reference = max(&d.values[&format!("/plots/y_reference/{}", c.name)]);
+        assert_eq!(real, c.max_y, "{} on the real coordinates", c.name);
+        assert_eq!(Some(reference), c.max_y_reference, "{} on the reference", c.name);
+    }
+    assert_eq!(d.rows["/plots/operator_force/z"], ticks as usize);
+    assert!(d.rows.contains_key("/world/constraints/box/cosine_floor"));
+    // The hand presses the floor within 4 s: the floor row binds, so its surface is recoloured.
+    assert!(d.rows["/world/constraints/box/cosine_floor"] >= 2);
 }

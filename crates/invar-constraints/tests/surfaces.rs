@@ -1,0 +1,101 @@
+//! Every drawn surface lies on its own row's boundary and inside every other row.
+
+use invar_constraints::{BoxCosineFloor, CylinderSector, Gamma, Mesh};
+use invar_supervisor::Row;
+
+fn area(m: &Mesh) -> f64 {
+    m.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| m.vertices[i as usize]);
+            let (u, v) = (
+                [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+                [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+            );
+            let n = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
+        })
+        .sum()
+}
+
+/// Checks vertex k of surface i: y_i = 0 and y_j ≤ 0 (in the rows' own units).
+fn check(surfaces: &[Mesh; 6], y: impl Fn([f64; 3]) -> [f64; 6], names: &[&str]) {
+    for (i, m) in surfaces.iter().enumerate() {
+        assert!(area(m) > 1e-4, "{} has area {}", names[i], area(m));
+        assert_eq!(m.vertices.len(), m.normals.len());
+        for p in &m.vertices {
+            let ys = y(*p);
+            assert!(ys[i].abs() < 1e-12, "{}: y = {} at {p:?}", names[i], ys[i]);
+            for (j, yj) in ys.iter().enumerate() {
+                assert!(*yj < 1e-12, "{} vertex {p:?} violates {} by {yj}", names[i], names[j]);
+            }
+        }
+    }
+}
+
+#[test]
+fn sector_walls_bound_the_sector() {
+    for center in [[0.0, 0.0], [0.01, -0.02]] {
+        let s = CylinderSector {
+            center,
+            x1_min: 0.05,
+            x2_min: 0.05,
+            z_min: 0.30,
+            z_max: 0.60,
+            r_min: 0.30,
+            r_max: 0.52,
+            gamma: Gamma::All(-10.0),
+        };
+        check(&s.surfaces(), |p| s.violations_m(p), &CylinderSector::NAMES);
+        // The walls are the whole boundary: their areas add up to the sector's surface.
+        let th = |r: f64| (0.05 / r).acos() - (0.05 / r).asin();
+        let annulus: f64 = (0..2000)
+            .map(|k| {
+                let r = 0.30 + 0.22 * (k as f64 + 0.5) / 2000.0;
+                r * th(r) * 0.22 / 2000.0
+            })
+            .sum();
+        if center == [0.0, 0.0] {
+            let m = s.surfaces();
+            assert!(
+                (area(&m[2]) - annulus).abs() < 0.01 * annulus,
+                "top {} vs {annulus}",
+                area(&m[2])
+            );
+            let outer = 0.52 * th(0.52) * 0.30;
+            assert!(
+                (area(&m[5]) - outer).abs() < 0.01 * outer,
+                "outer {} vs {outer}",
+                area(&m[5])
+            );
+        }
+    }
+}
+
+#[test]
+fn box_walls_and_floor_bound_the_box() {
+    let b = BoxCosineFloor {
+        x1_min: 0.34,
+        x1_max: 0.50,
+        x2_min: 0.04,
+        x2_max: 0.20,
+        x3_max: 0.45,
+        floor: 0.30,
+        mu: 0.008,
+        nu: 0.008,
+        omega1: 41.89,
+        omega2: 41.89,
+        gamma: Gamma::All(-40.0),
+    };
+    let gamma = b.validate().unwrap();
+    let y = |p: [f64; 3]| {
+        let mut rows = [Row::new1(0.0, &[0.0], 0.0); 6];
+        b.rows(&gamma, p, [0.0; 3], &mut rows);
+        rows.map(|r| r.y[0])
+    };
+    check(&b.surfaces(), y, &BoxCosineFloor::NAMES);
+}
