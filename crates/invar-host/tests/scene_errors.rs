@@ -96,3 +96,15 @@ fn bad_values_are_errors() {
         .to_string();
     assert!(e.contains("initial_q has 2 values") && at_line(&e, 4), "{e}");
 }
+
+#[test]
+fn missing_ghost_scene_names_its_line() {
+    let e = error(
+        "missing-ghost",
+        &format!("{}\n[recording]\nghost = \"no_such_scene.toml\"\n", invariance()),
+    );
+    assert!(
+        e.contains("ghost scene no_such_scene.toml not found") && at_line(&e, 16),
+        "{e}"
+    );
+}

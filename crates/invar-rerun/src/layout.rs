@@ -4,9 +4,10 @@
 
 use crate::{RecordError, rr};
 use rerun::RecordingStream;
+use rerun::blueprint::components::{PanelState, PlayState};
 use rerun::blueprint::{
-    Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial3DView, Tabs, TextLogView, TimeSeriesView,
-    Vertical,
+    Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView, Tabs,
+    TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 
 /// What the scene has, which decides the plots.
@@ -67,8 +68,18 @@ impl Layout {
             .into()]);
         let right = Vertical::new([Vertical::new(figures).into(), Tabs::new(tabs).into()]).with_row_shares([2.0, 1.0]);
         let root = Horizontal::new([left.into(), right.into()]).with_column_shares([1.0, 1.0]);
+        // Side panels folded away; the time panel folded to its play bar on `sim_time`,
+        // following the data to its end.
         Blueprint::new(root)
             .with_auto_views(false)
+            .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+            .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+            .with_time_panel(
+                TimePanel::new()
+                    .with_state(PanelState::Collapsed)
+                    .with_timeline("sim_time")
+                    .with_play_state(PlayState::Following),
+            )
             .send(rec, BlueprintActivation::default())
             .map_err(rr)
     }

@@ -137,6 +137,8 @@ impl Recorder {
             operator: sim.plugin_reports().iter().any(|p| p.kind == Kind::Operator.as_str()),
         }
         .send(&rec)?;
+        rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
+            .map_err(rr)?;
         shapes::log_robot(&rec, sim, &links)?;
         let surfaces = geometry::Surfaces::log(&rec, sim)?;
         Ok(Recorder {
