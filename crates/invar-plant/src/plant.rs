@@ -383,6 +383,11 @@ impl Plant {
         &self.link_names
     }
 
+    /// World pose of the tool frame: the last body's orientation at the tool point.
+    pub fn tool_pose(&self) -> Isometry3<f64> {
+        self.body_pose(self.n) * nalgebra::Translation3::from(self.tool)
+    }
+
     /// World position of the tool point.
     pub fn tool_position(&self) -> Vector3<f64> {
         (self.body_pose(self.n) * nalgebra::Point3::from(self.tool)).coords

@@ -64,6 +64,9 @@ fn kinematics_match_model() {
             plant.tool_position(),
             d.position
         );
+        let tool = plant.tool_pose();
+        assert!((tool.translation.vector - d.position).norm() < 1e-12);
+        assert!(tool.rotation.angle_to(&d.body_pose(3).rotation) < 1e-12);
         for b in 0..=3 {
             let (pp, mp) = (plant.body_pose(b), d.body_pose(b));
             assert!((pp.translation.vector - mp.translation.vector).norm() < 1e-12);

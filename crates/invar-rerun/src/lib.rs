@@ -12,6 +12,7 @@
 //! - `world/constraints/<set>/<row>` — each row's boundary surface (static mesh; orange while
 //!   the row binds), for the constraint sets the recorder knows (`cylinder-sector`,
 //!   `box-cosine-floor`).
+//! - `world/tool_frame` — the tool frame's pose (axes).
 //! - `world/tool`, `world/reference`, `world/state`, `world/ghost` — points;
 //!   `world/paths/{tool,reference,ghost}` — the whole paths (static, at the end);
 //!   `world/phases` — labelled markers where each invariance-control phase starts and ends.
@@ -140,6 +141,8 @@ impl Recorder {
         rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
             .map_err(rr)?;
         shapes::log_robot(&rec, sim, &links)?;
+        rec.log_static("world/tool_frame", &rerun::TransformAxes3D::new(0.05))
+            .map_err(rr)?;
         let surfaces = geometry::Surfaces::log(&rec, sim)?;
         Ok(Recorder {
             rec,
@@ -227,6 +230,8 @@ impl Recorder {
             rec.log(path.as_str(), &shapes::transform(&sim.plant().link_pose(l)))
                 .map_err(rr)?;
         }
+        rec.log("world/tool_frame", &shapes::transform(&sim.plant().tool_pose()))
+            .map_err(rr)?;
         let tool = point(f.tool_position);
         self.tool_path.push(tool);
         rec.log(

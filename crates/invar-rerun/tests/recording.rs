@@ -81,6 +81,7 @@ fn trajectory_recording_reads_back_with_the_report_values() {
         "/world/robot/base_link/visual_0",
         "/world/robot/forearm",
         "/world/tool",
+        "/world/tool_frame",
         "/plots/u_corrected/z",
         "/plots/tau/elbow",
         "/plots/tau_limits/elbow/upper",
