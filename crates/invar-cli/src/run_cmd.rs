@@ -75,7 +75,9 @@ pub fn run(args: RunArgs) -> Result<()> {
     let opts = options(&args.plugin_dir, args.duration, args.realtime);
     let sim = Simulation::new(&scene, &opts)?;
     let mut recorder = recorder(&args, &sim)?;
-    if let (Some(r), Some(ghost)) = (recorder.as_mut(), scene.ghost()) {
+    if let Some(r) = recorder.as_mut()
+        && let Some(ghost) = scene.ghost()?
+    {
         // The companion run (e.g. unsupervised) first, headless, for its path.
         let samples = invar_rerun::ghost_samples(&ghost, &opts, args.rate_3d)
             .with_context(|| format!("running the ghost scene {}", ghost.display()))?;

@@ -1039,5 +1039,9 @@ pub fn run_scene(path: impl AsRef<std::path::Path>, options: &RunOptions) -> Res
 pub fn check_scene(path: impl AsRef<std::path::Path>, options: &RunOptions) -> Result<Vec<PluginReport>, HostError> {
     let scene = Scene::load(path)?;
     let sim = Simulation::new(&scene, options)?;
+    if let Some(ghost) = scene.ghost()? {
+        // The ghost scene must build too.
+        Simulation::new(&Scene::load(ghost)?, options)?;
+    }
     Ok(sim.plugin_reports())
 }

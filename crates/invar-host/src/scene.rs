@@ -259,14 +259,6 @@ impl Scene {
         if !(f.duration.is_finite() && f.duration > 0.0) {
             return bad(format!("duration = {} must be positive", f.duration));
         }
-        if let Some(g) = &f.recording.ghost
-            && !self.dir().join(g.get_ref()).is_file()
-        {
-            return Err(HostError::Scene {
-                at: self.location(g.span().start),
-                message: format!("ghost scene {} not found next to the scene", g.get_ref()),
-            });
-        }
         if f.initial_q.get_ref().iter().any(|v| !v.is_finite()) {
             return Err(HostError::Scene {
                 at: self.location(f.initial_q.span().start),
@@ -285,9 +277,21 @@ impl Scene {
         })
     }
 
-    /// The ghost scene's file (`[recording] ghost`), resolved against the scene's directory.
-    pub fn ghost(&self) -> Option<PathBuf> {
-        self.file.recording.ghost.as_ref().map(|g| self.dir().join(g.get_ref()))
+    /// The ghost scene's file (`[recording] ghost`), resolved against the scene's directory;
+    /// an error at its line if the file is missing. Only recordings and `invar check` ask:
+    /// a headless run does not need the ghost.
+    pub fn ghost(&self) -> Result<Option<PathBuf>, HostError> {
+        let Some(g) = &self.file.recording.ghost else {
+            return Ok(None);
+        };
+        let path = self.dir().join(g.get_ref());
+        if !path.is_file() {
+            return Err(HostError::Scene {
+                at: self.location(g.span().start),
+                message: format!("ghost scene {} not found next to the scene", g.get_ref()),
+            });
+        }
+        Ok(Some(path))
     }
 
     /// The scene file's directory.

@@ -99,12 +99,28 @@ fn bad_values_are_errors() {
 
 #[test]
 fn missing_ghost_scene_names_its_line() {
-    let e = error(
-        "missing-ghost",
-        &format!("{}\n[recording]\nghost = \"no_such_scene.toml\"\n", invariance()),
+    let shipped = format!(
+        "{}/../../scenes/trajectory_supervision.toml",
+        env!("CARGO_MANIFEST_DIR")
     );
+    let robots = format!("{}/../../robots", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(shipped)
+        .unwrap()
+        .replace("../robots", &robots)
+        .replace(
+            "ghost = \"trajectory_passthrough.toml\"",
+            "ghost = \"no_such_scene.toml\"",
+        );
+    let line = 1 + text.lines().position(|l| l.starts_with("ghost =")).unwrap();
+    let path = scene("missing-ghost", "");
+    std::fs::write(&path, text).unwrap();
+    // A headless run does not need the ghost; a check (and a recording) does.
+    assert!(Simulation::new(&Scene::load(&path).unwrap(), &RunOptions::default()).is_ok());
+    let e = invar_host::check_scene(&path, &RunOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(
-        e.contains("ghost scene no_such_scene.toml not found") && at_line(&e, 16),
+        e.contains("ghost scene no_such_scene.toml not found") && at_line(&e, line),
         "{e}"
     );
 }

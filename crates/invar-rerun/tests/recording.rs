@@ -27,7 +27,7 @@ fn record(scene: &str, duration: f64, ghost: bool) -> (Report, u64, Decoded) {
     let path = std::env::temp_dir().join(format!("invar-recording-{}-{}.rrd", scene.name(), std::process::id()));
     let mut rec = Recorder::new(&sim, &Sink::File(path.clone()), 60.0).unwrap();
     if ghost {
-        let samples = invar_rerun::ghost_samples(&scene.ghost().unwrap(), &options, 60.0).unwrap();
+        let samples = invar_rerun::ghost_samples(&scene.ghost().unwrap().unwrap(), &options, 60.0).unwrap();
         assert_eq!(samples.len(), (duration * 60.0).round() as usize + 1);
         rec.set_ghost(samples).unwrap();
     }

@@ -5,6 +5,7 @@
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use invar_supervisor::{Discretization, MAX_INPUTS, Mode, Row, Supervisor, SupervisorConfig};
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
 const DT: f64 = 0.0005;
 const SAMPLED: Mode = Mode::Sampled {
@@ -117,7 +118,7 @@ fn bench(c: &mut Criterion) {
         ("supervisor/6 rows 3 inputs/paper", Mode::Paper, &held),
     ] {
         for (label, only_binding) in [("all ticks", false), ("binding ticks", true)] {
-            let seq: Vec<_> = data.iter().filter(|t| !only_binding || t.2).collect();
+            let seq: Vec<_> = data.iter().filter(|t| !only_binding || t.2).cloned().collect();
             let mut sup = Supervisor::new(SupervisorConfig {
                 inputs: 3,
                 mode,
@@ -126,11 +127,30 @@ fn bench(c: &mut Criterion) {
             .unwrap();
             let mut u = [0.0; 3];
             let mut k = 0;
+            // The recording is 20 000 ticks of 6 rows (≈ 90 MB): stepping straight through it
+            // would time memory traffic, not the supervisor. In the host the rows were just
+            // written by the constraint plugin and are in cache, so each batch of HOT ticks is
+            // copied into a small buffer first (untimed), then stepped through (timed).
+            const HOT: usize = 8;
+            let mut hot = [seq[0].clone(); HOT];
             c.bench_function(&format!("{name}/{label}"), |b| {
-                b.iter(|| {
-                    k = (k + 1) % seq.len();
-                    let (rows, u_nom, _) = seq[k];
-                    sup.step(black_box(u_nom), black_box(rows), &mut u).unwrap()
+                b.iter_custom(|iters| {
+                    let mut total = Duration::ZERO;
+                    let mut done = 0;
+                    while done < iters {
+                        let n = ((iters - done) as usize).min(HOT);
+                        for (j, slot) in hot.iter_mut().enumerate().take(n) {
+                            *slot = seq[(k + j) % seq.len()].clone();
+                        }
+                        let start = Instant::now();
+                        for (rows, u_nom, _) in &hot[..n] {
+                            black_box(sup.step(black_box(u_nom), black_box(rows), &mut u).unwrap());
+                        }
+                        total += start.elapsed();
+                        k = (k + n) % seq.len();
+                        done += n as u64;
+                    }
+                    total
                 })
             });
         }

@@ -72,7 +72,8 @@ impl Problem {
 pub struct Solution {
     /// The minimiser (first m entries).
     pub u: [f64; MAX_INPUTS],
-    /// Multiplier of every row (0 for rows not in the final working set).
+    /// Multiplier of each of the problem's k rows (0 for rows not in the final working set);
+    /// entries from k on are left as they were.
     pub lambda: [f64; QP_ROWS],
     /// Rows in the final working set, as a bit set over row indices (`u128`).
     pub active: u128,
@@ -213,10 +214,15 @@ fn violation_scale(p: &Problem, i: usize, u: &[f64]) -> f64 {
 /// (a bit set, typically the previous tick's `active`). Writes the result into `out`.
 pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
     let m = p.m;
-    *out = Solution::default();
+    // Only the first k multipliers are touched: no clearing of the whole capacity per solve.
+    out.u = [0.0; MAX_INPUTS];
     out.u[..m].copy_from_slice(&u0[..m]);
+    out.lambda[..p.k].fill(0.0);
+    out.active = 0;
+    out.feasible = true;
+    out.iterations = 0;
     let mut basis = Basis::empty();
-    let mut lambda = [0.0; crate::qp::QP_ROWS];
+    let lambda = &mut out.lambda;
 
     // Warm start: the equality-constrained solution on the previous working rows, dropping rows
     // until every multiplier is non-negative (a dual-feasible start for the method).
@@ -274,11 +280,9 @@ pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
         let mut best = None;
         let mut best_v = 0.0;
         for i in 0..p.k {
-            if basis.rows[..basis.n].contains(&i) {
-                continue;
-            }
             let s = p.residual(i, &out.u);
-            if s <= TOL * violation_scale(p, i, &out.u) {
+            // Met rows (the common case) need neither the tolerance nor the membership test.
+            if s <= 0.0 || basis.rows[..basis.n].contains(&i) || s <= TOL * violation_scale(p, i, &out.u) {
                 continue;
             }
             let na = dot(&p.a[i][..m], &p.a[i][..m]).sqrt();
@@ -354,9 +358,10 @@ pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
         }
     }
     if out.feasible {
+        // Rows outside the working set have λ = 0 already (never added, or zeroed on a drop).
         for &i in &basis.rows[..basis.n] {
             out.active |= 1u128 << i;
-            out.lambda[i] = lambda[i].max(0.0);
+            out.lambda[i] = out.lambda[i].max(0.0);
         }
     } else {
         least_violation(p, u0, out);

@@ -340,13 +340,17 @@ impl Supervisor {
             }
         }
         // Proposition 1 over the binding rows.
-        for i in 0..rows.len() {
-            for j in 0..i {
-                if report.binding & (1 << i) != 0 && report.binding & (1 << j) != 0 {
-                    let d: f64 = rows[i].a[..m].iter().zip(&rows[j].a[..m]).map(|(x, y)| x * y).sum();
-                    if d < 0.0 {
-                        report.proposition1 = false;
-                    }
+        let mut outer = report.binding;
+        while outer != 0 {
+            let i = outer.trailing_zeros() as usize;
+            outer &= outer - 1;
+            let mut inner = report.binding & ((1u64 << i) - 1);
+            while inner != 0 {
+                let j = inner.trailing_zeros() as usize;
+                inner &= inner - 1;
+                let d: f64 = rows[i].a[..m].iter().zip(&rows[j].a[..m]).map(|(x, y)| x * y).sum();
+                if d < 0.0 {
+                    report.proposition1 = false;
                 }
             }
         }
@@ -381,18 +385,25 @@ fn linearised_next_phi(row: &Row, u0: &[f64], dt: f64, d: Discretization) -> Opt
         delta[i] = dt * v[i] + kappa * dt * dt * u0[i];
         v_next[i] = v[i] + dt * u0[i];
     }
-    // ∇h at the next position (to first order): ∇h + Hδ.
-    let mut grad_next = [0.0; MAX_INPUTS];
+    // Hδ and Hv⁺, once each.
+    let mut h_delta = [0.0; MAX_INPUTS];
     let mut h_vnext = [0.0; MAX_INPUTS];
     for i in 0..m {
-        grad_next[i] = row.a[i] + (0..m).map(|j| h[i][j] * delta[j]).sum::<f64>();
-        h_vnext[i] = (0..m).map(|j| h[i][j] * v_next[j]).sum::<f64>();
+        let (mut hd, mut hv) = (0.0, 0.0);
+        for j in 0..m {
+            hd += h[i][j] * delta[j];
+            hv += h[i][j] * v_next[j];
+        }
+        h_delta[i] = hd;
+        h_vnext[i] = hv;
     }
-    let dhd: f64 = (0..m)
-        .map(|i| delta[i] * (0..m).map(|j| h[i][j] * delta[j]).sum::<f64>())
-        .sum();
-    let y_next = row.y[0] + (0..m).map(|i| row.a[i] * delta[i]).sum::<f64>() + 0.5 * dhd;
-    let yd_next: f64 = (0..m).map(|i| grad_next[i] * v_next[i]).sum();
+    // y⁺ = y + ∇hᵀδ + ½δᵀHδ; ẏ⁺ = (∇h + Hδ)ᵀv⁺ with ∇h + Hδ the gradient at the next position
+    // (to first order).
+    let (mut y_next, mut yd_next) = (row.y[0], 0.0);
+    for i in 0..m {
+        y_next += (row.a[i] + 0.5 * h_delta[i]) * delta[i];
+        yd_next += (row.a[i] + h_delta[i]) * v_next[i];
+    }
     let g = -row.gamma;
     // Φ = y⁺ + max(0, ẏ⁺)²/(2g) and its gradient in u.
     let rise = yd_next.max(0.0);
@@ -401,9 +412,9 @@ fn linearised_next_phi(row: &Row, u0: &[f64], dt: f64, d: Discretization) -> Opt
     for i in 0..m {
         // The normal of the halfspace: ∇h at the middle of the step, so that the corrective
         // input is normal to the chord the state travels (no work by it to second order).
-        let mid = row.a[i] + 0.5 * (0..m).map(|j| h[i][j] * delta[j]).sum::<f64>();
+        let mid = row.a[i] + 0.5 * h_delta[i];
         let dy = kappa * dt * dt * mid;
-        let dyd = kappa * dt * dt * h_vnext[i] + dt * grad_next[i];
+        let dyd = kappa * dt * dt * h_vnext[i] + dt * (row.a[i] + h_delta[i]);
         grad[i] = dy + rise / g * dyd;
     }
     let c = (0..m).map(|i| grad[i] * u0[i]).sum::<f64>() - f;
