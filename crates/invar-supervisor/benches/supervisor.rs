@@ -118,7 +118,7 @@ fn bench(c: &mut Criterion) {
         ("supervisor/6 rows 3 inputs/paper", Mode::Paper, &held),
     ] {
         for (label, only_binding) in [("all ticks", false), ("binding ticks", true)] {
-            let seq: Vec<_> = data.iter().filter(|t| !only_binding || t.2).cloned().collect();
+            let seq: Vec<_> = data.iter().filter(|t| !only_binding || t.2).copied().collect();
             let mut sup = Supervisor::new(SupervisorConfig {
                 inputs: 3,
                 mode,
@@ -132,7 +132,7 @@ fn bench(c: &mut Criterion) {
             // written by the constraint plugin and are in cache, so each batch of HOT ticks is
             // copied into a small buffer first (untimed), then stepped through (timed).
             const HOT: usize = 8;
-            let mut hot = [seq[0].clone(); HOT];
+            let mut hot = [seq[0]; HOT];
             c.bench_function(&format!("{name}/{label}"), |b| {
                 b.iter_custom(|iters| {
                     let mut total = Duration::ZERO;
@@ -140,7 +140,7 @@ fn bench(c: &mut Criterion) {
                     while done < iters {
                         let n = ((iters - done) as usize).min(HOT);
                         for (j, slot) in hot.iter_mut().enumerate().take(n) {
-                            *slot = seq[(k + j) % seq.len()].clone();
+                            *slot = seq[(k + j) % seq.len()];
                         }
                         let start = Instant::now();
                         for (rows, u_nom, _) in &hot[..n] {
