@@ -188,6 +188,14 @@ typedef struct InvarStatus {
  * A non-finite value produced by the plugin.
  */
 #define InvarStatus_NON_FINITE (InvarStatus){ .code = 3 }
+/**
+ * `save_state`: the buffer is smaller than the state; `written` holds the size needed.
+ */
+#define InvarStatus_TOO_SMALL (InvarStatus){ .code = 4 }
+/**
+ * `save_state`/`load_state`: the plugin keeps state it cannot save (no snapshots).
+ */
+#define InvarStatus_NO_SNAPSHOT (InvarStatus){ .code = 5 }
 
 /**
  * The host's logging callback: `context` is [`CreateInfo::log_context`], the message is UTF-8

@@ -107,6 +107,10 @@ impl Status {
     pub const PANIC: Status = Status { code: -1 };
     /// A non-finite value produced by the plugin.
     pub const NON_FINITE: Status = Status { code: 3 };
+    /// `save_state`: the buffer is smaller than the state; `written` holds the size needed.
+    pub const TOO_SMALL: Status = Status { code: 4 };
+    /// `save_state`/`load_state`: the plugin keeps state it cannot save (no snapshots).
+    pub const NO_SNAPSHOT: Status = Status { code: 5 };
 
     /// True for success.
     pub fn is_ok(self) -> bool {
@@ -339,10 +343,14 @@ pub type CreateFn = unsafe extern "C" fn(
 pub type TickFn = unsafe extern "C" fn(instance: *mut c_void, frame: *mut Frame, slot: RowSlot) -> Status;
 /// `destroy(instance)`.
 pub type DestroyFn = unsafe extern "C" fn(instance: *mut c_void);
-/// `save_state(instance, buffer, capacity, written)`: serialise internal state (optional).
+/// `save_state(instance, buffer, capacity, written)`: serialise the state the instance carries
+/// from tick to tick into `buffer` (optional). Sets `written` to the state's size; returns
+/// [`Status::TOO_SMALL`] (nothing written) if that exceeds `capacity`, and
+/// [`Status::NO_SNAPSHOT`] if the plugin cannot save its state. Called between ticks.
 pub type SaveStateFn =
     unsafe extern "C" fn(instance: *mut c_void, buffer: *mut u8, capacity: usize, written: *mut usize) -> Status;
-/// `load_state(instance, buffer, len)`: restore what `save_state` wrote (optional).
+/// `load_state(instance, buffer, len)`: restore what `save_state` wrote (optional), so that the
+/// following ticks repeat those after the save bit for bit.
 pub type LoadStateFn = unsafe extern "C" fn(instance: *mut c_void, buffer: *const u8, len: usize) -> Status;
 
 /// `allocations()`: the library's heap allocation count so far.

@@ -14,6 +14,8 @@ pub struct SetPlugin<S: PositionSet> {
 }
 
 impl<S: PositionSet> Constraint for SetPlugin<S> {
+    invar_sdk::stateless!();
+
     type Config = S;
     const NAME: &'static core::ffi::CStr = S::PLUGIN;
     const READS: u64 = fields::STATE;

@@ -84,4 +84,12 @@ pub enum HostError {
         /// The underlying error.
         message: String,
     },
+    /// A snapshot could not be taken or restored.
+    #[error("snapshot: {}{message}", if plugin.is_empty() { String::new() } else { format!("plugin `{plugin}`: ") })]
+    Snapshot {
+        /// The plugin at fault (empty when it is not a plugin's).
+        plugin: String,
+        /// What went wrong.
+        message: String,
+    },
 }

@@ -20,8 +20,8 @@ pub use report::{
     ConstraintReport, CorrectiveWork, Fault, PaperComparison, Percentiles, PluginReport, RealtimeReport, Report,
 };
 pub use run::{
-    BRAKE_TIME_CONSTANT, ConstraintSet, RunOptions, Simulation, TIMING_SAMPLES, check_scene, default_plugin_dirs,
-    run_scene,
+    BRAKE_TIME_CONSTANT, ConstraintSet, RunOptions, Simulation, Snapshot, TIMING_SAMPLES, check_scene,
+    default_plugin_dirs, run_scene,
 };
 pub use scene::{
     ControlSection, Kind, ModelSection, PaperSection, PlantSection, PluginEntry, RecordingSection, Scene, SceneFile,

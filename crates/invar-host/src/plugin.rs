@@ -262,6 +262,58 @@ impl Instance {
     }
 }
 
+impl Instance {
+    fn last_error(&self, status: Status, doing: &str) -> String {
+        let msg = self.log.last_error.borrow().clone();
+        if status == Status::NO_SNAPSHOT {
+            format!("does not support snapshots (its {doing} says it keeps state it cannot save)")
+        } else if msg.is_empty() {
+            format!("{doing} returned error code {}", status.code)
+        } else {
+            msg
+        }
+    }
+
+    /// The state the instance carries between ticks (`save_state`); an error if the plugin has
+    /// no `save_state` or cannot save. Not for the tick path: it allocates.
+    pub fn save_state(&mut self) -> Result<Vec<u8>, String> {
+        let Some(save) = self.decl.raw.save_state else {
+            return Err("does not support snapshots (no save_state)".into());
+        };
+        let mut buf = vec![0u8; 256];
+        for _attempt in 0..2 {
+            let mut written = 0usize;
+            // SAFETY: `instance` is alive; `buf` has `buf.len()` writable bytes and `written`
+            // is a valid `usize` for the call; no tick runs meanwhile (we hold `&mut self`).
+            let status = unsafe { save(self.instance, buf.as_mut_ptr(), buf.len(), &mut written) };
+            if status.is_ok() {
+                buf.truncate(written.min(buf.len()));
+                return Ok(buf);
+            }
+            if status != Status::TOO_SMALL {
+                return Err(self.last_error(status, "save_state"));
+            }
+            buf.resize(written, 0);
+        }
+        Err("save_state asked for a larger buffer twice".into())
+    }
+
+    /// Restores what [`Instance::save_state`] returned.
+    pub fn load_state(&mut self, state: &[u8]) -> Result<(), String> {
+        let Some(load) = self.decl.raw.load_state else {
+            return Err("does not support snapshots (no load_state)".into());
+        };
+        // SAFETY: `instance` is alive; `state` is readable for its length; no tick runs
+        // meanwhile (we hold `&mut self`).
+        let status = unsafe { load(self.instance, state.as_ptr(), state.len()) };
+        if status.is_ok() {
+            Ok(())
+        } else {
+            Err(self.last_error(status, "load_state"))
+        }
+    }
+}
+
 impl Drop for Instance {
     fn drop(&mut self) {
         // SAFETY: `instance` came from `create` and is destroyed exactly once, here.

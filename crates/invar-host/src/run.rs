@@ -83,6 +83,52 @@ pub struct ConstraintSet {
     pub row_count: usize,
 }
 
+/// A saved [`Simulation`] state ([`Simulation::snapshot`]): restoring it makes the following
+/// ticks repeat bit for bit. Timing samples and realtime pacing are not part of it.
+#[derive(Clone)]
+pub struct Snapshot {
+    plant: invar_plant::PlantState,
+    dynamics: invar_model::Dynamics,
+    rac_out: RacOutput,
+    frame: Frame,
+    scratch: Frame,
+    x_d: Vector3<f64>,
+    v_d: Vector3<f64>,
+    force_sensor: Option<invar_plant::sensors::ForceSensor>,
+    slots: Vec<SlotState>,
+    row_position: [bool; MAX_ROWS],
+    rows: [RowStats; MAX_ROWS],
+    prev_binding: u64,
+    tracking_sq: f64,
+    tracking_n: u64,
+    last_supervisor_us: f32,
+    infeasible_ticks: u64,
+    saturated_ticks: u64,
+    singular_ticks: u64,
+    max_active: u32,
+    faults: Vec<Fault>,
+    inner_sq: f64,
+    work_net: f64,
+    work_positive: f64,
+}
+
+impl Snapshot {
+    /// The tick the snapshot was taken after (the next tick to run).
+    pub fn tick(&self) -> u64 {
+        self.frame.tick
+    }
+}
+
+/// A plugin's part of a [`Snapshot`].
+#[derive(Clone)]
+struct SlotState {
+    faulted: bool,
+    backup_rows: [AbiRow; MAX_ROWS],
+    backup_reference: [[f64; 3]; 3],
+    /// The plugin's own state; `None` for a faulted plugin (never called again).
+    plugin: Option<Vec<u8>>,
+}
+
 /// Per-row statistics.
 #[derive(Clone, Copy)]
 struct RowStats {
@@ -600,6 +646,101 @@ impl Simulation {
     /// The supervisor call's time in the last tick (µs).
     pub fn last_supervisor_us(&self) -> f32 {
         self.last_supervisor_us
+    }
+
+    /// Saves the whole state between two ticks: plant, host, and every plugin's own state
+    /// (through its `save_state`). Fails, naming the plugin, if a plugin cannot save its state.
+    pub fn snapshot(&mut self) -> Result<Snapshot, HostError> {
+        let mut slots = Vec::with_capacity(self.slots.len());
+        for s in &mut self.slots {
+            let plugin = if s.faulted {
+                None
+            } else {
+                Some(s.instance.save_state().map_err(|message| HostError::Snapshot {
+                    plugin: s.name.clone(),
+                    message,
+                })?)
+            };
+            slots.push(SlotState {
+                faulted: s.faulted,
+                backup_rows: s.backup_rows,
+                backup_reference: s.backup_reference,
+                plugin,
+            });
+        }
+        Ok(Snapshot {
+            plant: self.plant.state(),
+            dynamics: self.dynamics.clone(),
+            rac_out: self.rac_out,
+            frame: *self.frame,
+            scratch: *self.scratch,
+            x_d: self.x_d,
+            v_d: self.v_d,
+            force_sensor: self.force_sensor.clone(),
+            slots,
+            row_position: self.row_position,
+            rows: self.rows,
+            prev_binding: self.prev_binding,
+            tracking_sq: self.tracking_sq,
+            tracking_n: self.tracking_n,
+            last_supervisor_us: self.last_supervisor_us,
+            infeasible_ticks: self.infeasible_ticks,
+            saturated_ticks: self.saturated_ticks,
+            singular_ticks: self.singular_ticks,
+            max_active: self.max_active,
+            faults: self.faults.clone(),
+            inner_sq: self.inner_sq,
+            work_net: self.work_net,
+            work_positive: self.work_positive,
+        })
+    }
+
+    /// Restores a [`Simulation::snapshot`] of this simulation (the same scene): the ticks that
+    /// follow repeat those after the snapshot bit for bit.
+    pub fn restore(&mut self, snap: &Snapshot) -> Result<(), HostError> {
+        if snap.slots.len() != self.slots.len() || snap.frame.size != self.frame.size {
+            return Err(HostError::Snapshot {
+                plugin: String::new(),
+                message: "the snapshot is of another scene".into(),
+            });
+        }
+        for (s, saved) in self.slots.iter_mut().zip(&snap.slots) {
+            if let Some(state) = &saved.plugin {
+                s.instance.load_state(state).map_err(|message| HostError::Snapshot {
+                    plugin: s.name.clone(),
+                    message,
+                })?;
+            }
+            s.faulted = saved.faulted;
+            s.backup_rows = saved.backup_rows;
+            s.backup_reference = saved.backup_reference;
+        }
+        self.plant.restore(&snap.plant).map_err(|e| HostError::Snapshot {
+            plugin: String::new(),
+            message: e.to_string(),
+        })?;
+        self.dynamics.clone_from(&snap.dynamics);
+        self.rac_out = snap.rac_out;
+        *self.frame = snap.frame;
+        *self.scratch = snap.scratch;
+        self.x_d = snap.x_d;
+        self.v_d = snap.v_d;
+        self.force_sensor.clone_from(&snap.force_sensor);
+        self.row_position = snap.row_position;
+        self.rows = snap.rows;
+        self.prev_binding = snap.prev_binding;
+        self.tracking_sq = snap.tracking_sq;
+        self.tracking_n = snap.tracking_n;
+        self.last_supervisor_us = snap.last_supervisor_us;
+        self.infeasible_ticks = snap.infeasible_ticks;
+        self.saturated_ticks = snap.saturated_ticks;
+        self.singular_ticks = snap.singular_ticks;
+        self.max_active = snap.max_active;
+        self.faults.clone_from(&snap.faults);
+        self.inner_sq = snap.inner_sq;
+        self.work_net = snap.work_net;
+        self.work_positive = snap.work_positive;
+        Ok(())
     }
 
     /// The supervised reference state (x_d, ẋ_d) in reference mode.

@@ -19,4 +19,4 @@ mod convert;
 mod plant;
 pub mod sensors;
 
-pub use plant::{Plant, PlantError, PlantOptions};
+pub use plant::{Plant, PlantError, PlantOptions, PlantState};

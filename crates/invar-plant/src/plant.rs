@@ -67,6 +67,20 @@ impl Default for PlantOptions {
     }
 }
 
+/// A saved [`Plant`] state (see [`Plant::state`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantState {
+    q: [f64; MAX_DOF],
+    qd: [f64; MAX_DOF],
+    qdd: [f64; MAX_DOF],
+    tau: [f64; MAX_DOF],
+    tool_force: Vector3<f64>,
+    time: f64,
+    /// Each chain body's pose and velocity as rapier holds them after a step (integrated, not
+    /// recomputed from the joint coordinates: the two differ in the last bits).
+    bodies: [(Isometry3<f64>, Vector3<f64>, Vector3<f64>); MAX_DOF + 1],
+}
+
 /// The simulated robot.
 pub struct Plant {
     world: PhysicsWorld,
@@ -305,6 +319,48 @@ impl Plant {
         &self.qdd[..self.n]
     }
 
+    /// Everything a step depends on: joint state, the last step's accelerations, the commanded
+    /// torques and tool force, and the time. [`Plant::restore`] brings it back exactly.
+    pub fn state(&self) -> PlantState {
+        PlantState {
+            q: self.q,
+            qd: self.qd,
+            qdd: self.qdd,
+            tau: self.tau,
+            tool_force: self.tool_force,
+            time: self.time,
+            bodies: std::array::from_fn(|b| match self.bodies.get(b) {
+                Some(&h) => {
+                    let rb = &self.world.bodies[h];
+                    (
+                        pose_from_rapier(rb.position()),
+                        vec_from_rapier(rb.linvel()),
+                        vec_from_rapier(rb.angvel()),
+                    )
+                }
+                None => (Isometry3::identity(), Vector3::zeros(), Vector3::zeros()),
+            }),
+        }
+    }
+
+    /// Restores a [`Plant::state`] of this plant: the following steps repeat bit for bit.
+    pub fn restore(&mut self, state: &PlantState) -> Result<(), PlantError> {
+        let n = self.n;
+        self.set_state(&state.q[..n], &state.qd[..n])?;
+        for (b, &h) in self.bodies.iter().enumerate() {
+            let (pose, v, w) = &state.bodies[b];
+            let rb = &mut self.world.bodies[h];
+            rb.set_position(pose_to_rapier(pose), false);
+            rb.set_linvel(vec_to_rapier(v), false);
+            rb.set_angvel(vec_to_rapier(w), false);
+        }
+        self.qdd = state.qdd;
+        self.tau = state.tau;
+        self.tool_force = state.tool_force;
+        self.time = state.time;
+        Ok(())
+    }
+
     /// Teleports the robot to (q, q̇), keeping torques and forces.
     pub fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), PlantError> {
         let n = self.n;
@@ -319,15 +375,20 @@ impl Plant {
             return Err(PlantError::State("non-finite position or velocity".into()));
         }
         let (mb, _) = self.world.multibody_joints.get_mut(self.joint).expect("present");
-        let mut disp = [0.0; 64];
         let ndofs = mb.ndofs();
-        for k in 0..n {
-            let link = mb.link(self.link_ids[k]).expect("link");
-            let a = link.assembly_id();
-            let coord = link.joint().coords()[if self.prismatic[k] { 0 } else { 3 }];
-            disp[a] = q[k] - coord;
+        // rapier moves joints by displacements: coord + (q − coord) can miss q by an ulp, and a
+        // second pass (now exact: the difference is representable) lands on q bit for bit, so
+        // that restoring a saved state reproduces the run exactly.
+        for _pass in 0..2 {
+            let mut disp = [0.0; 64];
+            for k in 0..n {
+                let link = mb.link(self.link_ids[k]).expect("link");
+                let a = link.assembly_id();
+                let coord = link.joint().coords()[if self.prismatic[k] { 0 } else { 3 }];
+                disp[a] = q[k] - coord;
+            }
+            mb.apply_displacements(&disp[..ndofs]);
         }
-        mb.apply_displacements(&disp[..ndofs]);
         for k in 0..n {
             let a = mb.link(self.link_ids[k]).expect("link").assembly_id();
             mb.generalized_velocity_mut()[a] = qd[k];
@@ -420,8 +481,14 @@ impl Plant {
         }
         if self.tool_force != Vector3::zeros() {
             let p = vec_to_rapier(&self.tool_position());
-            let last = self.bodies[self.n];
-            self.world.bodies[last].add_force_at_point(vec_to_rapier(&self.tool_force), p, false);
+            let f = vec_to_rapier(&self.tool_force);
+            let rb = &mut self.world.bodies[self.bodies[self.n]];
+            // The moment about the centre of mass at the body's current pose (rapier's
+            // `add_force_at_point` uses a centre cached by its last step, which a restored
+            // state cannot reproduce bit for bit).
+            let com = rb.mass_properties().local_mprops.world_com(rb.position());
+            rb.add_force(f, false);
+            rb.add_torque((p - com).cross(f), false);
         }
         let before = self.qd;
         self.world.step();

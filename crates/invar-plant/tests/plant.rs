@@ -290,3 +290,32 @@ fn bad_options_are_errors() {
     assert!(plant.set_state(&[0.0, f64::NAN, 0.0], &[0.0; 3]).is_err());
     assert!(plant.set_state(&[0.0; 2], &[0.0; 3]).is_err());
 }
+
+#[test]
+fn a_restored_state_replays_bit_for_bit() {
+    // The URDF's damping, friction and joint limits: everything the solver does.
+    let mut plant = Plant::new(&robot(), None, &PlantOptions::default()).unwrap();
+    plant.set_state(&[0.7, 0.8, -1.8], &[0.3, -0.2, 0.5]).unwrap();
+    let torque = |k: usize| [(k as f64 * 0.01).sin() * 3.0, 2.0, -(k as f64 * 0.013).cos()];
+    for k in 0..500 {
+        plant.set_torques(&torque(k));
+        plant.step();
+    }
+    let saved = plant.state();
+    let run = |plant: &mut Plant| {
+        let mut out = Vec::new();
+        for k in 500..1500 {
+            plant.set_torques(&torque(k));
+            plant.step();
+            out.push((plant.q().to_vec(), plant.qd().to_vec(), plant.tool_position()));
+        }
+        out
+    };
+    let first = run(&mut plant);
+    plant.restore(&saved).unwrap();
+    assert_eq!(plant.state(), saved);
+    let second = run(&mut plant);
+    assert!(first == second, "the replay differs");
+    // And the run moved: the comparison is not between constants.
+    assert!(first[0].0 != first[999].0);
+}

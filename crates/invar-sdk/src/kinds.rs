@@ -24,6 +24,18 @@ pub trait Reference: Sized + 'static {
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// Position, velocity and acceleration at time `t` (s).
     fn reference(&mut self, t: f64) -> Result<[[f64; 3]; 3], String>;
+
+    /// Appends the state carried between ticks to `out` (snapshots); `Err(None)` (default):
+    /// cannot. Stateless plugins write [`crate::stateless!`] instead.
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        let _ = out;
+        Err(None)
+    }
+    /// Restores what `save_state` wrote.
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        let _ = bytes;
+        Err(None)
+    }
 }
 
 /// A nominal controller: u_nom from the frame (supervised state, reference, force, robot).
@@ -38,6 +50,18 @@ pub trait Nominal: Sized + 'static {
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// The nominal input.
     fn nominal(&mut self, frame: &Frame) -> Result<[f64; 3], String>;
+
+    /// Appends the state carried between ticks to `out` (snapshots); `Err(None)` (default):
+    /// cannot. Stateless plugins write [`crate::stateless!`] instead.
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        let _ = out;
+        Err(None)
+    }
+    /// Restores what `save_state` wrote.
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        let _ = bytes;
+        Err(None)
+    }
 }
 
 /// A constraint set: a fixed number of rows, named at creation.
@@ -54,6 +78,18 @@ pub trait Constraint: Sized + 'static {
     fn row_names(&self) -> Vec<String>;
     /// Writes the rows (exactly `row_names().len()` of them) into `out`.
     fn rows(&mut self, frame: &Frame, out: &mut [AbiRow]) -> Result<(), String>;
+
+    /// Appends the state carried between ticks to `out` (snapshots); `Err(None)` (default):
+    /// cannot. Stateless plugins write [`crate::stateless!`] instead.
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        let _ = out;
+        Err(None)
+    }
+    /// Restores what `save_state` wrote.
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        let _ = bytes;
+        Err(None)
+    }
 }
 
 /// A supervisor: u_cor from u_nom and the rows.
@@ -68,6 +104,18 @@ pub trait Supervisor: Sized + 'static {
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// The corrected input and the step's status.
     fn supervise(&mut self, frame: &Frame) -> Result<([f64; 3], SupervisorStatus), String>;
+
+    /// Appends the state carried between ticks to `out` (snapshots); `Err(None)` (default):
+    /// cannot. Stateless plugins write [`crate::stateless!`] instead.
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        let _ = out;
+        Err(None)
+    }
+    /// Restores what `save_state` wrote.
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        let _ = bytes;
+        Err(None)
+    }
 }
 
 /// An operator acting on the world: the external force at the tool for the next plant step.
@@ -82,6 +130,18 @@ pub trait Operator: Sized + 'static {
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// The force (N, world frame).
     fn force(&mut self, frame: &Frame) -> Result<[f64; 3], String>;
+
+    /// Appends the state carried between ticks to `out` (snapshots); `Err(None)` (default):
+    /// cannot. Stateless plugins write [`crate::stateless!`] instead.
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        let _ = out;
+        Err(None)
+    }
+    /// Restores what `save_state` wrote.
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        let _ = bytes;
+        Err(None)
+    }
 }
 
 kind_wrapper!(
@@ -126,6 +186,12 @@ impl<T: Reference> Plugin for ReferencePlugin<T> {
         f.reference_acceleration = a;
         Ok(())
     }
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        self.0.save_state(out)
+    }
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        self.0.load_state(bytes)
+    }
 }
 
 impl<T: Nominal> Plugin for NominalPlugin<T> {
@@ -140,6 +206,12 @@ impl<T: Nominal> Plugin for NominalPlugin<T> {
     fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
         f.u_nominal = self.0.nominal(f)?;
         Ok(())
+    }
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        self.0.save_state(out)
+    }
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        self.0.load_state(bytes)
     }
 }
 
@@ -164,6 +236,12 @@ impl<T: Constraint> Plugin for ConstraintPlugin<T> {
         f.rows[o..o + c].copy_from_slice(&self.rows[..c]);
         Ok(())
     }
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        self.inner.save_state(out)
+    }
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        self.inner.load_state(bytes)
+    }
 }
 
 impl<T: Supervisor> Plugin for SupervisorPlugin<T> {
@@ -181,6 +259,12 @@ impl<T: Supervisor> Plugin for SupervisorPlugin<T> {
         f.supervisor = status;
         Ok(())
     }
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        self.0.save_state(out)
+    }
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        self.0.load_state(bytes)
+    }
 }
 
 impl<T: Operator> Plugin for OperatorPlugin<T> {
@@ -195,5 +279,11 @@ impl<T: Operator> Plugin for OperatorPlugin<T> {
     fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
         f.operator_force = self.0.force(f)?;
         Ok(())
+    }
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        self.0.save_state(out)
+    }
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        self.0.load_state(bytes)
     }
 }

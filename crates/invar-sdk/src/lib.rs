@@ -38,6 +38,7 @@
 
 mod kinds;
 pub mod shim;
+pub mod state;
 
 pub use invar_abi as abi;
 pub use invar_abi::{AbiRow, CreateInfo, Frame, MAX_DOF, MAX_ROWS, PluginKind, RowSlot, Status, fields};
@@ -104,6 +105,41 @@ pub trait Plugin: Sized + 'static {
 
     /// One tick: read the declared fields, write the declared outputs (rows only in `slot`).
     fn tick(&mut self, frame: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), String>;
+
+    /// Appends the state the instance carries from tick to tick to `out` (for snapshots).
+    /// `Err(None)`, the default, says the plugin cannot: snapshots of its scenes fail with its
+    /// name. Stateless plugins say so with [`stateless!`].
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        let _ = out;
+        Err(None)
+    }
+
+    /// Restores what [`Plugin::save_state`] wrote.
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        let _ = bytes;
+        Err(None)
+    }
+}
+
+/// Inside a plugin's trait `impl` (of its kind, or of [`Plugin`]): the plugin keeps no state
+/// between ticks, so a snapshot of it is empty.
+#[macro_export]
+macro_rules! stateless {
+    () => {
+        fn save_state(&self, _out: &mut Vec<u8>) -> Result<(), Option<String>> {
+            Ok(())
+        }
+        fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+            if bytes.is_empty() {
+                Ok(())
+            } else {
+                Err(Some(format!(
+                    "a stateless plugin got {} bytes of state",
+                    bytes.len()
+                )))
+            }
+        }
+    };
 }
 
 /// Exports `$ty: Plugin` from this library as Invar's plugin declaration, and installs the

@@ -25,8 +25,8 @@ pub const fn declaration<T: Plugin>(allocations: Option<invar_abi::AllocationsFn
         create: create::<T>,
         tick: tick::<T>,
         destroy: destroy::<T>,
-        save_state: None,
-        load_state: None,
+        save_state: Some(save_state::<T>),
+        load_state: Some(load_state::<T>),
         allocations,
     }
 }
@@ -163,4 +163,85 @@ unsafe extern "C" fn destroy<T: Plugin>(instance: *mut c_void) {
         // SAFETY: guaranteed by the caller (see # Safety): ownership returns to Rust once.
         drop(unsafe { Box::from_raw(instance as *mut Instance<T>) });
     }));
+}
+
+/// # Safety
+/// `instance` must come from this library's `create` and not be destroyed; `buffer` must point
+/// to `capacity` writable bytes (or be null with `capacity` 0) and `written` to a writable
+/// `usize`, all for the duration of the call; no tick may run at the same time.
+unsafe extern "C" fn save_state<T: Plugin>(
+    instance: *mut c_void,
+    buffer: *mut u8,
+    capacity: usize,
+    written: *mut usize,
+) -> Status {
+    if instance.is_null() || written.is_null() || (buffer.is_null() && capacity > 0) {
+        return Status::ERROR;
+    }
+    // SAFETY: guaranteed by the caller (see # Safety).
+    let inst = unsafe { &*(instance as *const Instance<T>) };
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        let mut state = Vec::new();
+        inst.plugin.save_state(&mut state).map(|()| state)
+    }));
+    match result {
+        Ok(Ok(state)) => {
+            // SAFETY: `written` is writable per the caller's contract.
+            unsafe { *written = state.len() };
+            if state.len() > capacity {
+                return Status::TOO_SMALL;
+            }
+            if !state.is_empty() {
+                // SAFETY: `buffer` holds `capacity` ≥ `state.len()` writable bytes.
+                unsafe { core::ptr::copy_nonoverlapping(state.as_ptr(), buffer, state.len()) };
+            }
+            Status::OK
+        }
+        Ok(Err(None)) => Status::NO_SNAPSHOT,
+        Ok(Err(Some(message))) => {
+            inst.ctx.log(LogLevel::Error, &format!("save_state: {message}"));
+            Status::ERROR
+        }
+        Err(payload) => {
+            inst.ctx.log(
+                LogLevel::Error,
+                &format!("panicked in save_state: {}", panic_message(payload.as_ref())),
+            );
+            Status::PANIC
+        }
+    }
+}
+
+/// # Safety
+/// `instance` must come from this library's `create` and not be destroyed; `buffer` must point
+/// to `len` readable bytes (or be null with `len` 0) for the duration of the call; no tick may
+/// run at the same time.
+unsafe extern "C" fn load_state<T: Plugin>(instance: *mut c_void, buffer: *const u8, len: usize) -> Status {
+    if instance.is_null() || (buffer.is_null() && len > 0) {
+        return Status::ERROR;
+    }
+    // SAFETY: guaranteed by the caller (see # Safety).
+    let inst = unsafe { &mut *(instance as *mut Instance<T>) };
+    let bytes: &[u8] = if len == 0 {
+        &[]
+    } else {
+        // SAFETY: `buffer` holds `len` readable bytes per the caller's contract.
+        unsafe { std::slice::from_raw_parts(buffer, len) }
+    };
+    let result = catch_unwind(AssertUnwindSafe(|| inst.plugin.load_state(bytes)));
+    match result {
+        Ok(Ok(())) => Status::OK,
+        Ok(Err(None)) => Status::NO_SNAPSHOT,
+        Ok(Err(Some(message))) => {
+            inst.ctx.log(LogLevel::Error, &format!("load_state: {message}"));
+            Status::ERROR
+        }
+        Err(payload) => {
+            inst.ctx.log(
+                LogLevel::Error,
+                &format!("panicked in load_state: {}", panic_message(payload.as_ref())),
+            );
+            Status::PANIC
+        }
+    }
 }

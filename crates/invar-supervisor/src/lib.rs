@@ -34,7 +34,9 @@ mod supervisor;
 
 pub use error::SupervisorError;
 pub use row::{DoubleIntegratorTerms, Row};
-pub use supervisor::{Discretization, Mode, Report, Supervisor, SupervisorConfig, cbf_bound, predict, sampled_bound};
+pub use supervisor::{
+    Discretization, Mode, Report, Supervisor, SupervisorConfig, WarmStart, cbf_bound, predict, sampled_bound,
+};
 
 /// Largest number of inputs u (the QP's dimension).
 pub const MAX_INPUTS: usize = 8;

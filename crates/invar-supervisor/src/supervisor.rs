@@ -102,7 +102,66 @@ pub struct Supervisor {
     last_u: Option<[f64; MAX_INPUTS]>,
 }
 
+/// What a [`Supervisor`] carries from one step to the next — its warm start — so a snapshot
+/// can restore it and the following steps repeat bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WarmStart {
+    /// The last QP's working set (bit set over QP rows).
+    pub active: u128,
+    /// The last output (sampled mode linearises there first).
+    pub last_u: Option<[f64; MAX_INPUTS]>,
+}
+
+impl WarmStart {
+    /// Size of [`WarmStart::to_bytes`].
+    pub const BYTES: usize = 8 * (3 + MAX_INPUTS);
+
+    /// Little-endian words: the working set (2), whether there is a last output (1), its bits.
+    pub fn to_bytes(&self) -> [u8; WarmStart::BYTES] {
+        let mut w = [0u64; 3 + MAX_INPUTS];
+        w[0] = self.active as u64;
+        w[1] = (self.active >> 64) as u64;
+        if let Some(u) = self.last_u {
+            w[2] = 1;
+            for (k, v) in u.iter().enumerate() {
+                w[3 + k] = v.to_bits();
+            }
+        }
+        let mut out = [0u8; WarmStart::BYTES];
+        for (k, word) in w.iter().enumerate() {
+            out[8 * k..8 * k + 8].copy_from_slice(&word.to_le_bytes());
+        }
+        out
+    }
+
+    /// Back from [`WarmStart::to_bytes`]; `None` for a slice of the wrong size.
+    pub fn from_bytes(bytes: &[u8]) -> Option<WarmStart> {
+        if bytes.len() != WarmStart::BYTES {
+            return None;
+        }
+        let word = |k: usize| u64::from_le_bytes(bytes[8 * k..8 * k + 8].try_into().expect("8 bytes"));
+        Some(WarmStart {
+            active: word(0) as u128 | (word(1) as u128) << 64,
+            last_u: (word(2) == 1).then(|| std::array::from_fn(|k| f64::from_bits(word(3 + k)))),
+        })
+    }
+}
+
 impl Supervisor {
+    /// The warm start the next step begins from.
+    pub fn warm_start(&self) -> WarmStart {
+        WarmStart {
+            active: self.warm,
+            last_u: self.last_u,
+        }
+    }
+
+    /// Sets the warm start (from [`Supervisor::warm_start`], e.g. when restoring a snapshot).
+    pub fn set_warm_start(&mut self, w: WarmStart) {
+        self.warm = w.active;
+        self.last_u = w.last_u;
+    }
+
     /// Checks the configuration and builds a supervisor.
     pub fn new(config: SupervisorConfig) -> Result<Supervisor, SupervisorError> {
         if config.inputs == 0 || config.inputs > MAX_INPUTS {

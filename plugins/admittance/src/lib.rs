@@ -27,6 +27,8 @@ pub struct Config {
 }
 
 impl Nominal for Admittance {
+    invar_sdk::stateless!();
+
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"admittance";
     const READS: u64 = fields::FORCE | fields::STATE;

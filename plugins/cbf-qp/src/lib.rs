@@ -7,7 +7,7 @@
 //! ```
 
 use invar_sdk::{Context, Frame, Supervisor as SupervisorKind, SupervisorPlugin, fields};
-use invar_supervisor::{MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig};
+use invar_supervisor::{MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig, WarmStart};
 
 /// The CBF-QP supervisor.
 pub struct CbfQp {
@@ -49,6 +49,23 @@ impl SupervisorKind for CbfQp {
             .step(&f.u_nominal, &self.rows[..n], &mut u)
             .map_err(|e| e.to_string())?;
         Ok((u, invar_supervisor::abi::status(&report)))
+    }
+
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+        out.extend_from_slice(&self.supervisor.warm_start().to_bytes());
+        Ok(())
+    }
+
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+        let w = WarmStart::from_bytes(bytes).ok_or_else(|| {
+            Some(format!(
+                "expected {} bytes of warm start, got {}",
+                WarmStart::BYTES,
+                bytes.len()
+            ))
+        })?;
+        self.supervisor.set_warm_start(w);
+        Ok(())
     }
 }
 

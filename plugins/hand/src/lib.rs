@@ -36,6 +36,8 @@ pub struct Config {
 }
 
 impl Operator for Hand {
+    invar_sdk::stateless!();
+
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"hand";
     const READS: u64 = fields::TIME | fields::ROBOT;

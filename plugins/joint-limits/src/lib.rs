@@ -35,6 +35,8 @@ fn invert3(j: &[[f64; MAX_DOF]; 3]) -> Option<[[f64; 3]; 3]> {
 }
 
 impl Constraint for Limits {
+    invar_sdk::stateless!();
+
     type Config = JointLimits;
     const NAME: &'static core::ffi::CStr = c"joint-limits";
     const READS: u64 = fields::ROBOT;

@@ -11,6 +11,8 @@ pub struct Passthrough;
 pub struct Config {}
 
 impl Supervisor for Passthrough {
+    invar_sdk::stateless!();
+
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"passthrough";
     const READS: u64 = fields::U_NOMINAL;

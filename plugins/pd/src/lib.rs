@@ -26,6 +26,8 @@ pub struct Config {
 }
 
 impl Nominal for Pd {
+    invar_sdk::stateless!();
+
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"pd";
     const READS: u64 = fields::STATE | fields::REFERENCE;

@@ -26,6 +26,8 @@ pub struct Config {
 }
 
 impl ReferenceKind for Reference {
+    invar_sdk::stateless!();
+
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"spline";
 
