@@ -64,7 +64,8 @@ fn check(name: &str) {
     );
     assert_eq!(host, 0, "{name}: the host's control phase allocated");
     assert_eq!(plugins, 0, "{name}: the plugins allocated in tick");
-    // rapier's multibody step allocates internally (LU factorisation, temporaries): recorded,
-    // not Invar's to fix; it must at least be bounded per step.
+    // rapier's step allocates internally (8 per step in release, 9 in debug: change tracking,
+    // solver vectors, LU factorisations; see ARCHITECTURE.md): recorded, not avoidable through
+    // its API; it must at least stay bounded per step.
     assert!(plant <= 20_000 * 64, "rapier allocations per step grew: {plant}");
 }
