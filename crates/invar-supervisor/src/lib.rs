@@ -35,7 +35,8 @@ mod supervisor;
 pub use error::SupervisorError;
 pub use row::{DoubleIntegratorTerms, Row};
 pub use supervisor::{
-    Discretization, Mode, Report, Supervisor, SupervisorConfig, WarmStart, cbf_bound, predict, sampled_bound,
+    Discretization, Mode, Report, Supervisor, SupervisorConfig, WarmStart, cbf_bound, next_phi, next_phi_bound,
+    predict, sampled_bound,
 };
 
 /// Largest number of inputs u (the QP's dimension).

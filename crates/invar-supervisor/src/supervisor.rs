@@ -93,39 +93,41 @@ pub struct Report {
 #[derive(Debug, Clone)]
 pub struct Supervisor {
     config: SupervisorConfig,
-    warm: u128,
+    /// What carries over from step to step.
+    carry: WarmStart,
     problem: Problem,
     solution: Solution,
     /// QP row → constraint row (or `usize::MAX` for bound rows).
     origin: [usize; qp::QP_ROWS],
-    /// The last output, where sampled mode first linearises the exact one-step prediction.
-    last_u: Option<[f64; MAX_INPUTS]>,
 }
 
-/// What a [`Supervisor`] carries from one step to the next — its warm start — so a snapshot
-/// can restore it and the following steps repeat bit for bit.
+/// What a [`Supervisor`] carries from one step to the next, so a snapshot can restore it and
+/// the following steps repeat bit for bit: the last QP's working set (the warm start), and the
+/// last two outputs with the predictor of the next input that fitted best so far (sampled mode
+/// linearises its exact one-step prediction at that predicted input first).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WarmStart {
-    /// The last QP's working set (bit set over QP rows).
-    pub active: u128,
-    /// The last output (sampled mode linearises there first).
-    pub last_u: Option<[f64; MAX_INPUTS]>,
+    active: u128,
+    /// u of the last two steps, newest first; `known` of them are valid.
+    history: [[f64; MAX_INPUTS]; 2],
+    known: u8,
+    /// 0: the last input; 1: the one before (a period-2 input, e.g. at rest on a curved wall);
+    /// 2: their linear extrapolation (a smooth input).
+    predictor: u8,
 }
 
 impl WarmStart {
     /// Size of [`WarmStart::to_bytes`].
-    pub const BYTES: usize = 8 * (3 + MAX_INPUTS);
+    pub const BYTES: usize = 8 * (3 + 2 * MAX_INPUTS);
 
-    /// Little-endian words: the working set (2), whether there is a last output (1), its bits.
+    /// Little-endian words: the working set (2), `known` and `predictor` (1), the history.
     pub fn to_bytes(&self) -> [u8; WarmStart::BYTES] {
-        let mut w = [0u64; 3 + MAX_INPUTS];
+        let mut w = [0u64; 3 + 2 * MAX_INPUTS];
         w[0] = self.active as u64;
         w[1] = (self.active >> 64) as u64;
-        if let Some(u) = self.last_u {
-            w[2] = 1;
-            for (k, v) in u.iter().enumerate() {
-                w[3 + k] = v.to_bits();
-            }
+        w[2] = self.known as u64 | (self.predictor as u64) << 8;
+        for (k, v) in self.history.iter().flatten().enumerate() {
+            w[3 + k] = v.to_bits();
         }
         let mut out = [0u8; WarmStart::BYTES];
         for (k, word) in w.iter().enumerate() {
@@ -134,32 +136,65 @@ impl WarmStart {
         out
     }
 
-    /// Back from [`WarmStart::to_bytes`]; `None` for a slice of the wrong size.
+    /// Back from [`WarmStart::to_bytes`]; `None` for a slice of the wrong size or values no
+    /// supervisor writes.
     pub fn from_bytes(bytes: &[u8]) -> Option<WarmStart> {
         if bytes.len() != WarmStart::BYTES {
             return None;
         }
         let word = |k: usize| u64::from_le_bytes(bytes[8 * k..8 * k + 8].try_into().expect("8 bytes"));
+        let (known, predictor) = ((word(2) & 0xff) as u8, (word(2) >> 8) as u8);
+        if known > 2 || predictor > 2 || word(2) >> 16 != 0 {
+            return None;
+        }
         Some(WarmStart {
             active: word(0) as u128 | (word(1) as u128) << 64,
-            last_u: (word(2) == 1).then(|| std::array::from_fn(|k| f64::from_bits(word(3 + k)))),
+            history: std::array::from_fn(|h| std::array::from_fn(|k| f64::from_bits(word(3 + h * MAX_INPUTS + k)))),
+            known,
+            predictor,
         })
+    }
+
+    /// The predicted input for this step, if there is a history.
+    fn predicted(&self) -> Option<[f64; MAX_INPUTS]> {
+        let [last, before] = self.history;
+        match (self.known, self.predictor) {
+            (0, _) => None,
+            (1, _) | (_, 0) => Some(last),
+            (_, 1) => Some(before),
+            _ => Some(std::array::from_fn(|k| 2.0 * last[k] - before[k])),
+        }
+    }
+
+    /// Records this step's output `u`: picks the predictor that would have come closest to it,
+    /// then shifts the history.
+    fn record(&mut self, u: &[f64; MAX_INPUTS]) {
+        if self.known == 2 {
+            let [last, before] = self.history;
+            let err = |p: &dyn Fn(usize) -> f64| (0..MAX_INPUTS).map(|k| (p(k) - u[k]).powi(2)).sum::<f64>();
+            let errors = [
+                err(&|k| last[k]),
+                err(&|k| before[k]),
+                err(&|k| 2.0 * last[k] - before[k]),
+            ];
+            self.predictor = (0..3).fold(0, |best, p| if errors[p] < errors[best] { p } else { best }) as u8;
+        }
+        self.history[1] = self.history[0];
+        self.history[0] = *u;
+        self.known = (self.known + 1).min(2);
     }
 }
 
 impl Supervisor {
-    /// The warm start the next step begins from.
+    /// What the next step carries over from this one.
     pub fn warm_start(&self) -> WarmStart {
-        WarmStart {
-            active: self.warm,
-            last_u: self.last_u,
-        }
+        self.carry
     }
 
-    /// Sets the warm start (from [`Supervisor::warm_start`], e.g. when restoring a snapshot).
+    /// Sets what the next step carries over (from [`Supervisor::warm_start`], e.g. when
+    /// restoring a snapshot).
     pub fn set_warm_start(&mut self, w: WarmStart) {
-        self.warm = w.active;
-        self.last_u = w.last_u;
+        self.carry = w;
     }
 
     /// Checks the configuration and builds a supervisor.
@@ -184,11 +219,10 @@ impl Supervisor {
         }
         Ok(Supervisor {
             config,
-            warm: 0,
+            carry: WarmStart::default(),
             problem: Problem::default(),
             solution: Solution::default(),
             origin: [usize::MAX; qp::QP_ROWS],
-            last_u: None,
         })
     }
 
@@ -199,8 +233,7 @@ impl Supervisor {
 
     /// Forgets the warm start (e.g. after the constraint set changed its rows).
     pub fn reset(&mut self) {
-        self.warm = 0;
-        self.last_u = None;
+        self.carry = WarmStart::default();
     }
 
     /// The QP of the last step (for inspection and tests).
@@ -217,8 +250,8 @@ impl Supervisor {
 
     /// One warm-started QP solve, counted in the report.
     fn solve(&mut self, u_nom: &[f64], report: &mut Report) {
-        qp::solve(&self.problem, u_nom, self.warm, &mut self.solution);
-        self.warm = self.solution.active;
+        qp::solve(&self.problem, u_nom, self.carry.active, &mut self.solution);
+        self.carry.active = self.solution.active;
         report.solves += 1;
         report.iterations += self.solution.iterations;
     }
@@ -240,6 +273,14 @@ impl Supervisor {
         for q in 0..self.problem.k {
             let i = self.origin[q];
             if i == usize::MAX || curved & (1 << i) == 0 {
+                continue;
+            }
+            // A row that provably meets Φ(x⁺(at)) ≤ 0 keeps its halfspace: no exact prediction
+            // needed. Rows binding in this step's solve always get one, so that a re-solve uses
+            // their tangent. (Only this step's multipliers count: the choice must not depend
+            // on anything a snapshot does not carry.)
+            let binding = only_needed && self.solution.lambda[q] > 0.0;
+            if !binding && next_phi_bound(&rows[i], at, dt, d).is_some_and(|b| b <= 0.0) {
                 continue;
             }
             let Some((g, c, f)) = linearised_next_phi(&rows[i], at, dt, d) else {
@@ -375,9 +416,9 @@ impl Supervisor {
                 Mode::Sampled { dt, discretization } if curved != 0 => Some((dt, discretization)),
                 _ => None,
             };
-            // Sampled mode starts from the tangent at the last tick's input, close to this one's.
-            if let (Some((dt, d)), Some(prev)) = (refine, self.last_u) {
-                self.relinearise(rows, curved, &prev[..m], dt, d, false);
+            // Sampled mode starts from the tangent at this tick's predicted input.
+            if let (Some((dt, d)), Some(at)) = (refine, self.carry.predicted()) {
+                self.relinearise(rows, curved, &at[..m], dt, d, false);
             }
             self.solve(u_nom, &mut report);
             // Refine until every row meets Φ(x⁺) ≤ 0 under the exact one-step prediction.
@@ -416,7 +457,7 @@ impl Supervisor {
         report.corrected = u[..m] != u_nom[..m];
         let mut last = [0.0; MAX_INPUTS];
         last[..m].copy_from_slice(&u[..m]);
-        self.last_u = Some(last);
+        self.carry.record(&last);
         Ok(report)
     }
 }
@@ -478,6 +519,50 @@ fn linearised_next_phi(row: &Row, u0: &[f64], dt: f64, d: Discretization) -> Opt
     }
     let c = (0..m).map(|i| grad[i] * u0[i]).sum::<f64>() - f;
     Some((grad, c, f))
+}
+
+/// For a double-integrator row: Φ(x⁺(u)) under the exact one-step prediction (the value the
+/// sampled mode linearises), or `None` for rows it does not predict (no Hessian, or r ≠ 2).
+pub fn next_phi(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64> {
+    linearised_next_phi(row, u, dt, d).map(|(_, _, f)| f)
+}
+
+/// An upper bound on [`next_phi`], cheap (no Hessian products): against the linear prediction
+/// y + dt ∇hᵀv + κ dt² ∇hᵀu, ∇hᵀv + dt ∇hᵀu (δ = dt v + κ dt² u), the exact y⁺ and ẏ⁺ differ by
+/// ½ dt² vᵀHv + κ dt³ vᵀHu + ½κ² dt⁴ uᵀHu and dt vᵀHv + (1 + κ) dt² vᵀHu + κ dt³ uᵀHu, bounded
+/// through ‖H‖_F, |v| and |u|; and max(0, a)² ≤ (max(0, b) + |a − b|)².
+pub fn next_phi_bound(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64> {
+    let di = row.double_integrator.as_ref()?;
+    if row.degree != 2 {
+        return None;
+    }
+    let m = u.len();
+    let kappa = match d {
+        Discretization::ZeroOrderHold => 0.5,
+        Discretization::SemiImplicitEuler => 1.0,
+    };
+    let (v, h) = (&di.velocity, &di.hessian);
+    let (mut yd, mut au, mut vn2, mut un2, mut hn2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for i in 0..m {
+        yd += row.a[i] * v[i];
+        au += row.a[i] * u[i];
+        vn2 += v[i] * v[i];
+        un2 += u[i] * u[i];
+        for j in 0..m {
+            hn2 += h[i][j] * h[i][j];
+        }
+    }
+    let (vn, un, hn) = (vn2.sqrt(), un2.sqrt(), hn2.sqrt());
+    // |vᵀHv| ≤ ‖H‖|v|².
+    let vhv_max = hn * vn2;
+    let (dt2, dt3) = (dt * dt, dt * dt * dt);
+    let y_held = row.y[0] + dt * yd + kappa * dt2 * au;
+    let yd_held = yd + dt * au;
+    let dy = 0.5 * dt2 * vhv_max + hn * (kappa * dt3 * vn * un + 0.5 * kappa * kappa * dt2 * dt2 * un2);
+    let dyd = dt * vhv_max + hn * ((1.0 + kappa) * dt2 * vn * un + kappa * dt3 * un2);
+    let g = -row.gamma;
+    let rise = yd_held.max(0.0);
+    Some(y_held + dy + (rise * rise + (2.0 * rise + dyd) * dyd) / (2.0 * g))
 }
 
 /// The state of a row one tick ahead with y⁽ʳ⁾ = e held.

@@ -219,3 +219,43 @@ fn relative_degree_1_and_3_rows_in_sampled_mode() {
     let phi = invar_supervisor::phi::phi3(next[0], next[1], next[2], -100.0);
     assert!(phi.abs() < 1e-12 && u[0] < 50.0, "Φ3(x⁺) = {phi}, u = {}", u[0]);
 }
+
+mod bound {
+    use super::*;
+    use invar_supervisor::{next_phi, next_phi_bound};
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, RngSeed};
+
+    proptest! {
+        #![proptest_config(Config { cases: 4000, rng_seed: RngSeed::Fixed(0x1_4A7A), ..Config::default() })]
+
+        /// The cheap bound the sampled mode uses to skip exact predictions is never below the
+        /// exact prediction: random curved rows (symmetric Hessians of either sign), states,
+        /// inputs and both discretisations, m = 1…6.
+        #[test]
+        fn next_phi_bound_is_an_upper_bound(
+            m in 1usize..=6,
+            h in -0.05f64..0.05,
+            grad in prop::array::uniform6(-2.0f64..2.0),
+            hess in prop::array::uniform6(prop::array::uniform6(-5.0f64..5.0)),
+            v in prop::array::uniform6(-1.0f64..1.0),
+            u in prop::array::uniform6(-50.0f64..50.0),
+            gamma in -40.0f64..-1.0,
+            dt in 1e-4f64..5e-3,
+            sie in any::<bool>(),
+        ) {
+            let mut hm = [[0.0; MAX_INPUTS]; MAX_INPUTS];
+            for i in 0..m {
+                for j in 0..m {
+                    hm[i][j] = 0.5 * (hess[i][j] + hess[j][i]);
+                }
+            }
+            prop_assume!(hm[0][0] != 0.0);
+            let row = Row::position(h, &grad[..m], &hm, &v[..m], gamma);
+            let d = if sie { Discretization::SemiImplicitEuler } else { Discretization::ZeroOrderHold };
+            let exact = next_phi(&row, &u[..m], dt, d).unwrap();
+            let bound = next_phi_bound(&row, &u[..m], dt, d).unwrap();
+            prop_assert!(bound >= exact - 1e-15 * (1.0 + exact.abs()), "bound {bound} < exact {exact}");
+        }
+    }
+}
