@@ -168,6 +168,11 @@ fn model_error_scenes_stay_within_a_tenth_of_a_millimetre() {
             "{name}: max violation {} m",
             r.max_violation_m
         );
+        // The reference is the host's own double integrator even with model error: the
+        // correction stays passive (every binding curved row on its mid-step tangent).
+        if let Some(w) = &r.corrective_work {
+            assert!(w.net_j <= 0.0 && w.positive_j < 1e-6, "{name}: corrective work {w:?}");
+        }
     }
 }
 

@@ -99,6 +99,8 @@ pub struct Supervisor {
     solution: Solution,
     /// QP row → constraint row (or `usize::MAX` for bound rows).
     origin: [usize; qp::QP_ROWS],
+    /// Constraint rows whose halfspace this step is an exact-prediction tangent.
+    linearised: u64,
 }
 
 /// What a [`Supervisor`] carries from one step to the next, so a snapshot can restore it and
@@ -223,6 +225,7 @@ impl Supervisor {
             problem: Problem::default(),
             solution: Solution::default(),
             origin: [usize::MAX; qp::QP_ROWS],
+            linearised: 0,
         })
     }
 
@@ -276,10 +279,14 @@ impl Supervisor {
                 continue;
             }
             // A row that provably meets Φ(x⁺(at)) ≤ 0 keeps its halfspace: no exact prediction
-            // needed. Rows binding in this step's solve always get one, so that a re-solve uses
-            // their tangent. (Only this step's multipliers count: the choice must not depend
-            // on anything a snapshot does not carry.)
-            let binding = only_needed && self.solution.lambda[q] > 0.0;
+            // needed. Binding rows always get one, so that the solve uses their tangent. (The
+            // choice depends only on this step and on what a snapshot carries.)
+            // Before the solve, rows of the last step's working set count as binding.
+            let binding = if only_needed {
+                self.solution.lambda[q] > 0.0
+            } else {
+                self.carry.active & (1 << q) != 0
+            };
             if !binding && next_phi_bound(&rows[i], at, dt, d).is_some_and(|b| b <= 0.0) {
                 continue;
             }
@@ -287,11 +294,16 @@ impl Supervisor {
                 continue;
             };
             let scale = 1e-11 * (1.0 + rows[i].y[0].abs());
-            if !only_needed || f > -scale || self.solution.lambda[q] > 0.0 {
+            if !only_needed || f > -scale || binding {
                 self.problem.a[q] = [0.0; MAX_INPUTS];
                 self.problem.a[q][..m].copy_from_slice(&g[..m]);
                 self.problem.c[q] = c;
                 violated |= f > scale;
+                // A row that binds on its held halfspace is re-solved on its exact tangent: the
+                // held normal (∇h at the start of the step) lets the correction do work on a
+                // curved surface; the tangent's (mid-step) normal does not.
+                violated |= binding && self.linearised & (1 << i) == 0;
+                self.linearised |= 1 << i;
             }
         }
         violated
@@ -416,6 +428,7 @@ impl Supervisor {
                 Mode::Sampled { dt, discretization } if curved != 0 => Some((dt, discretization)),
                 _ => None,
             };
+            self.linearised = 0;
             // Sampled mode starts from the tangent at this tick's predicted input.
             if let (Some((dt, d)), Some(at)) = (refine, self.carry.predicted()) {
                 self.relinearise(rows, curved, &at[..m], dt, d, false);
