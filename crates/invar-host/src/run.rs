@@ -88,28 +88,10 @@ pub struct ConstraintSet {
 #[derive(Clone)]
 pub struct Snapshot {
     plant: invar_plant::PlantState,
-    dynamics: invar_model::Dynamics,
-    rac_out: RacOutput,
     frame: Frame,
     scratch: Frame,
-    x_d: Vector3<f64>,
-    v_d: Vector3<f64>,
-    force_sensor: Option<invar_plant::sensors::ForceSensor>,
+    run: RunState,
     slots: Vec<SlotState>,
-    row_position: [bool; MAX_ROWS],
-    rows: [RowStats; MAX_ROWS],
-    prev_binding: u64,
-    tracking_sq: f64,
-    tracking_n: u64,
-    last_supervisor_us: f32,
-    infeasible_ticks: u64,
-    saturated_ticks: u64,
-    singular_ticks: u64,
-    max_active: u32,
-    faults: Vec<Fault>,
-    inner_sq: f64,
-    work_net: f64,
-    work_positive: f64,
 }
 
 impl Snapshot {
@@ -138,48 +120,55 @@ struct RowStats {
     activations: u64,
 }
 
-/// A scene, built and ready to tick.
-pub struct Simulation {
-    name: String,
-    robot: Robot,
-    dt: f64,
-    ticks_total: u64,
-    model: Model,
-    plant: Plant,
+/// The host's state that ticks change, besides the plant, the frames and the plugins.
+#[derive(Clone)]
+struct RunState {
     dynamics: Dynamics,
-    rac: RacOptions,
     rac_out: RacOutput,
-    frame: Box<Frame>,
-    scratch: Box<Frame>,
-    slots: Vec<Slot>,
-    supervised: Supervised,
     x_d: Vector3<f64>,
     v_d: Vector3<f64>,
-    inner_kp: f64,
-    inner_kd: f64,
-    force_compensation: bool,
-    encoder: Option<Encoder>,
     force_sensor: Option<ForceSensor>,
-    row_names: Vec<String>,
     row_position: [bool; MAX_ROWS],
     rows: [RowStats; MAX_ROWS],
     prev_binding: u64,
-    has_reference: bool,
     tracking_sq: f64,
     tracking_n: u64,
-    tick_us: Vec<f32>,
-    supervisor_us: Vec<f32>,
     last_supervisor_us: f32,
     infeasible_ticks: u64,
     saturated_ticks: u64,
     singular_ticks: u64,
     max_active: u32,
     faults: Vec<Fault>,
-    reference_mass: f64,
     inner_sq: f64,
-    paper: Option<PaperSection>,
     work_net: f64,
     work_positive: f64,
+}
+
+/// A scene, built and ready to tick.
+pub struct Simulation {
+    /// Everything else a tick changes (saved whole in a [`Snapshot`]).
+    run: RunState,
+    name: String,
+    robot: Robot,
+    dt: f64,
+    ticks_total: u64,
+    model: Model,
+    plant: Plant,
+    rac: RacOptions,
+    frame: Box<Frame>,
+    scratch: Box<Frame>,
+    slots: Vec<Slot>,
+    supervised: Supervised,
+    inner_kp: f64,
+    inner_kd: f64,
+    force_compensation: bool,
+    encoder: Option<Encoder>,
+    row_names: Vec<String>,
+    has_reference: bool,
+    tick_us: Vec<f32>,
+    supervisor_us: Vec<f32>,
+    reference_mass: f64,
+    paper: Option<PaperSection>,
     realtime: bool,
     lateness_us: Vec<f32>,
     deadline_misses: u64,
@@ -500,18 +489,41 @@ impl Simulation {
         let mut frame = Box::new(Frame::new(n as u32, f.dt));
         frame.row_count = row_offset;
         let scratch = frame.clone();
+        let x_d = dynamics.position;
         Ok(Simulation {
+            run: RunState {
+                dynamics,
+                rac_out: RacOutput::default(),
+                x_d,
+                v_d: Vector3::zeros(),
+                force_sensor,
+                row_position: [false; MAX_ROWS],
+                rows: [RowStats {
+                    max_y: f64::NEG_INFINITY,
+                    max_y_reference: f64::NEG_INFINITY,
+                    active_ticks: 0,
+                    activations: 0,
+                }; MAX_ROWS],
+                prev_binding: 0,
+                tracking_sq: 0.0,
+                tracking_n: 0,
+                last_supervisor_us: 0.0,
+                infeasible_ticks: 0,
+                saturated_ticks: 0,
+                singular_ticks: 0,
+                max_active: 0,
+                faults: Vec::new(),
+                inner_sq: 0.0,
+                work_net: 0.0,
+                work_positive: 0.0,
+            },
             robot,
             name: scene.name(),
             dt: f.dt,
             ticks_total,
-            x_d: dynamics.position,
-            v_d: Vector3::zeros(),
             model,
             plant,
-            dynamics,
             rac,
-            rac_out: RacOutput::default(),
             frame,
             scratch,
             slots,
@@ -520,32 +532,12 @@ impl Simulation {
             inner_kd,
             force_compensation: f.control.force_compensation,
             encoder,
-            force_sensor,
             row_names,
-            row_position: [false; MAX_ROWS],
-            rows: [RowStats {
-                max_y: f64::NEG_INFINITY,
-                max_y_reference: f64::NEG_INFINITY,
-                active_ticks: 0,
-                activations: 0,
-            }; MAX_ROWS],
-            prev_binding: 0,
             has_reference,
-            tracking_sq: 0.0,
-            tracking_n: 0,
             tick_us: Vec::with_capacity((ticks_total as usize).min(TIMING_SAMPLES)),
             supervisor_us: Vec::with_capacity((ticks_total as usize).min(TIMING_SAMPLES)),
-            last_supervisor_us: 0.0,
-            infeasible_ticks: 0,
-            saturated_ticks: 0,
-            singular_ticks: 0,
-            max_active: 0,
-            faults: Vec::new(),
             reference_mass: f.control.reference_mass.unwrap_or(1.0),
-            inner_sq: 0.0,
             paper: f.paper.clone(),
-            work_net: 0.0,
-            work_positive: 0.0,
             realtime: options.realtime,
             lateness_us: Vec::with_capacity(if options.realtime {
                 (ticks_total as usize).min(TIMING_SAMPLES)
@@ -573,7 +565,7 @@ impl Simulation {
 
     /// Joint torques commanded in the last tick (saturated), N·m.
     pub fn torques(&self) -> &[f64] {
-        &self.rac_out.tau[..self.model.dof()]
+        &self.run.rac_out.tau[..self.model.dof()]
     }
 
     /// Whether the supervised system is a reference (Fig. 6) rather than the robot (Fig. 1).
@@ -645,7 +637,7 @@ impl Simulation {
 
     /// The supervisor call's time in the last tick (µs).
     pub fn last_supervisor_us(&self) -> f32 {
-        self.last_supervisor_us
+        self.run.last_supervisor_us
     }
 
     /// Saves the whole state between two ticks: plant, host, and every plugin's own state
@@ -670,28 +662,10 @@ impl Simulation {
         }
         Ok(Snapshot {
             plant: self.plant.state(),
-            dynamics: self.dynamics.clone(),
-            rac_out: self.rac_out,
             frame: *self.frame,
             scratch: *self.scratch,
-            x_d: self.x_d,
-            v_d: self.v_d,
-            force_sensor: self.force_sensor.clone(),
+            run: self.run.clone(),
             slots,
-            row_position: self.row_position,
-            rows: self.rows,
-            prev_binding: self.prev_binding,
-            tracking_sq: self.tracking_sq,
-            tracking_n: self.tracking_n,
-            last_supervisor_us: self.last_supervisor_us,
-            infeasible_ticks: self.infeasible_ticks,
-            saturated_ticks: self.saturated_ticks,
-            singular_ticks: self.singular_ticks,
-            max_active: self.max_active,
-            faults: self.faults.clone(),
-            inner_sq: self.inner_sq,
-            work_net: self.work_net,
-            work_positive: self.work_positive,
         })
     }
 
@@ -719,33 +693,15 @@ impl Simulation {
             plugin: String::new(),
             message: e.to_string(),
         })?;
-        self.dynamics.clone_from(&snap.dynamics);
-        self.rac_out = snap.rac_out;
         *self.frame = snap.frame;
         *self.scratch = snap.scratch;
-        self.x_d = snap.x_d;
-        self.v_d = snap.v_d;
-        self.force_sensor.clone_from(&snap.force_sensor);
-        self.row_position = snap.row_position;
-        self.rows = snap.rows;
-        self.prev_binding = snap.prev_binding;
-        self.tracking_sq = snap.tracking_sq;
-        self.tracking_n = snap.tracking_n;
-        self.last_supervisor_us = snap.last_supervisor_us;
-        self.infeasible_ticks = snap.infeasible_ticks;
-        self.saturated_ticks = snap.saturated_ticks;
-        self.singular_ticks = snap.singular_ticks;
-        self.max_active = snap.max_active;
-        self.faults.clone_from(&snap.faults);
-        self.inner_sq = snap.inner_sq;
-        self.work_net = snap.work_net;
-        self.work_positive = snap.work_positive;
+        self.run.clone_from(&snap.run);
         Ok(())
     }
 
     /// The supervised reference state (x_d, ẋ_d) in reference mode.
     pub fn reference_state(&self) -> (Vector3<f64>, Vector3<f64>) {
-        (self.x_d, self.v_d)
+        (self.run.x_d, self.run.v_d)
     }
 
     fn fault(&mut self, s: usize, message: String) {
@@ -759,7 +715,7 @@ impl Simulation {
             Kind::Operator => "operator force set to zero",
         };
         tracing::error!(plugin = %slot.name, tick = self.frame.tick, "{message}; {action}");
-        self.faults.push(Fault {
+        self.run.faults.push(Fault {
             tick: self.frame.tick,
             plugin: slot.name.clone(),
             message: format!("{message}; {action}"),
@@ -816,7 +772,7 @@ impl Simulation {
         let start = Instant::now();
         let supervisor_time = self.control_phase();
         self.plant_phase();
-        self.last_supervisor_us = supervisor_time;
+        self.run.last_supervisor_us = supervisor_time;
         // Never beyond the preallocated capacity: no allocation in the loop.
         if self.tick_us.len() < self.tick_us.capacity() {
             self.tick_us.push(start.elapsed().as_secs_f32() * 1e6);
@@ -855,8 +811,8 @@ impl Simulation {
                 *v = e.quantize(*v);
             }
         }
-        self.model.evaluate(&q[..n], &qd[..n], &mut self.dynamics);
-        let d = &self.dynamics;
+        self.model.evaluate(&q[..n], &qd[..n], &mut self.run.dynamics);
+        let d = &self.run.dynamics;
         let fr = &mut *self.frame;
         fr.time = self.plant.time();
         fr.q = q;
@@ -870,7 +826,7 @@ impl Simulation {
         }
         fr.jdot_qdot = d.jdot_qdot.into();
         let true_force = self.plant.tool_force();
-        let measured = match &mut self.force_sensor {
+        let measured = match &mut self.run.force_sensor {
             Some(s) => s.measure(&true_force),
             None => true_force,
         };
@@ -881,8 +837,8 @@ impl Simulation {
                 fr.state_velocity = fr.tool_velocity;
             }
             Supervised::Reference => {
-                fr.state_position = self.x_d.into();
-                fr.state_velocity = self.v_d.into();
+                fr.state_position = self.run.x_d.into();
+                fr.state_velocity = self.run.v_d.into();
             }
         }
 
@@ -932,20 +888,20 @@ impl Simulation {
         // Actuation.
         let fr = &*self.frame;
         let u = Vector3::from(fr.u_corrected);
-        let x = self.dynamics.position;
-        let v = self.dynamics.velocity;
+        let x = self.run.dynamics.position;
+        let v = self.run.dynamics.velocity;
         let xdd = match self.supervised {
             Supervised::Robot => u,
             Supervised::Reference => {
-                let cmd = (self.x_d - x) * self.inner_kp + (self.v_d - v) * self.inner_kd + u;
-                self.inner_sq += (self.x_d - x).norm_squared();
+                let cmd = (self.run.x_d - x) * self.inner_kp + (self.run.v_d - v) * self.inner_kd + u;
+                self.run.inner_sq += (self.run.x_d - x).norm_squared();
                 // The reference integrates exactly as the sampled supervisor predicts (ZOH).
-                let step = self.v_d * self.dt + u * (0.5 * self.dt * self.dt);
+                let step = self.run.v_d * self.dt + u * (0.5 * self.dt * self.dt);
                 let work = self.reference_mass * (u - Vector3::from(fr.u_nominal)).dot(&step);
-                self.work_net += work;
-                self.work_positive += work.max(0.0);
-                self.x_d += step;
-                self.v_d += u * self.dt;
+                self.run.work_net += work;
+                self.run.work_positive += work.max(0.0);
+                self.run.x_d += step;
+                self.run.v_d += u * self.dt;
                 cmd
             }
         };
@@ -953,21 +909,21 @@ impl Simulation {
         let force = self.force_compensation.then_some(&comp);
         resolve(
             &self.model,
-            &self.dynamics,
+            &self.run.dynamics,
             &qd[..n],
             &xdd,
             force,
             &self.rac,
-            &mut self.rac_out,
+            &mut self.run.rac_out,
         );
-        self.saturated_ticks += self.rac_out.saturated as u64;
-        self.singular_ticks += self.rac_out.singular as u64;
+        self.run.saturated_ticks += self.run.rac_out.saturated as u64;
+        self.run.singular_ticks += self.run.rac_out.singular as u64;
         if self.has_reference {
             let e = Vector3::from(fr.reference_position) - x;
-            self.tracking_sq += e.norm_squared();
-            self.tracking_n += 1;
+            self.run.tracking_sq += e.norm_squared();
+            self.run.tracking_n += 1;
         }
-        self.plant.set_torques(&self.rac_out.tau[..n]);
+        self.plant.set_torques(&self.run.rac_out.tau[..n]);
         self.plant.set_tool_force(Vector3::from(fr.operator_force));
         supervisor_time
     }
@@ -983,14 +939,14 @@ impl Simulation {
         let fr = &*self.frame;
         let count = fr.row_count as usize;
         let binding = fr.supervisor.binding;
-        self.infeasible_ticks += (fr.supervisor.feasible == 0) as u64;
-        self.max_active = self.max_active.max(binding.count_ones());
+        self.run.infeasible_ticks += (fr.supervisor.feasible == 0) as u64;
+        self.run.max_active = self.run.max_active.max(binding.count_ones());
         let reference_mode = self.supervised == Supervised::Reference;
         for i in 0..count {
             let r = &fr.rows[i];
-            self.row_position[i] = r.has_hessian == 1;
+            self.run.row_position[i] = r.has_hessian == 1;
             let y = report_y(r);
-            let st = &mut self.rows[i];
+            let st = &mut self.run.rows[i];
             if reference_mode {
                 st.max_y_reference = st.max_y_reference.max(y);
             } else {
@@ -999,12 +955,12 @@ impl Simulation {
             let bit = 1u64 << i;
             if binding & bit != 0 {
                 st.active_ticks += 1;
-                if self.prev_binding & bit == 0 {
+                if self.run.prev_binding & bit == 0 {
                     st.activations += 1;
                 }
             }
         }
-        self.prev_binding = binding;
+        self.run.prev_binding = binding;
         if reference_mode {
             // The same constraints on the robot's real coordinates: re-evaluate the constraint
             // plugins on the tool state (a scratch frame; control is unaffected).
@@ -1031,7 +987,7 @@ impl Simulation {
                 if slot.instance.tick(sc).is_ok() {
                     let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
                     for i in o..o + c {
-                        self.rows[i].max_y = self.rows[i].max_y.max(report_y(&sc.rows[i]));
+                        self.run.rows[i].max_y = self.run.rows[i].max_y.max(report_y(&sc.rows[i]));
                     }
                 }
             }
@@ -1085,20 +1041,20 @@ impl Simulation {
             .enumerate()
             .map(|(i, name)| ConstraintReport {
                 name: name.clone(),
-                max_y: self.rows[i].max_y,
-                max_y_reference: reference_mode.then_some(self.rows[i].max_y_reference),
-                active_ticks: self.rows[i].active_ticks,
-                activations: self.rows[i].activations,
+                max_y: self.run.rows[i].max_y,
+                max_y_reference: reference_mode.then_some(self.run.rows[i].max_y_reference),
+                active_ticks: self.run.rows[i].active_ticks,
+                activations: self.run.rows[i].activations,
             })
             .collect();
-        let inner_loop_rmse_m = (reference_mode && ticks > 0).then(|| (self.inner_sq / ticks as f64).sqrt());
-        let max_active = self.max_active;
+        let inner_loop_rmse_m = (reference_mode && ticks > 0).then(|| (self.run.inner_sq / ticks as f64).sqrt());
+        let max_active = self.run.max_active;
         let max_reference = (0..self.row_names.len())
-            .map(|i| self.rows[i].max_y_reference)
+            .map(|i| self.run.rows[i].max_y_reference)
             .fold(0.0f64, f64::max);
         let max_violation_m = (0..self.row_names.len())
-            .filter(|&i| self.row_position[i])
-            .map(|i| self.rows[i].max_y)
+            .filter(|&i| self.run.row_position[i])
+            .map(|i| self.run.rows[i].max_y)
             .fold(0.0f64, f64::max);
         Report {
             scene: self.name.clone(),
@@ -1112,13 +1068,14 @@ impl Simulation {
             plugins: self.plugin_reports(),
             constraints,
             max_violation_m,
-            tracking_rmse_m: (self.tracking_n > 0).then(|| (self.tracking_sq / self.tracking_n as f64).sqrt()),
-            infeasible_ticks: self.infeasible_ticks,
-            saturated_ticks: self.saturated_ticks,
-            singular_ticks: self.singular_ticks,
-            max_active_constraints: self.max_active,
-            faulted: !self.faults.is_empty(),
-            faults: self.faults.clone(),
+            tracking_rmse_m: (self.run.tracking_n > 0)
+                .then(|| (self.run.tracking_sq / self.run.tracking_n as f64).sqrt()),
+            infeasible_ticks: self.run.infeasible_ticks,
+            saturated_ticks: self.run.saturated_ticks,
+            singular_ticks: self.run.singular_ticks,
+            max_active_constraints: self.run.max_active,
+            faulted: !self.run.faults.is_empty(),
+            faults: self.run.faults.clone(),
             inner_loop_rmse_m,
             paper_source: self.paper.as_ref().and_then(|p| p.source.clone()),
             paper: self.paper.as_ref().map_or_else(Vec::new, |p| {
@@ -1155,8 +1112,8 @@ impl Simulation {
                 out
             }),
             corrective_work: reference_mode.then_some(CorrectiveWork {
-                net_j: self.work_net,
-                positive_j: self.work_positive,
+                net_j: self.run.work_net,
+                positive_j: self.run.work_positive,
             }),
             realtime: self.realtime.then(|| RealtimeReport {
                 deadline_misses: self.deadline_misses,
