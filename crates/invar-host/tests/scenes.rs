@@ -1,5 +1,7 @@
 //! Shipped scenes run headless through the library API.
 
+mod common;
+
 use invar_host::{RunOptions, run_scene};
 
 fn scene(name: &str) -> String {
@@ -48,15 +50,7 @@ fn runs_are_deterministic() {
         },
     )
     .unwrap();
-    let strip = |r: &invar_host::Report| {
-        let mut r = r.clone();
-        r.wall_time_s = 0.0;
-        r.realtime_factor = 0.0;
-        r.tick_us = Default::default();
-        r.supervisor_us = Default::default();
-        r.to_json()
-    };
-    assert_eq!(strip(&a), strip(&b));
+    assert_eq!(common::without_timing(&a), common::without_timing(&b));
 }
 
 #[test]

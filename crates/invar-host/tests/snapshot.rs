@@ -1,7 +1,10 @@
 //! Snapshots: restoring one makes the following ticks repeat bit for bit — plant, host and
 //! every plugin's state (the supervisor's warm start, the F/T sensor's noise generator).
 
-use invar_host::{Report, RunOptions, Scene, Simulation};
+mod common;
+
+use common::without_timing;
+use invar_host::{RunOptions, Scene, Simulation};
 
 fn scene(name: &str) -> Scene {
     Scene::load(format!("{}/../../scenes/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
@@ -31,15 +34,6 @@ fn trace(sim: &mut Simulation, ticks: usize) -> Vec<Vec<u64>> {
             v
         })
         .collect()
-}
-
-fn without_timing(r: &Report) -> String {
-    let mut r = r.clone();
-    r.wall_time_s = 0.0;
-    r.realtime_factor = 0.0;
-    r.tick_us = Default::default();
-    r.supervisor_us = Default::default();
-    r.to_json()
 }
 
 fn replays(name: &str, before: usize, after: usize) {

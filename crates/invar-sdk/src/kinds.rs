@@ -7,6 +7,18 @@ use crate::{AbiRow, Context, Frame, Plugin, PluginKind, RowSlot, fields};
 use invar_abi::SupervisorStatus;
 use std::ffi::CStr;
 
+/// A wrapper's `save_state`/`load_state`: those of the wrapped kind.
+macro_rules! forward_state_methods {
+    ($field:tt) => {
+        fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+            self.$field.save_state(out)
+        }
+        fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+            self.$field.load_state(bytes)
+        }
+    };
+}
+
 macro_rules! kind_wrapper {
     ($(#[$doc:meta])* $wrapper:ident, $kind_trait:ident) => {
         $(#[$doc])*
@@ -25,17 +37,7 @@ pub trait Reference: Sized + 'static {
     /// Position, velocity and acceleration at time `t` (s).
     fn reference(&mut self, t: f64) -> Result<[[f64; 3]; 3], String>;
 
-    /// Appends the state carried between ticks to `out` (snapshots); `Err(None)` (default):
-    /// cannot. Stateless plugins write [`crate::stateless!`] instead.
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        let _ = out;
-        Err(None)
-    }
-    /// Restores what `save_state` wrote.
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        let _ = bytes;
-        Err(None)
-    }
+    default_state_methods!();
 }
 
 /// A nominal controller: u_nom from the frame (supervised state, reference, force, robot).
@@ -51,17 +53,7 @@ pub trait Nominal: Sized + 'static {
     /// The nominal input.
     fn nominal(&mut self, frame: &Frame) -> Result<[f64; 3], String>;
 
-    /// Appends the state carried between ticks to `out` (snapshots); `Err(None)` (default):
-    /// cannot. Stateless plugins write [`crate::stateless!`] instead.
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        let _ = out;
-        Err(None)
-    }
-    /// Restores what `save_state` wrote.
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        let _ = bytes;
-        Err(None)
-    }
+    default_state_methods!();
 }
 
 /// A constraint set: a fixed number of rows, named at creation.
@@ -79,17 +71,7 @@ pub trait Constraint: Sized + 'static {
     /// Writes the rows (exactly `row_names().len()` of them) into `out`.
     fn rows(&mut self, frame: &Frame, out: &mut [AbiRow]) -> Result<(), String>;
 
-    /// Appends the state carried between ticks to `out` (snapshots); `Err(None)` (default):
-    /// cannot. Stateless plugins write [`crate::stateless!`] instead.
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        let _ = out;
-        Err(None)
-    }
-    /// Restores what `save_state` wrote.
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        let _ = bytes;
-        Err(None)
-    }
+    default_state_methods!();
 }
 
 /// A supervisor: u_cor from u_nom and the rows.
@@ -105,17 +87,7 @@ pub trait Supervisor: Sized + 'static {
     /// The corrected input and the step's status.
     fn supervise(&mut self, frame: &Frame) -> Result<([f64; 3], SupervisorStatus), String>;
 
-    /// Appends the state carried between ticks to `out` (snapshots); `Err(None)` (default):
-    /// cannot. Stateless plugins write [`crate::stateless!`] instead.
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        let _ = out;
-        Err(None)
-    }
-    /// Restores what `save_state` wrote.
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        let _ = bytes;
-        Err(None)
-    }
+    default_state_methods!();
 }
 
 /// An operator acting on the world: the external force at the tool for the next plant step.
@@ -131,17 +103,7 @@ pub trait Operator: Sized + 'static {
     /// The force (N, world frame).
     fn force(&mut self, frame: &Frame) -> Result<[f64; 3], String>;
 
-    /// Appends the state carried between ticks to `out` (snapshots); `Err(None)` (default):
-    /// cannot. Stateless plugins write [`crate::stateless!`] instead.
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        let _ = out;
-        Err(None)
-    }
-    /// Restores what `save_state` wrote.
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        let _ = bytes;
-        Err(None)
-    }
+    default_state_methods!();
 }
 
 kind_wrapper!(
@@ -186,12 +148,7 @@ impl<T: Reference> Plugin for ReferencePlugin<T> {
         f.reference_acceleration = a;
         Ok(())
     }
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        self.0.save_state(out)
-    }
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        self.0.load_state(bytes)
-    }
+    forward_state_methods!(0);
 }
 
 impl<T: Nominal> Plugin for NominalPlugin<T> {
@@ -207,12 +164,7 @@ impl<T: Nominal> Plugin for NominalPlugin<T> {
         f.u_nominal = self.0.nominal(f)?;
         Ok(())
     }
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        self.0.save_state(out)
-    }
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        self.0.load_state(bytes)
-    }
+    forward_state_methods!(0);
 }
 
 impl<T: Constraint> Plugin for ConstraintPlugin<T> {
@@ -236,12 +188,7 @@ impl<T: Constraint> Plugin for ConstraintPlugin<T> {
         f.rows[o..o + c].copy_from_slice(&self.rows[..c]);
         Ok(())
     }
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        self.inner.save_state(out)
-    }
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        self.inner.load_state(bytes)
-    }
+    forward_state_methods!(inner);
 }
 
 impl<T: Supervisor> Plugin for SupervisorPlugin<T> {
@@ -259,12 +206,7 @@ impl<T: Supervisor> Plugin for SupervisorPlugin<T> {
         f.supervisor = status;
         Ok(())
     }
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        self.0.save_state(out)
-    }
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        self.0.load_state(bytes)
-    }
+    forward_state_methods!(0);
 }
 
 impl<T: Operator> Plugin for OperatorPlugin<T> {
@@ -280,10 +222,5 @@ impl<T: Operator> Plugin for OperatorPlugin<T> {
         f.operator_force = self.0.force(f)?;
         Ok(())
     }
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        self.0.save_state(out)
-    }
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        self.0.load_state(bytes)
-    }
+    forward_state_methods!(0);
 }

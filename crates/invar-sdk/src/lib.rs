@@ -36,6 +36,25 @@
 //! invar_sdk::export_plugin!(NominalPlugin<Proportional>);
 //! ```
 
+/// The default `save_state`/`load_state` of every plugin trait: no snapshots.
+macro_rules! default_state_methods {
+    () => {
+        /// Appends the state the instance carries from tick to tick to `out` (for snapshots).
+        /// `Err(None)`, the default, says the plugin cannot: snapshots of its scenes fail with
+        /// its name. Stateless plugins say so with [`stateless!`](crate::stateless).
+        fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
+            let _ = out;
+            Err(None)
+        }
+
+        /// Restores what `save_state` wrote.
+        fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
+            let _ = bytes;
+            Err(None)
+        }
+    };
+}
+
 mod kinds;
 pub mod shim;
 pub mod state;
@@ -106,19 +125,7 @@ pub trait Plugin: Sized + 'static {
     /// One tick: read the declared fields, write the declared outputs (rows only in `slot`).
     fn tick(&mut self, frame: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), String>;
 
-    /// Appends the state the instance carries from tick to tick to `out` (for snapshots).
-    /// `Err(None)`, the default, says the plugin cannot: snapshots of its scenes fail with its
-    /// name. Stateless plugins say so with [`stateless!`].
-    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        let _ = out;
-        Err(None)
-    }
-
-    /// Restores what [`Plugin::save_state`] wrote.
-    fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        let _ = bytes;
-        Err(None)
-    }
+    default_state_methods!();
 }
 
 /// Inside a plugin's trait `impl` (of its kind, or of [`Plugin`]): the plugin keeps no state

@@ -21,4 +21,7 @@ pub enum SupervisorError {
     /// A configuration value out of range.
     #[error("configuration: {0}")]
     Config(&'static str),
+    /// Saved state that no supervisor wrote (wrong size or values).
+    #[error("saved state: {0}")]
+    State(&'static str),
 }

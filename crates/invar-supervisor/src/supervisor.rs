@@ -199,6 +199,18 @@ impl Supervisor {
         self.carry = w;
     }
 
+    /// What the next step carries over, as bytes (for plugins' `save_state`).
+    pub fn save_state(&self) -> [u8; WarmStart::BYTES] {
+        self.carry.to_bytes()
+    }
+
+    /// Restores [`Supervisor::save_state`].
+    pub fn load_state(&mut self, bytes: &[u8]) -> Result<(), SupervisorError> {
+        self.carry = WarmStart::from_bytes(bytes)
+            .ok_or(SupervisorError::State("not a supervisor's warm start (size or values)"))?;
+        Ok(())
+    }
+
     /// Checks the configuration and builds a supervisor.
     pub fn new(config: SupervisorConfig) -> Result<Supervisor, SupervisorError> {
         if config.inputs == 0 || config.inputs > MAX_INPUTS {

@@ -7,7 +7,7 @@
 //! ```
 
 use invar_sdk::{Context, Frame, Supervisor as SupervisorKind, SupervisorPlugin, fields};
-use invar_supervisor::{MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig, WarmStart};
+use invar_supervisor::{MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig};
 
 /// The CBF-QP supervisor.
 pub struct CbfQp {
@@ -52,20 +52,12 @@ impl SupervisorKind for CbfQp {
     }
 
     fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
-        out.extend_from_slice(&self.supervisor.warm_start().to_bytes());
+        out.extend_from_slice(&self.supervisor.save_state());
         Ok(())
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
-        let w = WarmStart::from_bytes(bytes).ok_or_else(|| {
-            Some(format!(
-                "expected {} bytes of warm start, got {}",
-                WarmStart::BYTES,
-                bytes.len()
-            ))
-        })?;
-        self.supervisor.set_warm_start(w);
-        Ok(())
+        self.supervisor.load_state(bytes).map_err(|e| Some(e.to_string()))
     }
 }
 

@@ -60,3 +60,13 @@ pub fn invariance() -> String {
         "mode = \"sampled\"\ndiscretization = \"semi_implicit_euler\"",
     )
 }
+
+/// A report's JSON without its wall-clock fields: what two runs of one scene must share.
+pub fn without_timing(r: &invar_host::Report) -> String {
+    let mut r = r.clone();
+    r.wall_time_s = 0.0;
+    r.realtime_factor = 0.0;
+    r.tick_us = Default::default();
+    r.supervisor_us = Default::default();
+    r.to_json()
+}
