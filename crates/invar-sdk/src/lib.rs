@@ -23,6 +23,7 @@
 //! pub struct Config { k: f64 }
 //!
 //! impl Nominal for Proportional {
+//!     invar_sdk::stateless!(); // nothing carried between ticks: snapshots are empty
 //!     type Config = Config;
 //!     const NAME: &'static core::ffi::CStr = c"proportional";
 //!     const READS: u64 = fields::STATE | fields::REFERENCE;
