@@ -172,13 +172,15 @@ impl WarmStart {
     /// then shifts the history.
     fn record(&mut self, u: &[f64; MAX_INPUTS]) {
         if self.known == 2 {
-            let [last, before] = self.history;
-            let err = |p: &dyn Fn(usize) -> f64| (0..MAX_INPUTS).map(|k| (p(k) - u[k]).powi(2)).sum::<f64>();
-            let errors = [
-                err(&|k| last[k]),
-                err(&|k| before[k]),
-                err(&|k| 2.0 * last[k] - before[k]),
-            ];
+            let [last, before] = &self.history;
+            // Squared errors of: the last input, the one before, their extrapolation.
+            let mut errors = [0.0f64; 3];
+            for k in 0..MAX_INPUTS {
+                let (l, b) = (last[k] - u[k], before[k] - u[k]);
+                errors[0] += l * l;
+                errors[1] += b * b;
+                errors[2] += (2.0 * l - b) * (2.0 * l - b);
+            }
             self.predictor = (0..3).fold(0, |best, p| if errors[p] < errors[best] { p } else { best }) as u8;
         }
         self.history[1] = self.history[0];
