@@ -102,14 +102,17 @@ pub fn run(args: RunArgs) -> Result<()> {
         },
     );
     bar.finish_and_clear();
-    if let Some(r) = recorder {
-        r.finish()?;
-    }
+    // The run's results come first: a recording that fails to finish (a viewer that never
+    // answers) is reported after them, as the command's error.
+    let recorded = recorder.map(|r| r.finish());
     if let Some(path) = &args.report {
         std::fs::write(path, report.to_json()).with_context(|| format!("writing the report to {}", path.display()))?;
     }
     if !args.quiet {
         print!("{}", report.summary());
+    }
+    if let Some(Err(e)) = recorded {
+        return Err(e).context("recording");
     }
     Ok(())
 }

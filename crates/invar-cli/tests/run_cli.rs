@@ -86,3 +86,55 @@ fn check_accepts_shipped_scenes_and_rejects_bad_ones() {
     let (ok, _, err) = invar(&["check", "/no/such/scene.toml"]);
     assert!(!ok && err.contains("/no/such/scene.toml"), "{err}");
 }
+
+#[test]
+fn spawn_without_a_viewer_says_how_to_install_one_and_records_to_the_file() {
+    let dir = std::env::temp_dir().join(format!("invar-cli-spawn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rrd = dir.join("spawned.rrd");
+    // A PATH without `rerun` on it.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_invar"))
+        .args([
+            "run",
+            &scene("haptic_rendering.toml"),
+            "--spawn",
+            "--duration",
+            "0.2",
+            "--quiet",
+        ])
+        .args(["--save", rrd.to_str().unwrap()])
+        .env("PATH", &dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("pip install rerun-sdk==0.36.3"), "{err}");
+    assert!(
+        std::fs::metadata(&rrd).unwrap().len() > 1000,
+        "the recording was written"
+    );
+}
+
+#[test]
+fn connect_to_no_viewer_still_reports_and_fails_clearly() {
+    let report = std::env::temp_dir().join(format!("invar-cli-connect-{}.json", std::process::id()));
+    let start = std::time::Instant::now();
+    // Nothing listens on port 9 (discard): the viewer never takes the recording.
+    let (ok, out, err) = invar(&[
+        "run",
+        &scene("haptic_rendering.toml"),
+        "--connect",
+        "rerun+http://127.0.0.1:9/proxy",
+        "--duration",
+        "0.2",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(!ok, "a recording that never reached its viewer is an error");
+    assert!(err.contains("the viewer did not take the recording"), "{err}");
+    assert!(out.contains("scene haptic_rendering"), "the summary comes first: {out}");
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(json["ticks"], 400, "the report was written");
+    // Bounded by the recorder's wait for the viewer, not forever.
+    assert!(start.elapsed() < invar_rerun::VIEWER_FLUSH_TIMEOUT * 3);
+}

@@ -57,7 +57,16 @@ pub enum RecordError {
     /// The Rerun SDK refused.
     #[error("rerun: {0}")]
     Rerun(String),
+    /// A viewer did not take the recording in time (not running, or not reachable).
+    #[error(
+        "the viewer did not take the recording within {0:?} (is one running? `rerun` starts one; without a viewer, record to a file)"
+    )]
+    ViewerTimeout(std::time::Duration),
 }
+
+/// How long [`Recorder::finish`] waits for a viewer (spawned or connected) to take the rest of
+/// the recording. Files are flushed without a limit.
+pub const VIEWER_FLUSH_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
 
 pub(crate) fn rr<E: std::fmt::Display>(e: E) -> RecordError {
     RecordError::Rerun(e.to_string())
@@ -86,6 +95,8 @@ fn point(v: [f64; 3]) -> [f32; 3] {
 /// Records a simulation to Rerun.
 pub struct Recorder {
     rec: RecordingStream,
+    /// How long `finish` may wait for the sink.
+    flush_timeout: std::time::Duration,
     every_3d: u64,
     series: series::SeriesBuffer,
     surfaces: geometry::Surfaces,
@@ -146,6 +157,10 @@ impl Recorder {
         let surfaces = geometry::Surfaces::log(&rec, sim)?;
         Ok(Recorder {
             rec,
+            flush_timeout: match sink {
+                Sink::File(_) => std::time::Duration::MAX,
+                Sink::Spawn | Sink::Connect(_) => VIEWER_FLUSH_TIMEOUT,
+            },
             every_3d: frames_every(rate_3d_hz, sim.dt()),
             series: series::SeriesBuffer::new(paths),
             surfaces,
@@ -272,7 +287,8 @@ impl Recorder {
     }
 
     /// Sends what is buffered, logs the whole tool and reference paths (static, as in the
-    /// paper's Fig. 3), the phase markers and the torque limits, and closes the recording.
+    /// paper's Fig. 3), the phase markers and the torque limits, and closes the recording;
+    /// waits at most [`VIEWER_FLUSH_TIMEOUT`] for a viewer to take it.
     pub fn finish(mut self) -> Result<(), RecordError> {
         self.series.flush(&self.rec)?;
         let rec = &self.rec;
@@ -295,7 +311,16 @@ impl Recorder {
                     .map_err(rr)?;
             }
         }
-        rec.flush_blocking().map_err(rr)?;
-        Ok(())
+        match rec.flush_with_timeout(self.flush_timeout) {
+            Ok(()) => Ok(()),
+            Err(rerun::sink::SinkFlushError::Timeout) => {
+                // Dropping the stream would wait for the viewer forever (its threads join the
+                // blocked sender): abandon it; its threads end with the process.
+                let timeout = self.flush_timeout;
+                std::mem::forget(self);
+                Err(RecordError::ViewerTimeout(timeout))
+            }
+            Err(e) => Err(rr(e)),
+        }
     }
 }
