@@ -21,7 +21,7 @@ pub use report::{
 };
 pub use run::{
     BRAKE_TIME_CONSTANT, ConstraintSet, RunOptions, Simulation, Snapshot, TIMING_SAMPLES, check_scene,
-    default_plugin_dirs, run_scene,
+    default_plugin_dirs, in_metres, run_scene,
 };
 pub use scene::{
     ControlSection, Kind, ModelSection, PaperSection, PlantSection, PluginEntry, RecordingSection, Scene, SceneFile,

@@ -229,15 +229,22 @@ fn row_finite(r: &AbiRow) -> bool {
         && r.gamma.is_finite()
 }
 
-/// y of a row in reporting units: position rows (with a Hessian) as yᵢ/‖∇hᵢ‖ in metres.
-fn report_y(r: &AbiRow) -> f64 {
+/// A row's value `v` (its y, or Φ) in reporting units: for position rows (with a Hessian)
+/// v/‖∇hᵢ‖, a first-order distance in metres; other rows as they are. The report and the
+/// recorder both scale with this.
+pub fn in_metres(r: &AbiRow, v: f64) -> f64 {
     if r.has_hessian == 1 {
         let n = (r.a[0] * r.a[0] + r.a[1] * r.a[1] + r.a[2] * r.a[2]).sqrt();
         if n > 0.0 {
-            return r.y[0] / n;
+            return v / n;
         }
     }
-    r.y[0]
+    v
+}
+
+/// y of a row in reporting units ([`in_metres`]).
+fn report_y(r: &AbiRow) -> f64 {
+    in_metres(r, r.y[0])
 }
 
 impl Simulation {

@@ -36,7 +36,7 @@ pub use phases::MERGE_GAP_S;
 pub use series::FLUSH_TICKS;
 
 use invar_abi::AbiRow;
-use invar_host::{Kind, Simulation};
+use invar_host::{Kind, Simulation, in_metres};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use std::path::PathBuf;
 
@@ -77,15 +77,9 @@ pub(crate) fn frames_every(rate_hz: f64, dt: f64) -> u64 {
     ((1.0 / rate_hz.max(1e-6)) / dt).round().max(1.0) as u64
 }
 
-/// y of a row in metres for position rows (yᵢ/‖∇hᵢ‖), else as it is; the same scaling for Φᵢ.
-fn metres(r: &AbiRow, v: f64) -> f64 {
-    let n = (r.a[0] * r.a[0] + r.a[1] * r.a[1] + r.a[2] * r.a[2]).sqrt();
-    if r.has_hessian == 1 && n > 0.0 { v / n } else { v }
-}
-
 fn phi(r: &AbiRow) -> f64 {
     let degree = r.degree.clamp(1, 3) as u8;
-    metres(r, invar_supervisor::phi::phi(degree, &r.y, r.gamma))
+    in_metres(r, invar_supervisor::phi::phi(degree, &r.y, r.gamma))
 }
 
 fn point(v: [f64; 3]) -> [f32; 3] {
@@ -202,11 +196,11 @@ impl Recorder {
         let rows = &f.rows[..self.rows];
         let real = sim.real_rows().unwrap_or(rows);
         for r in real {
-            s.push(metres(r, r.y[0]));
+            s.push(in_metres(r, r.y[0]));
         }
         if self.reference {
             for r in rows {
-                s.push(metres(r, r.y[0]));
+                s.push(in_metres(r, r.y[0]));
             }
         }
         for r in rows {

@@ -31,15 +31,20 @@ fn sector_rows(x: [f64; 3], v: [f64; 3]) -> [Row; 6] {
     ]
 }
 
+/// A 3-input supervisor in `mode`.
+fn supervisor(mode: Mode) -> Supervisor {
+    Supervisor::new(SupervisorConfig {
+        inputs: 3,
+        mode,
+        input_bounds: None,
+    })
+    .unwrap()
+}
+
 /// Rows and u_nom of every tick of a 10 s supervised run towards references outside the set,
 /// and whether the tick had a binding row.
 fn recorded_ticks() -> Vec<([Row; 6], [f64; 3], bool)> {
-    let mut sup = Supervisor::new(SupervisorConfig {
-        inputs: 3,
-        mode: SAMPLED,
-        input_bounds: None,
-    })
-    .unwrap();
+    let mut sup = supervisor(SAMPLED);
     let (mut x, mut v): ([f64; 3], [f64; 3]) = ([0.3, 0.25, 0.4], [0.0; 3]);
     let targets = [
         [0.7, 0.1, 0.7],
@@ -95,12 +100,7 @@ fn bench(c: &mut Criterion) {
     let binding = ticks.iter().filter(|t| t.2).count();
     eprintln!("recorded {} ticks, {binding} with a binding row", ticks.len());
     {
-        let mut sup = Supervisor::new(SupervisorConfig {
-            inputs: 3,
-            mode: SAMPLED,
-            input_bounds: None,
-        })
-        .unwrap();
+        let mut sup = supervisor(SAMPLED);
         let mut u = [0.0; 3];
         let solves: u32 = ticks
             .iter()
@@ -119,12 +119,7 @@ fn bench(c: &mut Criterion) {
     ] {
         for (label, only_binding) in [("all ticks", false), ("binding ticks", true)] {
             let seq: Vec<_> = data.iter().filter(|t| !only_binding || t.2).copied().collect();
-            let mut sup = Supervisor::new(SupervisorConfig {
-                inputs: 3,
-                mode,
-                input_bounds: None,
-            })
-            .unwrap();
+            let mut sup = supervisor(mode);
             let mut u = [0.0; 3];
             let mut k = 0;
             // The recording is 20 000 ticks of 6 rows (≈ 90 MB): stepping straight through it
@@ -158,12 +153,7 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("supervisor/rows (sampled, 3 inputs)");
     for k in [4, 8, 16, 32, 64] {
         let rows = many_rows(k);
-        let mut sup = Supervisor::new(SupervisorConfig {
-            inputs: 3,
-            mode: SAMPLED,
-            input_bounds: None,
-        })
-        .unwrap();
+        let mut sup = supervisor(SAMPLED);
         let mut u = [0.0; 3];
         let u_nom = [5.0, 8.0, 12.0];
         group.bench_with_input(BenchmarkId::from_parameter(k), &rows, |b, rows| {

@@ -190,17 +190,6 @@ impl WarmStart {
 }
 
 impl Supervisor {
-    /// What the next step carries over from this one.
-    pub fn warm_start(&self) -> WarmStart {
-        self.carry
-    }
-
-    /// Sets what the next step carries over (from [`Supervisor::warm_start`], e.g. when
-    /// restoring a snapshot).
-    pub fn set_warm_start(&mut self, w: WarmStart) {
-        self.carry = w;
-    }
-
     /// What the next step carries over, as bytes (for plugins' `save_state`).
     pub fn save_state(&self) -> [u8; WarmStart::BYTES] {
         self.carry.to_bytes()
