@@ -81,6 +81,8 @@ pub struct Solution {
     pub feasible: bool,
     /// Add/drop iterations used.
     pub iterations: u32,
+    /// Scratch: the working set's factorisation, kept so that no solve zeroes a new one.
+    basis: Basis,
 }
 
 impl Default for Solution {
@@ -91,6 +93,7 @@ impl Default for Solution {
             active: 0,
             feasible: true,
             iterations: 0,
+            basis: Basis::empty(),
         }
     }
 }
@@ -101,7 +104,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// Orthonormal basis Q of the working rows and R with A_Wᵀ = Q R (modified Gram–Schmidt with
 /// re-orthogonalisation), rebuilt whenever the working set changes: at most m ≤ 8 rows.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 struct Basis {
     q: [[f64; MAX_INPUTS]; MAX_INPUTS],
     r: [[f64; MAX_INPUTS]; MAX_INPUTS],
@@ -144,15 +147,17 @@ impl Basis {
         if self.n == m {
             return false;
         }
-        let norm_a = dot(&a[..m], &a[..m]).sqrt();
+        let norm2_a = dot(&a[..m], &a[..m]);
         let (z, coef) = self.project(m, a);
-        let nz = dot(&z[..m], &z[..m]).sqrt();
-        if norm_a == 0.0 || nz <= DEPENDENT * norm_a {
+        let norm2_z = dot(&z[..m], &z[..m]);
+        if norm2_a == 0.0 || norm2_z <= DEPENDENT * DEPENDENT * norm2_a {
             return false;
         }
+        let nz = norm2_z.sqrt();
+        let inv = 1.0 / nz;
         let k = self.n;
         for j in 0..m {
-            self.q[k][j] = z[j] / nz;
+            self.q[k][j] = z[j] * inv;
         }
         for i in 0..k {
             self.r[i][k] = coef[i];
@@ -221,7 +226,8 @@ pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
     out.active = 0;
     out.feasible = true;
     out.iterations = 0;
-    let mut basis = Basis::empty();
+    let basis = &mut out.basis;
+    basis.n = 0;
     let lambda = &mut out.lambda;
 
     // Warm start: the equality-constrained solution on the previous working rows, dropping rows
@@ -285,8 +291,9 @@ pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
             if s <= 0.0 || basis.rows[..basis.n].contains(&i) || s <= TOL * violation_scale(p, i, &out.u) {
                 continue;
             }
-            let na = dot(&p.a[i][..m], &p.a[i][..m]).sqrt();
-            let v = if na > 0.0 { s / na } else { f64::INFINITY };
+            // Squared violation relative to the norm: the same order, no square root.
+            let na2 = dot(&p.a[i][..m], &p.a[i][..m]);
+            let v = if na2 > 0.0 { s * s / na2 } else { f64::INFINITY };
             if v > best_v {
                 best_v = v;
                 best = Some(i);

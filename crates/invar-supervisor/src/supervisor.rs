@@ -101,6 +101,8 @@ pub struct Supervisor {
     origin: [usize; qp::QP_ROWS],
     /// Constraint rows whose halfspace this step is an exact-prediction tangent.
     linearised: u64,
+    /// Per curved row of this step, what [`next_phi_bound`] needs that does not depend on u.
+    norms: [RowNorms; MAX_ROWS],
 }
 
 /// What a [`Supervisor`] carries from one step to the next, so a snapshot can restore it and
@@ -229,6 +231,7 @@ impl Supervisor {
             solution: Solution::default(),
             origin: [usize::MAX; qp::QP_ROWS],
             linearised: 0,
+            norms: [RowNorms::default(); MAX_ROWS],
         })
     }
 
@@ -265,15 +268,7 @@ impl Supervisor {
     /// Replaces the halfspaces of double-integrator rows by Φ(x⁺(u)) ≤ 0 linearised at `at`:
     /// all of them (`only_needed = false`), or only those that bind or would be violated. Returns
     /// whether some row's Φ(x⁺(at)) exceeds 0 beyond rounding (a re-solve is owed).
-    fn relinearise(
-        &mut self,
-        rows: &[Row],
-        curved: u64,
-        at: &[f64],
-        dt: f64,
-        d: Discretization,
-        only_needed: bool,
-    ) -> bool {
+    fn relinearise(&mut self, rows: &[Row], curved: u64, at: &[f64], s: &Sampling, only_needed: bool) -> bool {
         let m = self.config.inputs;
         let mut violated = false;
         for q in 0..self.problem.k {
@@ -290,10 +285,10 @@ impl Supervisor {
             } else {
                 self.carry.active & (1 << q) != 0
             };
-            if !binding && next_phi_bound(&rows[i], at, dt, d).is_some_and(|b| b <= 0.0) {
+            if !binding && bound_with(&rows[i], &self.norms[i], at, s) <= 0.0 {
                 continue;
             }
-            let Some((g, c, f)) = linearised_next_phi(&rows[i], at, dt, d) else {
+            let Some((g, c, f)) = linearise(&rows[i], at, s) else {
                 continue;
             };
             let scale = 1e-11 * (1.0 + rows[i].y[0].abs());
@@ -312,6 +307,7 @@ impl Supervisor {
         violated
     }
 
+    /// Checks the dimensions and u_nom; rows are checked one by one by [`check_row`].
     fn validate(&self, u_nom: &[f64], rows: &[Row], u: &[f64]) -> Result<(), SupervisorError> {
         let m = self.config.inputs;
         if u_nom.len() < m || u.len() < m {
@@ -322,30 +318,6 @@ impl Supervisor {
         }
         if u_nom[..m].iter().any(|v| !v.is_finite()) {
             return Err(SupervisorError::NonFinite("u_nom"));
-        }
-        for (i, r) in rows.iter().enumerate() {
-            if !(1..=3).contains(&r.degree) {
-                return Err(SupervisorError::BadRow {
-                    row: i,
-                    reason: "relative degree must be 1, 2 or 3",
-                });
-            }
-            let d = r.degree as usize;
-            if r.y[..d].iter().chain(&r.a[..m]).any(|v| !v.is_finite()) || !r.b.is_finite() || !r.gamma.is_finite() {
-                return Err(SupervisorError::NonFinite("constraint row"));
-            }
-            if d >= 2 && r.gamma >= 0.0 {
-                return Err(SupervisorError::BadRow {
-                    row: i,
-                    reason: "γ must be negative for relative degree 2 and 3",
-                });
-            }
-            if d == 1 && r.gamma > 0.0 {
-                return Err(SupervisorError::BadRow {
-                    row: i,
-                    reason: "γ must be ≤ 0 for relative degree 1",
-                });
-            }
         }
         Ok(())
     }
@@ -363,8 +335,16 @@ impl Supervisor {
             phi_max: f64::NEG_INFINITY,
             ..Report::default()
         };
+        let sampling = match self.config.mode {
+            Mode::Sampled { dt, discretization } => Some(Sampling::new(dt, discretization)),
+            _ => None,
+        };
+        // Rows whose held model is not exact (sampled mode): double-integrator rows with a
+        // curved h.
+        let mut curved = 0u64;
         self.problem.clear(m);
         for (i, r) in rows.iter().enumerate() {
+            check_row(i, r, m)?;
             let phi_i = r.phi();
             report.phi_max = report.phi_max.max(phi_i);
             // The bound e on y⁽ʳ⁾ = b + aᵀu, if the row constrains u this tick.
@@ -379,7 +359,14 @@ impl Supervisor {
                     };
                     keep.then_some(r.gamma)
                 }
-                Mode::Sampled { dt, discretization } => Some(sampled_bound(r, dt, discretization)),
+                Mode::Sampled { .. } => {
+                    let s = sampling.as_ref().expect("sampled mode has its constants");
+                    if let Some(norms) = RowNorms::of_curved(r, m) {
+                        self.norms[i] = norms;
+                        curved |= 1 << i;
+                    }
+                    Some(s.bound(r))
+                }
                 Mode::CbfQp { alpha } => Some(cbf_bound(r, &alpha)),
             };
             if let Some(e) = bound {
@@ -416,32 +403,18 @@ impl Supervisor {
             report.binding = report.considered;
             report.feasible = (0..n).all(|q| self.problem.residual(q, u) <= 1e-9 * (1.0 + self.problem.c[q].abs()));
         } else {
-            // Rows whose held model is not exact: double-integrator rows with a curved h.
-            let curved = match self.config.mode {
-                Mode::Sampled { .. } => rows.iter().enumerate().fold(0u64, |acc, (i, r)| {
-                    let bent = r
-                        .double_integrator
-                        .as_ref()
-                        .is_some_and(|di| di.hessian[..m].iter().any(|h| h[..m].iter().any(|&e| e != 0.0)));
-                    acc | ((bent && r.degree == 2) as u64) << i
-                }),
-                _ => 0,
-            };
-            let refine = match self.config.mode {
-                Mode::Sampled { dt, discretization } if curved != 0 => Some((dt, discretization)),
-                _ => None,
-            };
+            let refine = sampling.filter(|_| curved != 0);
             self.linearised = 0;
             // Sampled mode starts from the tangent at this tick's predicted input.
-            if let (Some((dt, d)), Some(at)) = (refine, self.carry.predicted()) {
-                self.relinearise(rows, curved, &at[..m], dt, d, false);
+            if let (Some(s), Some(at)) = (&refine, self.carry.predicted()) {
+                self.relinearise(rows, curved, &at[..m], s, false);
             }
             self.solve(u_nom, &mut report);
             // Refine until every row meets Φ(x⁺) ≤ 0 under the exact one-step prediction.
-            if let Some((dt, d)) = refine {
+            if let Some(s) = &refine {
                 for _pass in 0..3 {
                     let current = self.solution.u;
-                    if !self.relinearise(rows, curved, &current[..m], dt, d, true) {
+                    if !self.relinearise(rows, curved, &current[..m], s, true) {
                         break;
                     }
                     self.solve(u_nom, &mut report);
@@ -478,21 +451,154 @@ impl Supervisor {
     }
 }
 
+/// Row `i` is well formed: relative degree 1–3, finite values, γ of the right sign.
+fn check_row(i: usize, r: &Row, m: usize) -> Result<(), SupervisorError> {
+    if !(1..=3).contains(&r.degree) {
+        return Err(SupervisorError::BadRow {
+            row: i,
+            reason: "relative degree must be 1, 2 or 3",
+        });
+    }
+    let d = r.degree as usize;
+    if r.y[..d].iter().chain(&r.a[..m]).any(|v| !v.is_finite()) || !r.b.is_finite() || !r.gamma.is_finite() {
+        return Err(SupervisorError::NonFinite("constraint row"));
+    }
+    if d >= 2 && r.gamma >= 0.0 {
+        return Err(SupervisorError::BadRow {
+            row: i,
+            reason: "γ must be negative for relative degree 2 and 3",
+        });
+    }
+    if d == 1 && r.gamma > 0.0 {
+        return Err(SupervisorError::BadRow {
+            row: i,
+            reason: "γ must be ≤ 0 for relative degree 1",
+        });
+    }
+    Ok(())
+}
+
+/// One tick's sampling constants: dt, its inverse, and κ, the weight of u in the position step
+/// δ = dt v + κ dt² u (½ for zero-order hold, 1 for semi-implicit Euler).
+#[derive(Debug, Clone, Copy)]
+struct Sampling {
+    dt: f64,
+    inv_dt: f64,
+    kappa: f64,
+    discretization: Discretization,
+}
+
+impl Sampling {
+    fn new(dt: f64, discretization: Discretization) -> Sampling {
+        let kappa = match discretization {
+            Discretization::ZeroOrderHold => 0.5,
+            Discretization::SemiImplicitEuler => 1.0,
+        };
+        Sampling {
+            dt,
+            inv_dt: 1.0 / dt,
+            kappa,
+            discretization,
+        }
+    }
+
+    /// The largest y⁽ʳ⁾ = e with Φ(x⁺(e)) ≤ 0; see [`sampled_bound`].
+    fn bound(&self, row: &Row) -> f64 {
+        let [y, y1, _] = row.y;
+        let (dt, kappa) = (self.dt, self.kappa);
+        match row.degree {
+            1 => -y * self.inv_dt,
+            2 => {
+                let g = -row.gamma;
+                // Below e0 = −ẏ/dt the next velocity is ≤ 0 and Φ(x⁺) = y⁺ (linear in e); at e0,
+                // y⁺ = y + (1 − κ) dt ẏ.
+                let y_at_e0 = y + (1.0 - kappa) * dt * y1;
+                if y_at_e0 >= 0.0 {
+                    -(y + dt * y1) * self.inv_dt * self.inv_dt / kappa
+                } else {
+                    // y⁺ + (ẏ⁺)²/(2g) = 0 with w = ẏ⁺ ≥ 0: w² + 2gκ dt w + 2g y⁺(e0) = 0, whose
+                    // positive root is B/(A + √(A² + B)) with A = gκ dt, B = −2g y⁺(e0) > 0
+                    // (the form without cancellation when B ≪ A²).
+                    let (a, b) = (g * kappa * dt, -2.0 * g * y_at_e0);
+                    let w = b / (a + (a * a + b).sqrt());
+                    (w - y1) * self.inv_dt
+                }
+            }
+            _ => {
+                let f = |e: f64| {
+                    let s = predict(row, e, dt, self.discretization);
+                    phi(3, &s, row.gamma)
+                };
+                let scale = row.gamma.abs().max(1.0);
+                let (mut lo, mut hi) = (-scale, scale);
+                let mut n = 0;
+                while f(hi) <= 0.0 && n < 200 {
+                    hi *= 2.0;
+                    n += 1;
+                }
+                n = 0;
+                while f(lo) > 0.0 && n < 200 {
+                    lo *= 2.0;
+                    n += 1;
+                }
+                for _ in 0..200 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    if f(mid) <= 0.0 { lo = mid } else { hi = mid }
+                }
+                lo
+            }
+        }
+    }
+}
+
+/// What [`next_phi_bound`] needs of a curved double-integrator row that does not depend on u:
+/// ‖∇²h‖_F, |v| and ẏ = ∇hᵀv.
+#[derive(Debug, Clone, Copy, Default)]
+struct RowNorms {
+    hessian: f64,
+    velocity: f64,
+    rate: f64,
+}
+
+impl RowNorms {
+    /// The norms of a relative-degree-2 double-integrator row with a non-zero Hessian (m
+    /// inputs); `None` for any other row (its held model is exact or it is not predicted).
+    fn of_curved(row: &Row, m: usize) -> Option<RowNorms> {
+        let di = row.double_integrator.as_ref()?;
+        if row.degree != 2 {
+            return None;
+        }
+        let (mut h2, mut v2, mut rate) = (0.0, 0.0, 0.0);
+        for i in 0..m {
+            rate += row.a[i] * di.velocity[i];
+            v2 += di.velocity[i] * di.velocity[i];
+            for j in 0..m {
+                h2 += di.hessian[i][j] * di.hessian[i][j];
+            }
+        }
+        (h2 != 0.0).then(|| RowNorms {
+            hessian: h2.sqrt(),
+            velocity: v2.sqrt(),
+            rate,
+        })
+    }
+}
+
 /// For a double-integrator row: Φ(x⁺(u)) ≤ 0 linearised at `u0`, as the halfspace gᵀu ≤ c, and
 /// the value Φ(x⁺(u0)).
 /// x⁺ comes from the exact step of the position, δ = dt v + κ dt² u (κ = ½ for zero-order hold,
 /// 1 for semi-implicit Euler), with y⁺ = y + ∇hᵀδ + ½δᵀHδ and ẏ⁺ = (∇h + Hδ)ᵀ(v + dt u).
-fn linearised_next_phi(row: &Row, u0: &[f64], dt: f64, d: Discretization) -> Option<([f64; MAX_INPUTS], f64, f64)> {
+fn linearise(row: &Row, u0: &[f64], s: &Sampling) -> Option<([f64; MAX_INPUTS], f64, f64)> {
     let di = row.double_integrator.as_ref()?;
     let m = u0.len();
     // A linear h (zero Hessian) is predicted exactly by the held row model already.
     if row.degree != 2 || di.hessian[..m].iter().all(|r| r[..m].iter().all(|&e| e == 0.0)) {
         return None;
     }
-    let kappa = match d {
-        Discretization::ZeroOrderHold => 0.5,
-        Discretization::SemiImplicitEuler => 1.0,
-    };
+    let (dt, kappa) = (s.dt, s.kappa);
     let v = &di.velocity;
     let h = &di.hessian;
     let mut delta = [0.0; MAX_INPUTS];
@@ -540,7 +646,7 @@ fn linearised_next_phi(row: &Row, u0: &[f64], dt: f64, d: Discretization) -> Opt
 /// For a double-integrator row: Φ(x⁺(u)) under the exact one-step prediction (the value the
 /// sampled mode linearises), or `None` for rows it does not predict (no Hessian, or r ≠ 2).
 pub fn next_phi(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64> {
-    linearised_next_phi(row, u, dt, d).map(|(_, _, f)| f)
+    linearise(row, u, &Sampling::new(dt, d)).map(|(_, _, f)| f)
 }
 
 /// An upper bound on [`next_phi`], cheap (no Hessian products): against the linear prediction
@@ -548,37 +654,38 @@ pub fn next_phi(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64>
 /// ½ dt² vᵀHv + κ dt³ vᵀHu + ½κ² dt⁴ uᵀHu and dt vᵀHv + (1 + κ) dt² vᵀHu + κ dt³ uᵀHu, bounded
 /// through ‖H‖_F, |v| and |u|; and max(0, a)² ≤ (max(0, b) + |a − b|)².
 pub fn next_phi_bound(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64> {
-    let di = row.double_integrator.as_ref()?;
-    if row.degree != 2 {
-        return None;
+    let norms = RowNorms::of_curved(row, u.len()).or_else(|| {
+        // A linear h: the same bound with ‖H‖ = 0 (the linear prediction is exact).
+        let di = row.double_integrator.as_ref().filter(|_| row.degree == 2)?;
+        let m = u.len();
+        Some(RowNorms {
+            hessian: 0.0,
+            velocity: 0.0,
+            rate: (0..m).map(|i| row.a[i] * di.velocity[i]).sum(),
+        })
+    })?;
+    Some(bound_with(row, &norms, u, &Sampling::new(dt, d)))
+}
+
+/// [`next_phi_bound`] with the row's u-independent norms computed already.
+fn bound_with(row: &Row, norms: &RowNorms, u: &[f64], s: &Sampling) -> f64 {
+    let (dt, kappa) = (s.dt, s.kappa);
+    let (mut au, mut un2) = (0.0, 0.0);
+    for (a, u) in row.a.iter().zip(u) {
+        au += a * u;
+        un2 += u * u;
     }
-    let m = u.len();
-    let kappa = match d {
-        Discretization::ZeroOrderHold => 0.5,
-        Discretization::SemiImplicitEuler => 1.0,
-    };
-    let (v, h) = (&di.velocity, &di.hessian);
-    let (mut yd, mut au, mut vn2, mut un2, mut hn2) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for i in 0..m {
-        yd += row.a[i] * v[i];
-        au += row.a[i] * u[i];
-        vn2 += v[i] * v[i];
-        un2 += u[i] * u[i];
-        for j in 0..m {
-            hn2 += h[i][j] * h[i][j];
-        }
-    }
-    let (vn, un, hn) = (vn2.sqrt(), un2.sqrt(), hn2.sqrt());
+    let (vn, un, hn) = (norms.velocity, un2.sqrt(), norms.hessian);
     // |vᵀHv| ≤ ‖H‖|v|².
-    let vhv_max = hn * vn2;
+    let vhv_max = hn * vn * vn;
     let (dt2, dt3) = (dt * dt, dt * dt * dt);
-    let y_held = row.y[0] + dt * yd + kappa * dt2 * au;
-    let yd_held = yd + dt * au;
+    let y_held = row.y[0] + dt * norms.rate + kappa * dt2 * au;
+    let yd_held = norms.rate + dt * au;
     let dy = 0.5 * dt2 * vhv_max + hn * (kappa * dt3 * vn * un + 0.5 * kappa * kappa * dt2 * dt2 * un2);
     let dyd = dt * vhv_max + hn * ((1.0 + kappa) * dt2 * vn * un + kappa * dt3 * un2);
     let g = -row.gamma;
     let rise = yd_held.max(0.0);
-    Some(y_held + dy + (rise * rise + (2.0 * rise + dyd) * dyd) / (2.0 * g))
+    y_held + dy + (rise * rise + (2.0 * rise + dyd) * dyd) / (2.0 * g)
 }
 
 /// The state of a row one tick ahead with y⁽ʳ⁾ = e held.
@@ -604,55 +711,10 @@ pub fn predict(row: &Row, e: f64, dt: f64, d: Discretization) -> [f64; 3] {
     }
 }
 
-/// The largest y⁽ʳ⁾ = e with Φ(x⁺(e)) ≤ 0 (Φ(x⁺) is non-decreasing in e).
+/// The largest y⁽ʳ⁾ = e with Φ(x⁺(e)) ≤ 0 (Φ(x⁺) is non-decreasing in e): closed form for r = 1
+/// and 2, bisection for r = 3.
 pub fn sampled_bound(row: &Row, dt: f64, d: Discretization) -> f64 {
-    let [y, y1, _] = row.y;
-    match row.degree {
-        1 => -y / dt,
-        2 => {
-            let g = -row.gamma;
-            let kappa = match d {
-                Discretization::ZeroOrderHold => 0.5,
-                Discretization::SemiImplicitEuler => 1.0,
-            };
-            // Below e0 = −ẏ/dt the next velocity is ≤ 0 and Φ(x⁺) = y⁺ (linear in e).
-            let e0 = -y1 / dt;
-            let y_at_e0 = predict(row, e0, dt, d)[0];
-            if y_at_e0 >= 0.0 {
-                -(y + dt * y1) / (kappa * dt * dt)
-            } else {
-                // y⁺ + (ẏ⁺)²/(2g) = 0 with w = ẏ⁺ ≥ 0: w²/(2g) + κ dt w + y⁺(e0) = 0.
-                let w = g * (-kappa * dt + (kappa * kappa * dt * dt - 2.0 * y_at_e0 / g).sqrt());
-                (w - y1) / dt
-            }
-        }
-        _ => {
-            let f = |e: f64| {
-                let s = predict(row, e, dt, d);
-                phi(3, &s, row.gamma)
-            };
-            let scale = row.gamma.abs().max(1.0);
-            let (mut lo, mut hi) = (-scale, scale);
-            let mut n = 0;
-            while f(hi) <= 0.0 && n < 200 {
-                hi *= 2.0;
-                n += 1;
-            }
-            n = 0;
-            while f(lo) > 0.0 && n < 200 {
-                lo *= 2.0;
-                n += 1;
-            }
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if mid <= lo || mid >= hi {
-                    break;
-                }
-                if f(mid) <= 0.0 { lo = mid } else { hi = mid }
-            }
-            lo
-        }
-    }
+    Sampling::new(dt, d).bound(row)
 }
 
 /// The CBF bound: y⁽ʳ⁾ ≤ −Σₖ eₖ(α₁…α_r) y⁽ʳ⁻ᵏ⁾ with eₖ the elementary symmetric polynomials.
