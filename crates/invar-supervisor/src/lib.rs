@@ -35,11 +35,13 @@ mod supervisor;
 pub use error::SupervisorError;
 pub use row::{DoubleIntegratorTerms, Row};
 pub use supervisor::{
-    Discretization, Mode, Report, Supervisor, SupervisorConfig, WarmStart, cbf_bound, next_phi, next_phi_bound,
-    predict, sampled_bound,
+    Discretization, Linearisation, Mode, Report, Supervisor, SupervisorConfig, WarmStart, cbf_bound,
+    linearise_next_phi, next_phi, next_phi_bound, predict, sampled_bound,
 };
 
 /// Largest number of inputs u (the QP's dimension).
 pub const MAX_INPUTS: usize = 8;
+// `qp::solve` has one instance per dimension up to 8.
+const _: () = assert!(MAX_INPUTS == 8);
 /// Largest number of constraint rows per tick.
 pub const MAX_ROWS: usize = 64;

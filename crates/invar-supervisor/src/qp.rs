@@ -53,9 +53,7 @@ impl Problem {
         if self.k == QP_ROWS {
             return false;
         }
-        let row = &mut self.a[self.k];
-        *row = [0.0; MAX_INPUTS];
-        row[..self.m].copy_from_slice(&a[..self.m]);
+        self.a[self.k] = prefix(a, self.m);
         self.c[self.k] = c;
         self.k += 1;
         true
@@ -98,6 +96,18 @@ impl Default for Solution {
     }
 }
 
+/// The first `m` entries of `src` (it has at least that many), zero-padded to the capacity:
+/// a fixed-length select loop, which compiles to a few moves where a copy of `m` entries
+/// would be a call to `memcpy`.
+pub(crate) fn prefix(src: &[f64], m: usize) -> [f64; MAX_INPUTS] {
+    let mut out = [0.0; MAX_INPUTS];
+    for (j, (o, s)) in out.iter_mut().zip(src).enumerate() {
+        *o = if j < m { *s } else { 0.0 };
+    }
+    out
+}
+
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -108,6 +118,8 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 struct Basis {
     q: [[f64; MAX_INPUTS]; MAX_INPUTS],
     r: [[f64; MAX_INPUTS]; MAX_INPUTS],
+    /// 1/R_kk: the substitutions multiply instead of dividing.
+    inv_diag: [f64; MAX_INPUTS],
     rows: [usize; MAX_INPUTS],
     n: usize,
 }
@@ -120,17 +132,27 @@ impl Basis {
         Basis {
             q: [[0.0; MAX_INPUTS]; MAX_INPUTS],
             r: [[0.0; MAX_INPUTS]; MAX_INPUTS],
+            inv_diag: [0.0; MAX_INPUTS],
             rows: [0; MAX_INPUTS],
             n: 0,
         }
     }
 
-    /// Component of `a` orthogonal to the basis, and the coefficients Qᵀa.
+    /// Component of `a` orthogonal to the basis, and the coefficients Qᵀa. A second
+    /// Gram–Schmidt pass runs when the first removed more than half of |a|² (the DGKS
+    /// criterion: then rounding may have left z less than orthogonal; "twice is enough").
+    #[inline(always)]
     fn project(&self, m: usize, a: &[f64]) -> ([f64; MAX_INPUTS], [f64; MAX_INPUTS]) {
-        let mut z = [0.0; MAX_INPUTS];
-        z[..m].copy_from_slice(&a[..m]);
+        let mut z = prefix(a, m);
         let mut coef = [0.0; MAX_INPUTS];
-        for _pass in 0..2 {
+        if self.n == 0 {
+            return (z, coef);
+        }
+        let norm2_a = dot(&z[..m], &z[..m]);
+        for pass in 0..2 {
+            if pass == 1 && dot(&z[..m], &z[..m]) >= 0.5 * norm2_a {
+                break;
+            }
             for i in 0..self.n {
                 let d = dot(&self.q[i][..m], &z[..m]);
                 coef[i] += d;
@@ -143,6 +165,7 @@ impl Basis {
     }
 
     /// Appends row `row` with normal `a`; false if it is (numerically) dependent.
+    #[inline(always)]
     fn push(&mut self, m: usize, row: usize, a: &[f64]) -> bool {
         if self.n == m {
             return false;
@@ -163,6 +186,7 @@ impl Basis {
             self.r[i][k] = coef[i];
         }
         self.r[k][k] = nz;
+        self.inv_diag[k] = inv;
         for i in k + 1..MAX_INPUTS {
             self.r[i][k] = 0.0;
         }
@@ -179,7 +203,7 @@ impl Basis {
             for j in i + 1..self.n {
                 s -= self.r[i][j] * x[j];
             }
-            x[i] = s / self.r[i][i];
+            x[i] = s * self.inv_diag[i];
         }
         x
     }
@@ -192,15 +216,16 @@ impl Basis {
             for j in 0..i {
                 s -= self.r[j][i] * x[j];
             }
-            x[i] = s / self.r[i][i];
+            x[i] = s * self.inv_diag[i];
         }
         x
     }
 
-    fn rebuild(&mut self, p: &Problem, rows: &[usize]) {
+    #[inline(always)]
+    fn rebuild(&mut self, p: &Problem, m: usize, rows: &[usize]) {
         self.n = 0;
         for &i in rows {
-            let pushed = self.push(p.m, i, &p.a[i]);
+            let pushed = self.push(m, i, &p.a[i]);
             debug_assert!(pushed, "working rows stay independent");
         }
     }
@@ -209,19 +234,45 @@ impl Basis {
 /// Relative violation tolerance: a row counts as met when aᵀu − c ≤ TOL·(1 + |c| + ‖a‖‖u‖).
 const TOL: f64 = 1e-12;
 
-fn violation_scale(p: &Problem, i: usize, u: &[f64]) -> f64 {
-    let na = dot(&p.a[i][..p.m], &p.a[i][..p.m]).sqrt();
-    let nu = dot(&u[..p.m], &u[..p.m]).sqrt();
+#[inline(always)]
+fn violation_scale(p: &Problem, m: usize, i: usize, u: &[f64]) -> f64 {
+    let na = dot(&p.a[i][..m], &p.a[i][..m]).sqrt();
+    let nu = dot(&u[..m], &u[..m]).sqrt();
     1.0 + p.c[i].abs() + na * nu
 }
 
 /// Solves the least-distance problem `p` from `u0`, warm-started from the rows in `warm`
 /// (a bit set, typically the previous tick's `active`). Writes the result into `out`.
+///
+/// A problem whose dimension exceeds [`MAX_INPUTS`] has no solution here: `out` is `u0`'s
+/// prefix, flagged infeasible.
 pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
-    let m = p.m;
+    // One instance per dimension, so that every loop over the inputs has a constant length.
+    match p.m {
+        0 => solve_in::<0>(p, u0, warm, out),
+        1 => solve_in::<1>(p, u0, warm, out),
+        2 => solve_in::<2>(p, u0, warm, out),
+        3 => solve_in::<3>(p, u0, warm, out),
+        4 => solve_in::<4>(p, u0, warm, out),
+        5 => solve_in::<5>(p, u0, warm, out),
+        6 => solve_in::<6>(p, u0, warm, out),
+        7 => solve_in::<7>(p, u0, warm, out),
+        8 => solve_in::<8>(p, u0, warm, out),
+        _ => {
+            out.u = prefix(u0, MAX_INPUTS);
+            out.lambda[..p.k.min(QP_ROWS)].fill(0.0);
+            out.active = 0;
+            out.feasible = false;
+            out.iterations = 0;
+        }
+    }
+}
+
+/// [`solve`] in dimension `M` (= `p.m`).
+fn solve_in<const M: usize>(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
+    let m = M;
     // Only the first k multipliers are touched: no clearing of the whole capacity per solve.
-    out.u = [0.0; MAX_INPUTS];
-    out.u[..m].copy_from_slice(&u0[..m]);
+    out.u = prefix(u0, m);
     out.lambda[..p.k].fill(0.0);
     out.active = 0;
     out.feasible = true;
@@ -267,7 +318,7 @@ pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
                     k
                 };
                 let count = basis.n - 1;
-                basis.rebuild(p, &keep[..count]);
+                basis.rebuild(p, m, &keep[..count]);
                 continue;
             }
             for (j, &i) in basis.rows[..basis.n].iter().enumerate() {
@@ -286,9 +337,9 @@ pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
         let mut best = None;
         let mut best_v = 0.0;
         for i in 0..p.k {
-            let s = p.residual(i, &out.u);
+            let s = dot(&p.a[i][..m], &out.u[..m]) - p.c[i];
             // Met rows (the common case) need neither the tolerance nor the membership test.
-            if s <= 0.0 || basis.rows[..basis.n].contains(&i) || s <= TOL * violation_scale(p, i, &out.u) {
+            if s <= 0.0 || basis.rows[..basis.n].contains(&i) || s <= TOL * violation_scale(p, m, i, &out.u) {
                 continue;
             }
             // Squared violation relative to the norm: the same order, no square root.
@@ -313,7 +364,7 @@ pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
             let r = basis.solve_r(&coef);
             let zz = dot(&z[..m], &ap[..m]);
             let na2 = dot(&ap[..m], &ap[..m]);
-            let s = p.residual(ip, &out.u);
+            let s = dot(&p.a[ip][..m], &out.u[..m]) - p.c[ip];
             let t_full = if na2 > 0.0 && zz > DEPENDENT * DEPENDENT * na2 {
                 s / zz
             } else {
@@ -361,7 +412,7 @@ pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
                     c += 1;
                 }
             }
-            basis.rebuild(p, &keep[..c]);
+            basis.rebuild(p, m, &keep[..c]);
         }
     }
     if out.feasible {
@@ -455,8 +506,7 @@ pub fn least_violation(p: &Problem, u0: &[f64], out: &mut Solution) {
         }
         free[worst] = true;
     }
-    out.u = [0.0; MAX_INPUTS];
-    out.u[..m].copy_from_slice(&u0[..m]);
+    out.u = prefix(u0, m);
     out.active = 0;
     out.lambda = [0.0; QP_ROWS];
     for i in 0..k {

@@ -103,6 +103,11 @@ pub struct Supervisor {
     linearised: u64,
     /// Per curved row of this step, what [`next_phi_bound`] needs that does not depend on u.
     norms: [RowNorms; MAX_ROWS],
+    /// The input this step's first halfspaces were linearised at, the rows whose halfspace is
+    /// still that first tangent, and the tangents.
+    predicted: [f64; MAX_INPUTS],
+    at_prediction: u64,
+    tangents: [Linearisation; MAX_ROWS],
 }
 
 /// What a [`Supervisor`] carries from one step to the next, so a snapshot can restore it and
@@ -170,14 +175,14 @@ impl WarmStart {
         }
     }
 
-    /// Records this step's output `u`: picks the predictor that would have come closest to it,
-    /// then shifts the history.
-    fn record(&mut self, u: &[f64; MAX_INPUTS]) {
+    /// Records this step's output `u` (m inputs, zero beyond): picks the predictor that would
+    /// have come closest to it, then shifts the history.
+    fn record(&mut self, u: &[f64; MAX_INPUTS], m: usize) {
         if self.known == 2 {
             let [last, before] = &self.history;
             // Squared errors of: the last input, the one before, their extrapolation.
             let mut errors = [0.0f64; 3];
-            for k in 0..MAX_INPUTS {
+            for k in 0..m {
                 let (l, b) = (last[k] - u[k], before[k] - u[k]);
                 errors[0] += l * l;
                 errors[1] += b * b;
@@ -232,6 +237,9 @@ impl Supervisor {
             origin: [usize::MAX; qp::QP_ROWS],
             linearised: 0,
             norms: [RowNorms::default(); MAX_ROWS],
+            predicted: [0.0; MAX_INPUTS],
+            at_prediction: 0,
+            tangents: [Linearisation::default(); MAX_ROWS],
         })
     }
 
@@ -266,11 +274,16 @@ impl Supervisor {
     }
 
     /// Replaces the halfspaces of double-integrator rows by Φ(x⁺(u)) ≤ 0 linearised at `at`:
-    /// all of them (`only_needed = false`), or only those that bind or would be violated. Returns
-    /// whether some row's Φ(x⁺(at)) exceeds 0 beyond rounding (a re-solve is owed).
-    fn relinearise(&mut self, rows: &[Row], curved: u64, at: &[f64], s: &Sampling, only_needed: bool) -> bool {
-        let m = self.config.inputs;
+    /// before the solve (`after_solve = false`, `at` the predicted input) all that may bind;
+    /// after it (`at` the solution) only those that bind or would be violated. Returns whether
+    /// some row's Φ(x⁺(at)) exceeds 0 beyond rounding (a re-solve is owed).
+    #[inline(always)]
+    fn relinearise(&mut self, rows: &[Row], curved: u64, at: &[f64], s: &Sampling, after_solve: bool) -> bool {
+        let m = at.len();
         let mut violated = false;
+        // |at − the predicted input|₂ ≤ its 1-norm: how far the first tangents are from here.
+        let distance: f64 = (0..m).map(|k| (at[k] - self.predicted[k]).abs()).sum();
+        let at_norm = at.iter().map(|v| v * v).sum::<f64>().sqrt();
         for q in 0..self.problem.k {
             let i = self.origin[q];
             if i == usize::MAX || curved & (1 << i) == 0 {
@@ -280,28 +293,41 @@ impl Supervisor {
             // needed. Binding rows always get one, so that the solve uses their tangent. (The
             // choice depends only on this step and on what a snapshot carries.)
             // Before the solve, rows of the last step's working set count as binding.
-            let binding = if only_needed {
+            let binding = if after_solve {
                 self.solution.lambda[q] > 0.0
             } else {
                 self.carry.active & (1 << q) != 0
             };
-            if !binding && bound_with(&rows[i], &self.norms[i], at, s) <= 0.0 {
+            let scale = 1e-11 * (1.0 + rows[i].y[0].abs());
+            // Still on its tangent at the prediction: Φ(x⁺(at)) ≤ (gᵀat − c) + the remainder.
+            // Provably within rounding of the set, the tangent stands.
+            if after_solve
+                && self.at_prediction & (1 << i) != 0
+                && self.problem.residual(q, at) + self.tangents[i].remainder_bound(distance) <= scale
+            {
                 continue;
             }
-            let Some((g, c, f)) = linearise(&rows[i], at, s) else {
+            if !binding && bound_with(&rows[i], &self.norms[i], at, at_norm, s) <= 0.0 {
+                continue;
+            }
+            let Some(t) = linearise(&rows[i], self.norms[i].hessian, at, s) else {
                 continue;
             };
-            let scale = 1e-11 * (1.0 + rows[i].y[0].abs());
-            if !only_needed || f > -scale || binding {
-                self.problem.a[q] = [0.0; MAX_INPUTS];
-                self.problem.a[q][..m].copy_from_slice(&g[..m]);
-                self.problem.c[q] = c;
-                violated |= f > scale;
+            if !after_solve || t.value > -scale || binding {
+                self.problem.a[q] = qp::prefix(&t.normal, m);
+                self.problem.c[q] = t.offset;
+                violated |= t.value > scale;
                 // A row that binds on its held halfspace is re-solved on its exact tangent: the
                 // held normal (∇h at the start of the step) lets the correction do work on a
                 // curved surface; the tangent's (mid-step) normal does not.
                 violated |= binding && self.linearised & (1 << i) == 0;
                 self.linearised |= 1 << i;
+                if after_solve {
+                    self.at_prediction &= !(1 << i);
+                } else {
+                    self.at_prediction |= 1 << i;
+                    self.tangents[i] = t;
+                }
             }
         }
         violated
@@ -328,16 +354,40 @@ impl Supervisor {
     /// infeasible row set yields the least-violation input and `feasible = false`.
     pub fn step(&mut self, u_nom: &[f64], rows: &[Row], u: &mut [f64]) -> Result<Report, SupervisorError> {
         self.validate(u_nom, rows, u)?;
-        let m = self.config.inputs;
+        // One instance per input count, so that every loop over the inputs has a constant
+        // length (`new` checked 1 ≤ inputs ≤ MAX_INPUTS).
+        match self.config.inputs {
+            1 => self.step_in::<1>(u_nom, rows, u),
+            2 => self.step_in::<2>(u_nom, rows, u),
+            3 => self.step_in::<3>(u_nom, rows, u),
+            4 => self.step_in::<4>(u_nom, rows, u),
+            5 => self.step_in::<5>(u_nom, rows, u),
+            6 => self.step_in::<6>(u_nom, rows, u),
+            7 => self.step_in::<7>(u_nom, rows, u),
+            _ => self.step_in::<8>(u_nom, rows, u),
+        }
+    }
+
+    /// [`Supervisor::step`] for `M` (= `config.inputs`) inputs, after validation.
+    fn step_in<const M: usize>(
+        &mut self,
+        u_nom: &[f64],
+        rows: &[Row],
+        u: &mut [f64],
+    ) -> Result<Report, SupervisorError> {
+        let m = M;
         let mut report = Report {
             proposition1: true,
             feasible: true,
             phi_max: f64::NEG_INFINITY,
             ..Report::default()
         };
-        let sampling = match self.config.mode {
-            Mode::Sampled { dt, discretization } => Some(Sampling::new(dt, discretization)),
-            _ => None,
+        // Always built from finite values (dt = 1 outside sampled mode): code hoisted from the
+        // sampled branch must never do arithmetic on stale bits, which may be subnormal and
+        // cost a microcode assist per operation.
+        let (sampled, sampling) = match self.config.mode {
+            Mode::Sampled { dt, discretization } => (true, Sampling::new(dt, discretization)),
+            _ => (false, Sampling::new(1.0, Discretization::ZeroOrderHold)),
         };
         // Rows whose held model is not exact (sampled mode): double-integrator rows with a
         // curved h.
@@ -360,8 +410,8 @@ impl Supervisor {
                     keep.then_some(r.gamma)
                 }
                 Mode::Sampled { .. } => {
-                    let s = sampling.as_ref().expect("sampled mode has its constants");
-                    if let Some(norms) = RowNorms::of_curved(r, m) {
+                    let s = &sampling;
+                    if let Some(norms) = RowNorms::of_curved(r, m, s) {
                         self.norms[i] = norms;
                         curved |= 1 << i;
                     }
@@ -403,10 +453,12 @@ impl Supervisor {
             report.binding = report.considered;
             report.feasible = (0..n).all(|q| self.problem.residual(q, u) <= 1e-9 * (1.0 + self.problem.c[q].abs()));
         } else {
-            let refine = sampling.filter(|_| curved != 0);
+            let refine = (sampled && curved != 0).then_some(sampling);
             self.linearised = 0;
+            self.at_prediction = 0;
             // Sampled mode starts from the tangent at this tick's predicted input.
             if let (Some(s), Some(at)) = (&refine, self.carry.predicted()) {
+                self.predicted = at;
                 self.relinearise(rows, curved, &at[..m], s, false);
             }
             self.solve(u_nom, &mut report);
@@ -444,14 +496,13 @@ impl Supervisor {
             }
         }
         report.corrected = u[..m] != u_nom[..m];
-        let mut last = [0.0; MAX_INPUTS];
-        last[..m].copy_from_slice(&u[..m]);
-        self.carry.record(&last);
+        self.carry.record(&qp::prefix(u, m), m);
         Ok(report)
     }
 }
 
 /// Row `i` is well formed: relative degree 1–3, finite values, γ of the right sign.
+#[inline(always)]
 fn check_row(i: usize, r: &Row, m: usize) -> Result<(), SupervisorError> {
     if !(1..=3).contains(&r.degree) {
         return Err(SupervisorError::BadRow {
@@ -503,6 +554,7 @@ impl Sampling {
     }
 
     /// The largest y⁽ʳ⁾ = e with Φ(x⁺(e)) ≤ 0; see [`sampled_bound`].
+    #[inline(always)]
     fn bound(&self, row: &Row) -> f64 {
         let [y, y1, _] = row.y;
         let (dt, kappa) = (self.dt, self.kappa);
@@ -517,87 +569,154 @@ impl Sampling {
                     -(y + dt * y1) * self.inv_dt * self.inv_dt / kappa
                 } else {
                     // y⁺ + (ẏ⁺)²/(2g) = 0 with w = ẏ⁺ ≥ 0: w² + 2gκ dt w + 2g y⁺(e0) = 0, whose
-                    // positive root is B/(A + √(A² + B)) with A = gκ dt, B = −2g y⁺(e0) > 0
-                    // (the form without cancellation when B ≪ A²).
+                    // positive root is √(A² + B) − A with A = gκ dt, B = −2g y⁺(e0) > 0. (When
+                    // B ≪ A² this cancels to an absolute error of ε·A in w, ≈ 1e-18 m/s at
+                    // 2 kHz: ε·A·dt in position, far below any tolerance here; the division of
+                    // the cancellation-free B/(A + √(A² + B)) costs more than it buys.)
                     let (a, b) = (g * kappa * dt, -2.0 * g * y_at_e0);
-                    let w = b / (a + (a * a + b).sqrt());
+                    let w = (a * a + b).sqrt() - a;
                     (w - y1) * self.inv_dt
                 }
             }
-            _ => {
-                let f = |e: f64| {
-                    let s = predict(row, e, dt, self.discretization);
-                    phi(3, &s, row.gamma)
-                };
-                let scale = row.gamma.abs().max(1.0);
-                let (mut lo, mut hi) = (-scale, scale);
-                let mut n = 0;
-                while f(hi) <= 0.0 && n < 200 {
-                    hi *= 2.0;
-                    n += 1;
-                }
-                n = 0;
-                while f(lo) > 0.0 && n < 200 {
-                    lo *= 2.0;
-                    n += 1;
-                }
-                for _ in 0..200 {
-                    let mid = 0.5 * (lo + hi);
-                    if mid <= lo || mid >= hi {
-                        break;
-                    }
-                    if f(mid) <= 0.0 { lo = mid } else { hi = mid }
-                }
-                lo
-            }
+            _ => self.bound3(row),
         }
+    }
+
+    /// [`Sampling::bound`] for r = 3, by bisection.
+    #[inline(never)]
+    fn bound3(&self, row: &Row) -> f64 {
+        let f = |e: f64| {
+            let s = predict(row, e, self.dt, self.discretization);
+            phi(3, &s, row.gamma)
+        };
+        let scale = row.gamma.abs().max(1.0);
+        let (mut lo, mut hi) = (-scale, scale);
+        let mut n = 0;
+        while f(hi) <= 0.0 && n < 200 {
+            hi *= 2.0;
+            n += 1;
+        }
+        n = 0;
+        while f(lo) > 0.0 && n < 200 {
+            lo *= 2.0;
+            n += 1;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if f(mid) <= 0.0 { lo = mid } else { hi = mid }
+        }
+        lo
     }
 }
 
-/// What [`next_phi_bound`] needs of a curved double-integrator row that does not depend on u:
-/// ‖∇²h‖_F, |v| and ẏ = ∇hᵀv.
+/// What [`next_phi_bound`] needs of a curved double-integrator row that does not depend on u,
+/// computed once per step: ‖∇²h‖_F, |v|, ẏ = ∇hᵀv, 1/(2g), and the u-free parts of the bound.
 #[derive(Debug, Clone, Copy, Default)]
 struct RowNorms {
     hessian: f64,
     velocity: f64,
     rate: f64,
+    half_inv_brake: f64,
+    /// y + dt ẏ + ½ dt² ‖H‖|v|².
+    y_base: f64,
+    /// dt ‖H‖|v|².
+    rate_slack: f64,
 }
 
 impl RowNorms {
     /// The norms of a relative-degree-2 double-integrator row with a non-zero Hessian (m
     /// inputs); `None` for any other row (its held model is exact or it is not predicted).
-    fn of_curved(row: &Row, m: usize) -> Option<RowNorms> {
+    #[inline(always)]
+    fn of_curved(row: &Row, m: usize, s: &Sampling) -> Option<RowNorms> {
         let di = row.double_integrator.as_ref()?;
         if row.degree != 2 {
+            return None;
+        }
+        // Most rows are planes: the zero test is cheaper than the norm.
+        let h = &di.hessian;
+        if h[..m].iter().all(|r| r[..m].iter().all(|&e| e == 0.0)) {
             return None;
         }
         let (mut h2, mut v2, mut rate) = (0.0, 0.0, 0.0);
         for i in 0..m {
             rate += row.a[i] * di.velocity[i];
             v2 += di.velocity[i] * di.velocity[i];
-            for j in 0..m {
-                h2 += di.hessian[i][j] * di.hessian[i][j];
-            }
+            h2 += h[i][..m].iter().map(|e| e * e).sum::<f64>();
         }
-        (h2 != 0.0).then(|| RowNorms {
-            hessian: h2.sqrt(),
+        Some(RowNorms::new(row, h2.sqrt(), v2, rate, s))
+    }
+
+    fn new(row: &Row, hessian: f64, v2: f64, rate: f64, s: &Sampling) -> RowNorms {
+        // |vᵀHv| ≤ ‖H‖|v|².
+        let vhv_max = hessian * v2;
+        RowNorms {
+            hessian,
             velocity: v2.sqrt(),
             rate,
-        })
+            half_inv_brake: 0.5 / -row.gamma,
+            y_base: row.y[0] + s.dt * rate + 0.5 * s.dt * s.dt * vhv_max,
+            rate_slack: s.dt * vhv_max,
+        }
     }
 }
 
-/// For a double-integrator row: Φ(x⁺(u)) ≤ 0 linearised at `u0`, as the halfspace gᵀu ≤ c, and
-/// the value Φ(x⁺(u0)).
+/// Φ(x⁺(u)) ≤ 0 of a double-integrator row linearised at an input u₀, as the halfspace
+/// gᵀu ≤ c, with what bounds the linearisation's error away from u₀.
+///
 /// x⁺ comes from the exact step of the position, δ = dt v + κ dt² u (κ = ½ for zero-order hold,
 /// 1 for semi-implicit Euler), with y⁺ = y + ∇hᵀδ + ½δᵀHδ and ẏ⁺ = (∇h + Hδ)ᵀ(v + dt u).
-fn linearise(row: &Row, u0: &[f64], s: &Sampling) -> Option<([f64; MAX_INPUTS], f64, f64)> {
+/// The normal g is not quite the gradient of Φ(x⁺(u)): its y⁺ part takes ∇h at the middle of
+/// the step (see [`Mode::Sampled`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Linearisation {
+    /// The halfspace normal g (first m entries used).
+    pub normal: [f64; MAX_INPUTS],
+    /// The halfspace offset c = gᵀu₀ − Φ(x⁺(u₀)).
+    pub offset: f64,
+    /// Φ(x⁺(u₀)).
+    pub value: f64,
+    /// ‖H‖_F.
+    hessian: f64,
+    /// |δ(u₀)|₁.
+    step: f64,
+    /// |∂ẏ⁺/∂u|₁.
+    rate_gain: f64,
+    /// ẏ⁺(u₀).
+    rate: f64,
+    /// −γ.
+    brake: f64,
+    kappa: f64,
+    dt: f64,
+}
+
+impl Linearisation {
+    /// An upper bound on |Φ(x⁺(u)) − Φ(x⁺(u₀)) − gᵀ(u − u₀)| over all u with |u − u₀|₂ ≤
+    /// `distance`. With Δ = u − u₀ and ‖H‖ ≥ its spectral norm: y⁺ differs from its part of the
+    /// model by ½κ dt² (Hδ₀)ᵀΔ + ½κ² dt⁴ ΔᵀHΔ and ẏ⁺ from its tangent by E = κ dt³ ΔᵀHΔ; the
+    /// braking term p(ẏ⁺) = max(0, ẏ⁺)²/(2g) is convex with p'' ≤ 1/g, so it differs from its
+    /// tangent by at most (rise/g)|E| + s²/(2g), s = |∂ẏ⁺/∂u||Δ| + |E| (and by the first part
+    /// alone when ẏ⁺ stays ≤ 0).
+    pub fn remainder_bound(&self, distance: f64) -> f64 {
+        let (n, k, dt, h, g) = (distance, self.kappa, self.dt, self.hessian, self.brake);
+        let dt2 = dt * dt;
+        let y_part = 0.5 * k * dt2 * h * n * (self.step + k * dt2 * n);
+        let rate_error = k * dt2 * dt * h * n * n;
+        let s = self.rate_gain * n + rate_error;
+        let rise = self.rate.max(0.0);
+        let curve = if self.rate + s > 0.0 { s * s / (2.0 * g) } else { 0.0 };
+        y_part + rise / g * rate_error + curve
+    }
+}
+
+/// [`Linearisation`] of a relative-degree-2 double-integrator row whose Hessian has Frobenius
+/// norm `hessian`, at `u0` (its length is the input count).
+#[inline(always)]
+fn linearise(row: &Row, hessian: f64, u0: &[f64], s: &Sampling) -> Option<Linearisation> {
     let di = row.double_integrator.as_ref()?;
     let m = u0.len();
-    // A linear h (zero Hessian) is predicted exactly by the held row model already.
-    if row.degree != 2 || di.hessian[..m].iter().all(|r| r[..m].iter().all(|&e| e == 0.0)) {
-        return None;
-    }
     let (dt, kappa) = (s.dt, s.kappa);
     let v = &di.velocity;
     let h = &di.hessian;
@@ -630,23 +749,42 @@ fn linearise(row: &Row, u0: &[f64], s: &Sampling) -> Option<([f64; MAX_INPUTS], 
     // Φ = y⁺ + max(0, ẏ⁺)²/(2g) and its gradient in u.
     let rise = yd_next.max(0.0);
     let f = y_next + rise * rise / (2.0 * g);
-    let mut grad = [0.0; MAX_INPUTS];
+    let mut out = Linearisation {
+        value: f,
+        hessian,
+        rate: yd_next,
+        brake: g,
+        kappa,
+        dt,
+        ..Linearisation::default()
+    };
     for i in 0..m {
         // The normal of the halfspace: ∇h at the middle of the step, so that the corrective
         // input is normal to the chord the state travels (no work by it to second order).
         let mid = row.a[i] + 0.5 * h_delta[i];
         let dy = kappa * dt * dt * mid;
         let dyd = kappa * dt * dt * h_vnext[i] + dt * (row.a[i] + h_delta[i]);
-        grad[i] = dy + rise / g * dyd;
+        out.normal[i] = dy + rise / g * dyd;
+        out.step += delta[i].abs();
+        out.rate_gain += dyd.abs();
     }
-    let c = (0..m).map(|i| grad[i] * u0[i]).sum::<f64>() - f;
-    Some((grad, c, f))
+    out.offset = (0..m).map(|i| out.normal[i] * u0[i]).sum::<f64>() - f;
+    Some(out)
+}
+
+/// For a double-integrator row: Φ(x⁺(u)) ≤ 0 linearised at `u0` (the halfspace sampled mode
+/// imposes), or `None` for rows it does not predict (no Hessian, or r ≠ 2: their held model is
+/// exact or not a double integrator's).
+pub fn linearise_next_phi(row: &Row, u0: &[f64], dt: f64, d: Discretization) -> Option<Linearisation> {
+    let s = Sampling::new(dt, d);
+    let norms = RowNorms::of_curved(row, u0.len(), &s)?;
+    linearise(row, norms.hessian, u0, &s)
 }
 
 /// For a double-integrator row: Φ(x⁺(u)) under the exact one-step prediction (the value the
 /// sampled mode linearises), or `None` for rows it does not predict (no Hessian, or r ≠ 2).
 pub fn next_phi(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64> {
-    linearise(row, u, &Sampling::new(dt, d)).map(|(_, _, f)| f)
+    linearise_next_phi(row, u, dt, d).map(|l| l.value)
 }
 
 /// An upper bound on [`next_phi`], cheap (no Hessian products): against the linear prediction
@@ -654,38 +792,31 @@ pub fn next_phi(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64>
 /// ½ dt² vᵀHv + κ dt³ vᵀHu + ½κ² dt⁴ uᵀHu and dt vᵀHv + (1 + κ) dt² vᵀHu + κ dt³ uᵀHu, bounded
 /// through ‖H‖_F, |v| and |u|; and max(0, a)² ≤ (max(0, b) + |a − b|)².
 pub fn next_phi_bound(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64> {
-    let norms = RowNorms::of_curved(row, u.len()).or_else(|| {
+    let s = Sampling::new(dt, d);
+    let m = u.len();
+    let norms = RowNorms::of_curved(row, m, &s).or_else(|| {
         // A linear h: the same bound with ‖H‖ = 0 (the linear prediction is exact).
         let di = row.double_integrator.as_ref().filter(|_| row.degree == 2)?;
-        let m = u.len();
-        Some(RowNorms {
-            hessian: 0.0,
-            velocity: 0.0,
-            rate: (0..m).map(|i| row.a[i] * di.velocity[i]).sum(),
-        })
+        let rate = (0..m).map(|i| row.a[i] * di.velocity[i]).sum();
+        Some(RowNorms::new(row, 0.0, 0.0, rate, &s))
     })?;
-    Some(bound_with(row, &norms, u, &Sampling::new(dt, d)))
+    let u_norm = u.iter().map(|v| v * v).sum::<f64>().sqrt();
+    Some(bound_with(row, &norms, u, u_norm, &s))
 }
 
-/// [`next_phi_bound`] with the row's u-independent norms computed already.
-fn bound_with(row: &Row, norms: &RowNorms, u: &[f64], s: &Sampling) -> f64 {
+/// [`next_phi_bound`] with the row's u-independent parts computed already and |u| given.
+#[inline(always)]
+fn bound_with(row: &Row, norms: &RowNorms, u: &[f64], u_norm: f64, s: &Sampling) -> f64 {
     let (dt, kappa) = (s.dt, s.kappa);
-    let (mut au, mut un2) = (0.0, 0.0);
-    for (a, u) in row.a.iter().zip(u) {
-        au += a * u;
-        un2 += u * u;
-    }
-    let (vn, un, hn) = (norms.velocity, un2.sqrt(), norms.hessian);
-    // |vᵀHv| ≤ ‖H‖|v|².
-    let vhv_max = hn * vn * vn;
+    let au: f64 = row.a.iter().zip(u).map(|(a, u)| a * u).sum();
+    let (vn, un, hn) = (norms.velocity, u_norm, norms.hessian);
     let (dt2, dt3) = (dt * dt, dt * dt * dt);
-    let y_held = row.y[0] + dt * norms.rate + kappa * dt2 * au;
+    let y_held = norms.y_base + kappa * dt2 * au;
     let yd_held = norms.rate + dt * au;
-    let dy = 0.5 * dt2 * vhv_max + hn * (kappa * dt3 * vn * un + 0.5 * kappa * kappa * dt2 * dt2 * un2);
-    let dyd = dt * vhv_max + hn * ((1.0 + kappa) * dt2 * vn * un + kappa * dt3 * un2);
-    let g = -row.gamma;
+    let dy = hn * un * (kappa * dt3 * vn + 0.5 * kappa * kappa * dt2 * dt2 * un);
+    let dyd = norms.rate_slack + hn * un * ((1.0 + kappa) * dt2 * vn + kappa * dt3 * un);
     let rise = yd_held.max(0.0);
-    y_held + dy + (rise * rise + (2.0 * rise + dyd) * dyd) / (2.0 * g)
+    y_held + dy + (rise * rise + (2.0 * rise + dyd) * dyd) * norms.half_inv_brake
 }
 
 /// The state of a row one tick ahead with y⁽ʳ⁾ = e held.

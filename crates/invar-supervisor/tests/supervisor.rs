@@ -222,7 +222,7 @@ fn relative_degree_1_and_3_rows_in_sampled_mode() {
 
 mod bound {
     use super::*;
-    use invar_supervisor::{next_phi, next_phi_bound};
+    use invar_supervisor::{linearise_next_phi, next_phi, next_phi_bound};
     use proptest::prelude::*;
     use proptest::test_runner::{Config, RngSeed};
 
@@ -256,6 +256,44 @@ mod bound {
             let exact = next_phi(&row, &u[..m], dt, d).unwrap();
             let bound = next_phi_bound(&row, &u[..m], dt, d).unwrap();
             prop_assert!(bound >= exact - 1e-15 * (1.0 + exact.abs()), "bound {bound} < exact {exact}");
+        }
+
+        /// The remainder bound that lets the sampled mode keep the tangent at its predicted
+        /// input is never below the true linearisation error: random curved rows, states, a
+        /// linearisation point u₀ and a second input u anywhere up to 50 m/s² away.
+        #[test]
+        fn linearisation_remainder_is_bounded(
+            m in 1usize..=6,
+            h in -0.05f64..0.05,
+            grad in prop::array::uniform6(-2.0f64..2.0),
+            hess in prop::array::uniform6(prop::array::uniform6(-5.0f64..5.0)),
+            v in prop::array::uniform6(-1.0f64..1.0),
+            u0 in prop::array::uniform6(-50.0f64..50.0),
+            du in prop::array::uniform6(-1.0f64..1.0),
+            reach in prop_oneof![Just(1e-6), Just(1e-3), Just(1.0), Just(50.0)],
+            gamma in -40.0f64..-1.0,
+            dt in 1e-4f64..5e-3,
+            sie in any::<bool>(),
+        ) {
+            let mut hm = [[0.0; MAX_INPUTS]; MAX_INPUTS];
+            for i in 0..m {
+                for j in 0..m {
+                    hm[i][j] = 0.5 * (hess[i][j] + hess[j][i]);
+                }
+            }
+            prop_assume!(hm[0][0] != 0.0);
+            let row = Row::position(h, &grad[..m], &hm, &v[..m], gamma);
+            let d = if sie { Discretization::SemiImplicitEuler } else { Discretization::ZeroOrderHold };
+            let t = linearise_next_phi(&row, &u0[..m], dt, d).unwrap();
+            let u: Vec<f64> = (0..m).map(|k| u0[k] + reach * du[k]).collect();
+            let distance = (0..m).map(|k| (u[k] - u0[k]).powi(2)).sum::<f64>().sqrt();
+            let model = t.value + (0..m).map(|k| t.normal[k] * (u[k] - u0[k])).sum::<f64>();
+            let exact = next_phi(&row, &u, dt, d).unwrap();
+            let bound = t.remainder_bound(distance);
+            let rounding = 1e-15 * (1.0 + exact.abs() + model.abs());
+            prop_assert!((exact - model).abs() <= bound + rounding, "error {} > bound {bound}", (exact - model).abs());
+            // It vanishes at the linearisation point.
+            prop_assert_eq!(t.remainder_bound(0.0), 0.0);
         }
     }
 }
