@@ -24,10 +24,12 @@ pub enum Mode {
     /// One-step-ahead invariance: every row must satisfy Φ(x⁺) ≤ 0 at the next sample. For
     /// r ≤ 3 this is one halfspace aᵀu ≤ e* − b per row (Φ(x⁺) grows monotonically with aᵀu),
     /// with e* in closed form for r = 1, 2 and by bisection for r = 3, holding the row model
-    /// (a, b) over the tick. Rows that carry [`crate::DoubleIntegratorTerms`] are then refined:
-    /// Φ(x⁺(u)) with the exact one-step prediction of h is linearised at the current solution and
-    /// the QP re-solved (up to three passes), which removes the third-order residual on curved
-    /// rows. The refined halfspace's normal is ∇h at the middle of the step, so the correction is
+    /// (a, b) over the tick. Curved rows that carry [`crate::DoubleIntegratorTerms`] are then
+    /// refined: Φ(x⁺(u)) under the exact one-step prediction of h is linearised at the predicted
+    /// input before the solve; after it, a row keeps that tangent where
+    /// [`Linearisation::remainder_bound`] proves Φ(x⁺(u)) ≤ 0 to rounding, else it is linearised
+    /// at the solution and the QP re-solved (up to three passes). That removes the third-order
+    /// residual on curved rows. The refined halfspace's normal is ∇h at the middle of the step, so the correction is
     /// normal to the chord the state travels and does (to second order) no work: a pressed
     /// reference sliding over a curved surface is then passive tick by tick, where the
     /// endpoint gradient would make it gain or lose ½ F ΔxᵀHΔx per tick.
