@@ -226,33 +226,43 @@ mod bound {
     use proptest::prelude::*;
     use proptest::test_runner::{Config, RngSeed};
 
-    proptest! {
-        #![proptest_config(Config { cases: 4000, rng_seed: RngSeed::Fixed(0x1_4A7A), ..Config::default() })]
-
-        /// The cheap bound the sampled mode uses to skip exact predictions is never below the
-        /// exact prediction: random curved rows (symmetric Hessians of either sign), states,
-        /// inputs and both discretisations, m = 1…6.
-        #[test]
-        fn next_phi_bound_is_an_upper_bound(
+    prop_compose! {
+        /// A curved double-integrator row in m = 1…6 inputs (a random symmetric Hessian of
+        /// either sign), with a tick length and a discretisation.
+        fn curved_row()(
             m in 1usize..=6,
             h in -0.05f64..0.05,
             grad in prop::array::uniform6(-2.0f64..2.0),
             hess in prop::array::uniform6(prop::array::uniform6(-5.0f64..5.0)),
             v in prop::array::uniform6(-1.0f64..1.0),
-            u in prop::array::uniform6(-50.0f64..50.0),
             gamma in -40.0f64..-1.0,
             dt in 1e-4f64..5e-3,
             sie in any::<bool>(),
-        ) {
+        ) -> (usize, Row, f64, Discretization) {
             let mut hm = [[0.0; MAX_INPUTS]; MAX_INPUTS];
             for i in 0..m {
                 for j in 0..m {
                     hm[i][j] = 0.5 * (hess[i][j] + hess[j][i]);
                 }
             }
-            prop_assume!(hm[0][0] != 0.0);
+            // A zero Hessian would make the row flat (the functions return None for it).
+            hm[0][0] += if hm[0][0] >= 0.0 { 1e-3 } else { -1e-3 };
             let row = Row::position(h, &grad[..m], &hm, &v[..m], gamma);
             let d = if sie { Discretization::SemiImplicitEuler } else { Discretization::ZeroOrderHold };
+            (m, row, dt, d)
+        }
+    }
+
+    proptest! {
+        #![proptest_config(Config { cases: 4000, rng_seed: RngSeed::Fixed(0x1_4A7A), ..Config::default() })]
+
+        /// The cheap bound the sampled mode uses to skip exact predictions is never below the
+        /// exact prediction: random curved rows, states, inputs and both discretisations.
+        #[test]
+        fn next_phi_bound_is_an_upper_bound(
+            (m, row, dt, d) in curved_row(),
+            u in prop::array::uniform6(-50.0f64..50.0),
+        ) {
             let exact = next_phi(&row, &u[..m], dt, d).unwrap();
             let bound = next_phi_bound(&row, &u[..m], dt, d).unwrap();
             prop_assert!(bound >= exact - 1e-15 * (1.0 + exact.abs()), "bound {bound} < exact {exact}");
@@ -263,27 +273,11 @@ mod bound {
         /// linearisation point u₀ and a second input u anywhere up to 50 m/s² away.
         #[test]
         fn linearisation_remainder_is_bounded(
-            m in 1usize..=6,
-            h in -0.05f64..0.05,
-            grad in prop::array::uniform6(-2.0f64..2.0),
-            hess in prop::array::uniform6(prop::array::uniform6(-5.0f64..5.0)),
-            v in prop::array::uniform6(-1.0f64..1.0),
+            (m, row, dt, d) in curved_row(),
             u0 in prop::array::uniform6(-50.0f64..50.0),
             du in prop::array::uniform6(-1.0f64..1.0),
             reach in prop_oneof![Just(1e-6), Just(1e-3), Just(1.0), Just(50.0)],
-            gamma in -40.0f64..-1.0,
-            dt in 1e-4f64..5e-3,
-            sie in any::<bool>(),
         ) {
-            let mut hm = [[0.0; MAX_INPUTS]; MAX_INPUTS];
-            for i in 0..m {
-                for j in 0..m {
-                    hm[i][j] = 0.5 * (hess[i][j] + hess[j][i]);
-                }
-            }
-            prop_assume!(hm[0][0] != 0.0);
-            let row = Row::position(h, &grad[..m], &hm, &v[..m], gamma);
-            let d = if sie { Discretization::SemiImplicitEuler } else { Discretization::ZeroOrderHold };
             let t = linearise_next_phi(&row, &u0[..m], dt, d).unwrap();
             let u: Vec<f64> = (0..m).map(|k| u0[k] + reach * du[k]).collect();
             let distance = (0..m).map(|k| (u[k] - u0[k]).powi(2)).sum::<f64>().sqrt();
