@@ -283,6 +283,8 @@ impl Supervisor {
     fn relinearise(&mut self, rows: &[Row], curved: u64, at: &[f64], s: &Sampling, after_solve: bool) -> bool {
         let m = at.len();
         let mut violated = false;
+        // QP rows (constraint rows come first, so q < 64) that got a new tangent.
+        let mut fresh = 0u64;
         // |at − the predicted input|₂ ≤ its 1-norm: how far the first tangents are from here.
         let distance: f64 = (0..m).map(|k| (at[k] - self.predicted[k]).abs()).sum();
         let at_norm = at.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -316,20 +318,32 @@ impl Supervisor {
                 continue;
             };
             if !after_solve || t.value > -scale || binding {
-                self.problem.a[q] = qp::prefix(&t.normal, m);
-                self.problem.c[q] = t.offset;
                 violated |= t.value > scale;
                 // A row that binds on its held halfspace is re-solved on its exact tangent: the
                 // held normal (∇h at the start of the step) lets the correction do work on a
                 // curved surface; the tangent's (mid-step) normal does not.
                 violated |= binding && self.linearised & (1 << i) == 0;
-                self.linearised |= 1 << i;
+                self.tangents[i] = t;
+                fresh |= 1 << q;
                 if after_solve {
                     self.at_prediction &= !(1 << i);
-                } else {
-                    self.at_prediction |= 1 << i;
-                    self.tangents[i] = t;
                 }
+            }
+        }
+        // Before the solve every new tangent goes in; after it only when a re-solve is owed, so
+        // that the problem stays the one whose solution stands (`last_problem`, `multiplier`).
+        if after_solve && !violated {
+            return false;
+        }
+        while fresh != 0 {
+            let q = fresh.trailing_zeros() as usize;
+            fresh &= fresh - 1;
+            let i = self.origin[q];
+            self.problem.a[q] = qp::prefix(&self.tangents[i].normal, m);
+            self.problem.c[q] = self.tangents[i].offset;
+            self.linearised |= 1 << i;
+            if !after_solve {
+                self.at_prediction |= 1 << i;
             }
         }
         violated

@@ -85,7 +85,7 @@ fn check_kkt(p: &Problem, u0: &[f64], s: &Solution) {
 /// Random feasible problems: rows through a known feasible point with random slack (some zero),
 /// plus occasional duplicate and dependent rows.
 fn feasible_problem() -> impl Strategy<Value = (Problem, Vec<f64>)> {
-    (1usize..=6, 1usize..=8).prop_flat_map(|(m, k)| {
+    (1usize..=MAX_INPUTS, 1usize..=8).prop_flat_map(|(m, k)| {
         (
             Just(m),
             proptest::collection::vec(proptest::collection::vec(-1.0..1.0f64, m), k),

@@ -134,6 +134,79 @@ fn more_rows_than_inputs_and_duplicates() {
     assert!(r.proposition1);
 }
 
+/// Every input count 1…MAX_INPUTS (each has its own compiled instance of the step) gives a KKT
+/// point of the QP it built: curved and flat rows near their boundaries in sampled mode, a
+/// nominal input pushing through them, ten ticks of the double integrator.
+#[test]
+fn every_input_count_gives_a_kkt_point_of_its_qp() {
+    for m in 1..=MAX_INPUTS {
+        let mut s = sup(SAMPLED, m);
+        // Just inside the sphere |p|² ≤ 0.15² and the wall p₀ ≤ 0.1001, moving out.
+        let mut p = [0.0; MAX_INPUTS];
+        p[0] = 0.1;
+        if m > 1 {
+            p[1] = (0.0225f64 - 0.01 - 2e-5).sqrt();
+        }
+        let mut v = [0.01; MAX_INPUTS];
+        v[0] = 0.05;
+        v[1] = 0.05;
+        let mut u = vec![0.0; m];
+        let u_nom: Vec<f64> = (0..m).map(|k| 30.0 - 7.0 * k as f64).collect();
+        for _tick in 0..10 {
+            // The sphere, the wall on the first axis and a far one on the last.
+            let mut hess = [[0.0; MAX_INPUTS]; MAX_INPUTS];
+            for (k, row) in hess.iter_mut().enumerate().take(m) {
+                row[k] = 2.0;
+            }
+            let grad: Vec<f64> = (0..m).map(|k| 2.0 * p[k]).collect();
+            let r2: f64 = (0..m).map(|k| p[k] * p[k]).sum();
+            let flat = [[0.0; MAX_INPUTS]; MAX_INPUTS];
+            let mut e0 = vec![0.0; m];
+            e0[0] = 1.0;
+            let mut e1 = vec![0.0; m];
+            e1[m - 1] = -1.0;
+            let rows = [
+                Row::position(r2 - 0.0225, &grad, &hess, &v[..m], -20.0),
+                Row::position(p[0] - 0.1001, &e0, &flat, &v[..m], -20.0),
+                Row::position(-p[m - 1] - 0.3, &e1, &flat, &v[..m], -20.0),
+            ];
+            let report = s.step(&u_nom, &rows, &mut u).unwrap();
+            assert!(report.feasible, "m = {m}");
+            // Stationarity u = u_nom − Σ λ_q a_q, feasibility, λ ≥ 0 and complementarity.
+            let qp = s.last_problem();
+            let mut lambda = [0.0; 3];
+            for (i, l) in lambda.iter_mut().enumerate() {
+                *l = s.multiplier(i);
+                assert!(*l >= 0.0, "m = {m}: λ{i} = {l}");
+            }
+            for k in 0..m {
+                let pulled: f64 = (0..qp.k).map(|q| lambda[q] * qp.a[q][k]).sum();
+                assert!(
+                    (u[k] - (u_nom[k] - pulled)).abs() < 1e-9 * (1.0 + u_nom[k].abs()),
+                    "m = {m}, k = {k}"
+                );
+            }
+            for q in 0..qp.k {
+                let res = qp.residual(q, &u);
+                let scale = 1e-9 * (1.0 + qp.c[q].abs());
+                assert!(res <= scale, "m = {m}: row {q} violated by {res}");
+                assert!(
+                    lambda[q] == 0.0 || res.abs() <= scale,
+                    "m = {m}: row {q} binds off its boundary"
+                );
+            }
+            assert!(
+                report.binding != 0,
+                "m = {m}: the nominal input pushes through the walls"
+            );
+            for k in 0..m {
+                p[k] += 0.0005 * v[k] + 0.5 * 0.0005 * 0.0005 * u[k];
+                v[k] += 0.0005 * u[k];
+            }
+        }
+    }
+}
+
 #[test]
 fn proposition_1_is_reported() {
     // Two binding rows whose gains point at more than 90° from each other.
