@@ -49,11 +49,36 @@ pub fn row_to_abi(r: &Row) -> AbiRow {
     out
 }
 
+/// Overwrites `row` with the frame row `r`, as [`row_from_abi`] would, touching only the
+/// entries a frame row can set when `row` already has double-integrator terms: the rest of their
+/// 8 × 8 Hessian and velocity is zero from the time they were made here, and rewriting it every
+/// tick would cost more than the supervisor's own work on the row.
+pub fn update_row_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; 3]) {
+    match (&mut row.double_integrator, r.has_hessian == 1) {
+        (Some(di), true) => {
+            row.y = r.y;
+            row.degree = r.degree as u8;
+            row.gamma = r.gamma;
+            row.a[..invar_abi::MAX_INPUTS.min(MAX_INPUTS)]
+                .copy_from_slice(&r.a[..invar_abi::MAX_INPUTS.min(MAX_INPUTS)]);
+            row.b = r.b;
+            for i in 0..3 {
+                di.velocity[i] = velocity[i];
+                di.hessian[i][..3].copy_from_slice(&r.hessian[i]);
+            }
+        }
+        _ => *row = row_from_abi(r, velocity),
+    }
+}
+
 /// The frame's rows in use, converted into `out` (capacity [`crate::MAX_ROWS`]); returns the count.
+/// `out` is meant to be kept from tick to tick: rows are updated in place
+/// ([`update_row_from_abi`]), so a buffer written by anything else must hold only rows made by
+/// [`row_from_abi`] (or without double-integrator terms).
 pub fn rows_from_frame(frame: &Frame, out: &mut [Row; crate::MAX_ROWS]) -> usize {
     let n = (frame.row_count as usize).min(crate::MAX_ROWS);
     for i in 0..n {
-        out[i] = row_from_abi(&frame.rows[i], &frame.state_velocity);
+        update_row_from_abi(&mut out[i], &frame.rows[i], &frame.state_velocity);
     }
     n
 }
@@ -68,5 +93,38 @@ pub fn status(report: &Report) -> SupervisorStatus {
         iterations: report.iterations,
         _reserved: 0,
         phi_max: report.phi_max,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Frame rows with and without a Hessian, in an order that switches between the two.
+    fn frame_rows() -> Vec<AbiRow> {
+        (0..12)
+            .map(|k| {
+                let f = k as f64;
+                AbiRow {
+                    y: [-0.01 * f, 0.1 - 0.02 * f, 0.0],
+                    degree: 2,
+                    has_hessian: u32::from(k % 3 != 1),
+                    gamma: -10.0 - f,
+                    a: std::array::from_fn(|i| (i as f64 + 1.0) * (f - 5.0)),
+                    b: 0.5 * f,
+                    hessian: std::array::from_fn(|i| std::array::from_fn(|j| (i * 3 + j) as f64 + f)),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn updating_in_place_equals_converting_afresh() {
+        let mut row = Row::new1(0.0, &[0.0], 0.0);
+        for (k, r) in frame_rows().iter().enumerate() {
+            let velocity = [0.1 * k as f64, -0.2, 0.3];
+            update_row_from_abi(&mut row, r, &velocity);
+            assert_eq!(row, row_from_abi(r, &velocity), "frame row {k}");
+        }
     }
 }
