@@ -67,8 +67,7 @@ pub fn resolve(
     let j = &dynamics.jacobian;
     let e = xdd - dynamics.jdot_qdot;
     let jjt: Matrix3<f64> = j * j.transpose();
-    let eig = jjt.symmetric_eigenvalues();
-    let sigma_min = eig.min().max(0.0).sqrt();
+    let sigma_min = min_eigenvalue(&jjt).max(0.0).sqrt();
     let eps = options.singular_threshold;
     out.sigma_min = sigma_min;
     out.singular = sigma_min < eps;
@@ -121,5 +120,71 @@ pub fn resolve(
         let clamped = t.clamp(-lim, lim);
         out.saturated |= clamped != t;
         out.tau[k] = if t.is_nan() { 0.0 } else { clamped };
+    }
+}
+
+/// The smallest eigenvalue of a symmetric 3 × 3 matrix, in closed form (Smith 1961: the
+/// characteristic cubic solved trigonometrically), a fraction of the cost of an iterative
+/// decomposition: this runs every tick. The absolute error is about 1e-12·max|λ| or better,
+/// except near a repeated smallest eigenvalue, where the cubic's double root costs up to about
+/// √ε·max|λ| (1e-8): harmless for the damping threshold it serves (σ_min against 0.02 m/rad).
+pub fn min_eigenvalue(a: &Matrix3<f64>) -> f64 {
+    let off = a[(0, 1)].powi(2) + a[(0, 2)].powi(2) + a[(1, 2)].powi(2);
+    let q = a.trace() / 3.0;
+    let d = [a[(0, 0)] - q, a[(1, 1)] - q, a[(2, 2)] - q];
+    let p2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 2.0 * off;
+    if p2 == 0.0 {
+        // A multiple of the identity.
+        return q;
+    }
+    let p = (p2 / 6.0).sqrt();
+    // B = (A − qI)/p has eigenvalues 2 cos(φ + 2πk/3) with cos 3φ = det(B)/2.
+    let b = (a - Matrix3::identity() * q) / p;
+    let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Agrees with nalgebra's iterative decomposition on random symmetric matrices (PSD ones
+    /// like J Jᵀ, indefinite ones, and near-singular and repeated-eigenvalue ones).
+    #[test]
+    fn min_eigenvalue_matches_the_decomposition() {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for k in 0..20_000 {
+            let m = Matrix3::from_fn(|_, _| next());
+            let a = match k % 4 {
+                0 => m * m.transpose(),
+                1 => m + m.transpose(),
+                // Rank 2 (a singular J Jᵀ).
+                2 => {
+                    let mut j = m;
+                    j.set_column(2, &(j.column(0) * 0.3 - j.column(1) * 1.7));
+                    j * j.transpose()
+                }
+                // Two equal eigenvalues.
+                _ => {
+                    let qr = m.qr();
+                    let q = qr.q();
+                    q * Matrix3::from_diagonal(&Vector3::new(0.5, 0.5, next())) * q.transpose()
+                }
+            };
+            let exact = a.symmetric_eigenvalues().min();
+            let scale = a.symmetric_eigenvalues().abs().max();
+            let got = min_eigenvalue(&a);
+            let tol = if k % 4 == 3 { 1e-7 } else { 1e-12 };
+            assert!((got - exact).abs() <= tol * (1.0 + scale), "case {k}: {got} vs {exact}");
+        }
+        assert_eq!(min_eigenvalue(&(Matrix3::identity() * 2.5)), 2.5);
+        assert_eq!(min_eigenvalue(&Matrix3::zeros()), 0.0);
     }
 }
