@@ -112,8 +112,10 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Orthonormal basis Q of the working rows and R with A_Wᵀ = Q R (modified Gram–Schmidt with
-/// re-orthogonalisation), rebuilt whenever the working set changes: at most m ≤ 8 rows.
+/// Orthonormal basis Q of the working rows and R with A_Wᵀ = Q R (modified Gram–Schmidt,
+/// re-orthogonalised when the DGKS test asks), rebuilt whenever the working set changes: at most
+/// m ≤ 8 rows. Entries of Q beyond the problem's m are never read, so a kept basis needs no
+/// clearing between problems.
 #[derive(Debug, Clone, Copy)]
 struct Basis {
     q: [[f64; MAX_INPUTS]; MAX_INPUTS],
