@@ -30,14 +30,15 @@ mod error;
 pub mod phi;
 pub mod qp;
 mod row;
+mod sampled;
 mod supervisor;
+mod warm_start;
 
 pub use error::SupervisorError;
 pub use row::{DoubleIntegratorTerms, Row};
-pub use supervisor::{
-    Discretization, Linearisation, Mode, Report, Supervisor, SupervisorConfig, WarmStart, cbf_bound,
-    linearise_next_phi, next_phi, next_phi_bound, predict, sampled_bound,
-};
+pub use sampled::{Linearisation, linearise_next_phi, next_phi, next_phi_bound, predict, sampled_bound};
+pub use supervisor::{Discretization, Mode, Report, Supervisor, SupervisorConfig, cbf_bound};
+pub use warm_start::WarmStart;
 
 /// Largest number of inputs u (the QP's dimension).
 pub const MAX_INPUTS: usize = 8;
