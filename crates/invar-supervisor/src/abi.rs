@@ -12,19 +12,30 @@ pub fn row_from_abi(r: &AbiRow, velocity: &[f64; 3]) -> Row {
         gamma: r.gamma,
         a: [0.0; MAX_INPUTS],
         b: r.b,
-        double_integrator: None,
+        double_integrator: (r.has_hessian == 1).then_some(DoubleIntegratorTerms {
+            velocity: [0.0; MAX_INPUTS],
+            hessian: [[0.0; MAX_INPUTS]; MAX_INPUTS],
+        }),
     };
-    row.a[..invar_abi::MAX_INPUTS.min(MAX_INPUTS)].copy_from_slice(&r.a[..invar_abi::MAX_INPUTS.min(MAX_INPUTS)]);
-    if r.has_hessian == 1 {
-        let mut hessian = [[0.0; MAX_INPUTS]; MAX_INPUTS];
-        let mut v = [0.0; MAX_INPUTS];
-        for i in 0..3 {
-            v[i] = velocity[i];
-            hessian[i][..3].copy_from_slice(&r.hessian[i]);
-        }
-        row.double_integrator = Some(DoubleIntegratorTerms { velocity: v, hessian });
-    }
+    set_from_abi(&mut row, r, velocity);
     row
+}
+
+/// Writes every entry of `row` a frame row sets: y, r, γ, a, b and, if `row` has
+/// double-integrator terms, the velocity and the Hessian's 3 × 3 block.
+fn set_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; 3]) {
+    row.y = r.y;
+    row.degree = r.degree as u8;
+    row.gamma = r.gamma;
+    let m = invar_abi::MAX_INPUTS.min(MAX_INPUTS);
+    row.a[..m].copy_from_slice(&r.a[..m]);
+    row.b = r.b;
+    if let Some(di) = &mut row.double_integrator {
+        for i in 0..3 {
+            di.velocity[i] = velocity[i];
+            di.hessian[i][..3].copy_from_slice(&r.hessian[i]);
+        }
+    }
 }
 
 /// A supervisor row as a frame row (the Hessian's first 3 × 3 block, if any).
@@ -54,20 +65,10 @@ pub fn row_to_abi(r: &Row) -> AbiRow {
 /// 8 × 8 Hessian and velocity is zero from the time they were made here, and rewriting it every
 /// tick would cost more than the supervisor's own work on the row.
 pub fn update_row_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; 3]) {
-    match (&mut row.double_integrator, r.has_hessian == 1) {
-        (Some(di), true) => {
-            row.y = r.y;
-            row.degree = r.degree as u8;
-            row.gamma = r.gamma;
-            row.a[..invar_abi::MAX_INPUTS.min(MAX_INPUTS)]
-                .copy_from_slice(&r.a[..invar_abi::MAX_INPUTS.min(MAX_INPUTS)]);
-            row.b = r.b;
-            for i in 0..3 {
-                di.velocity[i] = velocity[i];
-                di.hessian[i][..3].copy_from_slice(&r.hessian[i]);
-            }
-        }
-        _ => *row = row_from_abi(r, velocity),
+    if row.double_integrator.is_some() && r.has_hessian == 1 {
+        set_from_abi(row, r, velocity);
+    } else {
+        *row = row_from_abi(r, velocity);
     }
 }
 

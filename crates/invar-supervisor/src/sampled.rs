@@ -111,35 +111,38 @@ impl RowNorms {
     #[inline(always)]
     pub(crate) fn of_curved(row: &Row, m: usize, s: &Sampling) -> Option<RowNorms> {
         let di = row.double_integrator.as_ref()?;
+        // Most rows are planes: the zero test is cheaper than the norm.
+        if di.hessian[..m].iter().all(|r| r[..m].iter().all(|&e| e == 0.0)) {
+            return None;
+        }
+        RowNorms::of_row(row, m, s)
+    }
+
+    /// The norms of any relative-degree-2 double-integrator row (‖H‖ = 0 for a plane).
+    #[inline(always)]
+    fn of_row(row: &Row, m: usize, s: &Sampling) -> Option<RowNorms> {
+        let di = row.double_integrator.as_ref()?;
         if row.degree != 2 {
             return None;
         }
-        // Most rows are planes: the zero test is cheaper than the norm.
         let h = &di.hessian;
-        if h[..m].iter().all(|r| r[..m].iter().all(|&e| e == 0.0)) {
-            return None;
-        }
         let (mut h2, mut v2, mut rate) = (0.0, 0.0, 0.0);
         for i in 0..m {
             rate += row.a[i] * di.velocity[i];
             v2 += di.velocity[i] * di.velocity[i];
             h2 += h[i][..m].iter().map(|e| e * e).sum::<f64>();
         }
-        Some(RowNorms::new(row, h2.sqrt(), v2, rate, s))
-    }
-
-    #[inline]
-    fn new(row: &Row, hessian: f64, v2: f64, rate: f64, s: &Sampling) -> RowNorms {
+        let hessian = h2.sqrt();
         // |vᵀHv| ≤ ‖H‖|v|².
         let vhv_max = hessian * v2;
-        RowNorms {
+        Some(RowNorms {
             hessian,
             velocity: v2.sqrt(),
             rate,
             half_inv_brake: 0.5 / -row.gamma,
             y_base: row.y[0] + s.dt * rate + 0.5 * s.dt * s.dt * vhv_max,
             rate_slack: s.dt * vhv_max,
-        }
+        })
     }
 }
 
@@ -275,12 +278,8 @@ pub fn next_phi(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64>
 pub fn next_phi_bound(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64> {
     let s = Sampling::new(dt, d);
     let m = u.len();
-    let norms = RowNorms::of_curved(row, m, &s).or_else(|| {
-        // A linear h: the same bound with ‖H‖ = 0 (the linear prediction is exact).
-        let di = row.double_integrator.as_ref().filter(|_| row.degree == 2)?;
-        let rate = (0..m).map(|i| row.a[i] * di.velocity[i]).sum();
-        Some(RowNorms::new(row, 0.0, 0.0, rate, &s))
-    })?;
+    // A linear h gets the same bound with ‖H‖ = 0 (its linear prediction is exact).
+    let norms = RowNorms::of_row(row, m, &s)?;
     let u_norm = u.iter().map(|v| v * v).sum::<f64>().sqrt();
     Some(bound_with(row, &norms, u, u_norm, &s))
 }

@@ -315,12 +315,12 @@ impl Supervisor {
         // Always built from finite values (dt = 1 outside sampled mode): code hoisted from the
         // sampled branch must never do arithmetic on stale bits, which may be subnormal and
         // cost a microcode assist per operation.
-        let (sampled, sampling) = match self.config.mode {
-            Mode::Sampled { dt, discretization } => (true, Sampling::new(dt, discretization)),
-            _ => (false, Sampling::new(1.0, Discretization::ZeroOrderHold)),
+        let sampling = match self.config.mode {
+            Mode::Sampled { dt, discretization } => Sampling::new(dt, discretization),
+            _ => Sampling::new(1.0, Discretization::ZeroOrderHold),
         };
-        // Rows whose held model is not exact (sampled mode): double-integrator rows with a
-        // curved h.
+        // Rows whose held model is not exact (set in sampled mode only): double-integrator rows
+        // with a curved h.
         let mut curved = 0u64;
         self.problem.clear(m);
         for (i, r) in rows.iter().enumerate() {
@@ -340,12 +340,11 @@ impl Supervisor {
                     keep.then_some(r.gamma)
                 }
                 Mode::Sampled { .. } => {
-                    let s = &sampling;
-                    if let Some(norms) = RowNorms::of_curved(r, m, s) {
+                    if let Some(norms) = RowNorms::of_curved(r, m, &sampling) {
                         self.norms[i] = norms;
                         curved |= 1 << i;
                     }
-                    Some(s.bound(r))
+                    Some(sampling.bound(r))
                 }
                 Mode::CbfQp { alpha } => Some(cbf_bound(r, &alpha)),
             };
@@ -383,7 +382,7 @@ impl Supervisor {
             report.binding = report.considered;
             report.feasible = (0..n).all(|q| self.problem.residual(q, u) <= 1e-9 * (1.0 + self.problem.c[q].abs()));
         } else {
-            let refine = (sampled && curved != 0).then_some(sampling);
+            let refine = (curved != 0).then_some(sampling);
             self.linearised = 0;
             self.at_prediction = 0;
             // Sampled mode starts from the tangent at this tick's predicted input.
