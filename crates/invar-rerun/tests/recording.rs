@@ -24,7 +24,11 @@ fn record(scene: &str, duration: f64, ghost: bool) -> (Report, u64, Decoded) {
         ..Default::default()
     };
     let mut sim = Simulation::new(&scene, &options).unwrap();
-    let path = std::env::temp_dir().join(format!("invar-recording-{}-{}.rrd", scene.name(), std::process::id()));
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
+        "invar-recording-{}-{}.rrd",
+        scene.name(),
+        std::process::id()
+    ));
     let mut rec = Recorder::new(&sim, &Sink::File(path.clone()), 60.0).unwrap();
     if ghost {
         let samples = invar_rerun::ghost_samples(&scene.ghost().unwrap().unwrap(), &options, 60.0).unwrap();

@@ -100,7 +100,7 @@ fn unresolvable_package_path() {
 
 #[test]
 fn package_path_resolves_next_to_the_urdf() {
-    let dir = std::env::temp_dir().join(format!("invar-pkg-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("invar-pkg-{}", std::process::id()));
     let pkg = dir.join("my_robot");
     std::fs::create_dir_all(pkg.join("meshes")).unwrap();
     std::fs::create_dir_all(pkg.join("urdf")).unwrap();

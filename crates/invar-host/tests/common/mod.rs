@@ -11,7 +11,8 @@ pub fn urdf() -> String {
 
 /// Writes `body` (after a standard header) to a fresh scene file and returns its path.
 pub fn scene(name: &str, body: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("invar-host-tests-{}", std::process::id()));
+    let dir =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("invar-host-tests-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(format!("{name}.toml"));
     let text = format!(
