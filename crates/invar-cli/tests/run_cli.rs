@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::invar;
+use common::{invar, scratch_dir};
 
 fn scene(name: &str) -> String {
     format!("{}/../../scenes/{name}", env!("CARGO_MANIFEST_DIR"))
@@ -10,8 +10,7 @@ fn scene(name: &str) -> String {
 
 #[test]
 fn run_writes_the_report_and_a_summary() {
-    let report =
-        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("invar-cli-report-{}.json", std::process::id()));
+    let report = scratch_dir().join("report.json");
     let (ok, out, err) = invar(&[
         "run",
         &scene("trajectory_supervision.toml"),
@@ -75,8 +74,7 @@ fn check_accepts_shipped_scenes_and_rejects_bad_ones() {
         let (ok, out, err) = invar(&["check", s.to_str().unwrap()]);
         assert!(ok && out.contains(": ok ("), "{}: {out}{err}", s.display());
     }
-    let bad =
-        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("invar-cli-bad-{}.toml", std::process::id()));
+    let bad = scratch_dir().join("bad.toml");
     let text = std::fs::read_to_string(scene("trajectory_supervision.toml"))
         .unwrap()
         .replace("../robots", &format!("{}/../../robots", env!("CARGO_MANIFEST_DIR")))
@@ -91,7 +89,7 @@ fn check_accepts_shipped_scenes_and_rejects_bad_ones() {
 
 #[test]
 fn spawn_without_a_viewer_says_how_to_install_one_and_records_to_the_file() {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("invar-cli-spawn-{}", std::process::id()));
+    let dir = scratch_dir().join("spawn");
     std::fs::create_dir_all(&dir).unwrap();
     let rrd = dir.join("spawned.rrd");
     // A PATH without `rerun` on it.
@@ -119,8 +117,7 @@ fn spawn_without_a_viewer_says_how_to_install_one_and_records_to_the_file() {
 
 #[test]
 fn connect_to_no_viewer_still_reports_and_fails_clearly() {
-    let report = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("invar-cli-connect-{}.json", std::process::id()));
+    let report = scratch_dir().join("connect.json");
     let start = std::time::Instant::now();
     // Nothing listens on port 9 (discard): the viewer never takes the recording.
     let (ok, out, err) = invar(&[

@@ -86,10 +86,7 @@ fn variant(name: &str, replace: &[(&str, &str)], extra: &str) -> String {
     }
     let robots = format!("{}/../../robots", env!("CARGO_MANIFEST_DIR"));
     let text = text.replace("../robots", &robots) + extra;
-    let dir =
-        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("invar-scene-variants-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(format!("{}-{}.toml", name.trim_end_matches(".toml"), text.len()));
+    let path = common::scratch_dir().join(format!("{}-{}.toml", name.trim_end_matches(".toml"), text.len()));
     std::fs::write(&path, text).unwrap();
     path.to_string_lossy().into_owned()
 }

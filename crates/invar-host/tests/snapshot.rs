@@ -77,8 +77,7 @@ fn a_restored_haptic_run_with_sensor_noise_repeats_bit_for_bit() {
 #[test]
 fn a_plugin_that_cannot_save_its_state_is_named() {
     // The test plugins keep the SDK's default: no snapshots.
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("invar-snapshot-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scratch_dir();
     let robots = format!("{}/../../robots", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(format!(
         "{}/../../scenes/trajectory_supervision.toml",

@@ -2,19 +2,23 @@
 
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Absolute path of the shipped ViSHaRD3 URDF.
 pub fn urdf() -> String {
     format!("{}/../../robots/vishard3/vishard3.urdf", env!("CARGO_MANIFEST_DIR"))
 }
 
+/// This test process's own directory under cargo's `CARGO_TARGET_TMPDIR`, created.
+pub fn scratch_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("invar-host-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 /// Writes `body` (after a standard header) to a fresh scene file and returns its path.
 pub fn scene(name: &str, body: &str) -> PathBuf {
-    let dir =
-        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("invar-host-tests-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(format!("{name}.toml"));
+    let path = scratch_dir().join(format!("{name}.toml"));
     let text = format!(
         "robot = \"{}\"\ndt = 0.0005\nduration = 0.5\ninitial_q = [0.7, 0.8, -1.8]\n[plant]\nfriction = [0.0, 0.0, 0.0]\n{body}",
         urdf()
