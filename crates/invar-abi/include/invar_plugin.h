@@ -12,7 +12,7 @@
 /**
  * The ABI version; bumped on every change to a type in this crate.
  */
-#define InvarABI_VERSION 1
+#define InvarABI_VERSION 2
 
 /**
  * Joint capacity of the frame.
@@ -25,9 +25,14 @@
 #define InvarMAX_ROWS 64
 
 /**
- * Input capacity of a row's gain vector (the supervised system's input dimension, ≤ 8).
+ * Input capacity of the supervised system (its state, its inputs, a row's gain and Hessian).
  */
 #define InvarMAX_INPUTS 8
+
+/**
+ * Body capacity of the per-link kinematics: the base and one body per movable joint.
+ */
+#define InvarMAX_BODIES (InvarMAX_DOF + 1)
 
 /**
  * Bytes of a row name, NUL included.
@@ -45,7 +50,8 @@
 #define InvarTIME (1 << 0)
 
 /**
- * `q`, `qd`, `tool_position`, `tool_velocity`, `jacobian`, `jdot_qdot`: the sense phase.
+ * `q`, `qd`, the tool's pose, twist, 6 × n Jacobian and J̇q̇, and the per-link kinematics
+ * (`body_*`, `joint_*`): the sense phase.
  */
 #define InvarROBOT (1 << 1)
 
@@ -70,7 +76,7 @@
 #define InvarU_NOMINAL (1 << 5)
 
 /**
- * `rows` (within the plugin's slot) and `row_count`: constraint sets.
+ * `rows`, within the plugin's own slot: constraint sets (the host owns `row_count`).
  */
 #define InvarROWS (1 << 6)
 
@@ -90,7 +96,8 @@
 #define InvarHOST (((InvarTIME | InvarROBOT) | InvarFORCE) | InvarSTATE)
 
 /**
- * The kind of a plugin, which fixes its phase in the tick.
+ * The kind of a plugin, which fixes its phase in the tick and the one field group it writes.
+ * This is the only table of kinds: the host's scene names, phases and write checks read it.
  */
 enum InvarPluginKind
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
@@ -100,23 +107,23 @@ enum InvarPluginKind
   /**
    * Reference signals (writes `reference_*`).
    */
-  Reference = 1,
+  InvarPluginKind_Reference = 1,
   /**
    * Nominal controller (writes `u_nominal`).
    */
-  Nominal = 2,
+  InvarPluginKind_Nominal = 2,
   /**
    * Constraint set (writes rows in its slot).
    */
-  Constraint = 3,
+  InvarPluginKind_Constraint = 3,
   /**
-   * Supervisor (writes `u_corrected`).
+   * Supervisor (writes `u_corrected` and `supervisor`).
    */
-  Supervisor = 4,
+  InvarPluginKind_Supervisor = 4,
   /**
    * Acts on the world before the plant step (writes `operator_force`).
    */
-  Operator = 5,
+  InvarPluginKind_Operator = 5,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -137,19 +144,19 @@ enum InvarLogLevel
   /**
    * Errors.
    */
-  Error = 1,
+  InvarLogLevel_Error = 1,
   /**
    * Warnings.
    */
-  Warn = 2,
+  InvarLogLevel_Warn = 2,
   /**
    * Information.
    */
-  Info = 3,
+  InvarLogLevel_Info = 3,
   /**
    * Debugging detail.
    */
-  Debug = 4,
+  InvarLogLevel_Debug = 4,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -212,9 +219,18 @@ typedef struct InvarCreateInfo {
    */
   double dt;
   /**
-   * Number of robot joints.
+   * Number of robot joints (≤ [`MAX_DOF`]).
    */
   uint32_t dof;
+  /**
+   * Inputs of the supervised system (≤ [`MAX_INPUTS`]): 3 for the tool or a reference, `dof`
+   * for the joints. Nominal controllers and supervisors write this many values.
+   */
+  uint32_t inputs;
+  /**
+   * The supervised system, a [`Supervised`] value.
+   */
+  uint32_t supervised;
   /**
    * First row index of this plugin's slot (constraint sets).
    */
@@ -236,6 +252,10 @@ typedef struct InvarCreateInfo {
    */
   double joint_effort[InvarMAX_DOF];
   /**
+   * 1 for a prismatic joint, 0 for a revolute one.
+   */
+  uint32_t joint_prismatic[InvarMAX_DOF];
+  /**
    * Host logging callback.
    */
   InvarLogFn log;
@@ -254,7 +274,7 @@ typedef struct InvarCreateResult {
    */
   void *instance;
   /**
-   * Rows this plugin writes per tick (constraint sets; 0 otherwise).
+   * Rows this plugin writes per tick (constraint sets; 0 otherwise), at most [`MAX_ROWS`].
    */
   uint32_t row_count;
   /**
@@ -266,49 +286,6 @@ typedef struct InvarCreateResult {
    */
   uint8_t error[InvarERROR_BYTES];
 } InvarCreateResult;
-
-/**
- * `create(config, config_len, info, out)`: config is the plugin's TOML table as UTF-8 text.
- */
-typedef struct InvarStatus (*InvarCreateFn)(const uint8_t *config,
-                                            size_t config_len,
-                                            const struct InvarCreateInfo *info,
-                                            struct InvarCreateResult *out);
-
-/**
- * A constraint row: y and its derivatives below r, r, γ, and y⁽ʳ⁾ = b + aᵀu. Position rows on a
- * double integrator may attach their Hessian (first 3 × 3) for exact sampled prediction.
- */
-typedef struct InvarAbiRow {
-  /**
-   * y, ẏ, ÿ (first `degree` used).
-   */
-  double y[3];
-  /**
-   * Relative degree (1, 2 or 3).
-   */
-  uint32_t degree;
-  /**
-   * 1 if `hessian` is valid.
-   */
-  uint32_t has_hessian;
-  /**
-   * γ (0 for r = 1, negative otherwise).
-   */
-  double gamma;
-  /**
-   * aᵢ.
-   */
-  double a[InvarMAX_INPUTS];
-  /**
-   * bᵢ.
-   */
-  double b;
-  /**
-   * ∇²h for position rows (valid when `has_hessian == 1`).
-   */
-  double hessian[3][3];
-} InvarAbiRow;
 
 /**
  * What the supervisor reports each tick.
@@ -345,8 +322,56 @@ typedef struct InvarSupervisorStatus {
 } InvarSupervisorStatus;
 
 /**
- * The tick frame. The host owns it; plugins read and write the fields their declaration names.
- * Vectors of 3 are Cartesian (world frame, m, m/s, m/s², N).
+ * A constraint row: y and its derivatives below r, r, γ, and y⁽ʳ⁾ = b + aᵀu, with u the
+ * supervised system's input (`inputs` entries of `a` used). A position row h(s) on the
+ * supervised double integrator s̈ = u may attach its Hessian ∇²h over the supervised state
+ * (`inputs` × `inputs` used) for exact sampled prediction; its velocity is the frame's
+ * `state_velocity`.
+ */
+typedef struct InvarAbiRow {
+  /**
+   * y, ẏ, ÿ (first `degree` used).
+   */
+  double y[3];
+  /**
+   * Relative degree (1, 2 or 3).
+   */
+  uint32_t degree;
+  /**
+   * 1 if `hessian` is valid.
+   */
+  uint32_t has_hessian;
+  /**
+   * γ (0 for r = 1, negative otherwise).
+   */
+  double gamma;
+  /**
+   * aᵢ.
+   */
+  double a[InvarMAX_INPUTS];
+  /**
+   * bᵢ.
+   */
+  double b;
+  /**
+   * The exact distance to the row's boundary when y > 0 (m or rad), for reports; a negative
+   * value when the row cannot say (the host then reports y/‖∇h‖ for position rows).
+   */
+  double distance;
+  /**
+   * ∇²h over the supervised state (valid when `has_hessian == 1`).
+   */
+  double hessian[InvarMAX_INPUTS][InvarMAX_INPUTS];
+} InvarAbiRow;
+
+/**
+ * The tick frame. The host owns it; plugins read the fields their declaration names and write
+ * only their kind's output. Cartesian vectors are in the world frame (m, m/s, m/s², N);
+ * rotations are row-major 3 × 3 matrices taking body-frame vectors to the world frame.
+ *
+ * Layout by owner and phase: the header and the sense block (host), then each kind's output in
+ * tick order, then the rows. Body `b` is the base for `b = 0` and the body moved by joint
+ * `b − 1` otherwise (bodies joined by fixed joints are one body).
  */
 typedef struct InvarFrame {
   /**
@@ -357,6 +382,22 @@ typedef struct InvarFrame {
    * Number of joints in use.
    */
   uint32_t dof;
+  /**
+   * Inputs of the supervised system in use (see [`CreateInfo::inputs`]).
+   */
+  uint32_t inputs;
+  /**
+   * The supervised system, a [`Supervised`] value.
+   */
+  uint32_t supervised;
+  /**
+   * Bodies in use in `body_*` (`dof + 1`).
+   */
+  uint32_t bodies;
+  /**
+   * Rows in use (the sum of the constraint plugins' row counts); the host's, read-only.
+   */
+  uint32_t row_count;
   /**
    * Tick index from 0.
    */
@@ -382,69 +423,86 @@ typedef struct InvarFrame {
    */
   double tool_position[3];
   /**
+   * Tool orientation (the tool link's frame).
+   */
+  double tool_rotation[3][3];
+  /**
    * Tool velocity ẋ = J q̇.
    */
   double tool_velocity[3];
   /**
-   * Tool Jacobian J (3 × dof used).
+   * Tool angular velocity ω (rad/s).
    */
-  double jacobian[3][InvarMAX_DOF];
+  double tool_angular_velocity[3];
   /**
-   * J̇q̇.
+   * Tool Jacobian (6 × dof used): rows 0–2 linear (ẋ), rows 3–5 angular (ω).
    */
-  double jdot_qdot[3];
+  double jacobian[6][InvarMAX_DOF];
+  /**
+   * J̇q̇ (6 used: linear, then angular).
+   */
+  double jdot_qdot[6];
+  /**
+   * World origin of each body's frame (`bodies` used).
+   */
+  double body_position[InvarMAX_BODIES][3];
+  /**
+   * World orientation of each body's frame.
+   */
+  double body_rotation[InvarMAX_BODIES][3][3];
+  /**
+   * World unit axis of each joint.
+   */
+  double joint_axis[InvarMAX_DOF][3];
+  /**
+   * World origin of each joint's frame (a point on a revolute joint's axis).
+   */
+  double joint_origin[InvarMAX_DOF][3];
   /**
    * Force measured at the tool (operator on robot), from the F/T sensor model.
    */
   double measured_force[3];
   /**
-   * Supervised double integrator: position (tool x, or the admittance reference x_d).
+   * Supervised double integrator: position (`inputs` used): the tool x, the admittance
+   * reference x_d, or q.
    */
-  double state_position[3];
+  double state_position[InvarMAX_INPUTS];
   /**
    * Supervised double integrator: velocity.
    */
-  double state_velocity[3];
+  double state_velocity[InvarMAX_INPUTS];
   /**
-   * Reference position x_d(t) from a reference plugin.
+   * Reference position from a reference plugin (its own dimension, e.g. 3 for a tool path).
    */
-  double reference_position[3];
+  double reference_position[InvarMAX_INPUTS];
   /**
    * Reference velocity.
    */
-  double reference_velocity[3];
+  double reference_velocity[InvarMAX_INPUTS];
   /**
    * Reference acceleration.
    */
-  double reference_acceleration[3];
+  double reference_acceleration[InvarMAX_INPUTS];
   /**
-   * Nominal input u_nom (acceleration of the supervised system).
+   * Nominal input u_nom (acceleration of the supervised system, `inputs` used).
    */
-  double u_nominal[3];
+  double u_nominal[InvarMAX_INPUTS];
   /**
    * Corrected input u_cor.
    */
-  double u_corrected[3];
+  double u_corrected[InvarMAX_INPUTS];
+  /**
+   * The supervisor's report.
+   */
+  struct InvarSupervisorStatus supervisor;
   /**
    * External force the operator applies at the tool during the coming plant step.
    */
   double operator_force[3];
   /**
-   * Rows in use (the sum of the constraint plugins' row counts).
-   */
-  uint32_t row_count;
-  /**
-   * Padding.
-   */
-  uint32_t _reserved;
-  /**
-   * Constraint rows; each constraint plugin writes its slot.
+   * Constraint rows (`row_count` used); each constraint plugin writes only its slot.
    */
   struct InvarAbiRow rows[InvarMAX_ROWS];
-  /**
-   * The supervisor's report.
-   */
-  struct InvarSupervisorStatus supervisor;
 } InvarFrame;
 
 /**
@@ -462,20 +520,10 @@ typedef struct InvarRowSlot {
 } InvarRowSlot;
 
 /**
- * `tick(instance, frame, slot)`.
- */
-typedef struct InvarStatus (*InvarTickFn)(void *instance,
-                                          struct InvarFrame *frame,
-                                          struct InvarRowSlot slot);
-
-/**
- * `destroy(instance)`.
- */
-typedef void (*InvarDestroyFn)(void *instance);
-
-/**
  * The declaration a plugin library exports. `abi_version` and `declaration_size` come first
- * and never move, so any host can check them before reading the rest.
+ * and never move, so any host can check them before reading the rest. Every function pointer
+ * may be null in the bytes a library exports; the host refuses a declaration whose `create`,
+ * `tick` or `destroy` is null.
  */
 typedef struct InvarPluginDeclaration {
   /**
@@ -507,17 +555,26 @@ typedef struct InvarPluginDeclaration {
    */
   uint64_t writes;
   /**
-   * Creates an instance.
+   * Creates an instance (a [`CreateFn`]; required).
    */
-  InvarCreateFn create;
+  struct InvarStatus (*create)(const uint8_t *config,
+                               size_t config_len,
+                               const struct InvarCreateInfo *info,
+                               struct InvarCreateResult *out);
   /**
-   * One tick.
+   * One tick (a [`TickFn`]; required).
    */
-  InvarTickFn tick;
+  struct InvarStatus (*tick)(void *instance, struct InvarFrame *frame, struct InvarRowSlot slot);
   /**
-   * Frees an instance.
+   * Frees an instance (a [`DestroyFn`]; required).
    */
-  InvarDestroyFn destroy;
+  void (*destroy)(void *instance);
+  /**
+   * Constraint sets: pure row evaluation (an [`EvaluateFn`]; null if absent).
+   */
+  struct InvarStatus (*evaluate)(const void *instance,
+                                 struct InvarFrame *frame,
+                                 struct InvarRowSlot slot);
   /**
    * Optional state saving (a [`SaveStateFn`]; null if absent).
    */
@@ -533,5 +590,10 @@ typedef struct InvarPluginDeclaration {
    */
   uint64_t (*allocations)(void);
 } InvarPluginDeclaration;
+
+/**
+ * Every kind, in tick (phase) order.
+ */
+#define InvarPluginKind_ALL { InvarPluginKind_Reference, InvarPluginKind_Nominal, InvarPluginKind_Constraint, InvarPluginKind_Supervisor, InvarPluginKind_Operator, }
 
 #endif  /* INVAR_PLUGIN_H */

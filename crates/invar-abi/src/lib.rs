@@ -8,9 +8,13 @@
 //! `tick` once per control tick, and `destroy` at the end; libraries are never unloaded while
 //! the process runs.
 //!
-//! The tick [`Frame`] is fixed-capacity: [`MAX_DOF`] joints, Cartesian vectors of 3, and
-//! [`MAX_ROWS`] constraint rows. Each plugin declares which [`fields`] it reads and writes; the
-//! host checks at load time that every field read is written earlier in the same tick.
+//! The tick [`Frame`] is fixed-capacity, its dimensions are values: `dof ≤` [`MAX_DOF`] joints,
+//! a supervised system of `inputs ≤` [`MAX_INPUTS`] inputs ([`Supervised`]: the tool point, a
+//! reference, or the joints), and `row_count ≤` [`MAX_ROWS`] constraint rows. Each plugin
+//! declares which [`fields`] it reads and writes; the host checks at load time that every field
+//! read is written earlier in the same tick, and after every call that the plugin changed
+//! nothing outside its kind's output ([`PluginKind::writes`]). The frame's rows come last, so
+//! everything before [`Frame::rows`] is one contiguous block.
 //!
 //! The C header `include/invar_plugin.h` is generated from this crate by cbindgen (a test
 //! keeps it current).
@@ -20,25 +24,29 @@
 use core::ffi::{c_char, c_void};
 
 /// The ABI version; bumped on every change to a type in this crate.
-pub const ABI_VERSION: u32 = 1;
+pub const ABI_VERSION: u32 = 2;
 /// Name of the symbol every plugin library exports (NUL-terminated for `dlsym`).
 pub const DECLARATION_SYMBOL: &[u8] = b"invar_plugin_declaration\0";
 /// Joint capacity of the frame.
 pub const MAX_DOF: usize = 8;
 /// Constraint-row capacity of the frame, over all constraint plugins of a scene.
 pub const MAX_ROWS: usize = 64;
-/// Input capacity of a row's gain vector (the supervised system's input dimension, ≤ 8).
+/// Input capacity of the supervised system (its state, its inputs, a row's gain and Hessian).
 pub const MAX_INPUTS: usize = 8;
+/// Body capacity of the per-link kinematics: the base and one body per movable joint.
+pub const MAX_BODIES: usize = MAX_DOF + 1;
 /// Bytes of a row name, NUL included.
 pub const NAME_BYTES: usize = 48;
 /// Bytes of an error message from `create`, NUL included.
 pub const ERROR_BYTES: usize = 512;
 
 /// Bits of [`PluginDeclaration::reads`] and [`PluginDeclaration::writes`]: frame field groups.
+/// Bits of [`PluginDeclaration::reads`] and [`PluginDeclaration::writes`]: frame field groups.
 pub mod fields {
     /// `tick`, `time`, `dt`: written by the host.
     pub const TIME: u64 = 1 << 0;
-    /// `q`, `qd`, `tool_position`, `tool_velocity`, `jacobian`, `jdot_qdot`: the sense phase.
+    /// `q`, `qd`, the tool's pose, twist, 6 × n Jacobian and J̇q̇, and the per-link kinematics
+    /// (`body_*`, `joint_*`): the sense phase.
     pub const ROBOT: u64 = 1 << 1;
     /// `measured_force`: the sense phase (F/T sensor model).
     pub const FORCE: u64 = 1 << 2;
@@ -48,7 +56,7 @@ pub mod fields {
     pub const REFERENCE: u64 = 1 << 4;
     /// `u_nominal`: nominal controllers.
     pub const U_NOMINAL: u64 = 1 << 5;
-    /// `rows` (within the plugin's slot) and `row_count`: constraint sets.
+    /// `rows`, within the plugin's own slot: constraint sets (the host owns `row_count`).
     pub const ROWS: u64 = 1 << 6;
     /// `u_corrected` and `supervisor`: the supervisor.
     pub const U_CORRECTED: u64 = 1 << 7;
@@ -56,11 +64,24 @@ pub mod fields {
     pub const OPERATOR_FORCE: u64 = 1 << 8;
     /// What the host itself writes before any plugin runs.
     pub const HOST: u64 = TIME | ROBOT | FORCE | STATE;
+    /// Every group with its name, in frame order.
+    pub const NAMES: [(u64, &str); 9] = [
+        (TIME, "time"),
+        (ROBOT, "robot"),
+        (FORCE, "force"),
+        (STATE, "state"),
+        (REFERENCE, "reference"),
+        (U_NOMINAL, "u_nominal"),
+        (ROWS, "rows"),
+        (U_CORRECTED, "u_corrected"),
+        (OPERATOR_FORCE, "operator_force"),
+    ];
 }
 
-/// The kind of a plugin, which fixes its phase in the tick.
+/// The kind of a plugin, which fixes its phase in the tick and the one field group it writes.
+/// This is the only table of kinds: the host's scene names, phases and write checks read it.
 #[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum PluginKind {
     /// Reference signals (writes `reference_*`).
     Reference = 1,
@@ -68,23 +89,80 @@ pub enum PluginKind {
     Nominal = 2,
     /// Constraint set (writes rows in its slot).
     Constraint = 3,
-    /// Supervisor (writes `u_corrected`).
+    /// Supervisor (writes `u_corrected` and `supervisor`).
     Supervisor = 4,
     /// Acts on the world before the plant step (writes `operator_force`).
     Operator = 5,
 }
 
 impl PluginKind {
+    /// Every kind, in tick (phase) order.
+    pub const ALL: [PluginKind; 5] = [
+        PluginKind::Reference,
+        PluginKind::Nominal,
+        PluginKind::Constraint,
+        PluginKind::Supervisor,
+        PluginKind::Operator,
+    ];
+
     /// The kind for a raw value, if valid.
     pub fn from_raw(v: u32) -> Option<PluginKind> {
-        Some(match v {
-            1 => PluginKind::Reference,
-            2 => PluginKind::Nominal,
-            3 => PluginKind::Constraint,
-            4 => PluginKind::Supervisor,
-            5 => PluginKind::Operator,
-            _ => return None,
-        })
+        PluginKind::ALL.into_iter().find(|k| *k as u32 == v)
+    }
+
+    /// The kind as scenes spell it (`kind = "nominal"`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            PluginKind::Reference => "reference",
+            PluginKind::Nominal => "nominal",
+            PluginKind::Constraint => "constraint",
+            PluginKind::Supervisor => "supervisor",
+            PluginKind::Operator => "operator",
+        }
+    }
+
+    /// The kind a scene spelling names.
+    pub fn from_name(name: &str) -> Option<PluginKind> {
+        PluginKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// Its phase in the tick: plugins run in increasing phase, in scene order within one.
+    pub const fn phase(self) -> u8 {
+        self as u8 - 1
+    }
+
+    /// The [`fields`] group a plugin of this kind writes, and nothing else.
+    pub const fn writes(self) -> u64 {
+        match self {
+            PluginKind::Reference => fields::REFERENCE,
+            PluginKind::Nominal => fields::U_NOMINAL,
+            PluginKind::Constraint => fields::ROWS,
+            PluginKind::Supervisor => fields::U_CORRECTED,
+            PluginKind::Operator => fields::OPERATOR_FORCE,
+        }
+    }
+}
+
+/// Which double integrator the supervisor acts on (a scene's `[control] supervised`).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Supervised {
+    /// The paper's Fig. 1: the tool point's Cartesian double integrator ẍ = u (3 inputs),
+    /// realised by resolved acceleration control.
+    Tool = 1,
+    /// The paper's Fig. 6: a reference (x_d, ẋ_d) with ẍ_d = u (3 inputs), integrated by the
+    /// host and tracked by the inner position loop.
+    Reference = 2,
+    /// The arm's joints: q̈ = u (`dof` inputs), realised by computed torque τ = M(q) u + n(q, q̇).
+    Joints = 3,
+}
+
+impl Supervised {
+    /// The value for a raw value, if valid.
+    pub fn from_raw(v: u32) -> Option<Supervised> {
+        [Supervised::Tool, Supervised::Reference, Supervised::Joints]
+            .into_iter()
+            .find(|s| *s as u32 == v)
     }
 }
 
@@ -142,8 +220,13 @@ pub type LogFn = unsafe extern "C" fn(context: *mut c_void, level: u32, message:
 pub struct CreateInfo {
     /// Tick length (s).
     pub dt: f64,
-    /// Number of robot joints.
+    /// Number of robot joints (≤ [`MAX_DOF`]).
     pub dof: u32,
+    /// Inputs of the supervised system (≤ [`MAX_INPUTS`]): 3 for the tool or a reference, `dof`
+    /// for the joints. Nominal controllers and supervisors write this many values.
+    pub inputs: u32,
+    /// The supervised system, a [`Supervised`] value.
+    pub supervised: u32,
     /// First row index of this plugin's slot (constraint sets).
     pub row_offset: u32,
     /// Lower joint position limits (rad or m; −inf if none).
@@ -154,6 +237,8 @@ pub struct CreateInfo {
     pub joint_velocity: [f64; MAX_DOF],
     /// Joint torque limits in force for the scene.
     pub joint_effort: [f64; MAX_DOF],
+    /// 1 for a prismatic joint, 0 for a revolute one.
+    pub joint_prismatic: [u32; MAX_DOF],
     /// Host logging callback.
     pub log: LogFn,
     /// Opaque host context for `log`.
@@ -165,7 +250,7 @@ pub struct CreateInfo {
 pub struct CreateResult {
     /// The plugin's instance, passed to `tick` and `destroy`.
     pub instance: *mut c_void,
-    /// Rows this plugin writes per tick (constraint sets; 0 otherwise).
+    /// Rows this plugin writes per tick (constraint sets; 0 otherwise), at most [`MAX_ROWS`].
     pub row_count: u32,
     /// Names of those rows, NUL-terminated UTF-8.
     pub row_names: [[u8; NAME_BYTES]; MAX_ROWS],
@@ -173,8 +258,11 @@ pub struct CreateResult {
     pub error: [u8; ERROR_BYTES],
 }
 
-/// A constraint row: y and its derivatives below r, r, γ, and y⁽ʳ⁾ = b + aᵀu. Position rows on a
-/// double integrator may attach their Hessian (first 3 × 3) for exact sampled prediction.
+/// A constraint row: y and its derivatives below r, r, γ, and y⁽ʳ⁾ = b + aᵀu, with u the
+/// supervised system's input (`inputs` entries of `a` used). A position row h(s) on the
+/// supervised double integrator s̈ = u may attach its Hessian ∇²h over the supervised state
+/// (`inputs` × `inputs` used) for exact sampled prediction; its velocity is the frame's
+/// `state_velocity`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AbiRow {
@@ -190,8 +278,11 @@ pub struct AbiRow {
     pub a: [f64; MAX_INPUTS],
     /// bᵢ.
     pub b: f64,
-    /// ∇²h for position rows (valid when `has_hessian == 1`).
-    pub hessian: [[f64; 3]; 3],
+    /// The exact distance to the row's boundary when y > 0 (m or rad), for reports; a negative
+    /// value when the row cannot say (the host then reports y/‖∇h‖ for position rows).
+    pub distance: f64,
+    /// ∇²h over the supervised state (valid when `has_hessian == 1`).
+    pub hessian: [[f64; MAX_INPUTS]; MAX_INPUTS],
 }
 
 impl AbiRow {
@@ -203,7 +294,8 @@ impl AbiRow {
         gamma: 0.0,
         a: [0.0; MAX_INPUTS],
         b: 0.0,
-        hessian: [[0.0; 3]; 3],
+        distance: -1.0,
+        hessian: [[0.0; MAX_INPUTS]; MAX_INPUTS],
     };
 }
 
@@ -227,8 +319,13 @@ pub struct SupervisorStatus {
     pub phi_max: f64,
 }
 
-/// The tick frame. The host owns it; plugins read and write the fields their declaration names.
-/// Vectors of 3 are Cartesian (world frame, m, m/s, m/s², N).
+/// The tick frame. The host owns it; plugins read the fields their declaration names and write
+/// only their kind's output. Cartesian vectors are in the world frame (m, m/s, m/s², N);
+/// rotations are row-major 3 × 3 matrices taking body-frame vectors to the world frame.
+///
+/// Layout by owner and phase: the header and the sense block (host), then each kind's output in
+/// tick order, then the rows. Body `b` is the base for `b = 0` and the body moved by joint
+/// `b − 1` otherwise (bodies joined by fixed joints are one body).
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct Frame {
@@ -236,6 +333,14 @@ pub struct Frame {
     pub size: u32,
     /// Number of joints in use.
     pub dof: u32,
+    /// Inputs of the supervised system in use (see [`CreateInfo::inputs`]).
+    pub inputs: u32,
+    /// The supervised system, a [`Supervised`] value.
+    pub supervised: u32,
+    /// Bodies in use in `body_*` (`dof + 1`).
+    pub bodies: u32,
+    /// Rows in use (the sum of the constraint plugins' row counts); the host's, read-only.
+    pub row_count: u32,
     /// Tick index from 0.
     pub tick: u64,
     /// Simulated time at the start of the tick (s).
@@ -248,67 +353,82 @@ pub struct Frame {
     pub qd: [f64; MAX_DOF],
     /// Tool point x = FK(q).
     pub tool_position: [f64; 3],
+    /// Tool orientation (the tool link's frame).
+    pub tool_rotation: [[f64; 3]; 3],
     /// Tool velocity ẋ = J q̇.
     pub tool_velocity: [f64; 3],
-    /// Tool Jacobian J (3 × dof used).
-    pub jacobian: [[f64; MAX_DOF]; 3],
-    /// J̇q̇.
-    pub jdot_qdot: [f64; 3],
+    /// Tool angular velocity ω (rad/s).
+    pub tool_angular_velocity: [f64; 3],
+    /// Tool Jacobian (6 × dof used): rows 0–2 linear (ẋ), rows 3–5 angular (ω).
+    pub jacobian: [[f64; MAX_DOF]; 6],
+    /// J̇q̇ (6 used: linear, then angular).
+    pub jdot_qdot: [f64; 6],
+    /// World origin of each body's frame (`bodies` used).
+    pub body_position: [[f64; 3]; MAX_BODIES],
+    /// World orientation of each body's frame.
+    pub body_rotation: [[[f64; 3]; 3]; MAX_BODIES],
+    /// World unit axis of each joint.
+    pub joint_axis: [[f64; 3]; MAX_DOF],
+    /// World origin of each joint's frame (a point on a revolute joint's axis).
+    pub joint_origin: [[f64; 3]; MAX_DOF],
     /// Force measured at the tool (operator on robot), from the F/T sensor model.
     pub measured_force: [f64; 3],
-    /// Supervised double integrator: position (tool x, or the admittance reference x_d).
-    pub state_position: [f64; 3],
+    /// Supervised double integrator: position (`inputs` used): the tool x, the admittance
+    /// reference x_d, or q.
+    pub state_position: [f64; MAX_INPUTS],
     /// Supervised double integrator: velocity.
-    pub state_velocity: [f64; 3],
-    /// Reference position x_d(t) from a reference plugin.
-    pub reference_position: [f64; 3],
+    pub state_velocity: [f64; MAX_INPUTS],
+    /// Reference position from a reference plugin (its own dimension, e.g. 3 for a tool path).
+    pub reference_position: [f64; MAX_INPUTS],
     /// Reference velocity.
-    pub reference_velocity: [f64; 3],
+    pub reference_velocity: [f64; MAX_INPUTS],
     /// Reference acceleration.
-    pub reference_acceleration: [f64; 3],
-    /// Nominal input u_nom (acceleration of the supervised system).
-    pub u_nominal: [f64; 3],
+    pub reference_acceleration: [f64; MAX_INPUTS],
+    /// Nominal input u_nom (acceleration of the supervised system, `inputs` used).
+    pub u_nominal: [f64; MAX_INPUTS],
     /// Corrected input u_cor.
-    pub u_corrected: [f64; 3],
-    /// External force the operator applies at the tool during the coming plant step.
-    pub operator_force: [f64; 3],
-    /// Rows in use (the sum of the constraint plugins' row counts).
-    pub row_count: u32,
-    /// Padding.
-    pub _reserved: u32,
-    /// Constraint rows; each constraint plugin writes its slot.
-    pub rows: [AbiRow; MAX_ROWS],
+    pub u_corrected: [f64; MAX_INPUTS],
     /// The supervisor's report.
     pub supervisor: SupervisorStatus,
+    /// External force the operator applies at the tool during the coming plant step.
+    pub operator_force: [f64; 3],
+    /// Constraint rows (`row_count` used); each constraint plugin writes only its slot.
+    pub rows: [AbiRow; MAX_ROWS],
 }
 
 impl Frame {
-    /// A zeroed frame with `size` set.
-    pub const fn new(dof: u32, dt: f64) -> Frame {
+    /// A zeroed frame with `size` set, for `dof` joints and `inputs` supervised inputs.
+    pub const fn new(dof: u32, inputs: u32, supervised: Supervised, dt: f64) -> Frame {
         Frame {
             size: core::mem::size_of::<Frame>() as u32,
             dof,
+            inputs,
+            supervised: supervised as u32,
+            bodies: dof + 1,
+            row_count: 0,
             tick: 0,
             time: 0.0,
             dt,
             q: [0.0; MAX_DOF],
             qd: [0.0; MAX_DOF],
             tool_position: [0.0; 3],
+            tool_rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             tool_velocity: [0.0; 3],
-            jacobian: [[0.0; MAX_DOF]; 3],
-            jdot_qdot: [0.0; 3],
+            tool_angular_velocity: [0.0; 3],
+            jacobian: [[0.0; MAX_DOF]; 6],
+            jdot_qdot: [0.0; 6],
+            body_position: [[0.0; 3]; MAX_BODIES],
+            body_rotation: [[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]; MAX_BODIES],
+            joint_axis: [[0.0; 3]; MAX_DOF],
+            joint_origin: [[0.0; 3]; MAX_DOF],
             measured_force: [0.0; 3],
-            state_position: [0.0; 3],
-            state_velocity: [0.0; 3],
-            reference_position: [0.0; 3],
-            reference_velocity: [0.0; 3],
-            reference_acceleration: [0.0; 3],
-            u_nominal: [0.0; 3],
-            u_corrected: [0.0; 3],
-            operator_force: [0.0; 3],
-            row_count: 0,
-            _reserved: 0,
-            rows: [AbiRow::EMPTY; MAX_ROWS],
+            state_position: [0.0; MAX_INPUTS],
+            state_velocity: [0.0; MAX_INPUTS],
+            reference_position: [0.0; MAX_INPUTS],
+            reference_velocity: [0.0; MAX_INPUTS],
+            reference_acceleration: [0.0; MAX_INPUTS],
+            u_nominal: [0.0; MAX_INPUTS],
+            u_corrected: [0.0; MAX_INPUTS],
             supervisor: SupervisorStatus {
                 considered: 0,
                 binding: 0,
@@ -318,6 +438,43 @@ impl Frame {
                 _reserved: 0,
                 phi_max: 0.0,
             },
+            operator_force: [0.0; 3],
+            rows: [AbiRow::EMPTY; MAX_ROWS],
+        }
+    }
+
+    /// Bytes of the frame before [`Frame::rows`]: every field but the rows.
+    pub const HEAD_BYTES: usize = core::mem::offset_of!(Frame, rows);
+
+    /// Copies every field but the rows from `other` (the rows stay as they are).
+    pub fn clone_from_head(&mut self, other: &Frame) {
+        // SAFETY: both are valid, distinct `Frame`s (`&mut self` excludes aliasing); the first
+        // `HEAD_BYTES` bytes are the fields before `rows`, plain integers and floats for which
+        // any bytes copied from another frame are valid.
+        unsafe {
+            core::ptr::copy_nonoverlapping(
+                other as *const Frame as *const u8,
+                self as *mut Frame as *mut u8,
+                Frame::HEAD_BYTES,
+            )
+        }
+    }
+
+    /// The byte range of a field group in the frame (for [`fields::ROWS`], the whole row array).
+    /// Groups are contiguous by layout; the header (`size` … `row_count`) is in none of them.
+    pub const fn group_bytes(group: u64) -> (usize, usize) {
+        use core::mem::offset_of;
+        match group {
+            fields::TIME => (offset_of!(Frame, tick), offset_of!(Frame, q)),
+            fields::ROBOT => (offset_of!(Frame, q), offset_of!(Frame, measured_force)),
+            fields::FORCE => (offset_of!(Frame, measured_force), offset_of!(Frame, state_position)),
+            fields::STATE => (offset_of!(Frame, state_position), offset_of!(Frame, reference_position)),
+            fields::REFERENCE => (offset_of!(Frame, reference_position), offset_of!(Frame, u_nominal)),
+            fields::U_NOMINAL => (offset_of!(Frame, u_nominal), offset_of!(Frame, u_corrected)),
+            fields::U_CORRECTED => (offset_of!(Frame, u_corrected), offset_of!(Frame, operator_force)),
+            fields::OPERATOR_FORCE => (offset_of!(Frame, operator_force), offset_of!(Frame, rows)),
+            fields::ROWS => (offset_of!(Frame, rows), core::mem::size_of::<Frame>()),
+            _ => (0, offset_of!(Frame, tick)),
         }
     }
 }
@@ -341,6 +498,11 @@ pub type CreateFn = unsafe extern "C" fn(
 ) -> Status;
 /// `tick(instance, frame, slot)`.
 pub type TickFn = unsafe extern "C" fn(instance: *mut c_void, frame: *mut Frame, slot: RowSlot) -> Status;
+/// `evaluate(instance, frame, slot)`: a constraint set's rows for the frame's state, written
+/// into its slot, without changing the instance (no state advances); the host calls it to
+/// measure the rows on other coordinates than the supervised ones (the robot's real tool in
+/// Fig. 6 scenes).
+pub type EvaluateFn = unsafe extern "C" fn(instance: *const c_void, frame: *mut Frame, slot: RowSlot) -> Status;
 /// `destroy(instance)`.
 pub type DestroyFn = unsafe extern "C" fn(instance: *mut c_void);
 /// `save_state(instance, buffer, capacity, written)`: serialise the state the instance carries
@@ -357,7 +519,9 @@ pub type LoadStateFn = unsafe extern "C" fn(instance: *mut c_void, buffer: *cons
 pub type AllocationsFn = unsafe extern "C" fn() -> u64;
 
 /// The declaration a plugin library exports. `abi_version` and `declaration_size` come first
-/// and never move, so any host can check them before reading the rest.
+/// and never move, so any host can check them before reading the rest. Every function pointer
+/// may be null in the bytes a library exports; the host refuses a declaration whose `create`,
+/// `tick` or `destroy` is null.
 #[repr(C)]
 pub struct PluginDeclaration {
     /// Must equal the host's [`ABI_VERSION`].
@@ -374,12 +538,21 @@ pub struct PluginDeclaration {
     pub reads: u64,
     /// [`fields`] bits the plugin writes.
     pub writes: u64,
-    /// Creates an instance.
-    pub create: CreateFn,
-    /// One tick.
-    pub tick: TickFn,
-    /// Frees an instance.
-    pub destroy: DestroyFn,
+    /// Creates an instance (a [`CreateFn`]; required).
+    pub create: Option<
+        unsafe extern "C" fn(
+            config: *const u8,
+            config_len: usize,
+            info: *const CreateInfo,
+            out: *mut CreateResult,
+        ) -> Status,
+    >,
+    /// One tick (a [`TickFn`]; required).
+    pub tick: Option<unsafe extern "C" fn(instance: *mut c_void, frame: *mut Frame, slot: RowSlot) -> Status>,
+    /// Frees an instance (a [`DestroyFn`]; required).
+    pub destroy: Option<unsafe extern "C" fn(instance: *mut c_void)>,
+    /// Constraint sets: pure row evaluation (an [`EvaluateFn`]; null if absent).
+    pub evaluate: Option<unsafe extern "C" fn(instance: *const c_void, frame: *mut Frame, slot: RowSlot) -> Status>,
     /// Optional state saving (a [`SaveStateFn`]; null if absent).
     pub save_state: Option<
         unsafe extern "C" fn(instance: *mut c_void, buffer: *mut u8, capacity: usize, written: *mut usize) -> Status,
@@ -398,3 +571,37 @@ unsafe impl Sync for PluginDeclaration {}
 
 /// The signature of the exported [`DECLARATION_SYMBOL`].
 pub type DeclarationFn = unsafe extern "C" fn() -> *const PluginDeclaration;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groups_tile_the_frame_after_the_header() {
+        let mut end = Frame::group_bytes(0).1;
+        for (bit, name) in fields::NAMES {
+            if bit == fields::ROWS {
+                continue;
+            }
+            let (s, e) = Frame::group_bytes(bit);
+            assert!(s <= e, "{name}");
+            assert_eq!(s, end, "{name} does not follow its predecessor");
+            end = e;
+        }
+        assert_eq!(end, Frame::HEAD_BYTES);
+        assert_eq!(
+            Frame::group_bytes(fields::ROWS),
+            (Frame::HEAD_BYTES, core::mem::size_of::<Frame>())
+        );
+    }
+
+    #[test]
+    fn kinds_are_one_table() {
+        for (i, k) in PluginKind::ALL.into_iter().enumerate() {
+            assert_eq!(PluginKind::from_raw(k as u32), Some(k));
+            assert_eq!(PluginKind::from_name(k.name()), Some(k));
+            assert_eq!(k.phase() as usize, i);
+            assert_eq!(k.writes().count_ones(), 1);
+        }
+    }
+}

@@ -30,6 +30,9 @@ fn c_header_is_current() {
     .map(String::from)
     .to_vec();
     config.export.prefix = Some("Invar".into());
+    // Enum constants carry their type's name (`InvarPluginKind_Nominal`), so that they do not
+    // collide with a C plugin's own names.
+    config.enumeration.prefix_with_name = true;
     let mut generated = Vec::new();
     cbindgen::Builder::new()
         .with_crate(crate_dir)

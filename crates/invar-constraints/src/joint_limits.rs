@@ -2,7 +2,7 @@
 //! through resolved acceleration control, q̈ = J⁻¹(u − J̇q̇).
 
 use crate::{ParameterError, check};
-use invar_supervisor::Row;
+use invar_supervisor::{MAX_INPUTS, Row};
 use serde::Deserialize;
 
 /// Per joint i, four rows: q_i ≤ upper − margin and q_i ≥ lower + margin (relative degree 2,
@@ -61,28 +61,43 @@ impl JointLimits {
             .collect()
     }
 
-    /// Writes 4 rows per joint into `out`. `jinv` is J⁻¹ (row i = joint i's gain on u, n × 3),
-    /// `jinv_bias` is J⁻¹J̇q̇; `lower`, `upper`, `vmax` are the URDF limits. Joints with infinite
+    /// Writes 4 rows per joint into `out`, for joint accelerations q̈ᵢ = gainᵢᵀu + driftᵢ under
+    /// the supervised input u: on a Cartesian double integrator through resolved acceleration
+    /// control gainᵢ is row i of J⁻¹ and drift = −J⁻¹J̇q̇; on the joints (q̈ = u) gainᵢ = eᵢ and
+    /// drift = 0, and the position rows then carry their (zero) Hessian, so that sampled mode
+    /// predicts them exactly. `lower`, `upper`, `vmax` are the URDF limits. Joints with infinite
     /// position limits (continuous) get rows that never bind.
     #[allow(clippy::too_many_arguments)]
     pub fn rows(
         &self,
         q: &[f64],
         qd: &[f64],
-        jinv: &[[f64; 3]],
-        jinv_bias: &[f64],
+        gain: &[[f64; MAX_INPUTS]],
+        drift: &[f64],
         lower: &[f64],
         upper: &[f64],
         vmax: &[f64],
+        on_joints: bool,
         out: &mut [Row],
     ) {
+        let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];
         for i in 0..q.len() {
-            let a = jinv[i];
-            let neg = [-a[0], -a[1], -a[2]];
-            let b = -jinv_bias[i];
+            let a = gain[i];
+            let neg = a.map(|v| -v);
+            let b = drift[i];
             let finite = |x: f64| if x.is_finite() { x } else { f64::MAX.sqrt() };
-            out[4 * i] = Row::new2(q[i] - finite(upper[i] - self.margin), qd[i], self.gamma, &a, b);
-            out[4 * i + 1] = Row::new2(finite(lower[i] + self.margin) - q[i], -qd[i], self.gamma, &neg, -b);
+            let (hi, lo) = (
+                q[i] - finite(upper[i] - self.margin),
+                finite(lower[i] + self.margin) - q[i],
+            );
+            if on_joints {
+                // y = ±qᵢ + c: ẏ = ±q̇ᵢ and ÿ = ±uᵢ follow from the gradient ±eᵢ and the state's velocity.
+                out[4 * i] = Row::position(hi, &a[..q.len()], &zero, qd, self.gamma);
+                out[4 * i + 1] = Row::position(lo, &neg[..q.len()], &zero, qd, self.gamma);
+            } else {
+                out[4 * i] = Row::new2(hi, qd[i], self.gamma, &a, b);
+                out[4 * i + 1] = Row::new2(lo, -qd[i], self.gamma, &neg, -b);
+            }
             let v = finite(vmax[i] * self.velocity_scale);
             out[4 * i + 2] = Row::new1(qd[i] - v, &a, b);
             out[4 * i + 3] = Row::new1(-qd[i] - v, &neg, -b);

@@ -35,6 +35,8 @@ mod cosine_box;
 mod gamma;
 mod joint_limits;
 #[cfg(feature = "plugin")]
+pub mod joint_space;
+#[cfg(feature = "plugin")]
 mod plugin;
 mod sector;
 mod set;

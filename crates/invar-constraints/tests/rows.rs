@@ -143,14 +143,17 @@ fn joint_limit_rows_predict_the_joint_motion() {
     };
     set.validate().unwrap();
     let mut rows = [Row::new1(0.0, &[0.0], 0.0); 12];
+    let gain: [[f64; 8]; 3] = std::array::from_fn(|i| std::array::from_fn(|c| if c < 3 { jinv[i][c] } else { 0.0 }));
+    let drift = bias.map(|b| -b);
     set.rows(
         &q,
         &qd,
-        &jinv,
-        &bias,
+        &gain,
+        &drift,
         &[-1.0; 3],
         &[1.0, 1.0, 2.5],
         &[8.0; 3],
+        false,
         &mut rows,
     );
     let u = [1.5, -2.0, 0.7];
@@ -167,6 +170,26 @@ fn joint_limit_rows_predict_the_joint_motion() {
     }
     // q₂ = 2.0 > upper − margin = 2.45? no; q₀ = 0.5 inside; q₁ = −1.0 below lower + margin.
     assert!(rows[4].y[0] < 0.0 && rows[5].y[0] > 0.0);
+    // On the joints (q̈ = u): gains eᵢ, no drift; the position rows predict exactly (zero Hessian).
+    let eye: [[f64; 8]; 3] = std::array::from_fn(|i| std::array::from_fn(|c| f64::from(u8::from(c == i))));
+    set.rows(
+        &q,
+        &qd,
+        &eye,
+        &[0.0; 3],
+        &[-1.0; 3],
+        &[1.0, 1.0, 2.5],
+        &[8.0; 3],
+        true,
+        &mut rows,
+    );
+    for i in 0..3 {
+        assert!((rows[4 * i].output_rate(&u) - u[i]).abs() < 1e-15);
+        assert!((rows[4 * i + 1].output_rate(&u) + u[i]).abs() < 1e-15);
+        assert!((rows[4 * i + 1].y[1] + qd[i]).abs() < 1e-15);
+        assert!(rows[4 * i].double_integrator.is_some());
+        assert!((rows[4 * i + 2].output_rate(&u) - u[i]).abs() < 1e-15);
+    }
     assert!(
         JointLimits {
             margin: -1.0,

@@ -13,11 +13,14 @@ fn info() -> CreateInfo {
     CreateInfo {
         dt: 0.0005,
         dof: 3,
+        inputs: 3,
+        supervised: invar_sdk::Supervised::Tool as u32,
         row_offset: 0,
         joint_lower: [-1.0; MAX_DOF],
         joint_upper: [1.0; MAX_DOF],
         joint_velocity: [8.0; MAX_DOF],
         joint_effort: [11.0; MAX_DOF],
+        joint_prismatic: [0; MAX_DOF],
         log: no_log,
         log_context: std::ptr::null_mut(),
     }
@@ -39,9 +42,9 @@ fn bench(c: &mut Criterion) {
     .unwrap();
     c.bench_function("host/tick trajectory_supervision (headless)", |b| b.iter(|| sim.step()));
 
-    let mut frame = Frame::new(3, 0.0005);
-    frame.reference_position = [0.3, 0.2, 0.4];
-    frame.state_position = [0.29, 0.21, 0.41];
+    let mut frame = Frame::new(3, 3, invar_sdk::Supervised::Tool, 0.0005);
+    frame.reference_position[..3].copy_from_slice(&[0.3, 0.2, 0.4]);
+    frame.state_position[..3].copy_from_slice(&[0.29, 0.21, 0.41]);
     // The pd plugin, loaded from its library through the ABI.
     let lib = default_plugin_dirs()
         .into_iter()

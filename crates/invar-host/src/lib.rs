@@ -8,11 +8,17 @@
 //! assert!(report.max_violation_m <= 1e-6);
 //! ```
 
+mod actuation;
+mod build;
 mod error;
+mod guard;
 mod plugin;
 mod report;
 mod run;
 mod scene;
+mod snapshot;
+mod stats;
+mod tick;
 
 pub use error::{HostError, Location};
 pub use plugin::{Declaration, Instance, load_declaration};
@@ -20,10 +26,12 @@ pub use report::{
     ConstraintReport, CorrectiveWork, Fault, PaperComparison, Percentiles, PluginReport, RealtimeReport, Report,
 };
 pub use run::{
-    BRAKE_TIME_CONSTANT, ConstraintSet, RunOptions, Simulation, Snapshot, TIMING_SAMPLES, check_scene,
-    default_plugin_dirs, in_metres, run_scene,
+    BRAKE_TIME_CONSTANT, ConstraintSet, RunOptions, Simulation, TIMING_SAMPLES, check_scene, default_plugin_dirs,
+    run_scene,
 };
 pub use scene::{
     ControlSection, Kind, ModelSection, PaperSection, PlantSection, PluginEntry, RecordingSection, Scene, SceneFile,
-    SensorSection, Supervised, library_file_name, plugin_candidates,
+    SceneKind, SensorSection, Supervised, library_file_name, plugin_candidates,
 };
+pub use snapshot::Snapshot;
+pub use stats::in_metres;

@@ -4,8 +4,8 @@
 //! ends). The declaration's version and size are read before anything else.
 
 use invar_abi::{
-    ABI_VERSION, CreateInfo, CreateResult, DECLARATION_SYMBOL, DeclarationFn, ERROR_BYTES, Frame, LogLevel, MAX_ROWS,
-    NAME_BYTES, PluginDeclaration, PluginKind, RowSlot, Status,
+    ABI_VERSION, CreateFn, CreateInfo, CreateResult, DECLARATION_SYMBOL, DeclarationFn, DestroyFn, ERROR_BYTES,
+    EvaluateFn, Frame, LogLevel, MAX_ROWS, NAME_BYTES, PluginDeclaration, PluginKind, RowSlot, Status, TickFn,
 };
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -17,6 +17,9 @@ use std::sync::Mutex;
 #[derive(Clone, Copy)]
 pub struct Declaration {
     raw: &'static PluginDeclaration,
+    create: CreateFn,
+    tick: TickFn,
+    destroy: DestroyFn,
 }
 
 impl Declaration {
@@ -45,6 +48,11 @@ impl Declaration {
     pub fn allocations(&self) -> Option<u64> {
         // SAFETY: an ABI function pointer of a library that is never unloaded.
         self.raw.allocations.map(|f| unsafe { f() })
+    }
+
+    /// Whether the plugin has the pure `evaluate` entry point (constraint sets).
+    pub fn evaluates(&self) -> bool {
+        self.raw.evaluate.is_some()
     }
 
     /// A value identifying the library (its declaration's address).
@@ -124,7 +132,27 @@ pub fn load_declaration(path: &Path) -> Result<Declaration, String> {
     if unsafe { CStr::from_ptr(raw.name) }.to_str().is_err() {
         return Err("the plugin name is not UTF-8".into());
     }
-    let d = Declaration { raw };
+    let (Some(create), Some(tick), Some(destroy)) = (raw.create, raw.tick, raw.destroy) else {
+        let missing: Vec<_> = [
+            ("create", raw.create.is_none()),
+            ("tick", raw.tick.is_none()),
+            ("destroy", raw.destroy.is_none()),
+        ]
+        .iter()
+        .filter(|(_, m)| *m)
+        .map(|(n, _)| *n)
+        .collect();
+        return Err(format!(
+            "the declaration's {} entry point is null (every plugin needs create, tick and destroy)",
+            missing.join(", ")
+        ));
+    };
+    let d = Declaration {
+        raw,
+        create,
+        tick,
+        destroy,
+    };
     cache.insert(canonical, d);
     Ok(d)
 }
@@ -205,7 +233,7 @@ impl Instance {
             error: [0; ERROR_BYTES],
         });
         // SAFETY: all pointers are valid for the call; `config` is readable for its length.
-        let status = unsafe { (decl.raw.create)(config.as_ptr(), config.len(), &info, &mut *out) };
+        let status = unsafe { (decl.create)(config.as_ptr(), config.len(), &info, &mut *out) };
         if !status.is_ok() {
             let msg = c_text(&out.error);
             let what = if status == Status::PANIC {
@@ -249,15 +277,25 @@ impl Instance {
     pub fn tick(&mut self, frame: &mut Frame) -> Result<(), String> {
         // SAFETY: `instance` came from this declaration's `create` and is alive; `frame` is
         // exclusively borrowed for the call.
-        let status = unsafe { (self.decl.raw.tick)(self.instance, frame, self.slot) };
+        let status = unsafe { (self.decl.tick)(self.instance, frame, self.slot) };
         if status.is_ok() {
             return Ok(());
         }
-        let msg = self.log.last_error.borrow().clone();
-        Err(if msg.is_empty() {
-            format!("tick returned error code {}", status.code)
+        Err(self.last_error(status, "tick"))
+    }
+
+    /// A constraint set's rows for `frame`'s state, into its slot, without advancing the
+    /// instance (the ABI's `evaluate`); `None` if the plugin has no `evaluate`.
+    pub fn evaluate(&self, frame: &mut Frame) -> Option<Result<(), String>> {
+        let evaluate: EvaluateFn = self.decl.raw.evaluate?;
+        // SAFETY: `instance` came from this declaration's `create` and is alive; `frame` is
+        // exclusively borrowed for the call; no tick runs meanwhile (the host is single-threaded
+        // per simulation and calls it between plugin ticks).
+        let status = unsafe { evaluate(self.instance, frame, self.slot) };
+        Some(if status.is_ok() {
+            Ok(())
         } else {
-            msg
+            Err(self.last_error(status, "evaluate"))
         })
     }
 }
@@ -317,6 +355,6 @@ impl Instance {
 impl Drop for Instance {
     fn drop(&mut self) {
         // SAFETY: `instance` came from `create` and is destroyed exactly once, here.
-        unsafe { (self.decl.raw.destroy)(self.instance) };
+        unsafe { (self.decl.destroy)(self.instance) };
     }
 }

@@ -1,6 +1,7 @@
 //! Scene files: the TOML schema, loading with file:line:column errors, and path resolution.
 
 use crate::error::{HostError, Location};
+use invar_abi::PluginKind;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
@@ -116,16 +117,40 @@ pub struct SensorSection {
     pub seed: Option<u64>,
 }
 
-/// Which double integrator the supervisor acts on.
+/// Which double integrator the supervisor acts on (`[control] supervised`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Supervised {
-    /// Fig. 1: the robot's tool under resolved acceleration control; ẍ_c = u_cor.
+    /// Fig. 1: the robot's tool point under resolved acceleration control; ẍ_c = u_cor
+    /// (3 inputs). `"robot"` is accepted as the ABI v1 spelling.
     #[default]
-    Robot,
+    #[serde(alias = "robot")]
+    Tool,
     /// Fig. 6: a reference (x_d, ẋ_d) the host integrates with u_cor, tracked by the inner
-    /// position loop (22).
+    /// position loop (22) (3 inputs).
     Reference,
+    /// The arm's joints: q̈ = u_cor (`dof` inputs), realised by computed torque
+    /// τ = M(q) u + n(q, q̇) from the controller's model.
+    Joints,
+}
+
+impl Supervised {
+    /// The ABI value.
+    pub fn abi(self) -> invar_abi::Supervised {
+        match self {
+            Supervised::Tool => invar_abi::Supervised::Tool,
+            Supervised::Reference => invar_abi::Supervised::Reference,
+            Supervised::Joints => invar_abi::Supervised::Joints,
+        }
+    }
+
+    /// The supervised system's input count for a robot of `dof` joints.
+    pub fn inputs(self, dof: usize) -> usize {
+        match self {
+            Supervised::Tool | Supervised::Reference => 3,
+            Supervised::Joints => dof,
+        }
+    }
 }
 
 /// `[control]`.
@@ -147,43 +172,24 @@ pub struct ControlSection {
     pub reference_mass: Option<f64>,
 }
 
-/// Plugin kinds as written in scenes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Kind {
-    /// Reference signals.
-    Reference,
-    /// Nominal controller.
-    Nominal,
-    /// Constraint set.
-    Constraint,
-    /// Supervisor.
-    Supervisor,
-    /// Operator (world).
-    Operator,
-}
+/// A plugin kind as written in scenes (`kind = "nominal"`): the ABI's [`PluginKind`], whose
+/// table holds the names, phases and outputs.
+pub type Kind = PluginKind;
 
-impl Kind {
-    /// The ABI kind.
-    pub fn abi(self) -> invar_abi::PluginKind {
-        match self {
-            Kind::Reference => invar_abi::PluginKind::Reference,
-            Kind::Nominal => invar_abi::PluginKind::Nominal,
-            Kind::Constraint => invar_abi::PluginKind::Constraint,
-            Kind::Supervisor => invar_abi::PluginKind::Supervisor,
-            Kind::Operator => invar_abi::PluginKind::Operator,
-        }
-    }
+/// [`Kind`] read from a scene by its name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SceneKind(pub PluginKind);
 
-    /// The scene spelling.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Kind::Reference => "reference",
-            Kind::Nominal => "nominal",
-            Kind::Constraint => "constraint",
-            Kind::Supervisor => "supervisor",
-            Kind::Operator => "operator",
-        }
+impl<'de> Deserialize<'de> for SceneKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        PluginKind::from_name(&name).map(SceneKind).ok_or_else(|| {
+            let names: Vec<_> = PluginKind::ALL.iter().map(|k| format!("`{}`", k.name())).collect();
+            serde::de::Error::custom(format!(
+                "unknown plugin kind `{name}`, expected one of {}",
+                names.join(", ")
+            ))
+        })
     }
 }
 
@@ -194,7 +200,7 @@ pub struct PluginEntry {
     /// The entry's name in logs and reports (default: the plugin's own name).
     pub name: Option<String>,
     /// The expected kind (checked against the library's declaration).
-    pub kind: Spanned<Kind>,
+    pub kind: Spanned<SceneKind>,
     /// Library file, or a bare library name (`invar_plugin_pd` → `libinvar_plugin_pd.so`).
     pub path: Spanned<String>,
     /// The plugin's own configuration table.

@@ -56,7 +56,10 @@ fn wiring_gap_is_an_error() {
 #[test]
 fn kind_mismatch_and_missing_supervisor() {
     let e = error("kind-mismatch", &plugin("nominal", "invar_plugin_invariance", ""));
-    assert!(e.contains("kind `nominal`") && e.contains("Supervisor"), "{e}");
+    assert!(
+        e.contains("kind `nominal`") && e.contains("declares `supervisor`"),
+        "{e}"
+    );
     let e = error(
         "no-supervisor",
         &pd()

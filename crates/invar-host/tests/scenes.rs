@@ -217,7 +217,8 @@ fn on_the_boundary_the_tool_follows_the_projected_reference() {
     for _ in 0..sim.total_ticks() {
         sim.step();
         tool.push(sim.frame().tool_position);
-        reference.push(sim.frame().reference_position);
+        let r = sim.frame().reference_position;
+        reference.push([r[0], r[1], r[2]]);
     }
     let dist =
         |a: [f64; 3], b: [f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();

@@ -16,6 +16,8 @@ struct Kinematics {
     pos: [Vector3<f64>; MAX_DOF + 1],
     /// World axis of joint k.
     z: [Vector3<f64>; MAX_DOF],
+    /// World origin of joint k's frame.
+    origin: [Vector3<f64>; MAX_DOF],
     /// World centre of mass of body k + 1.
     com: [Vector3<f64>; MAX_DOF],
     /// World inertia about the centre of mass of body k + 1.
@@ -28,6 +30,7 @@ impl Default for Kinematics {
             rot: [Matrix3::identity(); MAX_DOF + 1],
             pos: [Vector3::zeros(); MAX_DOF + 1],
             z: [Vector3::zeros(); MAX_DOF],
+            origin: [Vector3::zeros(); MAX_DOF],
             com: [Vector3::zeros(); MAX_DOF],
             inertia: [Matrix3::zeros(); MAX_DOF],
         }
@@ -47,6 +50,14 @@ pub struct Dynamics {
     pub jacobian: SMatrix<f64, 3, MAX_DOF>,
     /// J̇(q, q̇) q̇ (m/s²).
     pub jdot_qdot: Vector3<f64>,
+    /// Orientation of the tool (the last body's frame), world frame.
+    pub rotation: Matrix3<f64>,
+    /// Angular velocity of the tool ω = J_ω q̇ (rad/s).
+    pub angular_velocity: Vector3<f64>,
+    /// Angular Jacobian J_ω, world frame (3 × dof used).
+    pub angular_jacobian: SMatrix<f64, 3, MAX_DOF>,
+    /// J̇_ω q̇ (rad/s²).
+    pub angular_jdot_qdot: Vector3<f64>,
     /// Joint-space inertia M(q), armature included (dof × dof used).
     pub mass_matrix: SMatrix<f64, MAX_DOF, MAX_DOF>,
     /// n(q, q̇): Coriolis, centrifugal and gravity torques (τ = M q̈ + n).
@@ -64,6 +75,10 @@ impl Default for Dynamics {
             velocity: Vector3::zeros(),
             jacobian: SMatrix::zeros(),
             jdot_qdot: Vector3::zeros(),
+            rotation: Matrix3::identity(),
+            angular_velocity: Vector3::zeros(),
+            angular_jacobian: SMatrix::zeros(),
+            angular_jdot_qdot: Vector3::zeros(),
             mass_matrix: SMatrix::zeros(),
             bias: SVector::zeros(),
             gravity: SVector::zeros(),
@@ -86,6 +101,29 @@ impl Dynamics {
     pub fn joint_axis(&self, k: usize) -> Vector3<f64> {
         self.kin.z[k]
     }
+
+    /// World origin of joint `k`'s frame at the evaluated q (on a revolute joint's axis).
+    pub fn joint_origin(&self, k: usize) -> Vector3<f64> {
+        self.kin.origin[k]
+    }
+
+    /// World origin of body frame `b` (0 = base, k + 1 = moved by joint k).
+    pub fn body_position(&self, b: usize) -> Vector3<f64> {
+        self.kin.pos[b]
+    }
+
+    /// World orientation of body frame `b`.
+    pub fn body_rotation(&self, b: usize) -> Matrix3<f64> {
+        self.kin.rot[b]
+    }
+}
+
+/// The tool's motion from a Newton–Euler forward pass.
+struct ToolMotion {
+    velocity: Vector3<f64>,
+    acceleration: Vector3<f64>,
+    angular_velocity: Vector3<f64>,
+    angular_acceleration: Vector3<f64>,
 }
 
 /// Rotation by `angle` about the unit `axis` (Rodrigues).
@@ -112,6 +150,7 @@ impl Model {
             let oj = kin.pos[k] + kin.rot[k] * o.translation.vector;
             let z = rj * self.axis[k];
             kin.z[k] = z;
+            kin.origin[k] = oj;
             if self.prismatic[k] {
                 kin.rot[k + 1] = rj;
                 kin.pos[k + 1] = oj + z * q[k];
@@ -127,7 +166,7 @@ impl Model {
     }
 
     /// Newton–Euler passes with base acceleration `a0` (−g for gravity); writes τ without
-    /// armature and returns (tool velocity, tool acceleration).
+    /// armature and returns the tool's motion.
     fn newton_euler(
         &self,
         kin: &Kinematics,
@@ -135,7 +174,7 @@ impl Model {
         qdd: Option<&[f64]>,
         a0: Vector3<f64>,
         tau: &mut [f64],
-    ) -> (Vector3<f64>, Vector3<f64>) {
+    ) -> ToolMotion {
         let n = self.n;
         let mut w = [Vector3::zeros(); MAX_DOF + 1];
         let mut dw = [Vector3::zeros(); MAX_DOF + 1];
@@ -189,7 +228,12 @@ impl Model {
             f_next = f;
             m_next = m;
         }
-        (tool_v, tool_a)
+        ToolMotion {
+            velocity: tool_v,
+            acceleration: tool_a,
+            angular_velocity: wn,
+            angular_acceleration: dwn,
+        }
     }
 
     /// Evaluates FK, J, J̇q̇, M, n and g at (q, q̇). Panics if a slice is shorter than [`Model::dof`].
@@ -203,12 +247,22 @@ impl Model {
 
         // n(q, q̇) and J̇q̇ from one Newton–Euler pass at q̈ = 0 with the gravity trick.
         let mut tau = [0.0; MAX_DOF];
-        let (tool_v, tool_a) = self.newton_euler(kin, qd, None, -self.gravity, &mut tau);
+        let tool = self.newton_euler(kin, qd, None, -self.gravity, &mut tau);
         out.bias.fill(0.0);
         out.bias.as_mut_slice()[..n].copy_from_slice(&tau[..n]);
-        out.velocity = tool_v;
-        out.jdot_qdot = tool_a + self.gravity;
+        out.velocity = tool.velocity;
+        out.jdot_qdot = tool.acceleration + self.gravity;
         out.position = kin.pos[n] + kin.rot[n] * self.tool;
+        out.rotation = kin.rot[n];
+        out.angular_velocity = tool.angular_velocity;
+        // Gravity enters the linear acceleration only.
+        out.angular_jdot_qdot = tool.angular_acceleration;
+        out.angular_jacobian.fill(0.0);
+        for k in 0..n {
+            if !self.prismatic[k] {
+                out.angular_jacobian.set_column(k, &kin.z[k]);
+            }
+        }
 
         // Jacobian of the tool point.
         out.jacobian.fill(0.0);

@@ -98,6 +98,41 @@ pub fn resolve(
             qdd += projected;
         }
     }
+    torques(model, dynamics, qd, &qdd, force, options, out);
+}
+
+/// Computed torque for commanded joint accelerations `qdd` (the joints' double integrator
+/// q̈ = u): τ = M(q) q̈ + n(q, q̇) [+ D q̇] [− Jᵀ f̂], saturated per joint. `singular` and
+/// `sigma_min` are left as they are (no Jacobian is inverted).
+pub fn computed_torque(
+    model: &Model,
+    dynamics: &Dynamics,
+    qd: &[f64],
+    qdd: &[f64],
+    force: Option<&Vector3<f64>>,
+    options: &RacOptions,
+    out: &mut RacOutput,
+) {
+    let mut a = SVector::<f64, MAX_DOF>::zeros();
+    for k in 0..model.dof().min(qdd.len()) {
+        a[k] = qdd[k];
+    }
+    out.singular = false;
+    torques(model, dynamics, qd, &a, force, options, out);
+}
+
+/// τ = M q̈ + n [+ D q̇] [− Jᵀ f̂], saturated, into `out`.
+fn torques(
+    model: &Model,
+    dynamics: &Dynamics,
+    qd: &[f64],
+    qdd: &SVector<f64, MAX_DOF>,
+    force: Option<&Vector3<f64>>,
+    options: &RacOptions,
+    out: &mut RacOutput,
+) {
+    let n = model.dof();
+    let j = &dynamics.jacobian;
     let mut tau = dynamics.mass_matrix * qdd + dynamics.bias;
     if let Some(f) = force {
         tau -= j.transpose() * f;

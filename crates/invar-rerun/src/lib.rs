@@ -86,6 +86,11 @@ fn point(v: [f64; 3]) -> [f32; 3] {
     [v[0] as f32, v[1] as f32, v[2] as f32]
 }
 
+/// The first three entries of a frame vector as a point.
+fn point3(v: &[f64]) -> [f32; 3] {
+    [v[0] as f32, v[1] as f32, v[2] as f32]
+}
+
 /// Records a simulation to Rerun.
 pub struct Recorder {
     rec: RecordingStream,
@@ -132,15 +137,21 @@ impl Recorder {
             paths.extend(names.iter().map(|n| format!("plots/y_reference/{n}")));
         }
         paths.extend(names.iter().map(|n| format!("plots/phi/{n}")));
+        // The supervised system's inputs: Cartesian axes, or the joints.
+        let axes: Vec<String> = if sim.frame().supervised == invar_abi::Supervised::Joints as u32 {
+            sim.joint_names().to_vec()
+        } else {
+            ["x", "y", "z"].map(String::from).to_vec()
+        };
         for prefix in ["u_nominal", "u_corrected"] {
-            paths.extend(["x", "y", "z"].map(|a| format!("plots/{prefix}/{a}")));
+            paths.extend(axes.iter().map(|a| format!("plots/{prefix}/{a}")));
         }
         paths.extend(sim.joint_names().iter().map(|j| format!("plots/tau/{j}")));
         paths.extend(["x", "y", "z"].map(|a| format!("plots/operator_force/{a}")));
         paths.extend(["active_constraints", "phi_max", "supervisor_us"].map(|s| format!("plots/{s}")));
         layout::Layout {
             reference,
-            operator: sim.plugin_reports().iter().any(|p| p.kind == Kind::Operator.as_str()),
+            operator: sim.plugin_reports().iter().any(|p| p.kind == Kind::Operator.name()),
         }
         .send(&rec)?;
         rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
@@ -206,7 +217,8 @@ impl Recorder {
         for r in rows {
             s.push(phi(r));
         }
-        for v in f.u_nominal.iter().chain(&f.u_corrected) {
+        let m = f.inputs as usize;
+        for v in f.u_nominal[..m].iter().chain(&f.u_corrected[..m]) {
             s.push(*v);
         }
         for v in &sim.torques()[..self.joints.len()] {
@@ -252,11 +264,16 @@ impl Recorder {
         .map_err(rr)?;
         rec.log(
             "world/state",
-            &rerun::Points3D::new([point(f.state_position)]).with_radii([0.004]),
+            &rerun::Points3D::new([if f.supervised == invar_abi::Supervised::Joints as u32 {
+                tool
+            } else {
+                point3(&f.state_position)
+            }])
+            .with_radii([0.004]),
         )
         .map_err(rr)?;
-        if f.reference_position != [0.0; 3] {
-            let reference = point(f.reference_position);
+        if f.reference_position[..3] != [0.0; 3] && f.supervised != invar_abi::Supervised::Joints as u32 {
+            let reference = point3(&f.reference_position);
             self.reference_path.push(reference);
             rec.log(
                 "world/reference",

@@ -3,8 +3,9 @@
 //! [`Plugin`] with the right kind, fields and phase. Export with
 //! `invar_sdk::export_plugin!(invar_sdk::NominalPlugin<MyController>)`.
 
-use crate::{AbiRow, Context, Frame, Plugin, PluginKind, RowSlot, fields};
+use crate::{AbiRow, Context, Frame, MAX_INPUTS, Plugin, PluginKind, RowSlot, fields};
 use invar_abi::SupervisorStatus;
+use std::cell::RefCell;
 use std::ffi::CStr;
 
 /// A wrapper's `save_state`/`load_state`: those of the wrapped kind.
@@ -26,7 +27,8 @@ macro_rules! kind_wrapper {
     };
 }
 
-/// A reference generator: x_d(t), ẋ_d(t), ẍ_d(t).
+/// A reference generator: x_d(t), ẋ_d(t), ẍ_d(t), of the generator's own dimension (3 for a
+/// tool path, `dof` for a joint trajectory; at most [`MAX_INPUTS`]).
 pub trait Reference: Sized + 'static {
     /// The TOML table.
     type Config: serde::de::DeserializeOwned;
@@ -34,8 +36,9 @@ pub trait Reference: Sized + 'static {
     const NAME: &'static CStr;
     /// Builds the generator.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
-    /// Position, velocity and acceleration at time `t` (s).
-    fn reference(&mut self, t: f64) -> Result<[[f64; 3]; 3], String>;
+    /// Position, velocity and acceleration at time `t` (s) into `out[0]`, `out[1]`, `out[2]`
+    /// (zero on entry; entries beyond the generator's dimension stay zero).
+    fn reference(&mut self, t: f64, out: &mut [[f64; MAX_INPUTS]; 3]) -> Result<(), String>;
 
     default_state_methods!();
 }
@@ -50,13 +53,16 @@ pub trait Nominal: Sized + 'static {
     const READS: u64;
     /// Builds the controller.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
-    /// The nominal input.
-    fn nominal(&mut self, frame: &Frame) -> Result<[f64; 3], String>;
+    /// The nominal input into `u` (zero on entry), one entry per input of the supervised
+    /// system (`u.len() == ctx.inputs()`).
+    fn nominal(&mut self, frame: &Frame, u: &mut [f64]) -> Result<(), String>;
 
     default_state_methods!();
 }
 
-/// A constraint set: a fixed number of rows, named at creation.
+/// A constraint set: a fixed number of rows, named at creation. [`Constraint::rows`] is a pure
+/// function of the frame (the host may call it on other coordinates than the supervised ones);
+/// a set that carries state from tick to tick changes it in [`Constraint::advance`].
 pub trait Constraint: Sized + 'static {
     /// The TOML table.
     type Config: serde::de::DeserializeOwned;
@@ -68,8 +74,14 @@ pub trait Constraint: Sized + 'static {
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// Names of the rows, in order (their number is the slot size).
     fn row_names(&self) -> Vec<String>;
-    /// Writes the rows (exactly `row_names().len()` of them) into `out`.
-    fn rows(&mut self, frame: &Frame, out: &mut [AbiRow]) -> Result<(), String>;
+    /// Writes the rows (exactly `row_names().len()` of them) into `out`, without changing `self`.
+    fn rows(&self, frame: &Frame, out: &mut [AbiRow]) -> Result<(), String>;
+    /// Once per tick, before [`Constraint::rows`]: advance the state the set carries (none by
+    /// default).
+    fn advance(&mut self, frame: &Frame) -> Result<(), String> {
+        let _ = frame;
+        Ok(())
+    }
 
     default_state_methods!();
 }
@@ -84,8 +96,9 @@ pub trait Supervisor: Sized + 'static {
     const READS: u64;
     /// Builds the supervisor.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
-    /// The corrected input and the step's status.
-    fn supervise(&mut self, frame: &Frame) -> Result<([f64; 3], SupervisorStatus), String>;
+    /// The corrected input into `u` (zero on entry, `u.len() == ctx.inputs()`) and the step's
+    /// status.
+    fn supervise(&mut self, frame: &Frame, u: &mut [f64]) -> Result<SupervisorStatus, String>;
 
     default_state_methods!();
 }
@@ -119,7 +132,7 @@ kind_wrapper!(
 /// [`Plugin`] for a [`Constraint`] set (with a buffer for its rows, sized at creation).
 pub struct ConstraintPlugin<T: Constraint> {
     inner: T,
-    rows: Vec<AbiRow>,
+    rows: RefCell<Vec<AbiRow>>,
 }
 kind_wrapper!(
     /// [`Plugin`] for a [`Supervisor`].
@@ -142,10 +155,9 @@ impl<T: Reference> Plugin for ReferencePlugin<T> {
         T::create(config, ctx).map(ReferencePlugin)
     }
     fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
-        let [p, v, a] = self.0.reference(f.time)?;
-        f.reference_position = p;
-        f.reference_velocity = v;
-        f.reference_acceleration = a;
+        let mut out = [[0.0; MAX_INPUTS]; 3];
+        self.0.reference(f.time, &mut out)?;
+        [f.reference_position, f.reference_velocity, f.reference_acceleration] = out;
         Ok(())
     }
     forward_state_methods!(0);
@@ -160,8 +172,10 @@ impl<T: Nominal> Plugin for NominalPlugin<T> {
     fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
         T::create(config, ctx).map(NominalPlugin)
     }
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
-        f.u_nominal = self.0.nominal(f)?;
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, ctx: &Context) -> Result<(), String> {
+        let mut u = [0.0; MAX_INPUTS];
+        self.0.nominal(f, &mut u[..ctx.inputs().min(MAX_INPUTS)])?;
+        f.u_nominal = u;
         Ok(())
     }
     forward_state_methods!(0);
@@ -175,17 +189,24 @@ impl<T: Constraint> Plugin for ConstraintPlugin<T> {
     const WRITES: u64 = fields::ROWS;
     fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
         let inner = T::create(config, ctx)?;
-        let rows = vec![AbiRow::EMPTY; inner.row_names().len()];
+        let rows = RefCell::new(vec![AbiRow::EMPTY; inner.row_names().len()]);
         Ok(ConstraintPlugin { inner, rows })
     }
     fn row_names(&self) -> Vec<String> {
         self.inner.row_names()
     }
-    fn tick(&mut self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
-        let (o, c) = (slot.offset as usize, (slot.count as usize).min(self.rows.len()));
+    fn tick(&mut self, f: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), String> {
+        self.inner.advance(f)?;
+        self.evaluate(f, slot, ctx)
+    }
+    const EVALUATES: bool = true;
+    fn evaluate(&self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
+        let mut rows = self.rows.try_borrow_mut().map_err(|_| "evaluate re-entered")?;
+        let o = (slot.offset as usize).min(f.rows.len());
+        let c = (slot.count as usize).min(rows.len()).min(f.rows.len() - o);
         // Rows go into the plugin's own buffer first, so the set sees the frame read-only.
-        self.inner.rows(f, &mut self.rows[..c])?;
-        f.rows[o..o + c].copy_from_slice(&self.rows[..c]);
+        self.inner.rows(f, &mut rows[..c])?;
+        f.rows[o..o + c].copy_from_slice(&rows[..c]);
         Ok(())
     }
     forward_state_methods!(inner);
@@ -200,8 +221,9 @@ impl<T: Supervisor> Plugin for SupervisorPlugin<T> {
     fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
         T::create(config, ctx).map(SupervisorPlugin)
     }
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
-        let (u, status) = self.0.supervise(f)?;
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, ctx: &Context) -> Result<(), String> {
+        let mut u = [0.0; MAX_INPUTS];
+        let status = self.0.supervise(f, &mut u[..ctx.inputs().min(MAX_INPUTS)])?;
         f.u_corrected = u;
         f.supervisor = status;
         Ok(())

@@ -30,8 +30,11 @@
 //!     fn create(config: Config, _ctx: &Context) -> Result<Self, String> {
 //!         Ok(Proportional { k: config.k })
 //!     }
-//!     fn nominal(&mut self, f: &Frame) -> Result<[f64; 3], String> {
-//!         Ok(std::array::from_fn(|i| self.k * (f.reference_position[i] - f.state_position[i])))
+//!     fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+//!         for (i, u) in u.iter_mut().enumerate() {
+//!             *u = self.k * (f.reference_position[i] - f.state_position[i]);
+//!         }
+//!         Ok(())
 //!     }
 //! }
 //! invar_sdk::export_plugin!(NominalPlugin<Proportional>);
@@ -61,7 +64,10 @@ pub mod shim;
 pub mod state;
 
 pub use invar_abi as abi;
-pub use invar_abi::{AbiRow, CreateInfo, Frame, MAX_DOF, MAX_ROWS, PluginKind, RowSlot, Status, fields};
+pub use invar_abi::{
+    AbiRow, CreateInfo, Frame, MAX_BODIES, MAX_DOF, MAX_INPUTS, MAX_ROWS, PluginKind, RowSlot, Status, Supervised,
+    fields,
+};
 pub use kinds::{
     Constraint, ConstraintPlugin, Nominal, NominalPlugin, Operator, OperatorPlugin, Reference, ReferencePlugin,
     Supervisor, SupervisorPlugin,
@@ -83,6 +89,22 @@ impl Context {
     /// The creation info (dt, joint count and limits, row slot offset).
     pub fn info(&self) -> &CreateInfo {
         &self.info
+    }
+
+    /// Number of robot joints.
+    pub fn dof(&self) -> usize {
+        self.info.dof as usize
+    }
+
+    /// Inputs of the supervised system: the length of a nominal controller's or a
+    /// supervisor's output.
+    pub fn inputs(&self) -> usize {
+        self.info.inputs as usize
+    }
+
+    /// The supervised system (a host that sends an unknown value is treated as `Tool`).
+    pub fn supervised(&self) -> Supervised {
+        Supervised::from_raw(self.info.supervised).unwrap_or(Supervised::Tool)
     }
 
     /// Sends a log line to the host.
@@ -125,6 +147,15 @@ pub trait Plugin: Sized + 'static {
 
     /// One tick: read the declared fields, write the declared outputs (rows only in `slot`).
     fn tick(&mut self, frame: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), String>;
+
+    /// Whether [`Plugin::evaluate`] is implemented (exported as the ABI's `evaluate`).
+    const EVALUATES: bool = false;
+
+    /// Constraint sets: the rows for the frame's state, into `slot`, without changing `self`.
+    fn evaluate(&self, frame: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), String> {
+        let _ = (frame, slot, ctx);
+        Err("this plugin has no evaluate".into())
+    }
 
     default_state_methods!();
 }
@@ -236,5 +267,6 @@ unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
     }
 }
 
+pub mod kinematics;
 pub mod spline;
 pub mod testing;

@@ -22,9 +22,10 @@ pub const fn declaration<T: Plugin>(allocations: Option<invar_abi::AllocationsFn
         name: T::NAME.as_ptr(),
         reads: T::READS,
         writes: T::WRITES,
-        create: create::<T>,
-        tick: tick::<T>,
-        destroy: destroy::<T>,
+        create: Some(create::<T>),
+        tick: Some(tick::<T>),
+        destroy: Some(destroy::<T>),
+        evaluate: if T::EVALUATES { Some(evaluate::<T>) } else { None },
         save_state: Some(save_state::<T>),
         load_state: Some(load_state::<T>),
         allocations,
@@ -147,6 +148,34 @@ unsafe extern "C" fn tick<T: Plugin>(instance: *mut c_void, frame: *mut Frame, s
             inst.ctx.log(
                 LogLevel::Error,
                 &format!("panicked in tick: {}", panic_message(payload.as_ref())),
+            );
+            Status::PANIC
+        }
+    }
+}
+
+/// # Safety
+/// `instance` must come from this library's `create` and not be destroyed; `frame` must point
+/// to a valid, exclusively borrowed [`Frame`]; no tick may run at the same time.
+unsafe extern "C" fn evaluate<T: Plugin>(instance: *const c_void, frame: *mut Frame, slot: RowSlot) -> Status {
+    if instance.is_null() || frame.is_null() {
+        return Status::ERROR;
+    }
+    // SAFETY: guaranteed by the caller (see # Safety).
+    let inst = unsafe { &*(instance as *const Instance<T>) };
+    // SAFETY: as above.
+    let frame = unsafe { &mut *frame };
+    let result = catch_unwind(AssertUnwindSafe(|| inst.plugin.evaluate(frame, slot, &inst.ctx)));
+    match result {
+        Ok(Ok(())) => Status::OK,
+        Ok(Err(message)) => {
+            inst.ctx.log(LogLevel::Error, &message);
+            Status::ERROR
+        }
+        Err(payload) => {
+            inst.ctx.log(
+                LogLevel::Error,
+                &format!("panicked in evaluate: {}", panic_message(payload.as_ref())),
             );
             Status::PANIC
         }

@@ -3,9 +3,9 @@
 use crate::{DoubleIntegratorTerms, MAX_INPUTS, Report, Row};
 use invar_abi::{AbiRow, Frame, SupervisorStatus};
 
-/// A frame row as a supervisor row; position rows get their double-integrator terms with the
-/// frame's supervised velocity.
-pub fn row_from_abi(r: &AbiRow, velocity: &[f64; 3]) -> Row {
+/// A frame row as a supervisor row for a supervised system of `inputs` inputs; position rows
+/// get their double-integrator terms with the frame's supervised velocity.
+pub fn row_from_abi(r: &AbiRow, velocity: &[f64; invar_abi::MAX_INPUTS], inputs: usize) -> Row {
     let mut row = Row {
         y: r.y,
         degree: r.degree as u8,
@@ -17,13 +17,13 @@ pub fn row_from_abi(r: &AbiRow, velocity: &[f64; 3]) -> Row {
             hessian: [[0.0; MAX_INPUTS]; MAX_INPUTS],
         }),
     };
-    set_from_abi(&mut row, r, velocity);
+    set_from_abi(&mut row, r, velocity, inputs);
     row
 }
 
 /// Writes every entry of `row` a frame row sets: y, r, γ, a, b and, if `row` has
-/// double-integrator terms, the velocity and the Hessian's 3 × 3 block.
-fn set_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; 3]) {
+/// double-integrator terms, the velocity and the Hessian's `inputs` × `inputs` block.
+fn set_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; invar_abi::MAX_INPUTS], inputs: usize) {
     row.y = r.y;
     row.degree = r.degree as u8;
     row.gamma = r.gamma;
@@ -31,14 +31,15 @@ fn set_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; 3]) {
     row.a[..m].copy_from_slice(&r.a[..m]);
     row.b = r.b;
     if let Some(di) = &mut row.double_integrator {
-        for i in 0..3 {
-            di.velocity[i] = velocity[i];
-            di.hessian[i][..3].copy_from_slice(&r.hessian[i]);
+        let k = inputs.min(m);
+        di.velocity[..k].copy_from_slice(&velocity[..k]);
+        for i in 0..k {
+            di.hessian[i][..k].copy_from_slice(&r.hessian[i][..k]);
         }
     }
 }
 
-/// A supervisor row as a frame row (the Hessian's first 3 × 3 block, if any).
+/// A supervisor row as a frame row (with its Hessian, if any).
 pub fn row_to_abi(r: &Row) -> AbiRow {
     let mut out = AbiRow {
         y: r.y,
@@ -47,14 +48,15 @@ pub fn row_to_abi(r: &Row) -> AbiRow {
         gamma: r.gamma,
         a: [0.0; invar_abi::MAX_INPUTS],
         b: r.b,
-        hessian: [[0.0; 3]; 3],
+        distance: -1.0,
+        hessian: [[0.0; invar_abi::MAX_INPUTS]; invar_abi::MAX_INPUTS],
     };
     let m = invar_abi::MAX_INPUTS.min(MAX_INPUTS);
     out.a[..m].copy_from_slice(&r.a[..m]);
     if let Some(di) = &r.double_integrator {
         out.has_hessian = 1;
-        for i in 0..3 {
-            out.hessian[i].copy_from_slice(&di.hessian[i][..3]);
+        for i in 0..m {
+            out.hessian[i][..m].copy_from_slice(&di.hessian[i][..m]);
         }
     }
     out
@@ -62,24 +64,25 @@ pub fn row_to_abi(r: &Row) -> AbiRow {
 
 /// Overwrites `row` with the frame row `r`, as [`row_from_abi`] would, touching only the
 /// entries a frame row can set when `row` already has double-integrator terms: the rest of their
-/// 8 × 8 Hessian and velocity is zero from the time they were made here, and rewriting it every
-/// tick would cost more than the supervisor's own work on the row.
-pub fn update_row_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; 3]) {
+/// Hessian and velocity (beyond `inputs`) is zero from the time they were made here, and
+/// rewriting it every tick would cost more than the supervisor's own work on the row.
+pub fn update_row_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; invar_abi::MAX_INPUTS], inputs: usize) {
     if row.double_integrator.is_some() && r.has_hessian == 1 {
-        set_from_abi(row, r, velocity);
+        set_from_abi(row, r, velocity, inputs);
     } else {
-        *row = row_from_abi(r, velocity);
+        *row = row_from_abi(r, velocity, inputs);
     }
 }
 
 /// The frame's rows in use, converted into `out` (capacity [`crate::MAX_ROWS`]); returns the count.
 /// `out` is meant to be kept from tick to tick: rows are updated in place
 /// ([`update_row_from_abi`]), so a buffer written by anything else must hold only rows made by
-/// [`row_from_abi`] (or without double-integrator terms).
+/// [`row_from_abi`] (or without double-integrator terms), for the same input count.
 pub fn rows_from_frame(frame: &Frame, out: &mut [Row; crate::MAX_ROWS]) -> usize {
     let n = (frame.row_count as usize).min(crate::MAX_ROWS);
+    let inputs = frame.inputs as usize;
     for i in 0..n {
-        update_row_from_abi(&mut out[i], &frame.rows[i], &frame.state_velocity);
+        update_row_from_abi(&mut out[i], &frame.rows[i], &frame.state_velocity, inputs);
     }
     n
 }
@@ -113,7 +116,10 @@ mod tests {
                     gamma: -10.0 - f,
                     a: std::array::from_fn(|i| (i as f64 + 1.0) * (f - 5.0)),
                     b: 0.5 * f,
-                    hessian: std::array::from_fn(|i| std::array::from_fn(|j| (i * 3 + j) as f64 + f)),
+                    distance: -1.0,
+                    hessian: std::array::from_fn(|i| {
+                        std::array::from_fn(|j| if i < 3 && j < 3 { (i * 3 + j) as f64 + f } else { 0.0 })
+                    }),
                 }
             })
             .collect()
@@ -123,9 +129,10 @@ mod tests {
     fn updating_in_place_equals_converting_afresh() {
         let mut row = Row::new1(0.0, &[0.0], 0.0);
         for (k, r) in frame_rows().iter().enumerate() {
-            let velocity = [0.1 * k as f64, -0.2, 0.3];
-            update_row_from_abi(&mut row, r, &velocity);
-            assert_eq!(row, row_from_abi(r, &velocity), "frame row {k}");
+            let mut velocity = [0.0; invar_abi::MAX_INPUTS];
+            velocity[..3].copy_from_slice(&[0.1 * k as f64, -0.2, 0.3]);
+            update_row_from_abi(&mut row, r, &velocity, 3);
+            assert_eq!(row, row_from_abi(r, &velocity, 3), "frame row {k}");
         }
     }
 }

@@ -46,10 +46,17 @@ impl Nominal for Admittance {
         })
     }
 
-    fn nominal(&mut self, f: &Frame) -> Result<[f64; 3], String> {
-        Ok(std::array::from_fn(|i| {
-            (f.measured_force[i] - self.damping * f.state_velocity[i]) / self.mass
-        }))
+    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+        if u.len() != 3 {
+            return Err(format!(
+                "admittance drives a Cartesian reference (3 inputs), not {}",
+                u.len()
+            ));
+        }
+        for (i, u) in u.iter_mut().enumerate() {
+            *u = (f.measured_force[i] - self.damping * f.state_velocity[i]) / self.mass;
+        }
+        Ok(())
     }
 }
 

@@ -28,9 +28,9 @@ impl SupervisorKind for CbfQp {
     const NAME: &'static core::ffi::CStr = c"cbf-qp";
     const READS: u64 = fields::STATE | fields::U_NOMINAL | fields::ROWS;
 
-    fn create(config: Config, _: &Context) -> Result<Self, String> {
+    fn create(config: Config, ctx: &Context) -> Result<Self, String> {
         let supervisor = Supervisor::new(SupervisorConfig {
-            inputs: 3,
+            inputs: ctx.inputs(),
             mode: Mode::CbfQp { alpha: config.alpha },
             input_bounds: None,
         })
@@ -41,14 +41,14 @@ impl SupervisorKind for CbfQp {
         })
     }
 
-    fn supervise(&mut self, f: &Frame) -> Result<([f64; 3], invar_sdk::abi::SupervisorStatus), String> {
+    fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<invar_sdk::abi::SupervisorStatus, String> {
         let n = invar_supervisor::abi::rows_from_frame(f, &mut self.rows);
-        let mut u = [0.0; 3];
+        let m = u.len();
         let report = self
             .supervisor
-            .step(&f.u_nominal, &self.rows[..n], &mut u)
+            .step(&f.u_nominal[..m], &self.rows[..n], u)
             .map_err(|e| e.to_string())?;
-        Ok((u, invar_supervisor::abi::status(&report)))
+        Ok(invar_supervisor::abi::status(&report))
     }
 
     fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {

@@ -53,7 +53,7 @@ pub struct Config {
 }
 
 /// Builds the supervisor for a plugin from its mode and options (shared with tests).
-pub fn build(config: &Config, dt: f64) -> Result<Supervisor, String> {
+pub fn build(config: &Config, dt: f64, inputs: usize) -> Result<Supervisor, String> {
     let discretization = match config.discretization {
         DiscretizationName::Zoh => Discretization::ZeroOrderHold,
         DiscretizationName::SemiImplicitEuler => Discretization::SemiImplicitEuler,
@@ -65,7 +65,7 @@ pub fn build(config: &Config, dt: f64) -> Result<Supervisor, String> {
     };
     let input_bounds = config.input_bounds.map(|[lo, hi]| ([lo; MAX_INPUTS], [hi; MAX_INPUTS]));
     Supervisor::new(SupervisorConfig {
-        inputs: 3,
+        inputs,
         mode,
         input_bounds,
     })
@@ -79,20 +79,19 @@ impl SupervisorKind for Invariance {
 
     fn create(config: Config, ctx: &Context) -> Result<Self, String> {
         Ok(Invariance {
-            supervisor: build(&config, ctx.info().dt)?,
+            supervisor: build(&config, ctx.info().dt, ctx.inputs())?,
             rows: Box::new([Row::new1(0.0, &[0.0], 0.0); MAX_ROWS]),
         })
     }
 
-    fn supervise(&mut self, f: &Frame) -> Result<([f64; 3], invar_sdk::abi::SupervisorStatus), String> {
+    fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<invar_sdk::abi::SupervisorStatus, String> {
         let n = invar_supervisor::abi::rows_from_frame(f, &mut self.rows);
-        let u_nom = f.u_nominal;
-        let mut u = [0.0; 3];
+        let m = u.len();
         let report = self
             .supervisor
-            .step(&u_nom, &self.rows[..n], &mut u)
+            .step(&f.u_nominal[..m], &self.rows[..n], u)
             .map_err(|e| e.to_string())?;
-        Ok((u, invar_supervisor::abi::status(&report)))
+        Ok(invar_supervisor::abi::status(&report))
     }
 
     fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {

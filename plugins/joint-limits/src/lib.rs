@@ -1,22 +1,28 @@
-//! `joint-limits`: the URDF joint position and velocity limits as rows on the tool's Cartesian
-//! double integrator (through q̈ = J⁻¹(u − J̇q̇)); for `supervised = "robot"` scenes with a
-//! square Jacobian. Parameters: see [`invar_constraints::JointLimits`].
+//! `joint-limits`: the URDF joint position limits (relative degree 2) and velocity limits
+//! (relative degree 1) as rows, four per joint, for any number of joints.
+//!
+//! - `supervised = "joints"` (q̈ = u): the rows are direct, with exact sampled prediction.
+//! - `supervised = "tool"` (ẍ = u under resolved acceleration control): through
+//!   q̈ = J⁻¹(u − J̇q̇), which needs a square Jacobian (3 joints).
+//!
+//! Parameters: see [`invar_constraints::JointLimits`].
 
 use invar_constraints::JointLimits;
-use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, fields};
+use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, MAX_INPUTS, Supervised, fields};
 use invar_supervisor::Row;
 
 /// The constraint set with the robot's limits.
 pub struct Limits {
     set: JointLimits,
     names: Vec<String>,
+    dof: usize,
+    on_joints: bool,
     lower: [f64; MAX_DOF],
     upper: [f64; MAX_DOF],
     velocity: [f64; MAX_DOF],
-    rows: [Row; 12],
 }
 
-fn invert3(j: &[[f64; MAX_DOF]; 3]) -> Option<[[f64; 3]; 3]> {
+fn invert3(j: &[[f64; MAX_DOF]; 6]) -> Option<[[f64; 3]; 3]> {
     let m = |r: usize, c: usize| j[r][c];
     let det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
         + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
@@ -44,20 +50,32 @@ impl Constraint for Limits {
     fn create(set: JointLimits, ctx: &Context) -> Result<Self, String> {
         set.validate().map_err(|e| e.to_string())?;
         let info = ctx.info();
-        if info.dof != 3 {
-            return Err(format!(
-                "joint-limits needs a 3-joint arm (square Jacobian), this robot has {}",
-                info.dof
-            ));
-        }
-        let names = (0..3).map(|k| format!("q{k}")).collect::<Vec<_>>();
+        let dof = ctx.dof();
+        let on_joints = match ctx.supervised() {
+            Supervised::Joints => true,
+            Supervised::Tool if dof == 3 => false,
+            Supervised::Tool => {
+                return Err(format!(
+                    "joint-limits on the tool needs a square Jacobian (3 joints), this robot has {dof}; \
+                     use `supervised = \"joints\"` for other arms"
+                ));
+            }
+            Supervised::Reference => {
+                return Err(
+                    "joint-limits does not apply when a reference is supervised (its input does not drive the joints)"
+                        .into(),
+                );
+            }
+        };
+        let names = (0..dof).map(|k| format!("q{k}")).collect::<Vec<_>>();
         Ok(Limits {
             set,
             names: JointLimits::names(&names),
+            dof,
+            on_joints,
             lower: info.joint_lower,
             upper: info.joint_upper,
             velocity: info.joint_velocity,
-            rows: [Row::new1(0.0, &[0.0], 0.0); 12],
         })
     }
 
@@ -65,20 +83,34 @@ impl Constraint for Limits {
         self.names.clone()
     }
 
-    fn rows(&mut self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
-        let inv = invert3(&f.jacobian).ok_or("the Jacobian is singular")?;
-        let bias: [f64; 3] = std::array::from_fn(|r| (0..3).map(|c| inv[r][c] * f.jdot_qdot[c]).sum());
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+        let n = self.dof;
+        let mut gain = [[0.0; MAX_INPUTS]; MAX_DOF];
+        let mut drift = [0.0; MAX_DOF];
+        if self.on_joints {
+            for (i, g) in gain.iter_mut().enumerate().take(n) {
+                g[i] = 1.0;
+            }
+        } else {
+            let inv = invert3(&f.jacobian).ok_or("the Jacobian is singular")?;
+            for r in 0..3 {
+                gain[r][..3].copy_from_slice(&inv[r]);
+                drift[r] = -(0..3).map(|c| inv[r][c] * f.jdot_qdot[c]).sum::<f64>();
+            }
+        }
+        let mut rows = [Row::new1(0.0, &[0.0], 0.0); 4 * MAX_DOF];
         self.set.rows(
-            &f.q[..3],
-            &f.qd[..3],
-            &inv,
-            &bias,
-            &self.lower[..3],
-            &self.upper[..3],
-            &self.velocity[..3],
-            &mut self.rows,
+            &f.q[..n],
+            &f.qd[..n],
+            &gain[..n],
+            &drift[..n],
+            &self.lower[..n],
+            &self.upper[..n],
+            &self.velocity[..n],
+            self.on_joints,
+            &mut rows,
         );
-        for (o, r) in out.iter_mut().zip(&self.rows) {
+        for (o, r) in out.iter_mut().zip(&rows) {
             *o = invar_supervisor::abi::row_to_abi(r);
         }
         Ok(())

@@ -21,14 +21,15 @@ impl Supervisor for Passthrough {
         Ok(Passthrough)
     }
 
-    fn supervise(&mut self, f: &Frame) -> Result<([f64; 3], invar_sdk::abi::SupervisorStatus), String> {
+    fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<invar_sdk::abi::SupervisorStatus, String> {
+        u.copy_from_slice(&f.u_nominal[..u.len()]);
         let status = invar_sdk::abi::SupervisorStatus {
             feasible: 1,
             proposition1: 1,
             phi_max: f64::NEG_INFINITY,
             ..Default::default()
         };
-        Ok((f.u_nominal, status))
+        Ok(status)
     }
 }
 

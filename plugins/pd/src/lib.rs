@@ -43,12 +43,13 @@ impl Nominal for Pd {
         Ok(Pd { kp: c.kp, kd })
     }
 
-    fn nominal(&mut self, f: &Frame) -> Result<[f64; 3], String> {
-        Ok(std::array::from_fn(|i| {
-            self.kp * (f.reference_position[i] - f.state_position[i])
+    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+        for (i, u) in u.iter_mut().enumerate() {
+            *u = self.kp * (f.reference_position[i] - f.state_position[i])
                 + self.kd * (f.reference_velocity[i] - f.state_velocity[i])
-                + f.reference_acceleration[i]
-        }))
+                + f.reference_acceleration[i];
+        }
+        Ok(())
     }
 }
 

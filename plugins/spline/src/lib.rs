@@ -10,7 +10,7 @@
 //! ```
 
 use invar_sdk::spline::Path3;
-use invar_sdk::{Context, Reference as ReferenceKind, ReferencePlugin};
+use invar_sdk::{Context, MAX_INPUTS, Reference as ReferenceKind, ReferencePlugin};
 
 /// The reference path.
 pub struct Reference {
@@ -37,8 +37,11 @@ impl ReferenceKind for Reference {
         })
     }
 
-    fn reference(&mut self, t: f64) -> Result<[[f64; 3]; 3], String> {
-        Ok(self.path.eval(t))
+    fn reference(&mut self, t: f64, out: &mut [[f64; MAX_INPUTS]; 3]) -> Result<(), String> {
+        for (o, v) in out.iter_mut().zip(self.path.eval(t)) {
+            o[..3].copy_from_slice(&v);
+        }
+        Ok(())
     }
 }
 

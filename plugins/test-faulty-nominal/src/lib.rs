@@ -20,7 +20,11 @@ impl Plugin for Faulty {
 
     fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
         let nan = self.0.at_tick(f.tick)?;
-        f.u_nominal = if nan { [f64::NAN; 3] } else { [0.0; 3] };
+        f.u_nominal = if nan {
+            [f64::NAN; invar_sdk::MAX_INPUTS]
+        } else {
+            [0.0; invar_sdk::MAX_INPUTS]
+        };
         Ok(())
     }
 }

@@ -1,0 +1,349 @@
+//! Building a [`Simulation`] from a scene: robot, model, plant, sensors, plugins in phase order,
+//! and the wiring checks (kinds, fields read before written, one supervisor).
+
+use crate::actuation::{Actuation, ReferenceState};
+use crate::error::{HostError, Location};
+use crate::guard::FrameGuard;
+use crate::plugin::{Instance, load_declaration};
+use crate::run::{RunOptions, RunState, Simulation, Slot, TIMING_SAMPLES, default_plugin_dirs};
+use crate::scene::{Kind, Scene, plugin_candidates};
+use crate::stats::RowStats;
+use invar_abi::{AbiRow, CreateInfo, Frame, MAX_DOF, MAX_INPUTS, MAX_ROWS, fields};
+use invar_model::rac::{RacOptions, RacOutput};
+use invar_model::{Dynamics, Model, ModelOptions};
+use invar_plant::sensors::{Encoder, ForceSensor};
+use invar_plant::{Plant, PlantOptions};
+use invar_robot::Robot;
+use nalgebra::Vector3;
+
+/// The names of the field groups in `bits`, comma-separated.
+pub(crate) fn field_names(bits: u64) -> String {
+    fields::NAMES
+        .iter()
+        .filter(|(b, _)| bits & b != 0)
+        .map(|(_, n)| *n)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl Simulation {
+    /// Builds robot, model, plant and plugins from a scene, checking the wiring.
+    pub fn new(scene: &Scene, options: &RunOptions) -> Result<Simulation, HostError> {
+        let f = &scene.file;
+        let robot_at = scene.location(f.robot.span().start);
+        let robot_path = scene.dir().join(f.robot.get_ref());
+        let robot = Robot::from_urdf_file(&robot_path).map_err(|e| HostError::Robot {
+            at: robot_at.clone(),
+            message: e.to_string(),
+        })?;
+        let chain = robot
+            .serial_chain(f.tool_frame.as_deref())
+            .map_err(|e| HostError::Robot {
+                at: robot_at.clone(),
+                message: e.to_string(),
+            })?;
+        let n = chain.dof();
+        let joints: Vec<_> = chain.joints.iter().map(|&j| robot.joints[j].clone()).collect();
+        let q0 = f.initial_q.get_ref().clone();
+        let q_at = scene.location(f.initial_q.span().start);
+        if q0.len() != n {
+            return Err(HostError::Scene {
+                at: q_at,
+                message: format!("initial_q has {} values; the robot has {n} joints", q0.len()),
+            });
+        }
+        for (k, j) in joints.iter().enumerate() {
+            if q0[k] < j.limits.lower || q0[k] > j.limits.upper {
+                return Err(HostError::Scene {
+                    at: q_at,
+                    message: format!(
+                        "initial_q[{k}] = {} is outside joint `{}`'s limits [{}, {}]",
+                        q0[k], j.name, j.limits.lower, j.limits.upper
+                    ),
+                });
+            }
+        }
+        let qd0 = f.initial_qd.clone().unwrap_or_else(|| vec![0.0; n]);
+        if qd0.len() != n {
+            return Err(HostError::Scene {
+                at: Location::file(&scene.path),
+                message: format!("initial_qd has {} values; the robot has {n} joints", qd0.len()),
+            });
+        }
+        let torque_limits: Vec<f64> = match &f.torque_limits {
+            Some(t) => {
+                if t.get_ref().len() != n || t.get_ref().iter().any(|v| v.is_nan() || *v <= 0.0) {
+                    return Err(HostError::Scene {
+                        at: scene.location(t.span().start),
+                        message: format!("torque_limits needs {n} positive values"),
+                    });
+                }
+                t.get_ref().clone()
+            }
+            None => joints.iter().map(|j| j.limits.effort).collect(),
+        };
+        let plant_options = PlantOptions {
+            dt: f.dt,
+            damping: f.plant.damping.clone(),
+            friction: f.plant.friction.clone(),
+            armature: f.plant.armature.clone().unwrap_or_default(),
+            solver_iterations: f.plant.solver_iterations.unwrap_or(1),
+            joint_limits: f.plant.joint_limits.unwrap_or(true),
+            ..PlantOptions::default()
+        };
+        let mut plant = Plant::from_chain(&robot, &chain, &plant_options).map_err(|e| HostError::Scene {
+            at: Location::file(&scene.path),
+            message: format!("[plant]: {e}"),
+        })?;
+        plant.set_state(&q0, &qd0).map_err(|e| HostError::Scene {
+            at: q_at.clone(),
+            message: e.to_string(),
+        })?;
+        let model_options = ModelOptions {
+            armature: f
+                .model
+                .armature
+                .clone()
+                .unwrap_or_else(|| plant_options.armature.clone()),
+            mass_scale: f.model.mass_scale.unwrap_or(1.0),
+            inertia_scale: f.model.inertia_scale.unwrap_or(1.0),
+            damping_scale: f.model.damping_scale.unwrap_or(1.0),
+            ..ModelOptions::default()
+        };
+        let model = Model::from_chain(&robot, &chain, &model_options).map_err(|e| HostError::Scene {
+            at: Location::file(&scene.path),
+            message: format!("[model]: {e}"),
+        })?;
+        let mut rac = RacOptions::default();
+        rac.torque_limits[..n].copy_from_slice(&torque_limits[..n]);
+        // The model assumes the URDF's damping (× [model] damping_scale) even where [plant]
+        // overrides the plant's: what the controller knows is the URDF.
+        let encoder = f.sensors.encoder_counts_per_rev.map(|c| Encoder { counts_per_rev: c });
+        let force_sensor = if f.sensors.force_noise_std.is_some() || f.sensors.force_bias.is_some() {
+            Some(ForceSensor::new(
+                Vector3::from(f.sensors.force_bias.unwrap_or([0.0; 3])),
+                f.sensors.force_noise_std.unwrap_or(0.0),
+                f.sensors.seed.unwrap_or(1),
+            ))
+        } else {
+            None
+        };
+
+        // Plugins: phase order, stable within a phase.
+        let mut entries: Vec<_> = f.plugins.iter().collect();
+        entries.sort_by_key(|e| e.kind.get_ref().0.phase());
+        let dirs = if options.plugin_dirs.is_empty() {
+            default_plugin_dirs()
+        } else {
+            options.plugin_dirs.clone()
+        };
+        let supervised = f.control.supervised;
+        let inputs = supervised.inputs(n);
+        if inputs > MAX_INPUTS {
+            return Err(HostError::Scene {
+                at: Location::file(&scene.path),
+                message: format!(
+                    "supervised = \"joints\" on a {n}-joint arm needs {n} inputs; the frame holds {MAX_INPUTS}"
+                ),
+            });
+        }
+        let mut info = CreateInfo {
+            dt: f.dt,
+            dof: n as u32,
+            inputs: inputs as u32,
+            supervised: supervised.abi() as u32,
+            row_offset: 0,
+            joint_lower: [f64::NEG_INFINITY; MAX_DOF],
+            joint_upper: [f64::INFINITY; MAX_DOF],
+            joint_velocity: [f64::INFINITY; MAX_DOF],
+            joint_effort: [f64::INFINITY; MAX_DOF],
+            joint_prismatic: [0; MAX_DOF],
+            log: dummy_log,
+            log_context: std::ptr::null_mut(),
+        };
+        for (k, j) in joints.iter().enumerate() {
+            info.joint_lower[k] = j.limits.lower;
+            info.joint_upper[k] = j.limits.upper;
+            info.joint_velocity[k] = j.limits.velocity;
+            info.joint_effort[k] = torque_limits[k];
+            info.joint_prismatic[k] = u32::from(!j.kind.is_rotational());
+        }
+        let mut available = fields::HOST;
+        let mut slots = Vec::with_capacity(entries.len());
+        let mut row_names = Vec::new();
+        let mut row_offset = 0u32;
+        let mut supervisors = 0;
+        for entry in entries {
+            let kind = entry.kind.get_ref().0;
+            let at = scene.location(entry.path.span().start);
+            let label = entry.name.clone().unwrap_or_else(|| entry.path.get_ref().clone());
+            let err = |message: String| HostError::Plugin {
+                at: at.clone(),
+                plugin: label.clone(),
+                message,
+            };
+            let candidates = plugin_candidates(entry.path.get_ref(), &scene.dir(), &dirs);
+            let path = candidates.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
+                err(format!(
+                    "library not found; looked for {}",
+                    candidates
+                        .iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            })?;
+            let decl = load_declaration(&path).map_err(&err)?;
+            let name = entry.name.clone().unwrap_or_else(|| decl.name());
+            let err = |message: String| HostError::Plugin {
+                at: at.clone(),
+                plugin: name.clone(),
+                message,
+            };
+            if decl.kind() != kind {
+                return Err(err(format!(
+                    "the scene says kind `{}` but the library declares `{}`",
+                    kind.name(),
+                    decl.kind().name()
+                )));
+            }
+            let extra = decl.writes() & !kind.writes();
+            if extra != 0 {
+                return Err(err(format!(
+                    "a {} plugin may write only {}, but it declares writing {}",
+                    kind.name(),
+                    field_names(kind.writes()),
+                    field_names(extra)
+                )));
+            }
+            let missing = decl.reads() & !available;
+            if missing != 0 {
+                return Err(err(format!(
+                    "reads {} but no earlier phase writes it (tick order: reference, nominal, constraint, supervisor, operator)",
+                    field_names(missing)
+                )));
+            }
+            available |= decl.writes();
+            if kind == Kind::Supervisor {
+                supervisors += 1;
+                if supervisors > 1 {
+                    return Err(err("a scene has exactly one supervisor".into()));
+                }
+            }
+            let config = match &entry.config {
+                Some(t) => toml::to_string(t.get_ref()).map_err(|e| err(e.to_string()))?,
+                None => String::new(),
+            };
+            let config_at = entry
+                .config
+                .as_ref()
+                .map_or(at.clone(), |c| scene.location(c.span().start));
+            let instance =
+                Instance::create(decl, &name, &config, info, row_offset).map_err(|message| HostError::Plugin {
+                    at: config_at,
+                    plugin: name.clone(),
+                    message,
+                })?;
+            if row_offset as usize + instance.slot.count as usize > MAX_ROWS {
+                return Err(err(format!(
+                    "the scene's constraint rows exceed the frame's capacity of {MAX_ROWS}"
+                )));
+            }
+            row_offset += instance.slot.count;
+            for r in &instance.row_names {
+                row_names.push(format!("{name}/{r}"));
+            }
+            slots.push(Slot {
+                name,
+                kind,
+                path,
+                config: entry.config.as_ref().map(|c| c.get_ref().clone()).unwrap_or_default(),
+                instance,
+                faulted: false,
+                backup_rows: [AbiRow::EMPTY; MAX_ROWS],
+                backup_reference: [[0.0; MAX_INPUTS]; 3],
+            });
+        }
+        if supervisors == 0 {
+            return Err(HostError::Scene {
+                at: Location::file(&scene.path),
+                message: "the scene has no supervisor plugin (use `invar_plugin_passthrough` to run unsupervised)"
+                    .into(),
+            });
+        }
+        if available & fields::U_CORRECTED == 0 {
+            return Err(HostError::Scene {
+                at: Location::file(&scene.path),
+                message: "nothing writes u_corrected for the actuation phase".into(),
+            });
+        }
+
+        let inner_kp = f.control.inner_kp.unwrap_or(500.0);
+        let inner_kd = f.control.inner_kd.unwrap_or(2.0 * inner_kp.sqrt());
+        let actuation = Actuation::new(supervised, inner_kp, inner_kd, f.control.reference_mass.unwrap_or(1.0));
+        let duration = options.duration.unwrap_or(f.duration);
+        let ticks_total = (duration / f.dt).round() as u64;
+        let mut dynamics = Dynamics::default();
+        model.evaluate(&q0, &qd0, &mut dynamics);
+        let has_reference = slots.iter().any(|s| s.kind == Kind::Reference);
+        let mut frame = Box::new(Frame::new(n as u32, inputs as u32, supervised.abi(), f.dt));
+        frame.row_count = row_offset;
+        let scratch = frame.clone();
+        let guard = FrameGuard::new(&frame);
+        Ok(Simulation {
+            run: RunState {
+                reference: ReferenceState {
+                    x_d: dynamics.position,
+                    v_d: Vector3::zeros(),
+                    inner_sq: 0.0,
+                    work_net: 0.0,
+                    work_positive: 0.0,
+                },
+                dynamics,
+                rac_out: RacOutput::default(),
+                force_sensor,
+                guard,
+                row_position: [false; MAX_ROWS],
+                rows: [RowStats::EMPTY; MAX_ROWS],
+                prev_binding: 0,
+                tracking_sq: 0.0,
+                tracking_n: 0,
+                last_supervisor_us: 0.0,
+                infeasible_ticks: 0,
+                saturated_ticks: 0,
+                singular_ticks: 0,
+                max_active: 0,
+                faults: Vec::new(),
+            },
+            robot,
+            name: scene.name(),
+            dt: f.dt,
+            ticks_total,
+            model,
+            plant,
+            rac,
+            frame,
+            scratch,
+            slots,
+            supervised,
+            actuation,
+            force_compensation: f.control.force_compensation,
+            encoder,
+            row_names,
+            has_reference,
+            tick_us: Vec::with_capacity((ticks_total as usize).min(TIMING_SAMPLES)),
+            supervisor_us: Vec::with_capacity((ticks_total as usize).min(TIMING_SAMPLES)),
+            paper: f.paper.clone(),
+            realtime: options.realtime,
+            lateness_us: Vec::with_capacity(if options.realtime {
+                (ticks_total as usize).min(TIMING_SAMPLES)
+            } else {
+                0
+            }),
+            deadline_misses: 0,
+        })
+    }
+}
+
+/// Placeholder until [`Instance::create`] installs the host's callback.
+unsafe extern "C" fn dummy_log(_: *mut std::ffi::c_void, _: u32, _: *const u8, _: usize) {}

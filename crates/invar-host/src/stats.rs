@@ -1,0 +1,195 @@
+//! Per-row statistics of a run and the [`Report`] built from them.
+
+use crate::report::{ConstraintReport, CorrectiveWork, PaperComparison, Percentiles, RealtimeReport, Report};
+use crate::run::Simulation;
+use crate::scene::{Kind, Supervised};
+use invar_abi::AbiRow;
+
+/// Per-row statistics.
+#[derive(Clone, Copy)]
+pub(crate) struct RowStats {
+    pub(crate) max_y: f64,
+    pub(crate) max_y_reference: f64,
+    pub(crate) active_ticks: u64,
+    pub(crate) activations: u64,
+}
+
+impl RowStats {
+    /// Before the first tick.
+    pub(crate) const EMPTY: RowStats = RowStats {
+        max_y: f64::NEG_INFINITY,
+        max_y_reference: f64::NEG_INFINITY,
+        active_ticks: 0,
+        activations: 0,
+    };
+}
+
+/// A row's value `v` (its y, or Φ) in reporting units: for position rows (with a Hessian)
+/// v/‖∇hᵢ‖, a first-order distance in metres; other rows as they are. The report and the
+/// recorder both scale with this.
+pub fn in_metres(r: &AbiRow, v: f64) -> f64 {
+    if r.has_hessian == 1 {
+        let n = (r.a[0] * r.a[0] + r.a[1] * r.a[1] + r.a[2] * r.a[2]).sqrt();
+        if n > 0.0 {
+            return v / n;
+        }
+    }
+    v
+}
+
+/// y of a row in reporting units ([`in_metres`]).
+fn report_y(r: &AbiRow) -> f64 {
+    in_metres(r, r.y[0])
+}
+
+impl Simulation {
+    /// Statistics on the rows the supervisor saw this tick (and, in Fig. 6 scenes, on the
+    /// same rows on the robot's real coordinates).
+    pub(crate) fn record_rows(&mut self) {
+        let fr = &*self.frame;
+        let count = fr.row_count as usize;
+        let binding = fr.supervisor.binding;
+        self.run.infeasible_ticks += (fr.supervisor.feasible == 0) as u64;
+        self.run.max_active = self.run.max_active.max(binding.count_ones());
+        let reference_mode = self.supervised == Supervised::Reference;
+        for i in 0..count {
+            let r = &fr.rows[i];
+            self.run.row_position[i] = r.has_hessian == 1;
+            let y = report_y(r);
+            let st = &mut self.run.rows[i];
+            if reference_mode {
+                st.max_y_reference = st.max_y_reference.max(y);
+            } else {
+                st.max_y = st.max_y.max(y);
+            }
+            let bit = 1u64 << i;
+            if binding & bit != 0 {
+                st.active_ticks += 1;
+                if self.run.prev_binding & bit == 0 {
+                    st.activations += 1;
+                }
+            }
+        }
+        self.run.prev_binding = binding;
+        if reference_mode {
+            self.record_real_rows();
+        }
+    }
+
+    /// Fig. 6 scenes: the same constraints on the robot's real coordinates. Every constraint set
+    /// is evaluated (its pure `evaluate`, no state advances) on a copy of the frame whose
+    /// supervised state is the tool's; control is unaffected.
+    fn record_real_rows(&mut self) {
+        let fr = &*self.frame;
+        let sc = &mut *self.scratch;
+        // Everything but the rows, so that no field can be forgotten.
+        sc.clone_from_head(fr);
+        sc.state_position[..3].copy_from_slice(&fr.tool_position);
+        sc.state_velocity[..3].copy_from_slice(&fr.tool_velocity);
+        for slot in self
+            .slots
+            .iter_mut()
+            .filter(|s| s.kind == Kind::Constraint && !s.faulted)
+        {
+            if let Some(Ok(())) = slot.instance.evaluate(sc) {
+                let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
+                for i in o..o + c {
+                    self.run.rows[i].max_y = self.run.rows[i].max_y.max(report_y(&sc.rows[i]));
+                }
+            }
+        }
+    }
+
+    /// The report of the ticks run so far.
+    pub fn report(&mut self, wall_time_s: f64) -> Report {
+        let ticks = self.frame.tick;
+        let sim = ticks as f64 * self.dt;
+        let reference_mode = self.supervised == Supervised::Reference;
+        let constraints: Vec<ConstraintReport> = self
+            .row_names
+            .iter()
+            .enumerate()
+            .map(|(i, name)| ConstraintReport {
+                name: name.clone(),
+                max_y: self.run.rows[i].max_y,
+                max_y_reference: reference_mode.then_some(self.run.rows[i].max_y_reference),
+                active_ticks: self.run.rows[i].active_ticks,
+                activations: self.run.rows[i].activations,
+            })
+            .collect();
+        let inner_loop_rmse_m =
+            (reference_mode && ticks > 0).then(|| (self.run.reference.inner_sq / ticks as f64).sqrt());
+        let max_active = self.run.max_active;
+        let max_reference = (0..self.row_names.len())
+            .map(|i| self.run.rows[i].max_y_reference)
+            .fold(0.0f64, f64::max);
+        let max_violation_m = (0..self.row_names.len())
+            .filter(|&i| self.run.row_position[i])
+            .map(|i| self.run.rows[i].max_y)
+            .fold(0.0f64, f64::max);
+        Report {
+            scene: self.name.clone(),
+            dt_s: self.dt,
+            ticks,
+            sim_time_s: sim,
+            wall_time_s,
+            realtime_factor: if wall_time_s > 0.0 { sim / wall_time_s } else { 0.0 },
+            tick_us: Percentiles::of(&mut self.tick_us.clone()),
+            supervisor_us: Percentiles::of(&mut self.supervisor_us.clone()),
+            plugins: self.plugin_reports(),
+            constraints,
+            max_violation_m,
+            tracking_rmse_m: (self.run.tracking_n > 0)
+                .then(|| (self.run.tracking_sq / self.run.tracking_n as f64).sqrt()),
+            infeasible_ticks: self.run.infeasible_ticks,
+            saturated_ticks: self.run.saturated_ticks,
+            singular_ticks: self.run.singular_ticks,
+            max_active_constraints: self.run.max_active,
+            faulted: !self.run.faults.is_empty(),
+            faults: self.run.faults.clone(),
+            inner_loop_rmse_m,
+            paper_source: self.paper.as_ref().and_then(|p| p.source.clone()),
+            paper: self.paper.as_ref().map_or_else(Vec::new, |p| {
+                let mut out = Vec::new();
+                let mut add = |quantity: &str, paper: Option<f64>, ours: Option<f64>| {
+                    if let (Some(paper), Some(ours)) = (paper, ours) {
+                        out.push(PaperComparison {
+                            quantity: quantity.into(),
+                            paper,
+                            ours,
+                        });
+                    }
+                };
+                add(
+                    "overshoot on the real coordinates (m)",
+                    p.overshoot_m,
+                    Some(max_violation_m),
+                );
+                add(
+                    "chattering on the reference coordinates (m)",
+                    p.reference_chatter_m,
+                    reference_mode.then_some(max_reference),
+                );
+                add(
+                    "inner-loop position error (m, RMS)",
+                    p.steady_state_error_m,
+                    inner_loop_rmse_m,
+                );
+                add(
+                    "constraints active at once",
+                    p.max_active_constraints.map(f64::from),
+                    Some(max_active as f64),
+                );
+                out
+            }),
+            corrective_work: reference_mode.then_some(CorrectiveWork {
+                net_j: self.run.reference.work_net,
+                positive_j: self.run.reference.work_positive,
+            }),
+            realtime: self.realtime.then(|| RealtimeReport {
+                deadline_misses: self.deadline_misses,
+                jitter_us: Percentiles::of(&mut self.lateness_us.clone()),
+            }),
+        }
+    }
+}

@@ -1,0 +1,279 @@
+//! One tick, top to bottom: sense, the plugins in phase order (each call checked, faulty
+//! plugins isolated), statistics, actuation, then the plant step. Nothing here allocates.
+
+use crate::actuation::Command;
+use crate::run::{BRAKE_TIME_CONSTANT, Simulation, Slot};
+use crate::scene::{Kind, Supervised};
+use invar_abi::{AbiRow, Frame, MAX_DOF, MAX_INPUTS};
+use nalgebra::Vector3;
+use std::time::Instant;
+
+fn finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+fn row_finite(r: &AbiRow, inputs: usize) -> bool {
+    let d = (r.degree as usize).clamp(1, 3);
+    finite(&r.y[..d])
+        && finite(&r.a)
+        && r.hessian[..inputs].iter().all(|h| finite(&h[..inputs]))
+        && r.b.is_finite()
+        && r.gamma.is_finite()
+}
+
+impl Simulation {
+    /// One tick: [`Simulation::control_phase`] then [`Simulation::plant_phase`].
+    pub fn step(&mut self) {
+        let start = Instant::now();
+        let supervisor_time = self.control_phase();
+        self.plant_phase();
+        self.run.last_supervisor_us = supervisor_time;
+        // Never beyond the preallocated capacity: no allocation in the loop.
+        if self.tick_us.len() < self.tick_us.capacity() {
+            self.tick_us.push(start.elapsed().as_secs_f32() * 1e6);
+            self.supervisor_us.push(supervisor_time);
+        }
+    }
+
+    /// The control part of a tick: sense, plugins by phase, actuation (torques and operator
+    /// force set on the plant). Returns the supervisor call's time (µs).
+    pub fn control_phase(&mut self) -> f32 {
+        let qd = self.sense();
+        let supervisor_time = self.plugins();
+        self.record_rows();
+        self.actuate(&qd);
+        supervisor_time
+    }
+
+    /// The plant part of a tick: one rapier step under the torques and force set by
+    /// [`Simulation::control_phase`].
+    pub fn plant_phase(&mut self) {
+        self.plant.step();
+        self.frame.tick += 1;
+    }
+
+    /// Plant → frame: q (through the encoder model), q̇, the model once (tool pose, twist,
+    /// Jacobian, J̇q̇, per-link kinematics), the measured force and the supervised state.
+    fn sense(&mut self) -> [f64; MAX_DOF] {
+        let n = self.model.dof();
+        let mut q = [0.0; MAX_DOF];
+        let mut qd = [0.0; MAX_DOF];
+        q[..n].copy_from_slice(self.plant.q());
+        qd[..n].copy_from_slice(self.plant.qd());
+        if let Some(e) = &self.encoder {
+            for v in q[..n].iter_mut() {
+                *v = e.quantize(*v);
+            }
+        }
+        self.model.evaluate(&q[..n], &qd[..n], &mut self.run.dynamics);
+        let d = &self.run.dynamics;
+        let fr = &mut *self.frame;
+        fr.time = self.plant.time();
+        fr.q = q;
+        fr.qd = qd;
+        fr.tool_position = d.position.into();
+        fr.tool_velocity = d.velocity.into();
+        fr.tool_angular_velocity = d.angular_velocity.into();
+        for r in 0..3 {
+            for c in 0..3 {
+                fr.tool_rotation[r][c] = d.rotation[(r, c)];
+            }
+            for c in 0..MAX_DOF {
+                fr.jacobian[r][c] = d.jacobian[(r, c)];
+                fr.jacobian[r + 3][c] = d.angular_jacobian[(r, c)];
+            }
+            fr.jdot_qdot[r] = d.jdot_qdot[r];
+            fr.jdot_qdot[r + 3] = d.angular_jdot_qdot[r];
+        }
+        for b in 0..=n {
+            fr.body_position[b] = d.body_position(b).into();
+            let rot = d.body_rotation(b);
+            for r in 0..3 {
+                for c in 0..3 {
+                    fr.body_rotation[b][r][c] = rot[(r, c)];
+                }
+            }
+        }
+        for k in 0..n {
+            fr.joint_axis[k] = d.joint_axis(k).into();
+            fr.joint_origin[k] = d.joint_origin(k).into();
+        }
+        let true_force = self.plant.tool_force();
+        let measured = match &mut self.run.force_sensor {
+            Some(s) => s.measure(&true_force),
+            None => true_force,
+        };
+        fr.measured_force = measured.into();
+        match self.supervised {
+            Supervised::Tool => {
+                fr.state_position[..3].copy_from_slice(&fr.tool_position);
+                fr.state_velocity[..3].copy_from_slice(&fr.tool_velocity);
+            }
+            Supervised::Reference => {
+                let r = &self.run.reference;
+                fr.state_position[..3].copy_from_slice(r.x_d.as_slice());
+                fr.state_velocity[..3].copy_from_slice(r.v_d.as_slice());
+            }
+            Supervised::Joints => {
+                fr.state_position[..n].copy_from_slice(&q[..n]);
+                fr.state_velocity[..n].copy_from_slice(&qd[..n]);
+            }
+        }
+        self.run.guard.sensed(fr);
+        qd
+    }
+
+    /// The plugins in phase order. After every call the host checks the plugin's status, that
+    /// it wrote nothing outside its output (the guard restores it otherwise) and that its
+    /// output is finite and sane; a failing plugin is isolated and replaced by its safe output.
+    fn plugins(&mut self) -> f32 {
+        let mut supervisor_time = 0.0f32;
+        for s in 0..self.slots.len() {
+            let slot = &mut self.slots[s];
+            if slot.faulted {
+                Simulation::safe_output(&mut self.frame, slot);
+                self.run.guard.replaced(&self.frame, slot.kind, slot.instance.slot);
+                continue;
+            }
+            let t0 = Instant::now();
+            let result = slot.instance.tick(&mut self.frame);
+            if slot.kind == Kind::Supervisor {
+                supervisor_time = t0.elapsed().as_secs_f32() * 1e6;
+            }
+            let trespass = self.run.guard.check(&mut self.frame, slot.kind, slot.instance.slot);
+            let failure = match (result, trespass) {
+                (Err(e), _) => Some(e),
+                (Ok(()), Some(t)) => Some(t),
+                (Ok(()), None) => Simulation::output_fault(&self.frame, slot),
+            };
+            match failure {
+                Some(message) => {
+                    self.fault(s, message);
+                    let slot = &self.slots[s];
+                    Simulation::safe_output(&mut self.frame, slot);
+                    self.run.guard.replaced(&self.frame, slot.kind, slot.instance.slot);
+                }
+                None => {
+                    let fr = &*self.frame;
+                    match slot.kind {
+                        Kind::Constraint => {
+                            let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
+                            slot.backup_rows[..c].copy_from_slice(&fr.rows[o..o + c]);
+                        }
+                        Kind::Reference => {
+                            slot.backup_reference =
+                                [fr.reference_position, fr.reference_velocity, fr.reference_acceleration]
+                        }
+                        _ => {}
+                    }
+                }
+            }
+        }
+        supervisor_time
+    }
+
+    /// u_cor → torques (the scene's [`crate::actuation::Actuation`]), and the operator force.
+    fn actuate(&mut self, qd: &[f64; MAX_DOF]) {
+        let n = self.model.dof();
+        let m = self.frame.inputs as usize;
+        let fr = &*self.frame;
+        let comp = Vector3::from(fr.measured_force);
+        let cmd = Command {
+            u: &fr.u_corrected[..m],
+            u_nominal: &fr.u_nominal[..m],
+            qd: &qd[..n],
+            force: self.force_compensation.then_some(&comp),
+            dt: self.dt,
+        };
+        self.actuation.actuate(
+            &self.model,
+            &self.run.dynamics,
+            &cmd,
+            &self.rac,
+            &mut self.run.reference,
+            &mut self.run.rac_out,
+        );
+        self.run.saturated_ticks += self.run.rac_out.saturated as u64;
+        self.run.singular_ticks += self.run.rac_out.singular as u64;
+        if self.has_reference {
+            let x = self.run.dynamics.position;
+            let e = Vector3::new(
+                fr.reference_position[0],
+                fr.reference_position[1],
+                fr.reference_position[2],
+            ) - x;
+            self.run.tracking_sq += e.norm_squared();
+            self.run.tracking_n += 1;
+        }
+        self.plant.set_torques(&self.run.rac_out.tau[..n]);
+        self.plant.set_tool_force(Vector3::from(fr.operator_force));
+    }
+
+    pub(crate) fn fault(&mut self, s: usize, message: String) {
+        let slot = &mut self.slots[s];
+        slot.faulted = true;
+        let action = match slot.kind {
+            Kind::Reference => "holding its last reference",
+            Kind::Nominal => "nominal input replaced by braking",
+            Kind::Constraint => "keeping its last valid rows; run marked faulted",
+            Kind::Supervisor => "the host brakes the arm to rest",
+            Kind::Operator => "operator force set to zero",
+        };
+        tracing::error!(plugin = %slot.name, tick = self.frame.tick, "{message}; {action}");
+        self.run.faults.push(crate::report::Fault {
+            tick: self.frame.tick,
+            plugin: slot.name.clone(),
+            message: format!("{message}; {action}"),
+        });
+    }
+
+    /// The safe output of a faulted plugin of `kind`.
+    fn safe_output(frame: &mut Frame, slot: &Slot) {
+        let m = frame.inputs as usize;
+        let brake = |v: &[f64; MAX_INPUTS]| {
+            let mut out = [0.0; MAX_INPUTS];
+            for i in 0..m {
+                out[i] = -v[i] / BRAKE_TIME_CONSTANT;
+            }
+            out
+        };
+        match slot.kind {
+            Kind::Reference => {
+                frame.reference_position = slot.backup_reference[0];
+                frame.reference_velocity = [0.0; MAX_INPUTS];
+                frame.reference_acceleration = [0.0; MAX_INPUTS];
+            }
+            Kind::Nominal => frame.u_nominal = brake(&frame.state_velocity),
+            Kind::Constraint => {
+                let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
+                frame.rows[o..o + c].copy_from_slice(&slot.backup_rows[..c]);
+            }
+            Kind::Supervisor => {
+                frame.u_corrected = brake(&frame.state_velocity);
+                frame.supervisor.feasible = 0;
+            }
+            Kind::Operator => frame.operator_force = [0.0; 3],
+        }
+    }
+
+    /// What is wrong with a plugin's output, if anything: non-finite values, or values beyond
+    /// the supervised system's use.
+    fn output_fault(frame: &Frame, slot: &Slot) -> Option<String> {
+        let m = frame.inputs as usize;
+        let ok = match slot.kind {
+            Kind::Reference => {
+                finite(&frame.reference_position)
+                    && finite(&frame.reference_velocity)
+                    && finite(&frame.reference_acceleration)
+            }
+            Kind::Nominal => finite(&frame.u_nominal[..m]),
+            Kind::Constraint => {
+                let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
+                frame.rows[o..o + c].iter().all(|r| row_finite(r, m))
+            }
+            Kind::Supervisor => finite(&frame.u_corrected[..m]),
+            Kind::Operator => finite(&frame.operator_force),
+        };
+        (!ok).then(|| "non-finite output".to_string())
+    }
+}

@@ -1,0 +1,75 @@
+//! A hostile C-ABI plugin (tests/hostile/hostile.c, compiled here against the generated
+//! header) writes outside its output: the host's `row_count` (1000), the row of the constraint
+//! set before it, the supervised state, the header's `dof`/`inputs`. The host must neither crash
+//! nor be fooled: the run's control is bit for bit that of the same scene without the hostile
+//! plugin, and the fault is in the report.
+
+mod common;
+
+use common::{ceiling, invariance, pd, plugin, scene, scratch_dir, standard};
+use invar_host::{RunOptions, run_scene};
+use std::path::PathBuf;
+
+/// Builds the C plugin; `None` (and the test is skipped with a message) if no C compiler runs.
+fn hostile_library() -> Option<PathBuf> {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let out = scratch_dir().join(invar_host::library_file_name("hostile"));
+    let status = std::process::Command::new("cc")
+        .args(["-shared", "-fPIC", "-std=c11", "-Wall", "-Werror", "-o"])
+        .arg(&out)
+        .arg(format!("-I{dir}/../invar-abi/include"))
+        .arg(format!("{dir}/tests/hostile/hostile.c"))
+        .status();
+    match status {
+        Ok(s) if s.success() => Some(out),
+        Ok(s) => panic!("the hostile C plugin does not compile against the header: {s}"),
+        Err(e) => {
+            eprintln!("skipped: no C compiler ({e})");
+            None
+        }
+    }
+}
+
+#[test]
+fn a_plugin_writing_outside_its_output_is_restored_and_reported() {
+    let Some(lib) = hostile_library() else { return };
+    let baseline = run_scene(
+        scene("hostile-baseline", &standard(&pd(), &ceiling(""), &invariance())),
+        &RunOptions::default(),
+    )
+    .unwrap();
+    assert!(!baseline.faulted);
+    let ceiling_y = baseline.constraints[0].max_y;
+    assert!(ceiling_y <= 1e-6, "the baseline keeps the ceiling: {ceiling_y}");
+    for (attack, what) in [
+        ("row_count", "header"),
+        ("slot", "another plugin's rows"),
+        ("state", "state"),
+        ("dof", "header"),
+    ] {
+        let hostile = plugin("constraint", lib.to_str().unwrap(), &format!("attack = \"{attack}\""));
+        let path = scene(
+            &format!("hostile-{attack}"),
+            &standard(&pd(), &format!("{}{hostile}", ceiling("")), &invariance()),
+        );
+        let report = run_scene(&path, &RunOptions::default()).unwrap();
+        assert!(report.faulted, "{attack}: not reported");
+        assert_eq!(report.faults.len(), 1, "{attack}: {:?}", report.faults);
+        let fault = &report.faults[0];
+        assert_eq!(fault.tick, 0, "{attack}");
+        assert!(fault.plugin == "hostile", "{attack}: {fault:?}");
+        assert!(
+            fault.message.contains("outside its output") && fault.message.contains(what),
+            "{attack}: {}",
+            fault.message
+        );
+        // Not fooled: the ceiling row saw exactly what it sees without the hostile plugin.
+        assert_eq!(report.constraints.len(), 2, "{attack}");
+        assert_eq!(
+            report.constraints[0].max_y, ceiling_y,
+            "{attack}: the ceiling row changed"
+        );
+        assert_eq!(report.max_violation_m, baseline.max_violation_m, "{attack}");
+        assert_eq!(report.infeasible_ticks, 0, "{attack}");
+    }
+}

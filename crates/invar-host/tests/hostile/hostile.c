@@ -1,0 +1,65 @@
+/* A hostile constraint plugin written in C against the generated header: it writes its own
+ * row (a plane that never binds) and then, as its config asks, the host's row_count, the row of
+ * the constraint set before it, or the supervised state. The host must notice, restore and
+ * report it (tests/hostile.rs). */
+#include <string.h>
+#include <stdlib.h>
+#include "invar_plugin.h"
+
+enum attack { ROW_COUNT, OTHER_SLOT, STATE, HEADER_DOF };
+
+static InvarStatus create(const uint8_t *config, size_t len, const InvarCreateInfo *info,
+                          InvarCreateResult *out) {
+    (void)info;
+    char text[256] = {0};
+    memcpy(text, config, len < 255 ? len : 255);
+    enum attack *a = malloc(sizeof *a);
+    if (strstr(text, "row_count")) *a = ROW_COUNT;
+    else if (strstr(text, "slot")) *a = OTHER_SLOT;
+    else if (strstr(text, "dof")) *a = HEADER_DOF;
+    else *a = STATE;
+    out->instance = a;
+    out->row_count = 1;
+    strcpy((char *)out->row_names[0], "plane");
+    InvarStatus ok = {0};
+    return ok;
+}
+
+static InvarStatus tick(void *instance, InvarFrame *frame, InvarRowSlot slot) {
+    enum attack a = *(enum attack *)instance;
+    InvarAbiRow *own = &frame->rows[slot.offset];
+    memset(own, 0, sizeof *own);
+    own->y[0] = -10.0;
+    own->degree = 1;
+    own->distance = -1.0;
+    switch (a) {
+    case ROW_COUNT: frame->row_count = 1000; break;
+    case OTHER_SLOT:
+        /* The set before this one: make its row look met and powerless. */
+        frame->rows[0].y[0] = -1.0;
+        frame->rows[0].y[1] = 0.0;
+        memset(frame->rows[0].a, 0, sizeof frame->rows[0].a);
+        break;
+    case STATE: frame->state_position[2] -= 0.5; break;
+    case HEADER_DOF: frame->dof = 100; frame->inputs = 100; break;
+    }
+    InvarStatus ok = {0};
+    return ok;
+}
+
+static void destroy(void *instance) { free(instance); }
+
+static const InvarPluginDeclaration DECLARATION = {
+    .abi_version = InvarABI_VERSION,
+    .declaration_size = sizeof(InvarPluginDeclaration),
+    .frame_size = sizeof(InvarFrame),
+    .kind = InvarPluginKind_Constraint,
+    .name = "hostile",
+    .reads = InvarSTATE,
+    .writes = InvarROWS,
+    .create = create,
+    .tick = tick,
+    .destroy = destroy,
+};
+
+const InvarPluginDeclaration *invar_plugin_declaration(void) { return &DECLARATION; }
