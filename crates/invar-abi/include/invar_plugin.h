@@ -96,6 +96,27 @@
 #define InvarHOST (((InvarTIME | InvarROBOT) | InvarFORCE) | InvarSTATE)
 
 /**
+ * Not said: a row with a Hessian counts as a distance in metres (ABI v1's reading), any
+ * other row as a plain value.
+ */
+#define InvarNONE 0
+
+/**
+ * A distance in metres (a point against a surface).
+ */
+#define InvarMETRE 1
+
+/**
+ * An angle in radians (a revolute joint's position, an axis against a cone).
+ */
+#define InvarRADIAN 2
+
+/**
+ * Something else (a velocity limit, …): never counted as a position violation.
+ */
+#define InvarOTHER 3
+
+/**
  * The kind of a plugin, which fixes its phase in the tick and the one field group it writes.
  * This is the only table of kinds: the host's scene names, phases and write checks read it.
  */
@@ -342,6 +363,14 @@ typedef struct InvarAbiRow {
    */
   uint32_t has_hessian;
   /**
+   * What y measures, a [`units`] value: for the report, which figure a violation counts in.
+   */
+  uint32_t unit;
+  /**
+   * Padding.
+   */
+  uint32_t _reserved;
+  /**
    * γ (0 for r = 1, negative otherwise).
    */
   double gamma;
@@ -354,10 +383,13 @@ typedef struct InvarAbiRow {
    */
   double b;
   /**
-   * The exact distance to the row's boundary when y > 0 (m or rad), for reports; a negative
-   * value when the row cannot say (the host then reports y/‖∇h‖ for position rows).
+   * For reports: the factor that turns y into a first-order signed distance to the row's
+   * boundary in the units of the supervised geometry (m for a point, rad for a joint or an
+   * angle): 1/‖∇h‖ with ∇h in those units. 0 when the row does not say: the host then uses
+   * 1/‖a‖ for rows with a Hessian (right on a Cartesian double integrator, not on the
+   * joints, where a = Jᵀ∇h) and 1 for the others.
    */
-  double distance;
+  double scale;
   /**
    * ∇²h over the supervised state (valid when `has_hessian == 1`).
    */

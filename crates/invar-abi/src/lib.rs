@@ -78,6 +78,19 @@ pub mod fields {
     ];
 }
 
+/// Values of [`AbiRow::unit`]: what a row's y measures once scaled by [`AbiRow::scale`].
+pub mod units {
+    /// Not said: a row with a Hessian counts as a distance in metres (ABI v1's reading), any
+    /// other row as a plain value.
+    pub const NONE: u32 = 0;
+    /// A distance in metres (a point against a surface).
+    pub const METRE: u32 = 1;
+    /// An angle in radians (a revolute joint's position, an axis against a cone).
+    pub const RADIAN: u32 = 2;
+    /// Something else (a velocity limit, …): never counted as a position violation.
+    pub const OTHER: u32 = 3;
+}
+
 /// The kind of a plugin, which fixes its phase in the tick and the one field group it writes.
 /// This is the only table of kinds: the host's scene names, phases and write checks read it.
 #[repr(u32)]
@@ -272,29 +285,62 @@ pub struct AbiRow {
     pub degree: u32,
     /// 1 if `hessian` is valid.
     pub has_hessian: u32,
+    /// What y measures, a [`units`] value: for the report, which figure a violation counts in.
+    pub unit: u32,
+    /// Padding.
+    pub _reserved: u32,
     /// γ (0 for r = 1, negative otherwise).
     pub gamma: f64,
     /// aᵢ.
     pub a: [f64; MAX_INPUTS],
     /// bᵢ.
     pub b: f64,
-    /// The exact distance to the row's boundary when y > 0 (m or rad), for reports; a negative
-    /// value when the row cannot say (the host then reports y/‖∇h‖ for position rows).
-    pub distance: f64,
+    /// For reports: the factor that turns y into a first-order signed distance to the row's
+    /// boundary in the units of the supervised geometry (m for a point, rad for a joint or an
+    /// angle): 1/‖∇h‖ with ∇h in those units. 0 when the row does not say: the host then uses
+    /// 1/‖a‖ for rows with a Hessian (right on a Cartesian double integrator, not on the
+    /// joints, where a = Jᵀ∇h) and 1 for the others.
+    pub scale: f64,
     /// ∇²h over the supervised state (valid when `has_hessian == 1`).
     pub hessian: [[f64; MAX_INPUTS]; MAX_INPUTS],
 }
 
 impl AbiRow {
+    /// Copies from `src` what a supervisor of `inputs` inputs reads: every field but the
+    /// Hessian's rows from `inputs` on (a copy of a few hundred bytes instead of the whole row).
+    #[inline]
+    pub fn copy_used_from(&mut self, src: &AbiRow, inputs: usize) {
+        let k = inputs.min(MAX_INPUTS);
+        self.y = src.y;
+        self.degree = src.degree;
+        self.has_hessian = src.has_hessian;
+        self.unit = src.unit;
+        self._reserved = src._reserved;
+        self.gamma = src.gamma;
+        self.a = src.a;
+        self.b = src.b;
+        self.scale = src.scale;
+        self.hessian[..k].copy_from_slice(&src.hessian[..k]);
+    }
+
+    /// [`AbiRow::copy_used_from`] over slices of equal length.
+    pub fn copy_used(dst: &mut [AbiRow], src: &[AbiRow], inputs: usize) {
+        for (d, s) in dst.iter_mut().zip(src) {
+            d.copy_used_from(s, inputs);
+        }
+    }
+
     /// An all-zero row of relative degree 1 (never binds).
     pub const EMPTY: AbiRow = AbiRow {
         y: [-1.0, 0.0, 0.0],
         degree: 1,
         has_hessian: 0,
+        unit: units::NONE,
+        _reserved: 0,
         gamma: 0.0,
         a: [0.0; MAX_INPUTS],
         b: 0.0,
-        distance: -1.0,
+        scale: 0.0,
         hessian: [[0.0; MAX_INPUTS]; MAX_INPUTS],
     };
 }

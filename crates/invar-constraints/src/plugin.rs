@@ -7,6 +7,8 @@ use crate::PositionSet;
 use crate::joint_space::tool_row_on_joints;
 use invar_sdk::{AbiRow, Constraint, Context, Frame, MAX_DOF, Supervised, fields};
 use invar_supervisor::Row;
+use invar_supervisor::abi::row_into_abi;
+use std::cell::RefCell;
 
 /// The constraint set `S` as a plugin: export it with
 /// `invar_sdk::export_plugin!(invar_sdk::ConstraintPlugin<SetPlugin<S>>)`.
@@ -15,6 +17,8 @@ pub struct SetPlugin<S: PositionSet> {
     gamma: [f64; 6],
     on_joints: bool,
     prismatic: [bool; MAX_DOF],
+    /// The set's rows before conversion, kept so that no tick initialises them afresh.
+    scratch: RefCell<[Row; 6]>,
 }
 
 impl<S: PositionSet> Constraint for SetPlugin<S> {
@@ -31,6 +35,7 @@ impl<S: PositionSet> Constraint for SetPlugin<S> {
             gamma,
             on_joints: ctx.supervised() == Supervised::Joints,
             prismatic: invar_sdk::kinematics::prismatic_joints(ctx.info()),
+            scratch: RefCell::new([Row::new1(0.0, &[0.0], 0.0); 6]),
         })
     }
 
@@ -39,20 +44,27 @@ impl<S: PositionSet> Constraint for SetPlugin<S> {
     }
 
     fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
-        let mut rows = [Row::new1(0.0, &[0.0], 0.0); 6];
-        if self.on_joints {
-            self.set
-                .write_rows(&self.gamma, f.tool_position, f.tool_velocity, &mut rows);
-            for r in &mut rows {
-                *r = tool_row_on_joints(r, f, &self.prismatic);
-            }
+        let mut rows = self.scratch.try_borrow_mut().map_err(|_| "rows re-entered")?;
+        let inputs = f.inputs as usize;
+        let (p, v) = if self.on_joints {
+            (f.tool_position, f.tool_velocity)
         } else {
-            let p = [f.state_position[0], f.state_position[1], f.state_position[2]];
-            let v = [f.state_velocity[0], f.state_velocity[1], f.state_velocity[2]];
-            self.set.write_rows(&self.gamma, p, v, &mut rows);
-        }
-        for (o, r) in out.iter_mut().zip(&rows) {
-            *o = invar_supervisor::abi::row_to_abi(r);
+            (
+                [f.state_position[0], f.state_position[1], f.state_position[2]],
+                [f.state_velocity[0], f.state_velocity[1], f.state_velocity[2]],
+            )
+        };
+        self.set.write_rows(&self.gamma, p, v, &mut rows);
+        for (o, r) in out.iter_mut().zip(rows.iter()) {
+            // Reported as y/‖∇h‖ with the Cartesian gradient: a first-order distance in metres.
+            let g = (r.a[0] * r.a[0] + r.a[1] * r.a[1] + r.a[2] * r.a[2]).sqrt();
+            if self.on_joints {
+                row_into_abi(&tool_row_on_joints(r, f, &self.prismatic), o, inputs);
+            } else {
+                row_into_abi(r, o, inputs);
+            }
+            o.unit = invar_sdk::abi::units::METRE;
+            o.scale = if g > 0.0 { 1.0 / g } else { 0.0 };
         }
         Ok(())
     }

@@ -96,7 +96,7 @@ impl Actuation {
                 r.inner_sq += (r.x_d - x).norm_squared();
                 // The reference integrates exactly as the sampled supervisor predicts (ZOH).
                 let step = r.v_d * cmd.dt + u * (0.5 * cmd.dt * cmd.dt);
-                let work = mass * (u - u_nom).dot(&step);
+                let work = crate::paper::corrective_work(mass, &u, &u_nom, &step);
                 r.work_net += work;
                 r.work_positive += work.max(0.0);
                 r.x_d += step;

@@ -303,7 +303,7 @@ impl Simulation {
                 rac_out: RacOutput::default(),
                 force_sensor,
                 guard,
-                row_position: [false; MAX_ROWS],
+                row_unit: [crate::stats::RowUnit::Other; MAX_ROWS],
                 rows: [RowStats::EMPTY; MAX_ROWS],
                 prev_binding: 0,
                 tracking_sq: 0.0,

@@ -39,9 +39,9 @@ fn head_mut(frame: &mut Frame) -> &mut [u8] {
 /// The row entries a supervisor reads, for `inputs` inputs, compared bit for bit.
 fn same_row(a: &AbiRow, b: &AbiRow, inputs: usize) -> bool {
     let bits = |x: f64| x.to_bits();
-    let mut same = a.degree == b.degree && a.has_hessian == b.has_hessian;
+    let mut same = a.degree == b.degree && a.has_hessian == b.has_hessian && a.unit == b.unit;
     same &= a.y.map(bits) == b.y.map(bits) && bits(a.gamma) == bits(b.gamma) && bits(a.b) == bits(b.b);
-    same &= a.a.map(bits) == b.a.map(bits) && bits(a.distance) == bits(b.distance);
+    same &= a.a.map(bits) == b.a.map(bits) && bits(a.scale) == bits(b.scale);
     if a.has_hessian == 1 {
         for i in 0..inputs {
             for j in 0..inputs {
@@ -93,7 +93,7 @@ impl FrameGuard {
         let mut rows_changed = false;
         for i in 0..live {
             if !own(i) && !same_row(&frame.rows[i], &self.rows[i], self.inputs) {
-                frame.rows[i] = self.rows[i];
+                frame.rows[i].copy_used_from(&self.rows[i], self.inputs);
                 rows_changed = true;
             }
         }
@@ -106,7 +106,7 @@ impl FrameGuard {
         // Take the plugin's own output as the reference for the plugins after it.
         if kind == PluginKind::Constraint {
             let c = c.min(self.row_count.saturating_sub(o));
-            self.rows[o..o + c].copy_from_slice(&frame.rows[o..o + c]);
+            AbiRow::copy_used(&mut self.rows[o..o + c], &frame.rows[o..o + c], self.inputs);
         } else {
             let (shadow, now) = (head_mut(&mut self.shadow), head(frame));
             shadow[start..end].copy_from_slice(&now[start..end]);
@@ -141,7 +141,7 @@ impl FrameGuard {
         if kind == PluginKind::Constraint {
             let o = slot.offset as usize;
             let c = (slot.count as usize).min(self.row_count.saturating_sub(o));
-            self.rows[o..o + c].copy_from_slice(&frame.rows[o..o + c]);
+            AbiRow::copy_used(&mut self.rows[o..o + c], &frame.rows[o..o + c], self.inputs);
         } else {
             let (start, end) = Frame::group_bytes(kind.writes());
             let (shadow, now) = (head_mut(&mut self.shadow), head(frame));

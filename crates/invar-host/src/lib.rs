@@ -12,6 +12,7 @@ mod actuation;
 mod build;
 mod error;
 mod guard;
+mod paper;
 mod plugin;
 mod report;
 mod run;

@@ -121,6 +121,8 @@ pub struct Report {
     pub constraints: Vec<ConstraintReport>,
     /// max(0, max over position rows of max_y), metres.
     pub max_violation_m: f64,
+    /// max(0, every angle row's `max_y`) (rad): joint positions, axes against cones.
+    pub max_violation_rad: f64,
     /// RMS distance of the tool from the reference (when a reference plugin runs).
     pub tracking_rmse_m: Option<f64>,
     /// Ticks in which the supervisor's problem was infeasible.
@@ -170,6 +172,9 @@ impl Report {
             self.tick_us.p50, self.tick_us.p99, self.tick_us.max, self.supervisor_us.p50, self.supervisor_us.p99
         );
         s += &format!("max violation {:.3e} m", self.max_violation_m);
+        if self.max_violation_rad > 0.0 {
+            s += &format!(" and {:.3e} rad", self.max_violation_rad);
+        }
         if let Some(t) = self.tracking_rmse_m {
             s += &format!(", tracking RMSE {t:.3e} m");
         }

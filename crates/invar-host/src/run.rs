@@ -94,7 +94,7 @@ pub(crate) struct RunState {
     pub(crate) reference: ReferenceState,
     pub(crate) force_sensor: Option<ForceSensor>,
     pub(crate) guard: FrameGuard,
-    pub(crate) row_position: [bool; MAX_ROWS],
+    pub(crate) row_unit: [crate::stats::RowUnit; MAX_ROWS],
     pub(crate) rows: [RowStats; MAX_ROWS],
     pub(crate) prev_binding: u64,
     pub(crate) tracking_sq: f64,

@@ -1,6 +1,6 @@
 //! Per-row statistics of a run and the [`Report`] built from them.
 
-use crate::report::{ConstraintReport, CorrectiveWork, PaperComparison, Percentiles, RealtimeReport, Report};
+use crate::report::{ConstraintReport, CorrectiveWork, Percentiles, RealtimeReport, Report};
 use crate::run::Simulation;
 use crate::scene::{Kind, Supervised};
 use invar_abi::AbiRow;
@@ -24,10 +24,14 @@ impl RowStats {
     };
 }
 
-/// A row's value `v` (its y, or Φ) in reporting units: for position rows (with a Hessian)
-/// v/‖∇hᵢ‖, a first-order distance in metres; other rows as they are. The report and the
-/// recorder both scale with this.
+/// A row's value `v` (its y, or Φ) in reporting units (m or rad, [`AbiRow::unit`]): v times
+/// the row's own [`AbiRow::scale`] (a first-order distance, v/‖∇hᵢ‖) when it gives one; else,
+/// for rows with a Hessian, v/‖a‖ over the first three inputs (right on a Cartesian double
+/// integrator); other rows as they are. The report and the recorder both scale with this.
 pub fn in_metres(r: &AbiRow, v: f64) -> f64 {
+    if r.scale > 0.0 && r.scale.is_finite() {
+        return v * r.scale;
+    }
     if r.has_hessian == 1 {
         let n = (r.a[0] * r.a[0] + r.a[1] * r.a[1] + r.a[2] * r.a[2]).sqrt();
         if n > 0.0 {
@@ -35,6 +39,29 @@ pub fn in_metres(r: &AbiRow, v: f64) -> f64 {
         }
     }
     v
+}
+
+/// Which position figure a row's violation counts in.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(crate) enum RowUnit {
+    /// `max_violation_m`.
+    Metre,
+    /// `max_violation_rad`.
+    Radian,
+    /// Neither (velocity rows, plain values).
+    Other,
+}
+
+impl RowUnit {
+    /// The unit of a frame row ([`invar_abi::units`]).
+    pub(crate) fn of(r: &AbiRow) -> RowUnit {
+        match r.unit {
+            invar_abi::units::METRE => RowUnit::Metre,
+            invar_abi::units::RADIAN => RowUnit::Radian,
+            invar_abi::units::NONE if r.has_hessian == 1 => RowUnit::Metre,
+            _ => RowUnit::Other,
+        }
+    }
 }
 
 /// y of a row in reporting units ([`in_metres`]).
@@ -54,7 +81,7 @@ impl Simulation {
         let reference_mode = self.supervised == Supervised::Reference;
         for i in 0..count {
             let r = &fr.rows[i];
-            self.run.row_position[i] = r.has_hessian == 1;
+            self.run.row_unit[i] = RowUnit::of(r);
             let y = report_y(r);
             let st = &mut self.run.rows[i];
             if reference_mode {
@@ -123,10 +150,14 @@ impl Simulation {
         let max_reference = (0..self.row_names.len())
             .map(|i| self.run.rows[i].max_y_reference)
             .fold(0.0f64, f64::max);
-        let max_violation_m = (0..self.row_names.len())
-            .filter(|&i| self.run.row_position[i])
-            .map(|i| self.run.rows[i].max_y)
-            .fold(0.0f64, f64::max);
+        let max_violation = |unit: RowUnit| {
+            (0..self.row_names.len())
+                .filter(|&i| self.run.row_unit[i] == unit)
+                .map(|i| self.run.rows[i].max_y)
+                .fold(0.0f64, f64::max)
+        };
+        let max_violation_m = max_violation(RowUnit::Metre);
+        let max_violation_rad = max_violation(RowUnit::Radian);
         Report {
             scene: self.name.clone(),
             dt_s: self.dt,
@@ -139,6 +170,7 @@ impl Simulation {
             plugins: self.plugin_reports(),
             constraints,
             max_violation_m,
+            max_violation_rad,
             tracking_rmse_m: (self.run.tracking_n > 0)
                 .then(|| (self.run.tracking_sq / self.run.tracking_n as f64).sqrt()),
             infeasible_ticks: self.run.infeasible_ticks,
@@ -150,37 +182,15 @@ impl Simulation {
             inner_loop_rmse_m,
             paper_source: self.paper.as_ref().and_then(|p| p.source.clone()),
             paper: self.paper.as_ref().map_or_else(Vec::new, |p| {
-                let mut out = Vec::new();
-                let mut add = |quantity: &str, paper: Option<f64>, ours: Option<f64>| {
-                    if let (Some(paper), Some(ours)) = (paper, ours) {
-                        out.push(PaperComparison {
-                            quantity: quantity.into(),
-                            paper,
-                            ours,
-                        });
-                    }
-                };
-                add(
-                    "overshoot on the real coordinates (m)",
-                    p.overshoot_m,
-                    Some(max_violation_m),
-                );
-                add(
-                    "chattering on the reference coordinates (m)",
-                    p.reference_chatter_m,
-                    reference_mode.then_some(max_reference),
-                );
-                add(
-                    "inner-loop position error (m, RMS)",
-                    p.steady_state_error_m,
-                    inner_loop_rmse_m,
-                );
-                add(
-                    "constraints active at once",
-                    p.max_active_constraints.map(f64::from),
-                    Some(max_active as f64),
-                );
-                out
+                crate::paper::compare(
+                    p,
+                    &crate::paper::Ours {
+                        overshoot_m: max_violation_m,
+                        reference_chatter_m: reference_mode.then_some(max_reference),
+                        inner_loop_rmse_m,
+                        max_active: max_active as f64,
+                    },
+                )
             }),
             corrective_work: reference_mode.then_some(CorrectiveWork {
                 net_j: self.run.reference.work_net,

@@ -128,6 +128,7 @@ impl Simulation {
     /// output is finite and sane; a failing plugin is isolated and replaced by its safe output.
     fn plugins(&mut self) -> f32 {
         let mut supervisor_time = 0.0f32;
+        let m = self.frame.inputs as usize;
         for s in 0..self.slots.len() {
             let slot = &mut self.slots[s];
             if slot.faulted {
@@ -158,7 +159,7 @@ impl Simulation {
                     match slot.kind {
                         Kind::Constraint => {
                             let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
-                            slot.backup_rows[..c].copy_from_slice(&fr.rows[o..o + c]);
+                            AbiRow::copy_used(&mut slot.backup_rows[..c], &fr.rows[o..o + c], m);
                         }
                         Kind::Reference => {
                             slot.backup_reference =
@@ -246,7 +247,7 @@ impl Simulation {
             Kind::Nominal => frame.u_nominal = brake(&frame.state_velocity),
             Kind::Constraint => {
                 let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
-                frame.rows[o..o + c].copy_from_slice(&slot.backup_rows[..c]);
+                AbiRow::copy_used(&mut frame.rows[o..o + c], &slot.backup_rows[..c], m);
             }
             Kind::Supervisor => {
                 frame.u_corrected = brake(&frame.state_velocity);

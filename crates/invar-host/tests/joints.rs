@@ -26,6 +26,8 @@ fn joint_space_supervision_keeps_workspace_and_joint_limit_rows() {
     for c in &report.constraints {
         assert!(c.max_y <= 1e-6, "{}: {}", c.name, c.max_y);
     }
+    // Documented (README): 7.4e-10 m over the whole 15 s run; within 3×.
+    assert!(report.max_violation_m <= 2.2e-9, "{}", report.max_violation_m);
     // The reference leaves the sector: the workspace rows bind.
     let sector_active: u64 = report.constraints[..6].iter().map(|c| c.active_ticks).sum();
     assert!(

@@ -21,8 +21,9 @@ fn trajectory_scene_runs_on_the_real_plant() {
     eprintln!("{}", report.summary());
     assert_eq!(report.ticks, 30_000);
     assert!(report.faults.is_empty(), "{:?}", report.faults);
+    // Documented: 1.628e-9 m (README); within 3×.
     assert!(
-        report.max_violation_m <= 1e-6,
+        report.max_violation_m <= 5e-9,
         "max violation {}",
         report.max_violation_m
     );
@@ -61,8 +62,10 @@ fn haptic_scene_renders_the_floor_rigidly_in_reference_coordinates() {
     let floor = r.constraints.iter().find(|c| c.name.ends_with("cosine_floor")).unwrap();
     // The supervised reference x_d never enters the floor (the host integrates it exactly as the
     // sampled supervisor predicts).
+    // Documented (README): y₆ 2.2e-11 m on x_d, 5.4e-4 m on the tool; within 3×.
     let y_ref = floor.max_y_reference.unwrap();
-    assert!(y_ref <= 1e-9, "y6 in reference coordinates {y_ref}");
+    assert!(y_ref <= 7e-11, "y6 in reference coordinates {y_ref}");
+    assert!(floor.max_y <= 1.6e-3, "y6 on the tool {}", floor.max_y);
     assert!(
         floor.active_ticks > 10_000,
         "the hand presses on the floor most of the run"
@@ -70,10 +73,10 @@ fn haptic_scene_renders_the_floor_rigidly_in_reference_coordinates() {
     // The corner: three constraints at once.
     assert_eq!(r.max_active_constraints, 3);
     // Passivity: the corrective input dissipates on balance.
+    // Documented: net −5.2e-2 J, positive part 8.9e-8 J; within 3×.
     let w = r.corrective_work.unwrap();
-    assert!(w.net_j < 0.0, "net corrective work {} J", w.net_j);
-    // Tick by tick nearly passive: the positive part stays below a microjoule.
-    assert!(w.positive_j < 1e-6, "positive corrective work {} J", w.positive_j);
+    assert!(w.net_j < -1.7e-2, "net corrective work {} J", w.net_j);
+    assert!(w.positive_j < 2.7e-7, "positive corrective work {} J", w.positive_j);
 }
 
 /// A shipped scene with text replaced and `extra` appended, written to a temp file (the robot
@@ -94,9 +97,10 @@ fn variant(name: &str, replace: &[(&str, &str)], extra: &str) -> String {
 #[test]
 fn passthrough_reference_really_leaves_the_sector() {
     let r = run_scene(scene("trajectory_passthrough.toml"), &RunOptions::default()).unwrap();
+    // Documented: 6.0e-2 m; within 3× either way.
     assert!(
-        r.max_violation_m >= 0.01,
-        "the unsupervised run should violate by ≥ 1 cm, got {}",
+        (2e-2..=0.18).contains(&r.max_violation_m),
+        "the unsupervised run should violate by about 6 cm, got {}",
         r.max_violation_m
     );
     // At least three rows are violated (three separate phases through different walls).
@@ -115,8 +119,9 @@ fn paper_mode_violates_by_the_papers_order() {
         "",
     );
     let r = run_scene(&path, &RunOptions::default()).unwrap();
+    // Documented: 8.7e-4 m (the paper's hardware: 4e-4 m); within 3× either way.
     assert!(
-        r.max_violation_m > 1e-6 && r.max_violation_m < 1e-3,
+        (2.9e-4..=2.6e-3).contains(&r.max_violation_m),
         "paper mode: {}",
         r.max_violation_m
     );
@@ -152,11 +157,15 @@ fn supervised_run_equals_the_passthrough_run_until_the_first_activation() {
 
 #[test]
 fn model_error_scenes_stay_within_a_tenth_of_a_millimetre() {
-    for name in ["trajectory_model_error.toml", "haptic_model_error.toml"] {
+    // Documented: 1.5e-5 m and 0 m (README); within 3×.
+    for (name, bound) in [
+        ("trajectory_model_error.toml", 4.5e-5),
+        ("haptic_model_error.toml", 1e-9),
+    ] {
         let r = run_scene(scene(name), &RunOptions::default()).unwrap();
         assert!(r.faults.is_empty(), "{name}: {:?}", r.faults);
         assert!(
-            r.max_violation_m <= 1e-4,
+            r.max_violation_m <= bound,
             "{name}: max violation {} m",
             r.max_violation_m
         );
@@ -307,4 +316,24 @@ fn the_trajectory_variants_run_the_same_reference() {
     ] {
         assert_eq!(reference(name), shipped, "{name} compares against another reference");
     }
+}
+
+#[test]
+fn cbf_and_exact_modes_keep_their_documented_figures() {
+    // Documented (README): trajectory_cbf 2.1e-7 m, `mode = "exact"` 3.1e-5 m; within 3×.
+    let cbf = run_scene(scene("trajectory_cbf.toml"), &RunOptions::default()).unwrap();
+    assert!(cbf.faults.is_empty(), "{:?}", cbf.faults);
+    assert!(cbf.max_violation_m <= 6.3e-7, "cbf {}", cbf.max_violation_m);
+    let path = variant(
+        "trajectory_supervision.toml",
+        &[("mode = \"sampled\"", "mode = \"exact\"")],
+        "",
+    );
+    let exact = run_scene(&path, &RunOptions::default()).unwrap();
+    assert!(exact.max_violation_m <= 9.3e-5, "exact {}", exact.max_violation_m);
+    assert!(
+        exact.max_violation_m > 1e-6,
+        "exact mode overshoots between samples: {}",
+        exact.max_violation_m
+    );
 }

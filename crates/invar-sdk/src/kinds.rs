@@ -206,7 +206,8 @@ impl<T: Constraint> Plugin for ConstraintPlugin<T> {
         let c = (slot.count as usize).min(rows.len()).min(f.rows.len() - o);
         // Rows go into the plugin's own buffer first, so the set sees the frame read-only.
         self.inner.rows(f, &mut rows[..c])?;
-        f.rows[o..o + c].copy_from_slice(&rows[..c]);
+        let inputs = f.inputs as usize;
+        AbiRow::copy_used(&mut f.rows[o..o + c], &rows[..c], inputs);
         Ok(())
     }
     forward_state_methods!(inner);

@@ -121,6 +121,43 @@ pub fn point_curvature(
     out
 }
 
+/// For an axis row y = −dᵀa(q), with `a` a world unit vector fixed to body `body` (e.g. a
+/// tool axis) and `d` a fixed world direction: the gradient ∂y/∂qⱼ = −dᵀ(zⱼ × a) and the
+/// Hessian ∂²y/∂qᵢ∂qⱼ = −dᵀ(zᵢ × (zⱼ × a)) for i ≤ j (revolute joints; a prismatic joint does
+/// not turn the axis), both exact.
+pub fn axis_gradient_hessian(
+    frame: &Frame,
+    body: usize,
+    a: &[f64; 3],
+    d: &[f64; 3],
+    prismatic: &[bool; MAX_DOF],
+) -> ([f64; MAX_INPUTS], [[f64; MAX_INPUTS]; MAX_INPUTS]) {
+    let n = moving(frame, body).min(MAX_INPUTS);
+    let mut grad = [0.0; MAX_INPUTS];
+    let mut hess = [[0.0; MAX_INPUTS]; MAX_INPUTS];
+    let mut za = [[0.0; 3]; MAX_INPUTS];
+    for j in 0..n {
+        if !prismatic[j] {
+            za[j] = cross(&frame.joint_axis[j], a);
+            grad[j] = -dot(d, &za[j]);
+        }
+    }
+    for i in 0..n {
+        if prismatic[i] {
+            continue;
+        }
+        for j in i..n {
+            if prismatic[j] {
+                continue;
+            }
+            let v = -dot(d, &cross(&frame.joint_axis[i], &za[j]));
+            hess[i][j] = v;
+            hess[j][i] = v;
+        }
+    }
+    (grad, hess)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -179,5 +216,36 @@ mod tests {
             .map(|i| (0..3).map(|k| qd[i] * c[i][k] * qd[k]).sum::<f64>())
             .sum();
         assert!((quad - dot(&w, &jdq)).abs() < 1e-12, "{quad} vs {}", dot(&w, &jdq));
+    }
+
+    #[test]
+    fn axis_gradient_and_hessian_match_finite_differences() {
+        // The last body's x axis turns about y by s = Σq: a = (cos s, 0, −sin s).
+        let axis = |q: [f64; 3]| {
+            let s: f64 = q.iter().sum();
+            [s.cos(), 0.0, -s.sin()]
+        };
+        let d = [0.6, 0.0, -0.8];
+        let y = |q: [f64; 3]| -dot(&d, &axis(q));
+        let q = [0.3, -0.7, 1.1];
+        let f = arm(q, [0.0; 3]);
+        let (g, h) = axis_gradient_hessian(&f, 3, &axis(q), &d, &[false; MAX_DOF]);
+        let e = 1e-4;
+        for i in 0..3 {
+            let (mut qp, mut qm) = (q, q);
+            qp[i] += e;
+            qm[i] -= e;
+            assert!((g[i] - (y(qp) - y(qm)) / (2.0 * e)).abs() < 1e-8, "gradient {i}");
+            for j in 0..3 {
+                let shift = |di: f64, dj: f64| {
+                    let mut x = q;
+                    x[i] += di;
+                    x[j] += dj;
+                    y(x)
+                };
+                let fd = (shift(e, e) - shift(e, -e) - shift(-e, e) + shift(-e, -e)) / (4.0 * e * e);
+                assert!((h[i][j] - fd).abs() < 1e-6, "hessian {i} {j}: {} vs {fd}", h[i][j]);
+            }
+        }
     }
 }

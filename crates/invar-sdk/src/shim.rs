@@ -138,16 +138,21 @@ unsafe extern "C" fn tick<T: Plugin>(instance: *mut c_void, frame: *mut Frame, s
     // SAFETY: as above.
     let frame = unsafe { &mut *frame };
     let result = catch_unwind(AssertUnwindSafe(|| inst.plugin.tick(frame, slot, &inst.ctx)));
+    status_of(&inst.ctx, "tick", result)
+}
+
+/// A frame call's outcome as a [`Status`]; errors and panics are logged to the host.
+fn status_of(ctx: &Context, call: &str, result: std::thread::Result<Result<(), String>>) -> Status {
     match result {
         Ok(Ok(())) => Status::OK,
         Ok(Err(message)) => {
-            inst.ctx.log(LogLevel::Error, &message);
+            ctx.log(LogLevel::Error, &message);
             Status::ERROR
         }
         Err(payload) => {
-            inst.ctx.log(
+            ctx.log(
                 LogLevel::Error,
-                &format!("panicked in tick: {}", panic_message(payload.as_ref())),
+                &format!("panicked in {call}: {}", panic_message(payload.as_ref())),
             );
             Status::PANIC
         }
@@ -166,20 +171,7 @@ unsafe extern "C" fn evaluate<T: Plugin>(instance: *const c_void, frame: *mut Fr
     // SAFETY: as above.
     let frame = unsafe { &mut *frame };
     let result = catch_unwind(AssertUnwindSafe(|| inst.plugin.evaluate(frame, slot, &inst.ctx)));
-    match result {
-        Ok(Ok(())) => Status::OK,
-        Ok(Err(message)) => {
-            inst.ctx.log(LogLevel::Error, &message);
-            Status::ERROR
-        }
-        Err(payload) => {
-            inst.ctx.log(
-                LogLevel::Error,
-                &format!("panicked in evaluate: {}", panic_message(payload.as_ref())),
-            );
-            Status::PANIC
-        }
-    }
+    status_of(&inst.ctx, "evaluate", result)
 }
 
 /// # Safety

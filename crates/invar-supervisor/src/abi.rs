@@ -45,10 +45,12 @@ pub fn row_to_abi(r: &Row) -> AbiRow {
         y: r.y,
         degree: r.degree as u32,
         has_hessian: 0,
+        unit: invar_abi::units::NONE,
+        _reserved: 0,
         gamma: r.gamma,
         a: [0.0; invar_abi::MAX_INPUTS],
         b: r.b,
-        distance: -1.0,
+        scale: 0.0,
         hessian: [[0.0; invar_abi::MAX_INPUTS]; invar_abi::MAX_INPUTS],
     };
     let m = invar_abi::MAX_INPUTS.min(MAX_INPUTS);
@@ -60,6 +62,28 @@ pub fn row_to_abi(r: &Row) -> AbiRow {
         }
     }
     out
+}
+
+/// Writes `r` into the frame row `out` as [`row_to_abi`] would, for a supervised system of
+/// `inputs` inputs: only what a supervisor reads (the Hessian's first `inputs` rows), and the
+/// row's `unit` and `scale` are left for the caller.
+pub fn row_into_abi(r: &Row, out: &mut AbiRow, inputs: usize) {
+    out.y = r.y;
+    out.degree = r.degree as u32;
+    out.gamma = r.gamma;
+    let m = invar_abi::MAX_INPUTS.min(MAX_INPUTS);
+    out.a[..m].copy_from_slice(&r.a[..m]);
+    out.b = r.b;
+    let k = inputs.min(m);
+    match &r.double_integrator {
+        Some(di) => {
+            out.has_hessian = 1;
+            for i in 0..k {
+                out.hessian[i][..m].copy_from_slice(&di.hessian[i][..m]);
+            }
+        }
+        None => out.has_hessian = 0,
+    }
 }
 
 /// Overwrites `row` with the frame row `r`, as [`row_from_abi`] would, touching only the
@@ -113,10 +137,12 @@ mod tests {
                     y: [-0.01 * f, 0.1 - 0.02 * f, 0.0],
                     degree: 2,
                     has_hessian: u32::from(k % 3 != 1),
+                    unit: 0,
+                    _reserved: 0,
                     gamma: -10.0 - f,
                     a: std::array::from_fn(|i| (i as f64 + 1.0) * (f - 5.0)),
                     b: 0.5 * f,
-                    distance: -1.0,
+                    scale: 0.0,
                     hessian: std::array::from_fn(|i| {
                         std::array::from_fn(|j| if i < 3 && j < 3 { (i * 3 + j) as f64 + f } else { 0.0 })
                     }),

@@ -10,6 +10,7 @@
 use invar_constraints::JointLimits;
 use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, MAX_INPUTS, Supervised, fields};
 use invar_supervisor::Row;
+use std::cell::RefCell;
 
 /// The constraint set with the robot's limits.
 pub struct Limits {
@@ -17,9 +18,12 @@ pub struct Limits {
     names: Vec<String>,
     dof: usize,
     on_joints: bool,
+    prismatic: [bool; MAX_DOF],
     lower: [f64; MAX_DOF],
     upper: [f64; MAX_DOF],
     velocity: [f64; MAX_DOF],
+    /// The rows before conversion, kept so that no tick initialises them afresh.
+    scratch: RefCell<[Row; 4 * MAX_DOF]>,
 }
 
 fn invert3(j: &[[f64; MAX_DOF]; 6]) -> Option<[[f64; 3]; 3]> {
@@ -73,9 +77,11 @@ impl Constraint for Limits {
             names: JointLimits::names(&names),
             dof,
             on_joints,
+            prismatic: invar_sdk::kinematics::prismatic_joints(info),
             lower: info.joint_lower,
             upper: info.joint_upper,
             velocity: info.joint_velocity,
+            scratch: RefCell::new([Row::new1(0.0, &[0.0], 0.0); 4 * MAX_DOF]),
         })
     }
 
@@ -98,7 +104,7 @@ impl Constraint for Limits {
                 drift[r] = -(0..3).map(|c| inv[r][c] * f.jdot_qdot[c]).sum::<f64>();
             }
         }
-        let mut rows = [Row::new1(0.0, &[0.0], 0.0); 4 * MAX_DOF];
+        let mut rows = self.scratch.try_borrow_mut().map_err(|_| "rows re-entered")?;
         self.set.rows(
             &f.q[..n],
             &f.qd[..n],
@@ -108,10 +114,18 @@ impl Constraint for Limits {
             &self.upper[..n],
             &self.velocity[..n],
             self.on_joints,
-            &mut rows,
+            &mut rows[..],
         );
-        for (o, r) in out.iter_mut().zip(&rows) {
-            *o = invar_supervisor::abi::row_to_abi(r);
+        for (k, (o, r)) in out.iter_mut().zip(rows.iter()).enumerate() {
+            invar_supervisor::abi::row_into_abi(r, o, f.inputs as usize);
+            // Rows 4i, 4i + 1 bound joint i's position (rad, or m for a prismatic joint), the
+            // other two its velocity.
+            o.unit = match (k % 4 < 2, self.prismatic[k / 4]) {
+                (true, false) => invar_sdk::abi::units::RADIAN,
+                (true, true) => invar_sdk::abi::units::METRE,
+                (false, _) => invar_sdk::abi::units::OTHER,
+            };
+            o.scale = 1.0;
         }
         Ok(())
     }

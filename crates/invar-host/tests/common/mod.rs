@@ -75,3 +75,42 @@ pub fn without_timing(r: &invar_host::Report) -> String {
     r.supervisor_us = Default::default();
     r.to_json()
 }
+
+/// A serial arm of `n` revolute joints (3 ≤ n ≤ 7) written for the tests: yaw, shoulder and
+/// elbow pitch, then a wrist alternating roll and pitch, links along their local z, masses
+/// from 2 kg down. Joint limits ±2.8 rad (the shoulder ±2.0), efforts 300 N·m, 3 rad/s.
+/// Returns the URDF's path.
+pub fn arm_urdf(n: usize) -> PathBuf {
+    assert!((3..=7).contains(&n));
+    let axes = ["0 0 1", "0 1 0", "0 1 0", "0 0 1", "0 1 0", "0 0 1", "0 1 0"];
+    let offsets = [0.10, 0.10, 0.30, 0.25, 0.10, 0.10, 0.08];
+    let mut links = String::from("<link name=\"base\"/>\n");
+    let mut joints = String::new();
+    let mut parent = "base".to_string();
+    for k in 0..n {
+        let child = format!("link{k}");
+        let len = offsets.get(k + 1).copied().unwrap_or(0.08);
+        let mass = 2.0 - 0.25 * k as f64;
+        links += &format!(
+            "<link name=\"{child}\"><inertial><origin xyz=\"0 0 {c}\"/><mass value=\"{mass}\"/>\
+             <inertia ixx=\"0.01\" iyy=\"0.01\" izz=\"0.004\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>\n",
+            c = len / 2.0
+        );
+        let limit = if k == 1 { 2.0 } else { 2.8 };
+        joints += &format!(
+            "<joint name=\"j{k}\" type=\"revolute\"><origin xyz=\"0 0 {o}\"/><parent link=\"{parent}\"/>\
+             <child link=\"{child}\"/><axis xyz=\"{a}\"/>\
+             <limit lower=\"-{limit}\" upper=\"{limit}\" effort=\"300\" velocity=\"3\"/></joint>\n",
+            o = offsets[k],
+            a = axes[k]
+        );
+        parent = child;
+    }
+    links += "<link name=\"tool\"/>\n";
+    joints += &format!(
+        "<joint name=\"tool_joint\" type=\"fixed\"><origin xyz=\"0 0 0.08\"/><parent link=\"{parent}\"/><child link=\"tool\"/></joint>\n"
+    );
+    let path = scratch_dir().join(format!("arm{n}.urdf"));
+    std::fs::write(&path, format!("<robot name=\"arm{n}\">\n{links}{joints}</robot>\n")).unwrap();
+    path
+}

@@ -31,7 +31,6 @@ static InvarStatus tick(void *instance, InvarFrame *frame, InvarRowSlot slot) {
     memset(own, 0, sizeof *own);
     own->y[0] = -10.0;
     own->degree = 1;
-    own->distance = -1.0;
     switch (a) {
     case ROW_COUNT: frame->row_count = 1000; break;
     case OTHER_SLOT:

@@ -1,0 +1,99 @@
+//! `halfspaces`: the supervised point on the inner side of any number of planes,
+//! nᵢᵀp ≤ dᵢ, one row each (up to the frame's 64). On the tool or a reference the rows are
+//! exact double-integrator rows; on the joints they map through the tool Jacobian
+//! ([`invar_constraints::joint_space::tool_row_on_joints`]). Reported in metres.
+//!
+//! ```toml
+//! [plugins.config]
+//! planes = [[0.0, 0.0, 1.0, 0.6], [1.0, 0.0, 0.0, 0.5]]   # [nx, ny, nz, d]: n normalised here
+//! gamma = -20.0
+//! ```
+
+use invar_constraints::joint_space::tool_row_on_joints;
+use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, MAX_ROWS, Supervised, fields};
+use invar_supervisor::{MAX_INPUTS, Row};
+
+/// The planes.
+pub struct Halfspaces {
+    planes: Vec<([f64; 3], f64)>,
+    gamma: f64,
+    on_joints: bool,
+    prismatic: [bool; MAX_DOF],
+}
+
+/// The plugin's TOML table.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// `[nx, ny, nz, d]` per plane: the point must satisfy nᵀp ≤ d.
+    pub planes: Vec<[f64; 4]>,
+    /// γ (1/s²·m), negative.
+    pub gamma: f64,
+}
+
+impl Constraint for Halfspaces {
+    invar_sdk::stateless!();
+
+    type Config = Config;
+    const NAME: &'static core::ffi::CStr = c"halfspaces";
+    const READS: u64 = fields::STATE | fields::ROBOT;
+
+    fn create(c: Config, ctx: &Context) -> Result<Self, String> {
+        if c.planes.is_empty() || c.planes.len() > MAX_ROWS {
+            return Err(format!(
+                "planes: {} given, between 1 and {MAX_ROWS} expected",
+                c.planes.len()
+            ));
+        }
+        if !(c.gamma.is_finite() && c.gamma < 0.0) {
+            return Err(format!("gamma = {} must be negative and finite", c.gamma));
+        }
+        let mut planes = Vec::with_capacity(c.planes.len());
+        for (i, [x, y, z, d]) in c.planes.iter().copied().enumerate() {
+            let n = (x * x + y * y + z * z).sqrt();
+            if !(n.is_finite() && n > 1e-9 && d.is_finite()) {
+                return Err(format!(
+                    "planes[{i}] = [{x}, {y}, {z}, {d}]: the normal must be non-zero, all finite"
+                ));
+            }
+            planes.push(([x / n, y / n, z / n], d / n));
+        }
+        Ok(Halfspaces {
+            planes,
+            gamma: c.gamma,
+            on_joints: ctx.supervised() == Supervised::Joints,
+            prismatic: invar_sdk::kinematics::prismatic_joints(ctx.info()),
+        })
+    }
+
+    fn row_names(&self) -> Vec<String> {
+        (0..self.planes.len()).map(|i| format!("plane{i}")).collect()
+    }
+
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+        let (p, v) = if self.on_joints {
+            (f.tool_position, f.tool_velocity)
+        } else {
+            (
+                [f.state_position[0], f.state_position[1], f.state_position[2]],
+                [f.state_velocity[0], f.state_velocity[1], f.state_velocity[2]],
+            )
+        };
+        let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];
+        for (o, (n, d)) in out.iter_mut().zip(&self.planes) {
+            let y = n[0] * p[0] + n[1] * p[1] + n[2] * p[2] - d;
+            let row = Row::position(y, n, &zero, &v, self.gamma);
+            let row = if self.on_joints {
+                tool_row_on_joints(&row, f, &self.prismatic)
+            } else {
+                row
+            };
+            invar_supervisor::abi::row_into_abi(&row, o, f.inputs as usize);
+            o.unit = invar_sdk::abi::units::METRE;
+            o.scale = 1.0;
+        }
+        Ok(())
+    }
+}
+
+invar_sdk::export_plugin!(ConstraintPlugin<Halfspaces>);
