@@ -299,6 +299,17 @@ typedef struct InvarCreateResult {
    */
   uint32_t row_count;
   /**
+   * Padding.
+   */
+  uint32_t _reserved;
+  /**
+   * The [`fields`] this instance reads, a subset of the declaration's `reads` (a controller
+   * that needs the reference only without a fixed target says so here). The host sets it to
+   * the declaration's `reads` before `create`, checks the wiring with it, and compares after
+   * each call only what later readers use.
+   */
+  uint64_t reads;
+  /**
    * Names of those rows, NUL-terminated UTF-8.
    */
   uint8_t row_names[InvarMAX_ROWS][InvarNAME_BYTES];

@@ -265,6 +265,13 @@ pub struct CreateResult {
     pub instance: *mut c_void,
     /// Rows this plugin writes per tick (constraint sets; 0 otherwise), at most [`MAX_ROWS`].
     pub row_count: u32,
+    /// Padding.
+    pub _reserved: u32,
+    /// The [`fields`] this instance reads, a subset of the declaration's `reads` (a controller
+    /// that needs the reference only without a fixed target says so here). The host sets it to
+    /// the declaration's `reads` before `create`, checks the wiring with it, and compares after
+    /// each call only what later readers use.
+    pub reads: u64,
     /// Names of those rows, NUL-terminated UTF-8.
     pub row_names: [[u8; NAME_BYTES]; MAX_ROWS],
     /// On failure: a NUL-terminated UTF-8 message (naming the offending config key).

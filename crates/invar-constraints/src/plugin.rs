@@ -39,6 +39,15 @@ impl<S: PositionSet> Constraint for SetPlugin<S> {
         })
     }
 
+    fn reads(&self) -> u64 {
+        // The tool's kinematics only on the joints.
+        if self.on_joints {
+            fields::STATE | fields::ROBOT
+        } else {
+            fields::STATE
+        }
+    }
+
     fn row_names(&self) -> Vec<String> {
         S::names().iter().map(|s| s.to_string()).collect()
     }

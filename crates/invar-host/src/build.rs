@@ -216,14 +216,6 @@ impl Simulation {
                     field_names(extra)
                 )));
             }
-            let missing = decl.reads() & !available;
-            if missing != 0 {
-                return Err(err(format!(
-                    "reads {} but no earlier phase writes it (tick order: reference, nominal, constraint, supervisor, operator)",
-                    field_names(missing)
-                )));
-            }
-            available |= decl.writes();
             if kind == Kind::Supervisor {
                 supervisors += 1;
                 if supervisors > 1 {
@@ -244,6 +236,15 @@ impl Simulation {
                     plugin: name.clone(),
                     message,
                 })?;
+            // The instance's own reads (its config may need less than the declaration says).
+            let missing = instance.reads & !available;
+            if missing != 0 {
+                return Err(err(format!(
+                    "reads {} but no earlier phase writes it (tick order: reference, nominal, constraint, supervisor, operator)",
+                    field_names(missing)
+                )));
+            }
+            available |= decl.writes();
             if row_offset as usize + instance.slot.count as usize > MAX_ROWS {
                 return Err(err(format!(
                     "the scene's constraint rows exceed the frame's capacity of {MAX_ROWS}"
@@ -289,7 +290,8 @@ impl Simulation {
         let mut frame = Box::new(Frame::new(n as u32, inputs as u32, supervised.abi(), f.dt));
         frame.row_count = row_offset;
         let scratch = frame.clone();
-        let guard = FrameGuard::new(&frame);
+        let kinds: Vec<_> = slots.iter().map(|s| (s.kind, s.instance.reads)).collect();
+        let guard = FrameGuard::new(&frame, &kinds);
         Ok(Simulation {
             run: RunState {
                 reference: ReferenceState {
@@ -314,6 +316,7 @@ impl Simulation {
                 singular_ticks: 0,
                 max_active: 0,
                 faults: Vec::new(),
+                unattributed_reported: false,
             },
             robot,
             name: scene.name(),

@@ -3,19 +3,31 @@
 //! `inputs`, …), the time, the robot fields and the supervised state.
 //!
 //! Enforced by checking: after the sense phase the host copies the frame's head (every field
-//! but the rows) into a shadow. After each plugin call the guard compares the head, outside the
-//! plugin's own output, with the shadow, and the rows that are live (written earlier this tick
-//! by another set, or read by the supervisor) with the host's own copy. A difference is a fault
-//! of that plugin ("wrote … outside its output"), and the shadow is written back, so that no
-//! later plugin, the actuation or the report sees the change. What the plugin may write is then
-//! copied into the shadow. The rows compared are the parts a supervisor reads (everything but
-//! the Hessian beyond `inputs` × `inputs`).
+//! but the rows) into a shadow. After each plugin call the guard compares, with the shadow, the
+//! header and every group that something after the plugin reads (a later plugin's `reads`, or
+//! the host's actuation and statistics), and compares the rows that are live (written earlier
+//! this tick by another set, or read by the supervisor) with the host's own copy. A difference
+//! is a fault of that plugin ("wrote … outside its output"), and the shadow is written back, so
+//! that no later plugin, the actuation or the report sees the change. What the plugin may write
+//! is then copied into the shadow. After the last plugin the whole head is compared once more:
+//! a write into a group nobody read afterwards is undone there too (so observers such as the
+//! recorder never see it) and reported without a culprit, since no per-call check covered it.
+//! The rows compared are the parts a supervisor reads (everything but the Hessian beyond
+//! `inputs` × `inputs`).
 
 use invar_abi::{AbiRow, Frame, MAX_INPUTS, MAX_ROWS, PluginKind, RowSlot, fields};
+
+/// Groups the host itself reads from the frame after the plugins: the measured force
+/// (compensation), the reference (tracking), both inputs, the operator force, the supervisor's
+/// status (statistics).
+const HOST_READS: u64 =
+    fields::FORCE | fields::REFERENCE | fields::U_NOMINAL | fields::U_CORRECTED | fields::OPERATOR_FORCE;
 
 /// The host's copy of what plugins may not change.
 #[derive(Clone)]
 pub(crate) struct FrameGuard {
+    /// Per plugin, in tick order: the byte ranges of the head compared after its call.
+    watched: Vec<Vec<(usize, usize)>>,
     shadow: Box<Frame>,
     /// Rows as the constraint sets wrote them this tick (valid up to `row_count`).
     rows: Box<[AbiRow; MAX_ROWS]>,
@@ -36,26 +48,59 @@ fn head_mut(frame: &mut Frame) -> &mut [u8] {
     unsafe { std::slice::from_raw_parts_mut(frame as *mut Frame as *mut u8, Frame::HEAD_BYTES) }
 }
 
-/// The row entries a supervisor reads, for `inputs` inputs, compared bit for bit.
+/// A frame's head as 8-byte words (every group boundary is a multiple of 8 bytes).
+fn words(frame: &Frame) -> &[u64] {
+    // SAFETY: as in `head`; `Frame` is 8-byte aligned and `HEAD_BYTES` a multiple of 8 (the
+    // fields before `rows` are f64s, u64s and pairs of u32s).
+    unsafe { std::slice::from_raw_parts(frame as *const Frame as *const u64, Frame::HEAD_BYTES / 8) }
+}
+
+/// Whether two word slices differ (branch-free over the slice, so it vectorises).
+#[inline]
+fn differ(a: &[u64], b: &[u64]) -> bool {
+    a.iter().zip(b).fold(0u64, |acc, (x, y)| acc | (x ^ y)) != 0
+}
+
+/// Words of a row before its Hessian (y … scale).
+const ROW_PREFIX_WORDS: usize = core::mem::offset_of!(AbiRow, hessian) / 8;
+
+/// A row as 8-byte words.
+fn row_words(r: &AbiRow) -> &[u64] {
+    // SAFETY: `AbiRow` is `#[repr(C)]` plain data of f64s, u32 pairs and f64 arrays, 8-byte
+    // aligned with no padding; any bit pattern is a valid u64.
+    unsafe { std::slice::from_raw_parts(r as *const AbiRow as *const u64, core::mem::size_of::<AbiRow>() / 8) }
+}
+
+/// The row entries a supervisor reads, for `inputs` inputs, compared bit for bit: everything
+/// before the Hessian and the Hessian's first `inputs` rows.
 fn same_row(a: &AbiRow, b: &AbiRow, inputs: usize) -> bool {
-    let bits = |x: f64| x.to_bits();
-    let mut same = a.degree == b.degree && a.has_hessian == b.has_hessian && a.unit == b.unit;
-    same &= a.y.map(bits) == b.y.map(bits) && bits(a.gamma) == bits(b.gamma) && bits(a.b) == bits(b.b);
-    same &= a.a.map(bits) == b.a.map(bits) && bits(a.scale) == bits(b.scale);
-    if a.has_hessian == 1 {
-        for i in 0..inputs {
-            for j in 0..inputs {
-                same &= bits(a.hessian[i][j]) == bits(b.hessian[i][j]);
-            }
-        }
-    }
-    same
+    let used = ROW_PREFIX_WORDS + inputs.min(MAX_INPUTS) * MAX_INPUTS;
+    !differ(&row_words(a)[..used], &row_words(b)[..used])
 }
 
 impl FrameGuard {
-    /// A guard for a frame with `row_count` rows and `inputs` supervised inputs.
-    pub fn new(frame: &Frame) -> FrameGuard {
+    /// A guard for a frame with `row_count` rows and `inputs` supervised inputs, for plugins
+    /// of the given kinds and reads, in tick order.
+    pub fn new(frame: &Frame, plugins: &[(PluginKind, u64)]) -> FrameGuard {
+        let watched = (0..plugins.len())
+            .map(|s| {
+                let later = plugins[s + 1..].iter().fold(HOST_READS, |acc, (_, r)| acc | r);
+                let mask = later & !plugins[s].0.writes() & !fields::ROWS;
+                let mut ranges = vec![Frame::group_bytes(0)];
+                for (bit, _) in fields::NAMES {
+                    if mask & bit != 0 {
+                        let r = Frame::group_bytes(bit);
+                        match ranges.last_mut() {
+                            Some(last) if last.1 == r.0 => last.1 = r.1,
+                            _ => ranges.push(r),
+                        }
+                    }
+                }
+                ranges
+            })
+            .collect();
         FrameGuard {
+            watched,
             shadow: Box::new(*frame),
             rows: Box::new(frame.rows),
             row_count: (frame.row_count as usize).min(MAX_ROWS),
@@ -70,16 +115,19 @@ impl FrameGuard {
 
     /// After a call of a plugin of `kind` with row slot `slot`: restores and names whatever it
     /// changed outside its output (`None` if nothing), then takes its output as the reference.
-    pub fn check(&mut self, frame: &mut Frame, kind: PluginKind, slot: RowSlot) -> Option<String> {
+    pub fn check(&mut self, frame: &mut Frame, index: usize, kind: PluginKind, slot: RowSlot) -> Option<String> {
         let (start, end) = match kind {
             PluginKind::Constraint => (0, 0),
             k => Frame::group_bytes(k.writes()),
         };
         let mut changed = 0u64;
         {
-            let (now, was) = (head(frame), head(&self.shadow));
-            if now[..start] != was[..start] || now[end..] != was[end..] {
-                changed = changed_groups(now, was, start, end);
+            let (now, was) = (words(frame), words(&self.shadow));
+            if self.watched[index]
+                .iter()
+                .any(|&(a, b)| differ(&now[a / 8..b / 8], &was[a / 8..b / 8]))
+            {
+                changed = changed_groups(head(frame), head(&self.shadow), start, end);
             }
         }
         let (o, c) = (slot.offset as usize, slot.count as usize);
@@ -133,6 +181,29 @@ impl FrameGuard {
                 .iter()
                 .find(|(b, _)| *b == kind.writes())
                 .map_or("", |(_, n)| *n)
+        ))
+    }
+
+    /// After the last plugin: undoes (and names) any change to the head that no per-call check
+    /// covered, because nothing after the writer read that group.
+    pub fn finish(&mut self, frame: &mut Frame) -> Option<String> {
+        if !differ(words(frame), words(&self.shadow)) {
+            return None;
+        }
+        let changed = changed_groups(head(frame), head(&self.shadow), 0, 0);
+        head_mut(frame).copy_from_slice(head(&self.shadow));
+        let what: Vec<&str> = fields::NAMES
+            .iter()
+            .filter(|(b, _)| changed & b != 0)
+            .map(|(_, n)| *n)
+            .collect();
+        Some(format!(
+            "a plugin wrote {} outside its output, which no later plugin reads; restored",
+            if changed & HEADER != 0 {
+                "the header".to_string()
+            } else {
+                what.join(", ")
+            }
         ))
     }
 

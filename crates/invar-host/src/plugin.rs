@@ -202,6 +202,8 @@ pub struct Instance {
     pub slot: RowSlot,
     /// Names of its rows.
     pub row_names: Vec<String>,
+    /// The fields it reads (its `create`'s answer, within the declaration's).
+    pub reads: u64,
     log: Box<LogContext>,
 }
 
@@ -229,6 +231,8 @@ impl Instance {
         let mut out = Box::new(CreateResult {
             instance: std::ptr::null_mut(),
             row_count: 0,
+            _reserved: 0,
+            reads: decl.reads(),
             row_names: [[0; NAME_BYTES]; MAX_ROWS],
             error: [0; ERROR_BYTES],
         });
@@ -254,6 +258,12 @@ impl Instance {
         if out.instance.is_null() {
             return Err("create returned no instance".into());
         }
+        if out.reads & !decl.reads() != 0 {
+            return Err(format!(
+                "create says the instance reads fields (bits {:#x}) its declaration does not",
+                out.reads & !decl.reads()
+            ));
+        }
         let count = out.row_count.min(MAX_ROWS as u32);
         let row_names = (0..count as usize).map(|i| c_text(&out.row_names[i])).collect();
         Ok(Instance {
@@ -264,6 +274,7 @@ impl Instance {
                 count,
             },
             row_names,
+            reads: out.reads,
             log,
         })
     }

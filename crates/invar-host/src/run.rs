@@ -105,6 +105,8 @@ pub(crate) struct RunState {
     pub(crate) singular_ticks: u64,
     pub(crate) max_active: u32,
     pub(crate) faults: Vec<crate::report::Fault>,
+    /// Whether a write no per-call check covered was reported (once per run).
+    pub(crate) unattributed_reported: bool,
 }
 
 /// A scene, built and ready to tick.

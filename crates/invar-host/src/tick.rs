@@ -141,7 +141,7 @@ impl Simulation {
             if slot.kind == Kind::Supervisor {
                 supervisor_time = t0.elapsed().as_secs_f32() * 1e6;
             }
-            let trespass = self.run.guard.check(&mut self.frame, slot.kind, slot.instance.slot);
+            let trespass = self.run.guard.check(&mut self.frame, s, slot.kind, slot.instance.slot);
             let failure = match (result, trespass) {
                 (Err(e), _) => Some(e),
                 (Ok(()), Some(t)) => Some(t),
@@ -169,6 +169,20 @@ impl Simulation {
                     }
                 }
             }
+        }
+        if let Some(message) = self.run.guard.finish(&mut self.frame)
+            && !self.run.unattributed_reported
+        {
+            // Reported once (the writer is not known, so nothing is isolated and it may repeat
+            // every tick); every later one is restored the same way.
+            self.run.unattributed_reported = true;
+            let message = format!("{message} (reported once; later ones are restored silently)");
+            tracing::error!(tick = self.frame.tick, "{message}");
+            self.run.faults.push(crate::report::Fault {
+                tick: self.frame.tick,
+                plugin: "(unattributed)".into(),
+                message,
+            });
         }
         supervisor_time
     }

@@ -1,6 +1,6 @@
 //! A hostile C-ABI plugin (tests/hostile/hostile.c, compiled here against the generated
 //! header) writes outside its output: the host's `row_count` (1000), the row of the constraint
-//! set before it, the supervised state, the header's `dof`/`inputs`. The host must neither crash
+//! set before it, the supervised state, the header's `dof`/`inputs`, the robot's `q` and tool. The host must neither crash
 //! nor be fooled: the run's control is bit for bit that of the same scene without the hostile
 //! plugin, and the fault is in the report.
 
@@ -41,11 +41,14 @@ fn a_plugin_writing_outside_its_output_is_restored_and_reported() {
     assert!(!baseline.faulted);
     let ceiling_y = baseline.constraints[0].max_y;
     assert!(ceiling_y <= 1e-6, "the baseline keeps the ceiling: {ceiling_y}");
-    for (attack, what) in [
-        ("row_count", "header"),
-        ("slot", "another plugin's rows"),
-        ("state", "state"),
-        ("dof", "header"),
+    for (attack, what, culprit) in [
+        ("row_count", "header", "hostile"),
+        ("slot", "another plugin's rows", "hostile"),
+        ("state", "state", "hostile"),
+        ("dof", "header", "hostile"),
+        // No plugin after it reads the robot fields: the end-of-tick check undoes it, once
+        // reported, without a culprit (nothing is isolated; the write repeats every tick).
+        ("robot", "robot", "(unattributed)"),
     ] {
         let hostile = plugin("constraint", lib.to_str().unwrap(), &format!("attack = \"{attack}\""));
         let path = scene(
@@ -57,7 +60,7 @@ fn a_plugin_writing_outside_its_output_is_restored_and_reported() {
         assert_eq!(report.faults.len(), 1, "{attack}: {:?}", report.faults);
         let fault = &report.faults[0];
         assert_eq!(fault.tick, 0, "{attack}");
-        assert!(fault.plugin == "hostile", "{attack}: {fault:?}");
+        assert!(fault.plugin == culprit, "{attack}: {fault:?}");
         assert!(
             fault.message.contains("outside its output") && fault.message.contains(what),
             "{attack}: {}",

@@ -49,8 +49,12 @@ pub trait Nominal: Sized + 'static {
     type Config: serde::de::DeserializeOwned;
     /// Plugin name.
     const NAME: &'static CStr;
-    /// The frame fields it reads.
+    /// The frame fields it reads (at most).
     const READS: u64;
+    /// The frame fields this instance reads: `READS` unless it needs less.
+    fn reads(&self) -> u64 {
+        Self::READS
+    }
     /// Builds the controller.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// The nominal input into `u` (zero on entry), one entry per input of the supervised
@@ -68,8 +72,12 @@ pub trait Constraint: Sized + 'static {
     type Config: serde::de::DeserializeOwned;
     /// Plugin name.
     const NAME: &'static CStr;
-    /// The frame fields it reads.
+    /// The frame fields it reads (at most).
     const READS: u64;
+    /// The frame fields this instance reads: `READS` unless it needs less.
+    fn reads(&self) -> u64 {
+        Self::READS
+    }
     /// Builds the set.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// Names of the rows, in order (their number is the slot size).
@@ -92,8 +100,12 @@ pub trait Supervisor: Sized + 'static {
     type Config: serde::de::DeserializeOwned;
     /// Plugin name.
     const NAME: &'static CStr;
-    /// The frame fields it reads.
+    /// The frame fields it reads (at most).
     const READS: u64;
+    /// The frame fields this instance reads: `READS` unless it needs less.
+    fn reads(&self) -> u64 {
+        Self::READS
+    }
     /// Builds the supervisor.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// The corrected input into `u` (zero on entry, `u.len() == ctx.inputs()`) and the step's
@@ -109,8 +121,12 @@ pub trait Operator: Sized + 'static {
     type Config: serde::de::DeserializeOwned;
     /// Plugin name.
     const NAME: &'static CStr;
-    /// The frame fields it reads.
+    /// The frame fields it reads (at most).
     const READS: u64;
+    /// The frame fields this instance reads: `READS` unless it needs less.
+    fn reads(&self) -> u64 {
+        Self::READS
+    }
     /// Builds the operator.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// The force (N, world frame).
@@ -166,6 +182,9 @@ impl<T: Reference> Plugin for ReferencePlugin<T> {
 impl<T: Nominal> Plugin for NominalPlugin<T> {
     type Config = T::Config;
     const NAME: &'static CStr = T::NAME;
+    fn reads(&self) -> u64 {
+        self.0.reads()
+    }
     const KIND: PluginKind = PluginKind::Nominal;
     const READS: u64 = T::READS;
     const WRITES: u64 = fields::U_NOMINAL;
@@ -184,6 +203,9 @@ impl<T: Nominal> Plugin for NominalPlugin<T> {
 impl<T: Constraint> Plugin for ConstraintPlugin<T> {
     type Config = T::Config;
     const NAME: &'static CStr = T::NAME;
+    fn reads(&self) -> u64 {
+        self.inner.reads()
+    }
     const KIND: PluginKind = PluginKind::Constraint;
     const READS: u64 = T::READS;
     const WRITES: u64 = fields::ROWS;
@@ -216,6 +238,9 @@ impl<T: Constraint> Plugin for ConstraintPlugin<T> {
 impl<T: Supervisor> Plugin for SupervisorPlugin<T> {
     type Config = T::Config;
     const NAME: &'static CStr = T::NAME;
+    fn reads(&self) -> u64 {
+        self.0.reads()
+    }
     const KIND: PluginKind = PluginKind::Supervisor;
     const READS: u64 = T::READS;
     const WRITES: u64 = fields::U_CORRECTED;
@@ -235,6 +260,9 @@ impl<T: Supervisor> Plugin for SupervisorPlugin<T> {
 impl<T: Operator> Plugin for OperatorPlugin<T> {
     type Config = T::Config;
     const NAME: &'static CStr = T::NAME;
+    fn reads(&self) -> u64 {
+        self.0.reads()
+    }
     const KIND: PluginKind = PluginKind::Operator;
     const READS: u64 = T::READS;
     const WRITES: u64 = fields::OPERATOR_FORCE;

@@ -140,6 +140,11 @@ pub trait Plugin: Sized + 'static {
     /// Builds an instance from its configuration; an `Err` message names the offending key.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
 
+    /// The [`fields`] this instance reads: [`Plugin::READS`] unless it needs less (never more).
+    fn reads(&self) -> u64 {
+        Self::READS
+    }
+
     /// Names of the rows this plugin writes each tick (constraint sets); none by default.
     fn row_names(&self) -> Vec<String> {
         Vec::new()

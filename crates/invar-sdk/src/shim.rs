@@ -106,6 +106,12 @@ unsafe extern "C" fn create<T: Plugin>(
             write_message(&mut buf, name);
             *slot = buf;
         }
+        let reads = plugin.reads();
+        if reads & !T::READS != 0 {
+            write_message(&mut out.error, "the instance reads fields its declaration does not");
+            return Status::BAD_CONFIG;
+        }
+        out.reads = reads;
         out.instance = Box::into_raw(Box::new(Instance { plugin, ctx })) as *mut c_void;
         Status::OK
     }));

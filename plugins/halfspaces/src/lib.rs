@@ -66,6 +66,15 @@ impl Constraint for Halfspaces {
         })
     }
 
+    fn reads(&self) -> u64 {
+        // The tool's kinematics only on the joints.
+        if self.on_joints {
+            fields::STATE | fields::ROBOT
+        } else {
+            fields::STATE
+        }
+    }
+
     fn row_names(&self) -> Vec<String> {
         (0..self.planes.len()).map(|i| format!("plane{i}")).collect()
     }

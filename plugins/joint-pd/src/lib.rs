@@ -35,9 +35,16 @@ impl Nominal for JointPd {
 
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"joint-pd";
-    // The reference is read only without a target; declaring it would refuse scenes without a
-    // reference plugin, so the target case reads the state alone.
+    // The reference is read only without a target (`reads` below).
     const READS: u64 = fields::STATE | fields::REFERENCE;
+
+    fn reads(&self) -> u64 {
+        if self.target.is_some() {
+            fields::STATE
+        } else {
+            fields::STATE | fields::REFERENCE
+        }
+    }
 
     fn create(c: Config, ctx: &Context) -> Result<Self, String> {
         if ctx.supervised() != Supervised::Joints {

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include "invar_plugin.h"
 
-enum attack { ROW_COUNT, OTHER_SLOT, STATE, HEADER_DOF };
+enum attack { ROW_COUNT, OTHER_SLOT, STATE, HEADER_DOF, ROBOT };
 
 static InvarStatus create(const uint8_t *config, size_t len, const InvarCreateInfo *info,
                           InvarCreateResult *out) {
@@ -17,6 +17,7 @@ static InvarStatus create(const uint8_t *config, size_t len, const InvarCreateIn
     if (strstr(text, "row_count")) *a = ROW_COUNT;
     else if (strstr(text, "slot")) *a = OTHER_SLOT;
     else if (strstr(text, "dof")) *a = HEADER_DOF;
+    else if (strstr(text, "robot")) *a = ROBOT;
     else *a = STATE;
     out->instance = a;
     out->row_count = 1;
@@ -41,6 +42,8 @@ static InvarStatus tick(void *instance, InvarFrame *frame, InvarRowSlot slot) {
         break;
     case STATE: frame->state_position[2] -= 0.5; break;
     case HEADER_DOF: frame->dof = 100; frame->inputs = 100; break;
+    /* Nothing after this plugin reads the robot fields: caught at the end of the tick. */
+    case ROBOT: frame->q[0] += 1.0; frame->tool_position[2] = -5.0; break;
     }
     InvarStatus ok = {0};
     return ok;
