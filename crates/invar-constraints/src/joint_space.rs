@@ -4,8 +4,31 @@
 //! the step (the kinematics are not quadratic in q).
 
 use invar_sdk::kinematics::point_curvature;
-use invar_sdk::{Frame, MAX_DOF};
+use invar_sdk::{Frame, MAX_DOF, fields};
 use invar_supervisor::{DoubleIntegratorTerms, MAX_INPUTS, Row};
+
+/// The point a tool-point set constrains and its velocity: the supervised state's first three
+/// entries (the tool, or a reference), or on the joints the tool itself.
+pub fn supervised_point(f: &Frame, on_joints: bool) -> ([f64; 3], [f64; 3]) {
+    if on_joints {
+        (f.tool_position, f.tool_velocity)
+    } else {
+        (
+            [f.state_position[0], f.state_position[1], f.state_position[2]],
+            [f.state_velocity[0], f.state_velocity[1], f.state_velocity[2]],
+        )
+    }
+}
+
+/// The fields a tool-point set reads: the supervised state, and on the joints the tool's
+/// kinematics too.
+pub fn point_reads(on_joints: bool) -> u64 {
+    if on_joints {
+        fields::STATE | fields::ROBOT
+    } else {
+        fields::STATE
+    }
+}
 
 /// `row`, a row on the tool point's Cartesian double integrator at the frame's tool state, as
 /// a row on the joints' double integrator (the frame's `q̇` as its velocity).

@@ -4,7 +4,7 @@
 //! tool's Jacobian ([`crate::joint_space::tool_row_on_joints`]).
 
 use crate::PositionSet;
-use crate::joint_space::tool_row_on_joints;
+use crate::joint_space::{point_reads, supervised_point, tool_row_on_joints};
 use invar_sdk::{AbiRow, Constraint, Context, Frame, MAX_DOF, Supervised, fields};
 use invar_supervisor::Row;
 use invar_supervisor::abi::row_into_abi;
@@ -40,12 +40,7 @@ impl<S: PositionSet> Constraint for SetPlugin<S> {
     }
 
     fn reads(&self) -> u64 {
-        // The tool's kinematics only on the joints.
-        if self.on_joints {
-            fields::STATE | fields::ROBOT
-        } else {
-            fields::STATE
-        }
+        point_reads(self.on_joints)
     }
 
     fn row_names(&self) -> Vec<String> {
@@ -55,14 +50,7 @@ impl<S: PositionSet> Constraint for SetPlugin<S> {
     fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
         let mut rows = self.scratch.try_borrow_mut().map_err(|_| "rows re-entered")?;
         let inputs = f.inputs as usize;
-        let (p, v) = if self.on_joints {
-            (f.tool_position, f.tool_velocity)
-        } else {
-            (
-                [f.state_position[0], f.state_position[1], f.state_position[2]],
-                [f.state_velocity[0], f.state_velocity[1], f.state_velocity[2]],
-            )
-        };
+        let (p, v) = supervised_point(f, self.on_joints);
         self.set.write_rows(&self.gamma, p, v, &mut rows);
         for (o, r) in out.iter_mut().zip(rows.iter()) {
             // Reported as y/‖∇h‖ with the Cartesian gradient: a first-order distance in metres.

@@ -39,28 +39,13 @@ fn set_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; invar_abi::MAX_INPUT
     }
 }
 
-/// A supervisor row as a frame row (with its Hessian, if any).
+/// A supervisor row as a frame row (with its Hessian, if any; unit and scale unset).
 pub fn row_to_abi(r: &Row) -> AbiRow {
     let mut out = AbiRow {
-        y: r.y,
-        degree: r.degree as u32,
-        has_hessian: 0,
-        unit: invar_abi::units::NONE,
-        _reserved: 0,
-        gamma: r.gamma,
         a: [0.0; invar_abi::MAX_INPUTS],
-        b: r.b,
-        scale: 0.0,
-        hessian: [[0.0; invar_abi::MAX_INPUTS]; invar_abi::MAX_INPUTS],
+        ..AbiRow::EMPTY
     };
-    let m = invar_abi::MAX_INPUTS.min(MAX_INPUTS);
-    out.a[..m].copy_from_slice(&r.a[..m]);
-    if let Some(di) = &r.double_integrator {
-        out.has_hessian = 1;
-        for i in 0..m {
-            out.hessian[i][..m].copy_from_slice(&di.hessian[i][..m]);
-        }
-    }
+    row_into_abi(r, &mut out, invar_abi::MAX_INPUTS);
     out
 }
 

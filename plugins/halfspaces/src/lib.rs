@@ -9,7 +9,7 @@
 //! gamma = -20.0
 //! ```
 
-use invar_constraints::joint_space::tool_row_on_joints;
+use invar_constraints::joint_space::{point_reads, supervised_point, tool_row_on_joints};
 use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, MAX_ROWS, Supervised, fields};
 use invar_supervisor::{MAX_INPUTS, Row};
 
@@ -67,12 +67,7 @@ impl Constraint for Halfspaces {
     }
 
     fn reads(&self) -> u64 {
-        // The tool's kinematics only on the joints.
-        if self.on_joints {
-            fields::STATE | fields::ROBOT
-        } else {
-            fields::STATE
-        }
+        point_reads(self.on_joints)
     }
 
     fn row_names(&self) -> Vec<String> {
@@ -80,14 +75,7 @@ impl Constraint for Halfspaces {
     }
 
     fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
-        let (p, v) = if self.on_joints {
-            (f.tool_position, f.tool_velocity)
-        } else {
-            (
-                [f.state_position[0], f.state_position[1], f.state_position[2]],
-                [f.state_velocity[0], f.state_velocity[1], f.state_velocity[2]],
-            )
-        };
+        let (p, v) = supervised_point(f, self.on_joints);
         let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];
         for (o, (n, d)) in out.iter_mut().zip(&self.planes) {
             let y = n[0] * p[0] + n[1] * p[1] + n[2] * p[2] - d;
