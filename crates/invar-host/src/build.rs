@@ -3,28 +3,18 @@
 
 use crate::actuation::{Actuation, ReferenceState};
 use crate::error::{HostError, Location};
-use crate::guard::FrameGuard;
+use crate::guard::{FrameGuard, group_names};
 use crate::plugin::{Instance, load_declaration};
 use crate::run::{RunOptions, RunState, Simulation, Slot, TIMING_SAMPLES, default_plugin_dirs};
 use crate::scene::{Kind, Scene, plugin_candidates};
 use crate::stats::RowStats;
-use invar_abi::{AbiRow, CreateInfo, Frame, MAX_DOF, MAX_INPUTS, MAX_ROWS, fields};
+use invar_abi::{CreateInfo, Frame, MAX_DOF, MAX_INPUTS, MAX_ROWS, fields};
 use invar_model::rac::{RacOptions, RacOutput};
 use invar_model::{Dynamics, Model, ModelOptions};
 use invar_plant::sensors::{Encoder, ForceSensor};
 use invar_plant::{Plant, PlantOptions};
 use invar_robot::Robot;
 use nalgebra::Vector3;
-
-/// The names of the field groups in `bits`, comma-separated.
-pub(crate) fn field_names(bits: u64) -> String {
-    fields::NAMES
-        .iter()
-        .filter(|(b, _)| bits & b != 0)
-        .map(|(_, n)| *n)
-        .collect::<Vec<_>>()
-        .join(", ")
-}
 
 impl Simulation {
     /// Builds robot, model, plant and plugins from a scene, checking the wiring.
@@ -212,8 +202,8 @@ impl Simulation {
                 return Err(err(format!(
                     "a {} plugin may write only {}, but it declares writing {}",
                     kind.name(),
-                    field_names(kind.writes()),
-                    field_names(extra)
+                    group_names(kind.writes()),
+                    group_names(extra)
                 )));
             }
             if kind == Kind::Supervisor {
@@ -241,7 +231,7 @@ impl Simulation {
             if missing != 0 {
                 return Err(err(format!(
                     "reads {} but no earlier phase writes it (tick order: reference, nominal, constraint, supervisor, operator)",
-                    field_names(missing)
+                    group_names(missing)
                 )));
             }
             available |= decl.writes();
@@ -261,7 +251,6 @@ impl Simulation {
                 config: entry.config.as_ref().map(|c| c.get_ref().clone()).unwrap_or_default(),
                 instance,
                 faulted: false,
-                backup_rows: [AbiRow::EMPTY; MAX_ROWS],
                 backup_reference: [[0.0; MAX_INPUTS]; 3],
             });
         }

@@ -8,8 +8,10 @@
 //! the host's actuation and statistics), and compares the rows that are live (written earlier
 //! this tick by another set, or read by the supervisor) with the host's own copy. A difference
 //! is a fault of that plugin ("wrote … outside its output"), and the shadow is written back, so
-//! that no later plugin, the actuation or the report sees the change. What the plugin may write
-//! is then copied into the shadow. After the last plugin the whole head is compared once more:
+//! that no later plugin, the actuation or the report sees the change. Once the host has accepted
+//! the plugin's output (or put its safe output in its place), [`FrameGuard::accept`] copies it
+//! into the shadow; the guard's rows are thereby also every set's last valid rows, which a
+//! faulted set's safe output restores ([`FrameGuard::restore_rows`]). After the last plugin the whole head is compared once more:
 //! a write into a group nobody read afterwards is undone there too (so observers such as the
 //! recorder never see it) and reported without a culprit, since no per-call check covered it.
 //! The rows compared are the parts a supervisor reads (everything but the Hessian beyond
@@ -29,7 +31,7 @@ pub(crate) struct FrameGuard {
     /// Per plugin, in tick order: the byte ranges of the head compared after its call.
     watched: Vec<Vec<(usize, usize)>>,
     shadow: Box<Frame>,
-    /// Rows as the constraint sets wrote them this tick (valid up to `row_count`).
+    /// Rows as the host last accepted them from each set (valid up to `row_count`).
     rows: Box<[AbiRow; MAX_ROWS]>,
     row_count: usize,
     inputs: usize,
@@ -114,7 +116,8 @@ impl FrameGuard {
     }
 
     /// After a call of a plugin of `kind` with row slot `slot`: restores and names whatever it
-    /// changed outside its output (`None` if nothing), then takes its output as the reference.
+    /// changed outside its output (`None` if nothing). Its output itself is left for the host
+    /// to check and [`FrameGuard::accept`].
     pub fn check(&mut self, frame: &mut Frame, index: usize, kind: PluginKind, slot: RowSlot) -> Option<String> {
         let (start, end) = match kind {
             PluginKind::Constraint => (0, 0),
@@ -151,64 +154,36 @@ impl FrameGuard {
             now[..start].copy_from_slice(&was[..start]);
             now[end..].copy_from_slice(&was[end..]);
         }
-        // Take the plugin's own output as the reference for the plugins after it.
-        if kind == PluginKind::Constraint {
-            let c = c.min(self.row_count.saturating_sub(o));
-            AbiRow::copy_used(&mut self.rows[o..o + c], &frame.rows[o..o + c], self.inputs);
-        } else {
-            let (shadow, now) = (head_mut(&mut self.shadow), head(frame));
-            shadow[start..end].copy_from_slice(&now[start..end]);
-        }
         if changed == 0 && !rows_changed {
             return None;
         }
-        let mut what: Vec<&str> = fields::NAMES
-            .iter()
-            .filter(|(b, _)| changed & b != 0)
-            .map(|(_, n)| *n)
-            .collect();
-        if changed & HEADER != 0 {
-            what.insert(0, "the header (row_count, dof, inputs, …)");
-        }
+        let mut what = group_names(changed);
         if rows_changed {
-            what.push("another plugin's rows");
+            what.push_str(if what.is_empty() { "" } else { ", " });
+            what.push_str("another plugin's rows");
         }
         Some(format!(
-            "wrote {} outside its output (a {} plugin writes only {}); restored",
-            what.join(", "),
+            "wrote {what} outside its output (a {} plugin writes only {}); restored",
             kind.name(),
-            fields::NAMES
-                .iter()
-                .find(|(b, _)| *b == kind.writes())
-                .map_or("", |(_, n)| *n)
+            group_names(kind.writes())
         ))
     }
 
-    /// After the last plugin: undoes (and names) any change to the head that no per-call check
-    /// covered, because nothing after the writer read that group.
-    pub fn finish(&mut self, frame: &mut Frame) -> Option<String> {
+    /// After the last plugin: undoes any change to the head that no per-call check covered,
+    /// because nothing after the writer read that group, and returns the groups it undid
+    /// (name them with [`group_names`]). Allocates nothing, even when the write repeats.
+    pub fn finish(&mut self, frame: &mut Frame) -> Option<u64> {
         if !differ(words(frame), words(&self.shadow)) {
             return None;
         }
         let changed = changed_groups(head(frame), head(&self.shadow), 0, 0);
         head_mut(frame).copy_from_slice(head(&self.shadow));
-        let what: Vec<&str> = fields::NAMES
-            .iter()
-            .filter(|(b, _)| changed & b != 0)
-            .map(|(_, n)| *n)
-            .collect();
-        Some(format!(
-            "a plugin wrote {} outside its output, which no later plugin reads; restored",
-            if changed & HEADER != 0 {
-                "the header".to_string()
-            } else {
-                what.join(", ")
-            }
-        ))
+        Some(changed)
     }
 
-    /// A faulted plugin's safe output went into the frame: take it as the reference.
-    pub fn replaced(&mut self, frame: &Frame, kind: PluginKind, slot: RowSlot) {
+    /// The output of a plugin of `kind` with row slot `slot` stands in the frame (its own, once
+    /// checked, or the safe output the host put there): the reference for the plugins after it.
+    pub fn accept(&mut self, frame: &Frame, kind: PluginKind, slot: RowSlot) {
         if kind == PluginKind::Constraint {
             let o = slot.offset as usize;
             let c = (slot.count as usize).min(self.row_count.saturating_sub(o));
@@ -219,6 +194,24 @@ impl FrameGuard {
             shadow[start..end].copy_from_slice(&now[start..end]);
         }
     }
+
+    /// A faulted set's safe output: its last accepted rows back into its slot.
+    pub fn restore_rows(&self, frame: &mut Frame, slot: RowSlot) {
+        let o = slot.offset as usize;
+        let c = (slot.count as usize).min(self.row_count.saturating_sub(o));
+        AbiRow::copy_used(&mut frame.rows[o..o + c], &self.rows[o..o + c], self.inputs);
+    }
+}
+
+/// The names of the groups in `bits` (with [`HEADER`] as "the header (row_count, dof, inputs,
+/// …)"), comma-separated.
+pub(crate) fn group_names(bits: u64) -> String {
+    let mut out: Vec<&str> = Vec::new();
+    if bits & HEADER != 0 {
+        out.push("the header (row_count, dof, inputs, …)");
+    }
+    out.extend(fields::NAMES.iter().filter(|(b, _)| bits & b != 0).map(|(_, n)| *n));
+    out.join(", ")
 }
 
 /// Bit for "the header" in [`changed_groups`] (no field group of its own).

@@ -66,8 +66,8 @@ pub(crate) struct Slot {
     pub(crate) config: toml::Table,
     pub(crate) instance: Instance,
     pub(crate) faulted: bool,
-    /// Last valid rows (constraint sets) or reference (reference plugins).
-    pub(crate) backup_rows: [AbiRow; MAX_ROWS],
+    /// Last valid reference (reference plugins; a constraint set's last valid rows are the
+    /// guard's).
     pub(crate) backup_reference: [[f64; invar_abi::MAX_INPUTS]; 3],
 }
 

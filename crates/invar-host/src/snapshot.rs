@@ -2,7 +2,7 @@
 
 use crate::error::HostError;
 use crate::run::{RunState, Simulation};
-use invar_abi::{AbiRow, Frame, MAX_INPUTS, MAX_ROWS};
+use invar_abi::{Frame, MAX_INPUTS};
 
 /// A saved [`Simulation`] state ([`Simulation::snapshot`]): restoring it makes the following
 /// ticks repeat bit for bit. Timing samples and realtime pacing are not part of it.
@@ -26,7 +26,6 @@ impl Snapshot {
 #[derive(Clone)]
 struct SlotState {
     faulted: bool,
-    backup_rows: [AbiRow; MAX_ROWS],
     backup_reference: [[f64; MAX_INPUTS]; 3],
     /// The plugin's own state; `None` for a faulted plugin (never called again).
     plugin: Option<Vec<u8>>,
@@ -48,7 +47,6 @@ impl Simulation {
             };
             slots.push(SlotState {
                 faulted: s.faulted,
-                backup_rows: s.backup_rows,
                 backup_reference: s.backup_reference,
                 plugin,
             });
@@ -79,7 +77,6 @@ impl Simulation {
                 })?;
             }
             s.faulted = saved.faulted;
-            s.backup_rows = saved.backup_rows;
             s.backup_reference = saved.backup_reference;
         }
         self.plant.restore(&snap.plant).map_err(|e| HostError::Snapshot {

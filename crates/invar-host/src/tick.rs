@@ -2,6 +2,7 @@
 //! plugins isolated), statistics, actuation, then the plant step. Nothing here allocates.
 
 use crate::actuation::Command;
+use crate::guard::{FrameGuard, group_names};
 use crate::run::{BRAKE_TIME_CONSTANT, Simulation, Slot};
 use crate::scene::{Kind, Supervised};
 use invar_abi::{AbiRow, Frame, MAX_DOF, MAX_INPUTS};
@@ -128,12 +129,11 @@ impl Simulation {
     /// output is finite and sane; a failing plugin is isolated and replaced by its safe output.
     fn plugins(&mut self) -> f32 {
         let mut supervisor_time = 0.0f32;
-        let m = self.frame.inputs as usize;
         for s in 0..self.slots.len() {
             let slot = &mut self.slots[s];
             if slot.faulted {
-                Simulation::safe_output(&mut self.frame, slot);
-                self.run.guard.replaced(&self.frame, slot.kind, slot.instance.slot);
+                Simulation::safe_output(&mut self.frame, slot, &self.run.guard);
+                self.run.guard.accept(&self.frame, slot.kind, slot.instance.slot);
                 continue;
             }
             let t0 = Instant::now();
@@ -151,32 +151,28 @@ impl Simulation {
                 Some(message) => {
                     self.fault(s, message);
                     let slot = &self.slots[s];
-                    Simulation::safe_output(&mut self.frame, slot);
-                    self.run.guard.replaced(&self.frame, slot.kind, slot.instance.slot);
+                    Simulation::safe_output(&mut self.frame, slot, &self.run.guard);
                 }
-                None => {
+                None if slot.kind == Kind::Reference => {
                     let fr = &*self.frame;
-                    match slot.kind {
-                        Kind::Constraint => {
-                            let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
-                            AbiRow::copy_used(&mut slot.backup_rows[..c], &fr.rows[o..o + c], m);
-                        }
-                        Kind::Reference => {
-                            slot.backup_reference =
-                                [fr.reference_position, fr.reference_velocity, fr.reference_acceleration]
-                        }
-                        _ => {}
-                    }
+                    slot.backup_reference = [fr.reference_position, fr.reference_velocity, fr.reference_acceleration];
                 }
+                None => {}
             }
+            let slot = &self.slots[s];
+            self.run.guard.accept(&self.frame, slot.kind, slot.instance.slot);
         }
-        if let Some(message) = self.run.guard.finish(&mut self.frame)
+        if let Some(changed) = self.run.guard.finish(&mut self.frame)
             && !self.run.unattributed_reported
         {
             // Reported once (the writer is not known, so nothing is isolated and it may repeat
             // every tick); every later one is restored the same way.
             self.run.unattributed_reported = true;
-            let message = format!("{message} (reported once; later ones are restored silently)");
+            let message = format!(
+                "a plugin wrote {} outside its output, which no later plugin reads; restored \
+                 (reported once; later ones are restored silently)",
+                group_names(changed)
+            );
             tracing::error!(tick = self.frame.tick, "{message}");
             self.run.faults.push(crate::report::Fault {
                 tick: self.frame.tick,
@@ -243,7 +239,7 @@ impl Simulation {
     }
 
     /// The safe output of a faulted plugin of `kind`.
-    fn safe_output(frame: &mut Frame, slot: &Slot) {
+    fn safe_output(frame: &mut Frame, slot: &Slot, guard: &FrameGuard) {
         let m = frame.inputs as usize;
         let brake = |v: &[f64; MAX_INPUTS]| {
             let mut out = [0.0; MAX_INPUTS];
@@ -259,10 +255,7 @@ impl Simulation {
                 frame.reference_acceleration = [0.0; MAX_INPUTS];
             }
             Kind::Nominal => frame.u_nominal = brake(&frame.state_velocity),
-            Kind::Constraint => {
-                let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
-                AbiRow::copy_used(&mut frame.rows[o..o + c], &slot.backup_rows[..c], m);
-            }
+            Kind::Constraint => guard.restore_rows(frame, slot.instance.slot),
             Kind::Supervisor => {
                 frame.u_corrected = brake(&frame.state_velocity);
                 frame.supervisor.feasible = 0;

@@ -4,7 +4,7 @@
 //! [plugins.config]
 //! mode = "sampled"          # "exact" | "sampled" | "paper"
 //! discretization = "zoh"    # sampled mode: "zoh" (exact double integrator) | "semi_implicit_euler"
-//! input_bounds = [-50.0, 50.0]   # optional, per axis
+//! input_bounds = [-50.0, 50.0]   # optional, the same for every input (m/s² on the tool or a reference, rad/s² on the joints)
 //! ```
 
 use invar_sdk::{Context, Frame, Supervisor as SupervisorKind, SupervisorPlugin, fields};
@@ -48,7 +48,8 @@ pub struct Config {
     /// Sampled-mode prediction.
     #[serde(default)]
     pub discretization: DiscretizationName,
-    /// Symmetric per-axis bounds [lower, upper] on u (m/s²), optional.
+    /// Bounds [lower, upper] on every input of u (m/s² on the tool or a reference, rad/s² on
+    /// the joints), optional.
     pub input_bounds: Option<[f64; 2]>,
 }
 
