@@ -101,11 +101,11 @@ impl BoxCosineFloor {
     /// Writes the six rows at position `p`, velocity `v` into `out` (hand-written derivatives).
     pub fn rows(&self, gamma: &[f64; 6], p: [f64; 3], v: [f64; 3], out: &mut [Row; 6]) {
         let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];
-        out[0] = Row::position(-p[0] + self.x1_min, &[-1.0, 0.0, 0.0], &zero, &v, gamma[0]);
-        out[1] = Row::position(p[0] - self.x1_max, &[1.0, 0.0, 0.0], &zero, &v, gamma[1]);
-        out[2] = Row::position(-p[1] + self.x2_min, &[0.0, -1.0, 0.0], &zero, &v, gamma[2]);
-        out[3] = Row::position(p[1] - self.x2_max, &[0.0, 1.0, 0.0], &zero, &v, gamma[3]);
-        out[4] = Row::position(p[2] - self.x3_max, &[0.0, 0.0, 1.0], &zero, &v, gamma[4]);
+        out[0].set_position(-p[0] + self.x1_min, &[-1.0, 0.0, 0.0], &zero, &v, gamma[0]);
+        out[1].set_position(p[0] - self.x1_max, &[1.0, 0.0, 0.0], &zero, &v, gamma[1]);
+        out[2].set_position(-p[1] + self.x2_min, &[0.0, -1.0, 0.0], &zero, &v, gamma[2]);
+        out[3].set_position(p[1] - self.x2_max, &[0.0, 1.0, 0.0], &zero, &v, gamma[3]);
+        out[4].set_position(p[2] - self.x3_max, &[0.0, 0.0, 1.0], &zero, &v, gamma[4]);
         let (s1, c1) = (self.omega1 * (p[0] - self.x1_min)).sin_cos();
         let (s2, c2) = (self.omega2 * (p[1] - self.x2_min)).sin_cos();
         let h = -p[2] + self.floor + self.mu * c1 + self.nu * c2;
@@ -113,6 +113,6 @@ impl BoxCosineFloor {
         let mut hess = zero;
         hess[0][0] = -self.mu * self.omega1 * self.omega1 * c1;
         hess[1][1] = -self.nu * self.omega2 * self.omega2 * c2;
-        out[5] = Row::position(h, &grad, &hess, &v, gamma[5]);
+        out[5].set_position(h, &grad, &hess, &v, gamma[5]);
     }
 }

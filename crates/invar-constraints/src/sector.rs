@@ -4,6 +4,21 @@ use crate::{Gamma, ParameterError, check};
 use invar_supervisor::{MAX_INPUTS, Row};
 use serde::Deserialize;
 
+/// The Hessians of the sector's rows: zero for the planes, ±2 on x, y for the radius rows.
+const ZERO: [[f64; MAX_INPUTS]; MAX_INPUTS] = [[0.0; MAX_INPUTS]; MAX_INPUTS];
+const RADIAL: [[f64; MAX_INPUTS]; MAX_INPUTS] = {
+    let mut h = ZERO;
+    h[0][0] = 2.0;
+    h[1][1] = 2.0;
+    h
+};
+const INWARD: [[f64; MAX_INPUTS]; MAX_INPUTS] = {
+    let mut h = ZERO;
+    h[0][0] = -2.0;
+    h[1][1] = -2.0;
+    h
+};
+
 /// Six rows on the tool position p = (x₁, x₂, x₃) of a Cartesian double integrator:
 ///
 /// | row | output |
@@ -82,28 +97,23 @@ impl CylinderSector {
 
     /// Writes the six rows at position `p`, velocity `v` into `out` (hand-written derivatives).
     pub fn rows(&self, gamma: &[f64; 6], p: [f64; 3], v: [f64; 3], out: &mut [Row; 6]) {
-        let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];
         let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
         let r2 = dx * dx + dy * dy;
-        let mut radial = zero;
-        radial[0][0] = 2.0;
-        radial[1][1] = 2.0;
-        let inward = radial.map(|r| r.map(|e| -e));
-        out[0] = Row::position(-p[0] + self.x1_min, &[-1.0, 0.0, 0.0], &zero, &v, gamma[0]);
-        out[1] = Row::position(-p[1] + self.x2_min, &[0.0, -1.0, 0.0], &zero, &v, gamma[1]);
-        out[2] = Row::position(p[2] - self.z_max, &[0.0, 0.0, 1.0], &zero, &v, gamma[2]);
-        out[3] = Row::position(-p[2] + self.z_min, &[0.0, 0.0, -1.0], &zero, &v, gamma[3]);
-        out[4] = Row::position(
+        out[0].set_position(-p[0] + self.x1_min, &[-1.0, 0.0, 0.0], &ZERO, &v, gamma[0]);
+        out[1].set_position(-p[1] + self.x2_min, &[0.0, -1.0, 0.0], &ZERO, &v, gamma[1]);
+        out[2].set_position(p[2] - self.z_max, &[0.0, 0.0, 1.0], &ZERO, &v, gamma[2]);
+        out[3].set_position(-p[2] + self.z_min, &[0.0, 0.0, -1.0], &ZERO, &v, gamma[3]);
+        out[4].set_position(
             -r2 + self.r_min * self.r_min,
             &[-2.0 * dx, -2.0 * dy, 0.0],
-            &inward,
+            &INWARD,
             &v,
             gamma[4],
         );
-        out[5] = Row::position(
+        out[5].set_position(
             r2 - self.r_max * self.r_max,
             &[2.0 * dx, 2.0 * dy, 0.0],
-            &radial,
+            &RADIAL,
             &v,
             gamma[5],
         );

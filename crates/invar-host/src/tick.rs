@@ -9,17 +9,17 @@ use invar_abi::{AbiRow, Frame, MAX_DOF, MAX_INPUTS};
 use nalgebra::Vector3;
 use std::time::Instant;
 
+/// Whether every value is finite (branch-free, so it vectorises).
 fn finite(v: &[f64]) -> bool {
-    v.iter().all(|x| x.is_finite())
+    v.iter().fold(true, |acc, x| acc & x.is_finite())
 }
 
 fn row_finite(r: &AbiRow, inputs: usize) -> bool {
     let d = (r.degree as usize).clamp(1, 3);
-    finite(&r.y[..d])
-        && finite(&r.a)
-        && r.hessian[..inputs].iter().all(|h| finite(&h[..inputs]))
-        && r.b.is_finite()
-        && r.gamma.is_finite()
+    let hessian = r.hessian[..inputs]
+        .iter()
+        .fold(true, |acc, h| acc & finite(&h[..inputs]));
+    finite(&r.y[..d]) & finite(&r.a) & hessian & r.b.is_finite() & r.gamma.is_finite()
 }
 
 impl Simulation {
@@ -79,7 +79,8 @@ impl Simulation {
             for c in 0..3 {
                 fr.tool_rotation[r][c] = d.rotation[(r, c)];
             }
-            for c in 0..MAX_DOF {
+            // Columns beyond `n` stay zero from the start (the guard restores any write there).
+            for c in 0..n {
                 fr.jacobian[r][c] = d.jacobian[(r, c)];
                 fr.jacobian[r + 3][c] = d.angular_jacobian[(r, c)];
             }

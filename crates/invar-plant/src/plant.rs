@@ -193,13 +193,13 @@ impl Plant {
                 builder = builder.additional_mass_properties(props);
             }
             let handle = world.insert_body(builder);
-            for (l, link_pose) in chain.body_links(b) {
+            // Collision shapes are checked but not put into the world: with self-contacts off
+            // and nothing else to touch they take part in no contact, and as colliders they
+            // cost about 0.5 µs per step in rapier's broad and narrow phases (README).
+            for (l, _) in chain.body_links(b) {
                 let link = &robot.links[l];
                 for shape in &link.collisions {
-                    let collider = collider_for(&link.name, &shape.geometry)?
-                        .position(pose_to_rapier(&(link_pose * shape.origin)))
-                        .density(0.0);
-                    world.insert_collider(collider, Some(handle));
+                    let _checked = collider_for(&link.name, &shape.geometry)?;
                 }
             }
             bodies.push(handle);

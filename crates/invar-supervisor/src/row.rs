@@ -86,19 +86,42 @@ impl Row {
         velocity: &[f64],
         gamma: f64,
     ) -> Row {
-        let m = gradient.len().min(velocity.len()).min(MAX_INPUTS);
-        let mut v = [0.0; MAX_INPUTS];
-        v[..m].copy_from_slice(&velocity[..m]);
-        let yd: f64 = (0..m).map(|i| gradient[i] * v[i]).sum();
-        let b: f64 = (0..m)
-            .map(|i| (0..m).map(|j| v[i] * hessian[i][j] * v[j]).sum::<f64>())
-            .sum();
-        let mut row = Row::new2(h, yd, gamma, &gradient[..m], b);
-        row.double_integrator = Some(DoubleIntegratorTerms {
-            velocity: v,
-            hessian: *hessian,
-        });
+        let mut row = Row::new1(0.0, &[], 0.0);
+        row.set_position(h, gradient, hessian, velocity, gamma);
         row
+    }
+
+    /// [`Row::position`] written in place: the same row, without building and moving a new one
+    /// (a set rewrites its rows every tick). Only the first `m` entries of the velocity and the
+    /// `m` × `m` block of the Hessian are written, which is all a reader of an `m`-input row
+    /// uses; the rest is zero when the terms are new here and otherwise left as it was.
+    pub fn set_position(
+        &mut self,
+        h: f64,
+        gradient: &[f64],
+        hessian: &[[f64; MAX_INPUTS]; MAX_INPUTS],
+        velocity: &[f64],
+        gamma: f64,
+    ) {
+        let m = gradient.len().min(velocity.len()).min(MAX_INPUTS);
+        let di = self.double_integrator.get_or_insert(DoubleIntegratorTerms {
+            velocity: [0.0; MAX_INPUTS],
+            hessian: [[0.0; MAX_INPUTS]; MAX_INPUTS],
+        });
+        let (mut yd, mut b) = (0.0, 0.0);
+        for i in 0..m {
+            let vi = velocity[i];
+            di.velocity[i] = vi;
+            di.hessian[i][..m].copy_from_slice(&hessian[i][..m]);
+            yd += gradient[i] * vi;
+            b += (0..m).map(|j| vi * hessian[i][j] * velocity[j]).sum::<f64>();
+        }
+        self.y = [h, yd, 0.0];
+        self.degree = 2;
+        self.gamma = gamma;
+        self.a = [0.0; MAX_INPUTS];
+        self.a[..m].copy_from_slice(&gradient[..m]);
+        self.b = b;
     }
 
     /// Φ of this row (see [`crate::phi::phi`]).
