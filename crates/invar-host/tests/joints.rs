@@ -63,5 +63,7 @@ fn unconstrained_joint_space_tracking_follows_the_tool_reference() {
     std::fs::remove_file(&path).ok();
     assert!(!report.faulted, "{:?}", report.faults);
     let rmse = report.tracking_rmse_m.expect("a reference is tracked");
-    assert!(rmse <= 1e-3, "tracking rmse {rmse}");
+    eprintln!("joints passthrough: tracking rmse {rmse:.3e} m");
+    // The bound is 1e-3 m; measured 2.2e-4 m, asserted within 3×.
+    assert!(rmse <= 6.6e-4, "tracking rmse {rmse}");
 }

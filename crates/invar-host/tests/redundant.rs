@@ -123,7 +123,10 @@ fn workspace_joint_limit_and_orientation_rows_hold_together_on_a_6_dof_arm() {
         let bound = if c.name.contains("_velocity_") { 2e-5 } else { 1e-6 };
         assert!(c.max_y <= bound, "{}: {:e}", c.name, c.max_y);
     }
-    assert!(report.max_violation_m <= 1e-6 && report.max_violation_rad <= 1e-6);
+    // The threshold is 1e-6 on every row (above); the measured figures, 2.8e-10 m and
+    // 2.0e-9 rad, are asserted within about 3×.
+    assert!(report.max_violation_m <= 1e-9, "{:e} m", report.max_violation_m);
+    assert!(report.max_violation_rad <= 6e-9, "{:e} rad", report.max_violation_rad);
     let active = |prefix: &str| -> u64 {
         report
             .constraints
@@ -197,10 +200,13 @@ fn the_null_space_posture_stays_put_over_ten_closed_loops_on_a_7_dof_arm() {
     let worst = at_loop_start.iter().copied().fold(0.0, f64::max);
     let drift = at_loop_start.last().unwrap() - at_loop_start[1];
     eprintln!(
-        "arm7: posture error at each loop start {at_loop_start:.3?}; tracking rmse {:?}",
+        "arm7: posture error at each loop start {:?}; drift {drift:.3e}; tracking rmse {:?}",
+        at_loop_start.iter().map(|e| format!("{e:.2e}")).collect::<Vec<_>>(),
         report.tracking_rmse_m
     );
-    assert!(worst <= 0.05, "posture error {worst} rad");
-    assert!(drift.abs() <= 5e-3, "posture drift over 9 loops {drift} rad");
-    assert!(report.tracking_rmse_m.unwrap() <= 1e-3, "{:?}", report.tracking_rmse_m);
+    // Measured: 9.1e-4 rad at worst, a drift of 1.2e-5 rad over nine loops, tracking 1.6e-5 m
+    // RMS; asserted within about 3×.
+    assert!(worst <= 3e-3, "posture error {worst} rad");
+    assert!(drift.abs() <= 4e-5, "posture drift over 9 loops {drift} rad");
+    assert!(report.tracking_rmse_m.unwrap() <= 5e-5, "{:?}", report.tracking_rmse_m);
 }
