@@ -35,7 +35,7 @@ fn bench(c: &mut Criterion) {
     let mut sim = Simulation::new(
         &scene,
         &RunOptions {
-            duration: Some(1e6),
+            duration: Some(1e5),
             ..Default::default()
         },
     )

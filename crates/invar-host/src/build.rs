@@ -10,9 +10,9 @@ use crate::scene::{Kind, Scene, plugin_candidates};
 use crate::stats::RowStats;
 use invar_abi::{CreateInfo, Frame, MAX_DOF, MAX_INPUTS, MAX_ROWS, fields};
 use invar_model::rac::{RacOptions, RacOutput};
-use invar_model::{Dynamics, Model, ModelOptions};
+use invar_model::{Dynamics, Model, ModelError, ModelOptions};
 use invar_plant::sensors::{Encoder, ForceSensor};
-use invar_plant::{Plant, PlantOptions};
+use invar_plant::{Plant, PlantError, PlantOptions};
 use invar_robot::Robot;
 use nalgebra::Vector3;
 
@@ -20,6 +20,20 @@ impl Simulation {
     /// Builds robot, model, plant and plugins from a scene, checking the wiring.
     pub fn new(scene: &Scene, options: &RunOptions) -> Result<Simulation, HostError> {
         let f = &scene.file;
+        // The scene's values were checked at load; a caller may have changed them since, and
+        // the run may override the duration.
+        scene.check_values()?;
+        let duration = options.duration.unwrap_or(f.duration);
+        if options.duration.is_some() {
+            let at = Location::file(&scene.path);
+            crate::validate::check_duration(duration, f.dt, at).map_err(|e| match e {
+                HostError::Scene { at, message } => HostError::Scene {
+                    at,
+                    message: format!("{message} (the run's duration override)"),
+                },
+                e => e,
+            })?;
+        }
         let robot_at = scene.location(f.robot.span().start);
         let robot_path = scene.dir().join(f.robot.get_ref());
         let robot = Robot::from_urdf_file(&robot_path).map_err(|e| HostError::Robot {
@@ -56,7 +70,7 @@ impl Simulation {
         let qd0 = f.initial_qd.clone().unwrap_or_else(|| vec![0.0; n]);
         if qd0.len() != n {
             return Err(HostError::Scene {
-                at: Location::file(&scene.path),
+                at: scene.locate(&["initial_qd"]),
                 message: format!("initial_qd has {} values; the robot has {n} joints", qd0.len()),
             });
         }
@@ -82,7 +96,10 @@ impl Simulation {
             ..PlantOptions::default()
         };
         let mut plant = Plant::from_chain(&robot, &chain, &plant_options).map_err(|e| HostError::Scene {
-            at: Location::file(&scene.path),
+            at: match &e {
+                PlantError::Option { option, .. } => scene.locate(&["plant", option]),
+                _ => Location::file(&scene.path),
+            },
             message: format!("[plant]: {e}"),
         })?;
         plant.set_state(&q0, &qd0).map_err(|e| HostError::Scene {
@@ -101,7 +118,10 @@ impl Simulation {
             ..ModelOptions::default()
         };
         let model = Model::from_chain(&robot, &chain, &model_options).map_err(|e| HostError::Scene {
-            at: Location::file(&scene.path),
+            at: match &e {
+                ModelError::Option { option, .. } => scene.locate(&["model", option]),
+                _ => Location::file(&scene.path),
+            },
             message: format!("[model]: {e}"),
         })?;
         let mut rac = RacOptions::default();
@@ -131,7 +151,7 @@ impl Simulation {
         let inputs = supervised.inputs(n);
         if inputs > MAX_INPUTS {
             return Err(HostError::Scene {
-                at: Location::file(&scene.path),
+                at: scene.locate(&["control", "supervised"]),
                 message: format!(
                     "supervised = \"joints\" on a {n}-joint arm needs {n} inputs; the frame holds {MAX_INPUTS}"
                 ),
@@ -271,7 +291,6 @@ impl Simulation {
         let inner_kp = f.control.inner_kp.unwrap_or(500.0);
         let inner_kd = f.control.inner_kd.unwrap_or(2.0 * inner_kp.sqrt());
         let actuation = Actuation::new(supervised, inner_kp, inner_kd, f.control.reference_mass.unwrap_or(1.0));
-        let duration = options.duration.unwrap_or(f.duration);
         let ticks_total = (duration / f.dt).round() as u64;
         let mut dynamics = Dynamics::default();
         model.evaluate(&q0, &qd0, &mut dynamics);
@@ -306,6 +325,7 @@ impl Simulation {
                 max_active: 0,
                 faults: Vec::new(),
                 unattributed_reported: false,
+                braking: false,
             },
             robot,
             name: scene.name(),
@@ -333,6 +353,9 @@ impl Simulation {
                 0
             }),
             deadline_misses: 0,
+            limits: f.limits,
+            call_budget: std::time::Duration::from_secs_f64(f.limits.call_budget_ms / 1e3),
+            constraint_fault: f.faults.constraint,
         })
     }
 }

@@ -12,6 +12,7 @@ mod actuation;
 mod build;
 mod error;
 mod guard;
+mod limits;
 mod paper;
 mod plugin;
 mod report;
@@ -20,6 +21,7 @@ mod scene;
 mod snapshot;
 mod stats;
 mod tick;
+mod validate;
 
 pub use error::{HostError, Location};
 pub use plugin::{Declaration, Instance, load_declaration};
@@ -31,8 +33,10 @@ pub use run::{
     run_scene,
 };
 pub use scene::{
-    ControlSection, Kind, ModelSection, PaperSection, PlantSection, PluginEntry, RecordingSection, Scene, SceneFile,
-    SceneKind, SensorSection, Supervised, library_file_name, plugin_candidates,
+    ConstraintFault, ControlSection, FaultsSection, Kind, Limits, ModelSection, PaperSection, PlantSection,
+    PluginEntry, RecordingSection, Scene, SceneFile, SceneKind, SensorSection, Supervised, library_file_name,
+    plugin_candidates,
 };
 pub use snapshot::Snapshot;
 pub use stats::in_metres;
+pub use validate::{MAX_DT, MAX_SOLVER_ITERATIONS, MAX_TICKS};

@@ -7,7 +7,7 @@ use crate::error::HostError;
 use crate::guard::FrameGuard;
 use crate::plugin::Instance;
 use crate::report::{PluginReport, Report};
-use crate::scene::{Kind, PaperSection, Scene, Supervised};
+use crate::scene::{ConstraintFault, Kind, Limits, PaperSection, Scene, Supervised};
 use crate::stats::RowStats;
 use invar_abi::{AbiRow, Frame, MAX_ROWS};
 use invar_model::rac::{RacOptions, RacOutput};
@@ -107,6 +107,8 @@ pub(crate) struct RunState {
     pub(crate) faults: Vec<crate::report::Fault>,
     /// Whether a write no per-call check covered was reported (once per run).
     pub(crate) unattributed_reported: bool,
+    /// The host brakes the arm (a constraint set failed under [`ConstraintFault::Brake`]).
+    pub(crate) braking: bool,
 }
 
 /// A scene, built and ready to tick.
@@ -136,6 +138,12 @@ pub struct Simulation {
     pub(crate) realtime: bool,
     pub(crate) lateness_us: Vec<f32>,
     pub(crate) deadline_misses: u64,
+    /// Bounds on plugin outputs (`[limits]`).
+    pub(crate) limits: Limits,
+    /// The longest a plugin's tick may take (`[limits] call_budget_ms`).
+    pub(crate) call_budget: Duration,
+    /// The answer to a failed constraint set (`[faults] constraint`).
+    pub(crate) constraint_fault: ConstraintFault,
 }
 
 impl Simulation {
@@ -265,7 +273,8 @@ impl Simulation {
         let dt = Duration::from_secs_f64(self.dt);
         for k in 0..self.ticks_total {
             if self.realtime {
-                let due = start + dt * k as u32;
+                // k · dt ≤ MAX_TICKS · MAX_DT: far inside what an Instant holds.
+                let due = start + dt.mul_f64(k as f64);
                 let now = Instant::now();
                 if now < due {
                     std::thread::sleep(due - now);

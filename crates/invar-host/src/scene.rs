@@ -1,6 +1,7 @@
 //! Scene files: the TOML schema, loading with file:line:column errors, and path resolution.
 
 use crate::error::{HostError, Location};
+pub use crate::limits::Limits;
 use invar_abi::PluginKind;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -46,6 +47,35 @@ pub struct SceneFile {
     /// What a recording adds (the Rerun recorder reads it; runs without recording ignore it).
     #[serde(default)]
     pub recording: RecordingSection,
+    /// Bounds on plugin outputs: beyond them an output is a fault of its writer.
+    #[serde(default)]
+    pub limits: Limits,
+    /// The host's safe states where the scene may choose.
+    #[serde(default)]
+    pub faults: FaultsSection,
+}
+
+/// `[faults]`: what the host does when a plugin fails (the other kinds' safe outputs are fixed:
+/// see ARCHITECTURE.md).
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultsSection {
+    /// After a constraint set fails.
+    #[serde(default)]
+    pub constraint: ConstraintFault,
+}
+
+/// The host's answer to a failed constraint set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConstraintFault {
+    /// Brake the arm to rest (the supervisor's input is replaced by −ṡ/0.1 s), as for a
+    /// failed supervisor: rows frozen at the set's last valid tick protect nothing once the
+    /// arm moves on.
+    #[default]
+    Brake,
+    /// Keep the set's last valid rows and go on (the run is marked faulted).
+    Hold,
 }
 
 /// `[recording]`: extras for the recorder.
@@ -253,25 +283,6 @@ impl Scene {
     /// Location of a byte offset in the scene text.
     pub fn location(&self, offset: usize) -> Location {
         Location::at(&self.path, &self.text, offset)
-    }
-
-    fn check_values(&self) -> Result<(), HostError> {
-        let f = &self.file;
-        let whole = || Location::file(&self.path);
-        let bad = |message: String| Err(HostError::Scene { at: whole(), message });
-        if !(f.dt.is_finite() && f.dt > 0.0) {
-            return bad(format!("dt = {} must be positive", f.dt));
-        }
-        if !(f.duration.is_finite() && f.duration > 0.0) {
-            return bad(format!("duration = {} must be positive", f.duration));
-        }
-        if f.initial_q.get_ref().iter().any(|v| !v.is_finite()) {
-            return Err(HostError::Scene {
-                at: self.location(f.initial_q.span().start),
-                message: "initial_q must be finite".into(),
-            });
-        }
-        Ok(())
     }
 
     /// The scene's display name.

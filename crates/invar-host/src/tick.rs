@@ -4,23 +4,10 @@
 use crate::actuation::Command;
 use crate::guard::{FrameGuard, group_names};
 use crate::run::{BRAKE_TIME_CONSTANT, Simulation, Slot};
-use crate::scene::{Kind, Supervised};
-use invar_abi::{AbiRow, Frame, MAX_DOF, MAX_INPUTS};
+use crate::scene::{ConstraintFault, Kind, Supervised};
+use invar_abi::{Frame, MAX_DOF, MAX_INPUTS};
 use nalgebra::Vector3;
 use std::time::Instant;
-
-/// Whether every value is finite (branch-free, so it vectorises).
-fn finite(v: &[f64]) -> bool {
-    v.iter().fold(true, |acc, x| acc & x.is_finite())
-}
-
-fn row_finite(r: &AbiRow, inputs: usize) -> bool {
-    let d = (r.degree as usize).clamp(1, 3);
-    let hessian = r.hessian[..inputs]
-        .iter()
-        .fold(true, |acc, h| acc & finite(&h[..inputs]));
-    finite(&r.y[..d]) & finite(&r.a) & hessian & r.b.is_finite() & r.gamma.is_finite()
-}
 
 impl Simulation {
     /// One tick: [`Simulation::control_phase`] then [`Simulation::plant_phase`].
@@ -130,6 +117,9 @@ impl Simulation {
     /// output is finite and sane; a failing plugin is isolated and replaced by its safe output.
     fn plugins(&mut self) -> f32 {
         let mut supervisor_time = 0.0f32;
+        // One clock read after each call: a call's time is from the previous read (so it holds
+        // the host's checks of the call before; the supervisor's is read just before it).
+        let mut last = Instant::now();
         for s in 0..self.slots.len() {
             let slot = &mut self.slots[s];
             if slot.faulted {
@@ -137,16 +127,26 @@ impl Simulation {
                 self.run.guard.accept(&self.frame, slot.kind, slot.instance.slot);
                 continue;
             }
-            let t0 = Instant::now();
-            let result = slot.instance.tick(&mut self.frame);
             if slot.kind == Kind::Supervisor {
-                supervisor_time = t0.elapsed().as_secs_f32() * 1e6;
+                last = Instant::now();
+            }
+            let result = slot.instance.tick(&mut self.frame);
+            let now = Instant::now();
+            let took = now.saturating_duration_since(last);
+            last = now;
+            if slot.kind == Kind::Supervisor {
+                supervisor_time = took.as_secs_f32() * 1e6;
             }
             let trespass = self.run.guard.check(&mut self.frame, s, slot.kind, slot.instance.slot);
             let failure = match (result, trespass) {
                 (Err(e), _) => Some(e),
                 (Ok(()), Some(t)) => Some(t),
-                (Ok(()), None) => Simulation::output_fault(&self.frame, slot),
+                (Ok(()), None) if took > self.call_budget => Some(format!(
+                    "its tick took {:.1} ms, beyond the budget of {} ms ([limits] call_budget_ms); its output is discarded",
+                    took.as_secs_f64() * 1e3,
+                    self.call_budget.as_millis()
+                )),
+                (Ok(()), None) => crate::limits::output_fault(&self.frame, slot.kind, slot.instance.slot, &self.limits),
             };
             match failure {
                 Some(message) => {
@@ -157,6 +157,12 @@ impl Simulation {
                 None if slot.kind == Kind::Reference => {
                     let fr = &*self.frame;
                     slot.backup_reference = [fr.reference_position, fr.reference_velocity, fr.reference_acceleration];
+                }
+                // A constraint set failed earlier (and the scene brakes on that): the healthy
+                // supervisor's status stands, its input does not.
+                None if slot.kind == Kind::Supervisor && self.run.braking => {
+                    let fr = &mut *self.frame;
+                    fr.u_corrected = brake(&fr.state_velocity, fr.inputs as usize);
                 }
                 None => {}
             }
@@ -227,7 +233,11 @@ impl Simulation {
         let action = match slot.kind {
             Kind::Reference => "holding its last reference",
             Kind::Nominal => "nominal input replaced by braking",
-            Kind::Constraint => "keeping its last valid rows; run marked faulted",
+            Kind::Constraint if self.constraint_fault == ConstraintFault::Brake => {
+                self.run.braking = true;
+                "keeping its last valid rows; the host brakes the arm to rest"
+            }
+            Kind::Constraint => "keeping its last valid rows ([faults] constraint = \"hold\"); run marked faulted",
             Kind::Supervisor => "the host brakes the arm to rest",
             Kind::Operator => "operator force set to zero",
         };
@@ -242,47 +252,29 @@ impl Simulation {
     /// The safe output of a faulted plugin of `kind`.
     fn safe_output(frame: &mut Frame, slot: &Slot, guard: &FrameGuard) {
         let m = frame.inputs as usize;
-        let brake = |v: &[f64; MAX_INPUTS]| {
-            let mut out = [0.0; MAX_INPUTS];
-            for i in 0..m {
-                out[i] = -v[i] / BRAKE_TIME_CONSTANT;
-            }
-            out
-        };
         match slot.kind {
             Kind::Reference => {
                 frame.reference_position = slot.backup_reference[0];
                 frame.reference_velocity = [0.0; MAX_INPUTS];
                 frame.reference_acceleration = [0.0; MAX_INPUTS];
             }
-            Kind::Nominal => frame.u_nominal = brake(&frame.state_velocity),
+            Kind::Nominal => frame.u_nominal = brake(&frame.state_velocity, m),
             Kind::Constraint => guard.restore_rows(frame, slot.instance.slot),
             Kind::Supervisor => {
-                frame.u_corrected = brake(&frame.state_velocity);
+                frame.u_corrected = brake(&frame.state_velocity, m);
                 frame.supervisor.feasible = 0;
             }
             Kind::Operator => frame.operator_force = [0.0; 3],
         }
     }
+}
 
-    /// What is wrong with a plugin's output, if anything: non-finite values, or values beyond
-    /// the supervised system's use.
-    fn output_fault(frame: &Frame, slot: &Slot) -> Option<String> {
-        let m = frame.inputs as usize;
-        let ok = match slot.kind {
-            Kind::Reference => {
-                finite(&frame.reference_position)
-                    && finite(&frame.reference_velocity)
-                    && finite(&frame.reference_acceleration)
-            }
-            Kind::Nominal => finite(&frame.u_nominal[..m]),
-            Kind::Constraint => {
-                let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
-                frame.rows[o..o + c].iter().all(|r| row_finite(r, m))
-            }
-            Kind::Supervisor => finite(&frame.u_corrected[..m]),
-            Kind::Operator => finite(&frame.operator_force),
-        };
-        (!ok).then(|| "non-finite output".to_string())
+/// The host's braking input on a supervised state of velocity `v` (`inputs` entries):
+/// u = −v / [`BRAKE_TIME_CONSTANT`].
+fn brake(v: &[f64; MAX_INPUTS], inputs: usize) -> [f64; MAX_INPUTS] {
+    let mut out = [0.0; MAX_INPUTS];
+    for i in 0..inputs.min(MAX_INPUTS) {
+        out[i] = -v[i] / BRAKE_TIME_CONSTANT;
     }
+    out
 }

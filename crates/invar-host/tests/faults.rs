@@ -51,14 +51,14 @@ fn nan_from_a_nominal_is_a_fault() {
     let r = run("nominal-nan", &standard(&faulty, &ceiling(""), &invariance()));
     assert_eq!(r.faults.len(), 1);
     assert!(
-        r.faults[0].message.contains("non-finite") && r.faults[0].tick == 10,
+        r.faults[0].message.contains("u_nominal[0] = NaN is not finite") && r.faults[0].tick == 10,
         "{:?}",
         r.faults
     );
 }
 
 #[test]
-fn failing_constraint_keeps_its_last_rows() {
+fn failing_constraint_set_keeps_its_last_rows_and_the_host_brakes() {
     let r = run(
         "constraint-error",
         &standard(&pd(), &ceiling("fault = \"error_tick\"\nfrom_tick = 50"), &invariance()),
@@ -68,8 +68,8 @@ fn failing_constraint_keeps_its_last_rows() {
         "{:?}",
         r.faults
     );
-    assert!(r.faults[0].message.contains("last valid rows"));
-    // The run completes on the held rows (stale: they describe tick 49's state).
+    assert!(r.faults[0].message.contains("last valid rows; the host brakes"));
+    // The run completes (braked; tests/limits.rs measures the arm at rest).
     assert_eq!(r.ticks, 1000);
 }
 

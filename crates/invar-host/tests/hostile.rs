@@ -53,7 +53,12 @@ fn a_plugin_writing_outside_its_output_is_restored_and_reported() {
         let hostile = plugin("constraint", lib.to_str().unwrap(), &format!("attack = \"{attack}\""));
         let path = scene(
             &format!("hostile-{attack}"),
-            &standard(&pd(), &format!("{}{hostile}", ceiling("")), &invariance()),
+            // Held, not braked, on the fault: so that the run can be compared with the
+            // baseline bit for bit (the default brake is tested in tests/limits.rs).
+            &format!(
+                "[faults]\nconstraint = \"hold\"\n{}",
+                standard(&pd(), &format!("{}{hostile}", ceiling("")), &invariance())
+            ),
         );
         let report = run_scene(&path, &RunOptions::default()).unwrap();
         assert!(report.faulted, "{attack}: not reported");

@@ -127,3 +127,111 @@ fn missing_ghost_scene_names_its_line() {
         "{e}"
     );
 }
+
+/// The standard header with `from` replaced by `to`, then `appended`: the error message.
+fn edited(name: &str, from: &str, to: &str, appended: &str) -> String {
+    let path = scene(name, "");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(from), "{from}");
+    std::fs::write(&path, format!("{}{appended}", text.replacen(from, to, 1))).unwrap();
+    match Scene::load(&path).and_then(|s| Simulation::new(&s, &RunOptions::default()).map(|_| ())) {
+        Ok(()) => panic!("{name} should fail"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn out_of_range_values_are_refused_at_their_value() {
+    // (replace, with, append, message part, line:column). The header: robot (1), dt (2),
+    // duration (3), initial_q (4), [plant] (5), friction (6); appended text starts on line 7.
+    let cases = [
+        (
+            "dt = 0.0005",
+            "dt = 1.8e19",
+            "",
+            "expected a tick length in (0, 1] s",
+            "2:6",
+        ),
+        ("dt = 0.0005", "dt = nan", "", "expected a tick length", "2:6"),
+        (
+            "dt = 0.0005",
+            "dt = 1e-300",
+            "",
+            "ticks is beyond the limit of 1e9 ticks",
+            "3:12",
+        ),
+        (
+            "duration = 0.5",
+            "duration = 0.0001",
+            "",
+            "shorter than one tick",
+            "3:12",
+        ),
+        (
+            "[plant]",
+            "initial_qd = [0.0, 1e308, 0.0]\n[plant]",
+            "",
+            "initial_qd.1 = ",
+            "5:20",
+        ),
+        ("", "", "solver_iterations = 1000\n", "an integer in [1, 64]", "7:21"),
+        ("", "", "[control]\ninner_kp = nan\n", "control.inner_kp = NaN", "8:12"),
+        ("", "", "[control]\ninner_kd = -3.0\n", "control.inner_kd = -3", "8:12"),
+        (
+            "",
+            "",
+            "[sensors]\nencoder_counts_per_rev = 0.0\n",
+            "counts in [1, 1e12]",
+            "8:26",
+        ),
+        (
+            "",
+            "",
+            "[sensors]\nforce_noise_std = 1e308\n",
+            "sensors.force_noise_std",
+            "8:19",
+        ),
+        (
+            "",
+            "",
+            "[sensors]\nforce_bias = [0.0, nan, 0.0]\n",
+            "sensors.force_bias.1",
+            "8:20",
+        ),
+        ("", "", "[model]\nmass_scale = 0.0\n", "a factor in (0, 1000]", "8:14"),
+        (
+            "",
+            "",
+            "[control]\nreference_mass = inf\n",
+            "a mass in (0, 1e6] kg",
+            "8:18",
+        ),
+        (
+            "",
+            "",
+            "[limits]\nacceleration = -1.0\n",
+            "limits.acceleration = -1",
+            "8:16",
+        ),
+        ("", "", "[limits]\nforce = 0.0\n", "a positive, finite bound", "8:9"),
+    ];
+    for (from, to, appended, what, at) in cases {
+        let e = edited("range", from, to, appended);
+        assert!(
+            e.contains(what) && e.contains(&format!(".toml:{at}:")),
+            "{to}{appended}: {e}"
+        );
+    }
+}
+
+#[test]
+fn a_duration_override_is_checked_too() {
+    let path = scene("override", &invariance());
+    let scene = Scene::load(&path).unwrap();
+    let options = RunOptions {
+        duration: Some(1e300),
+        ..Default::default()
+    };
+    let e = Simulation::new(&scene, &options).err().unwrap().to_string();
+    assert!(e.contains("beyond the limit") && e.contains("duration override"), "{e}");
+}

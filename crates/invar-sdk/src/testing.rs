@@ -18,10 +18,14 @@ pub enum FaultKind {
     ErrorTick,
     /// Write NaN into the outputs.
     Nan,
+    /// Write [`Faults::value`] (finite, e.g. 1e300) into the outputs.
+    Value,
+    /// Sleep [`Faults::value`] ms inside `tick`, then behave: a hang that returns.
+    Sleep,
 }
 
 /// A fault and the tick from which it happens.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct Faults {
     /// The fault.
@@ -30,6 +34,9 @@ pub struct Faults {
     /// First tick of the tick faults.
     #[serde(default)]
     pub from_tick: u64,
+    /// The value written by [`FaultKind::Value`], or the ms slept by [`FaultKind::Sleep`].
+    #[serde(default)]
+    pub value: f64,
 }
 
 impl Faults {
@@ -42,16 +49,22 @@ impl Faults {
         }
     }
 
-    /// Misbehaves in `tick` if asked to; `Ok(true)` means "write NaN now".
-    pub fn at_tick(&self, tick: u64) -> Result<bool, String> {
+    /// Misbehaves in `tick` if asked to; `Ok(Some(x))` means "write x into the outputs now"
+    /// (NaN, or [`Faults::value`]).
+    pub fn at_tick(&self, tick: u64) -> Result<Option<f64>, String> {
         if tick < self.from_tick {
-            return Ok(false);
+            return Ok(None);
         }
         match self.fault {
             FaultKind::PanicTick => panic!("injected panic at tick {tick}"),
             FaultKind::ErrorTick => Err(format!("injected error at tick {tick}")),
-            FaultKind::Nan => Ok(true),
-            _ => Ok(false),
+            FaultKind::Nan => Ok(Some(f64::NAN)),
+            FaultKind::Value => Ok(Some(self.value)),
+            FaultKind::Sleep => {
+                std::thread::sleep(std::time::Duration::from_secs_f64(self.value.max(0.0) / 1e3));
+                Ok(None)
+            }
+            _ => Ok(None),
         }
     }
 }

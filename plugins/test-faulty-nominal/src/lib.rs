@@ -19,11 +19,9 @@ impl Plugin for Faulty {
     }
 
     fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
-        let nan = self.0.at_tick(f.tick)?;
-        f.u_nominal = if nan {
-            [f64::NAN; invar_sdk::MAX_INPUTS]
-        } else {
-            [0.0; invar_sdk::MAX_INPUTS]
+        f.u_nominal = match self.0.at_tick(f.tick)? {
+            Some(x) => [x; invar_sdk::MAX_INPUTS],
+            None => [0.0; invar_sdk::MAX_INPUTS],
         };
         Ok(())
     }

@@ -19,11 +19,9 @@ impl Plugin for Faulty {
     }
 
     fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
-        let nan = self.0.at_tick(f.tick)?;
-        f.u_corrected = if nan {
-            [f64::NAN; invar_sdk::MAX_INPUTS]
-        } else {
-            f.u_nominal
+        f.u_corrected = match self.0.at_tick(f.tick)? {
+            Some(x) => [x; invar_sdk::MAX_INPUTS],
+            None => f.u_nominal,
         };
         Ok(())
     }

@@ -1,0 +1,204 @@
+//! Finite but absurd plugin outputs (issue #13, class 1 and 6): each is a fault of the plugin
+//! that wrote it, named in the report, and the arm stays safe on the plant's true state: the
+//! ceiling (x₃ ≤ 0.40 m, crossed by the reference) holds, or the host brakes the arm to rest.
+//! Braking is not constraint-aware: from a fault at tick 100 (the arm rising at the ceiling)
+//! the tool overshoots the ceiling by 0.72 mm while it comes to rest.
+
+mod common;
+
+use common::*;
+use invar_host::{Report, RunOptions, Scene, Simulation};
+
+/// The ceiling's height in `ceiling()`.
+const CEILING: f64 = 0.40;
+
+/// Runs `body` for 1 s, measuring the tool's height and speed on the plant at every tick.
+/// Returns the report, the highest true tool height and the final true tool speed.
+fn run(name: &str, body: &str) -> (Report, f64, f64) {
+    let path = scene(name, body);
+    let scene = Scene::load(&path).unwrap();
+    let mut sim = Simulation::new(
+        &scene,
+        &RunOptions {
+            duration: Some(1.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut top = f64::NEG_INFINITY;
+    for _ in 0..sim.total_ticks() {
+        sim.step();
+        top = top.max(sim.plant().tool_position().z);
+    }
+    let speed = sim.frame().tool_velocity[..3].iter().map(|v| v * v).sum::<f64>().sqrt();
+    (sim.report(0.0), top, speed)
+}
+
+/// The single fault of `r`, which must name `plugin` and contain `what`.
+fn blamed(r: &Report, plugin: &str, what: &str) {
+    assert_eq!(r.faults.len(), 1, "{:?}", r.faults);
+    let f = &r.faults[0];
+    assert!(f.plugin == plugin && f.message.contains(what), "{f:?}");
+}
+
+#[test]
+fn a_huge_nominal_input_is_the_nominals_fault_and_the_ceiling_holds() {
+    let nominal = plugin(
+        "nominal",
+        "invar_plugin_test_faulty_nominal",
+        "fault = \"value\"\nvalue = 1e300\nfrom_tick = 50",
+    );
+    let (r, top, _) = run("huge-nominal", &standard(&nominal, &ceiling(""), &invariance()));
+    blamed(
+        &r,
+        "test-faulty-nominal",
+        "u_nominal[0] = 1e300 is beyond the scene's limit 1e4",
+    );
+    assert!(r.faults[0].message.contains("[limits] acceleration"));
+    // Replaced by braking: the supervisor stays healthy and feasible.
+    assert_eq!(r.infeasible_ticks, 0);
+    assert!(top <= CEILING + 1e-6, "true tool height {top}");
+}
+
+#[test]
+fn a_huge_corrected_input_makes_the_host_brake_to_rest() {
+    let sup = plugin(
+        "supervisor",
+        "invar_plugin_test_faulty_supervisor",
+        "fault = \"value\"\nvalue = 1e300\nfrom_tick = 100",
+    );
+    let (r, _, speed) = run("huge-supervisor", &standard(&pd(), &ceiling(""), &sup));
+    blamed(&r, "test-faulty-supervisor", "u_corrected[0] = 1e300");
+    assert!(r.faults[0].message.contains("brakes"));
+    assert!(speed < 1e-3, "tool speed {speed} m/s after braking");
+}
+
+#[test]
+fn a_row_beyond_the_row_limit_is_its_sets_fault_and_the_host_brakes() {
+    // y = 1e301 used to overflow the sampled bound to −∞: the row then counted as met.
+    let (r, top, speed) = run(
+        "huge-row",
+        &standard(
+            &pd(),
+            &ceiling("fault = \"value\"\nvalue = 1e301\nfrom_tick = 100"),
+            &invariance(),
+        ),
+    );
+    blamed(
+        &r,
+        "test-faulty-constraint",
+        "row 0 y[0] = 1e301 is beyond the scene's limit 1e9",
+    );
+    assert!(r.faults[0].message.contains("the host brakes the arm to rest"));
+    assert!(speed < 1e-3, "tool speed {speed} m/s");
+    assert!(top <= CEILING + 2.2e-3, "braking overshoot {top}");
+}
+
+#[test]
+fn ill_formed_rows_blame_their_set_not_the_supervisor() {
+    for (faults, what) in [
+        ("degree = 7", "relative degree 7"),
+        ("degree = 0", "relative degree 0"),
+        ("gamma = 3.0", "a braking γ < 0 expected"),
+    ] {
+        let (r, _, speed) = run(
+            "bad-row",
+            &standard(&pd(), &ceiling(&format!("{faults}\nfrom_tick = 100")), &invariance()),
+        );
+        blamed(&r, "test-faulty-constraint", what);
+        assert!(speed < 1e-3, "{faults}: braked, tool speed {speed} m/s");
+    }
+}
+
+#[test]
+fn nan_in_another_sets_row_blames_the_writer() {
+    // Two sets: the first holds the ceiling, the second writes NaN into the first's row.
+    let spoiler = plugin(
+        "constraint",
+        "invar_plugin_test_faulty_constraint",
+        "height = 0.9\nspoil_row = 0\nfrom_tick = 100",
+    )
+    .replace("kind = \"constraint\"", "name = \"spoiler\"\nkind = \"constraint\"");
+    let (r, top, _) = run(
+        "spoiler",
+        &format!(
+            "[faults]\nconstraint = \"hold\"\n{}",
+            standard(&pd(), &format!("{}{spoiler}", ceiling("")), &invariance())
+        ),
+    );
+    blamed(&r, "spoiler", "another plugin's rows");
+    // Restored before the supervisor read it, and held (not braked) on request: the ceiling
+    // still binds and holds.
+    assert!(r.constraints[0].active_ticks > 100, "{:?}", r.constraints[0]);
+    assert!(top <= CEILING + 1e-6, "true tool height {top}");
+}
+
+#[test]
+fn a_failed_set_brakes_by_default_and_holds_its_rows_when_the_scene_says_so() {
+    let failing = ceiling("fault = \"error_tick\"\nfrom_tick = 100");
+    let (braked, top, speed) = run("set-brake", &standard(&pd(), &failing, &invariance()));
+    blamed(&braked, "test-faulty-constraint", "the host brakes the arm to rest");
+    assert!(speed < 1e-3, "braked: tool speed {speed} m/s");
+    // Measured 0.72 mm past the ceiling while braking (see the module's note).
+    assert!(top > CEILING && top <= CEILING + 2.2e-3, "braking overshoot {top}");
+    let (held, held_top, _) = run(
+        "set-hold",
+        &format!(
+            "[faults]\nconstraint = \"hold\"\n{}",
+            standard(&pd(), &failing, &invariance())
+        ),
+    );
+    blamed(
+        &held,
+        "test-faulty-constraint",
+        "keeping its last valid rows ([faults] constraint = \"hold\")",
+    );
+    // Held rows describe tick 99's state and protect nothing once the arm moves on: it follows
+    // the reference through the ceiling (towards 0.45 m). This is why braking is the default.
+    assert!(held_top > CEILING + 0.02, "held: the arm goes on to {held_top} m");
+    eprintln!("failed set: braked, top {top:.6} m; held, top {held_top:.6} m");
+}
+
+#[test]
+fn limits_are_scene_values() {
+    // With an acceleration limit of 1 m/s² the spline's own acceleration (5 m/s² on the rise)
+    // is already beyond it.
+    let (r, _, _) = run(
+        "low-limit",
+        &format!(
+            "[limits]\nacceleration = 1.0\n{}",
+            standard(&pd(), &ceiling(""), &invariance())
+        ),
+    );
+    blamed(&r, "spline", "reference_acceleration[2] = 5.0");
+    assert!(
+        r.faults[0].message.contains("limit 1e0 ([limits] acceleration)"),
+        "{:?}",
+        r.faults
+    );
+}
+
+#[test]
+fn a_tick_beyond_its_budget_is_that_plugins_fault() {
+    // The nominal sleeps 60 ms from tick 10 on, against a budget of 20 ms: faulted at tick 10
+    // (the host judges a call once it returns), braked, and never called again.
+    let nominal = plugin(
+        "nominal",
+        "invar_plugin_test_faulty_nominal",
+        "fault = \"sleep\"\nvalue = 60.0\nfrom_tick = 10",
+    );
+    let (r, top, _) = run(
+        "slow-nominal",
+        &format!(
+            "[limits]\ncall_budget_ms = 20.0\n{}",
+            standard(&nominal, &ceiling(""), &invariance())
+        ),
+    );
+    blamed(
+        &r,
+        "test-faulty-nominal",
+        "beyond the budget of 20 ms ([limits] call_budget_ms)",
+    );
+    assert_eq!(r.faults[0].tick, 10);
+    assert!(top <= CEILING + 1e-6, "true tool height {top}");
+}
