@@ -586,7 +586,8 @@ typedef struct InvarPluginDeclaration {
    */
   uint32_t kind;
   /**
-   * The plugin's name, NUL-terminated, static.
+   * The plugin's name: NUL-terminated UTF-8, static, shorter than [`NAME_BYTES`] bytes (the
+   * host reads no further and refuses a name without its NUL there).
    */
   const char *name;
   /**

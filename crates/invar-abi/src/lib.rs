@@ -585,7 +585,8 @@ pub struct PluginDeclaration {
     pub frame_size: u32,
     /// A [`PluginKind`] value.
     pub kind: u32,
-    /// The plugin's name, NUL-terminated, static.
+    /// The plugin's name: NUL-terminated UTF-8, static, shorter than [`NAME_BYTES`] bytes (the
+    /// host reads no further and refuses a name without its NUL there).
     pub name: *const c_char,
     /// [`fields`] bits the plugin reads.
     pub reads: u64,

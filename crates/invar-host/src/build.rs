@@ -195,12 +195,15 @@ impl Simulation {
             let candidates = plugin_candidates(entry.path.get_ref(), &scene.dir(), &dirs);
             let path = candidates.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
                 err(format!(
-                    "library not found; looked for {}",
+                    "library not found; looked for {} (a bare name such as `invar_plugin_pd` means the \
+                     file {}; add the directory that holds it with --plugin-dir, or give a path \
+                     relative to the scene)",
                     candidates
                         .iter()
                         .map(|p| p.display().to_string())
                         .collect::<Vec<_>>()
-                        .join(", ")
+                        .join(", "),
+                    crate::scene::library_file_name("invar_plugin_pd")
                 ))
             })?;
             let decl = load_declaration(&path).map_err(&err)?;

@@ -206,11 +206,20 @@ impl FrameGuard {
 /// The names of the groups in `bits` (with [`HEADER`] as "the header (row_count, dof, inputs,
 /// …)"), comma-separated.
 pub(crate) fn group_names(bits: u64) -> String {
-    let mut out: Vec<&str> = Vec::new();
+    let mut out: Vec<String> = Vec::new();
     if bits & HEADER != 0 {
-        out.push("the header (row_count, dof, inputs, …)");
+        out.push("the header (row_count, dof, inputs, …)".into());
     }
-    out.extend(fields::NAMES.iter().filter(|(b, _)| bits & b != 0).map(|(_, n)| *n));
+    out.extend(
+        fields::NAMES
+            .iter()
+            .filter(|(b, _)| bits & b != 0)
+            .map(|(_, n)| n.to_string()),
+    );
+    let unknown = bits & !fields::NAMES.iter().fold(HEADER, |acc, (b, _)| acc | b);
+    if unknown != 0 {
+        out.push(format!("bits {unknown:#x}, which name no field group"));
+    }
     out.join(", ")
 }
 

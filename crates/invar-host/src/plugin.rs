@@ -9,7 +9,7 @@ use invar_abi::{
 };
 use std::cell::RefCell;
 use std::collections::HashMap;
-use std::ffi::{CStr, c_void};
+use std::ffi::c_void;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -17,6 +17,8 @@ use std::sync::Mutex;
 #[derive(Clone, Copy)]
 pub struct Declaration {
     raw: &'static PluginDeclaration,
+    /// The plugin's name, read once at load (bounded: see [`bounded_name`]).
+    name: &'static str,
     create: CreateFn,
     tick: TickFn,
     destroy: DestroyFn,
@@ -25,8 +27,7 @@ pub struct Declaration {
 impl Declaration {
     /// The plugin's own name.
     pub fn name(&self) -> String {
-        // SAFETY: checked non-null and NUL-terminated UTF-8 in `load_declaration`.
-        unsafe { CStr::from_ptr(self.raw.name) }.to_string_lossy().into_owned()
+        self.name.to_string()
     }
 
     /// The declared kind.
@@ -125,13 +126,9 @@ pub fn load_declaration(path: &Path) -> Result<Declaration, String> {
     if PluginKind::from_raw(raw.kind).is_none() {
         return Err(format!("unknown plugin kind {}", raw.kind));
     }
-    if raw.name.is_null() {
-        return Err("the declaration has no name".into());
-    }
-    // SAFETY: non-null; the ABI requires a NUL-terminated static string.
-    if unsafe { CStr::from_ptr(raw.name) }.to_str().is_err() {
-        return Err("the plugin name is not UTF-8".into());
-    }
+    // SAFETY: the declaration is 'static and its name is a pointer into the library, which is
+    // never unloaded.
+    let name = unsafe { bounded_name(raw.name) }?;
     let (Some(create), Some(tick), Some(destroy)) = (raw.create, raw.tick, raw.destroy) else {
         let missing: Vec<_> = [
             ("create", raw.create.is_none()),
@@ -149,12 +146,42 @@ pub fn load_declaration(path: &Path) -> Result<Declaration, String> {
     };
     let d = Declaration {
         raw,
+        // Once per library (declarations are cached by path): a bounded leak, like the library.
+        name: Box::leak(name.into_boxed_str()),
         create,
         tick,
         destroy,
     };
     cache.insert(canonical, d);
     Ok(d)
+}
+
+/// A declaration's name: NUL-terminated UTF-8 of fewer than [`NAME_BYTES`] bytes. The host
+/// reads at most [`NAME_BYTES`] bytes, so a name without its NUL is refused instead of read on
+/// into whatever memory follows it.
+///
+/// # Safety
+///
+/// `name` is null or points to at least one readable byte; if it holds no NUL within its first
+/// [`NAME_BYTES`] bytes, those bytes must be readable (true of any string in a library's data,
+/// short of one ending at the last bytes of a mapping).
+unsafe fn bounded_name(name: *const std::ffi::c_char) -> Result<String, String> {
+    if name.is_null() {
+        return Err("the declaration has no name".into());
+    }
+    let mut bytes = Vec::with_capacity(NAME_BYTES);
+    for i in 0..NAME_BYTES {
+        // SAFETY: within the first NAME_BYTES bytes, stopping at the first NUL (the caller's
+        // contract above).
+        let b = unsafe { *name.add(i) } as u8;
+        if b == 0 {
+            return String::from_utf8(bytes).map_err(|_| "the plugin name is not UTF-8".into());
+        }
+        bytes.push(b);
+    }
+    Err(format!(
+        "the plugin name has no terminating NUL within {NAME_BYTES} bytes (names are shorter than {NAME_BYTES} bytes)"
+    ))
 }
 
 /// Per-instance context of the logging callback: the entry name and its last error message.

@@ -12,10 +12,17 @@ use std::path::PathBuf;
 
 /// Builds the C plugin; `None` (and the test is skipped with a message) if no C compiler runs.
 fn hostile_library() -> Option<PathBuf> {
+    hostile_library_with("hostile", &[])
+}
+
+/// Builds the C plugin as library `name` with extra compiler arguments (`-D…`).
+fn hostile_library_with(name: &str, defines: &[&str]) -> Option<PathBuf> {
     let dir = env!("CARGO_MANIFEST_DIR");
-    let out = scratch_dir().join(invar_host::library_file_name("hostile"));
+    let out = scratch_dir().join(invar_host::library_file_name(name));
     let status = std::process::Command::new("cc")
-        .args(["-shared", "-fPIC", "-std=c11", "-Wall", "-Werror", "-o"])
+        .args(["-shared", "-fPIC", "-std=c11", "-Wall", "-Werror"])
+        .args(defines)
+        .arg("-o")
         .arg(&out)
         .arg(format!("-I{dir}/../invar-abi/include"))
         .arg(format!("{dir}/tests/hostile/hostile.c"))
@@ -80,4 +87,29 @@ fn a_plugin_writing_outside_its_output_is_restored_and_reported() {
         assert_eq!(report.max_violation_m, baseline.max_violation_m, "{attack}");
         assert_eq!(report.infeasible_ticks, 0, "{attack}");
     }
+}
+
+#[test]
+fn a_name_without_its_nul_is_refused_within_the_bound() {
+    let Some(lib) = hostile_library_with("unterminated", &["-DUNTERMINATED_NAME"]) else {
+        return;
+    };
+    let e = invar_host::load_declaration(&lib).err().expect("refused");
+    assert!(e.contains("no terminating NUL within 48 bytes"), "{e}");
+}
+
+#[test]
+fn a_declared_write_of_an_unknown_bit_is_named() {
+    let Some(lib) = hostile_library_with("unknown_writes", &["-DUNKNOWN_WRITES"]) else {
+        return;
+    };
+    let hostile = plugin("constraint", lib.to_str().unwrap(), "attack = \"none\"");
+    let path = scene("unknown-writes", &standard(&pd(), &hostile, &invariance()));
+    let e = run_scene(&path, &RunOptions::default())
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        e.contains("declares writing bits 0x10000000000, which name no field group"),
+        "{e}"
+    );
 }

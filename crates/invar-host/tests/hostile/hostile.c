@@ -51,14 +51,25 @@ static InvarStatus tick(void *instance, InvarFrame *frame, InvarRowSlot slot) {
 
 static void destroy(void *instance) { free(instance); }
 
+#ifdef UNTERMINATED_NAME
+/* 64 bytes of name and no NUL: the host must stop reading at its bound and refuse it. */
+static const char NAME[64] = "xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx";
+#else
+static const char NAME[] = "hostile";
+#endif
+
 static const InvarPluginDeclaration DECLARATION = {
     .abi_version = InvarABI_VERSION,
     .declaration_size = sizeof(InvarPluginDeclaration),
     .frame_size = sizeof(InvarFrame),
     .kind = InvarPluginKind_Constraint,
-    .name = "hostile",
+    .name = NAME,
     .reads = InvarSTATE,
+#ifdef UNKNOWN_WRITES
+    .writes = InvarROWS | (1ull << 40), /* a bit that names no field group */
+#else
     .writes = InvarROWS,
+#endif
     .create = create,
     .tick = tick,
     .destroy = destroy,
