@@ -52,16 +52,17 @@ impl<S: PositionSet> Constraint for SetPlugin<S> {
         let inputs = f.inputs as usize;
         let (p, v) = supervised_point(f, self.on_joints);
         self.set.write_rows(&self.gamma, p, v, &mut rows);
-        for (o, r) in out.iter_mut().zip(rows.iter()) {
-            // Reported as y/‖∇h‖ with the Cartesian gradient: a first-order distance in metres.
-            let g = (r.a[0] * r.a[0] + r.a[1] * r.a[1] + r.a[2] * r.a[2]).sqrt();
+        // Reported as y × scale in metres: the set's exact distance where it knows it, else
+        // y/‖∇h‖ with the Cartesian gradient (first order).
+        let scales = self.set.distance_scales(p, &rows);
+        for ((o, r), scale) in out.iter_mut().zip(rows.iter()).zip(scales) {
             if self.on_joints {
                 row_into_abi(&tool_row_on_joints(r, f, &self.prismatic), o, inputs);
             } else {
                 row_into_abi(r, o, inputs);
             }
             o.unit = invar_sdk::abi::units::METRE;
-            o.scale = if g > 0.0 { 1.0 / g } else { 0.0 };
+            o.scale = scale;
         }
         Ok(())
     }

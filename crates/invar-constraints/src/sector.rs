@@ -119,6 +119,14 @@ impl CylinderSector {
         );
     }
 
+    /// Per row, y × scale = the exact signed distance outside the row's surface: 1 for the
+    /// planes, 1/(r + R) for the radius rows (y = ±(r² − R²) = ±(r − R)(r + R)), which stays
+    /// finite on the axis, where 1/‖∇h‖ = 1/(2r) does not.
+    pub fn distance_scales(&self, p: [f64; 3]) -> [f64; 6] {
+        let r = ((p[0] - self.center[0]).powi(2) + (p[1] - self.center[1]).powi(2)).sqrt();
+        [1.0, 1.0, 1.0, 1.0, 1.0 / (r + self.r_min), 1.0 / (r + self.r_max)]
+    }
+
     /// The outputs in metres (signed distance outside each surface), for reports.
     pub fn violations_m(&self, p: [f64; 3]) -> [f64; 6] {
         let r = ((p[0] - self.center[0]).powi(2) + (p[1] - self.center[1]).powi(2)).sqrt();

@@ -99,3 +99,37 @@ fn box_walls_and_floor_bound_the_box() {
     };
     check(&b.surfaces(), y, &BoxCosineFloor::NAMES);
 }
+
+#[test]
+fn the_sectors_row_scales_give_its_exact_distances_even_on_the_axis() {
+    use invar_constraints::PositionSet;
+    let s = CylinderSector {
+        center: [0.01, -0.02],
+        x1_min: 0.05,
+        x2_min: 0.05,
+        z_min: 0.30,
+        z_max: 0.60,
+        r_min: 0.30,
+        r_max: 0.52,
+        gamma: Gamma::All(-10.0),
+    };
+    let gamma = s.checked_gamma().unwrap();
+    let mut rows = [Row::new1(0.0, &[0.0], 0.0); 6];
+    // From the axis itself (where 1/‖∇h‖ = 1/(2r) is infinite) out past the outer radius.
+    for k in 0..=60 {
+        let r = 0.01 * k as f64;
+        let p = [s.center[0] + r * 0.6, s.center[1] + r * 0.8, 0.45 + 0.003 * k as f64];
+        s.write_rows(&gamma, p, [0.1, 0.0, 0.0], &mut rows);
+        let scales = PositionSet::distance_scales(&s, p, &rows);
+        let exact = s.violations_m(p);
+        for i in 0..6 {
+            let d = rows[i].y[0] * scales[i];
+            assert!(
+                (d - exact[i]).abs() <= 1e-15 * (1.0 + exact[i].abs()) && scales[i].is_finite(),
+                "{} at r = {r}: y·scale = {d}, exact {}",
+                CylinderSector::NAMES[i],
+                exact[i]
+            );
+        }
+    }
+}
