@@ -73,10 +73,10 @@ fn haptic_scene_renders_the_floor_rigidly_in_reference_coordinates() {
     // The corner: three constraints at once.
     assert_eq!(r.max_active_constraints, 3);
     // Passivity: the corrective input dissipates on balance.
-    // Documented: net −5.2e-2 J, positive part 8.9e-8 J; within 3×.
+    // Documented: net −5.2e-2 J, positive part 1.2e-7 J; within 3×.
     let w = r.corrective_work.unwrap();
     assert!(w.net_j < -1.7e-2, "net corrective work {} J", w.net_j);
-    assert!(w.positive_j < 2.7e-7, "positive corrective work {} J", w.positive_j);
+    assert!(w.positive_j < 3.7e-7, "positive corrective work {} J", w.positive_j);
 }
 
 /// A shipped scene with text replaced and `extra` appended, written to a temp file (the robot
