@@ -431,22 +431,59 @@ fn solve_in<const M: usize>(p: &Problem, u0: &[f64], warm: u128, out: &mut Solut
 /// Elastic weight ρ of [`least_violation`]: violations cost ρ times more than distance.
 pub const ELASTIC_WEIGHT: f64 = 1e6;
 
-/// For an infeasible problem: the minimiser of ½‖u − u₀‖² + ½ρ Σ max(0, aᵢᵀu − cᵢ)², i.e. the
-/// least squared violation with ties broken by distance to u₀. Solved exactly through its dual,
+/// Rows whose gain ‖a‖ is below this are taken not to depend on u by [`least_violation`] and
+/// [`closed_form`] (no physical row is that weak; dividing by it overflows).
+pub const NEGLIGIBLE_GAIN: f64 = 1e-100;
+
+/// ‖a‖ without underflow or overflow of the squares.
+fn norm(a: &[f64]) -> f64 {
+    let big = a.iter().fold(0.0f64, |acc, x| acc.max(x.abs()));
+    if big == 0.0 || !big.is_finite() {
+        return big;
+    }
+    big * a.iter().map(|x| (x / big) * (x / big)).sum::<f64>().sqrt()
+}
+
+/// For an infeasible problem: the minimiser of ½‖u − u₀‖² + ½ρ Σ max(0, (aᵢᵀu − cᵢ)/‖aᵢ‖)², i.e.
+/// the least squared violation (each row's as a distance to its halfspace) with ties broken by
+/// distance to u₀. Solved exactly through its dual,
 /// min_{λ ≥ 0} ½λᵀ(AAᵀ + I/ρ)λ − λᵀ(Au₀ − c), by a primal active-set method on the (strictly
 /// convex) dual; u = u₀ − Aᵀλ. Sets `feasible = false` and the multipliers.
 pub fn least_violation(p: &Problem, u0: &[f64], out: &mut Solution) {
     let (m, k) = (p.m, p.k);
+    // Every row normalised to ‖aᵢ‖ = 1 (violations measured as distances to the halfspaces):
+    // with raw rows, AAᵀ of gains near 1e8 is 1e16 and more, where the regularisation 1/ρ is
+    // below rounding and the dual's Cholesky factor breaks down into NaN. A row with a = 0 does
+    // not depend on u and drops out.
+    let norm_of = |a: &[f64]| {
+        let n = norm(a);
+        if n < NEGLIGIBLE_GAIN { 0.0 } else { n }
+    };
+    let mut norm = [0.0; QP_ROWS];
+    let mut a = [[0.0; MAX_INPUTS]; QP_ROWS];
+    for i in 0..k {
+        norm[i] = norm_of(&p.a[i][..m]);
+        if norm[i] > 0.0 {
+            for d in 0..m {
+                a[i][d] = p.a[i][d] / norm[i];
+            }
+        }
+    }
     let mut h = [[0.0; QP_ROWS]; QP_ROWS];
     let mut g = [0.0; QP_ROWS];
     for i in 0..k {
+        if norm[i] == 0.0 {
+            h[i][i] = 1.0;
+            g[i] = -1.0;
+            continue;
+        }
         for j in 0..=i {
-            let v = dot(&p.a[i][..m], &p.a[j][..m]);
+            let v = dot(&a[i][..m], &a[j][..m]);
             h[i][j] = v;
             h[j][i] = v;
         }
         h[i][i] += 1.0 / ELASTIC_WEIGHT;
-        g[i] = dot(&p.a[i][..m], &u0[..m]) - p.c[i];
+        g[i] = dot(&a[i][..m], &u0[..m]) - p.c[i] / norm[i];
     }
     let mut free = [false; QP_ROWS];
     let mut lambda = [0.0; QP_ROWS];
@@ -512,11 +549,12 @@ pub fn least_violation(p: &Problem, u0: &[f64], out: &mut Solution) {
     out.active = 0;
     out.lambda = [0.0; QP_ROWS];
     for i in 0..k {
-        if lambda[i] > 0.0 {
+        if lambda[i] > 0.0 && norm[i] > 0.0 {
             out.active |= 1u128 << i;
-            out.lambda[i] = lambda[i];
+            // The multiplier of the row as given: u = u₀ − Σ (λ̂ᵢ/‖aᵢ‖) aᵢ.
+            out.lambda[i] = lambda[i] / norm[i];
             for d in 0..m {
-                out.u[d] -= lambda[i] * p.a[i][d];
+                out.u[d] -= lambda[i] * a[i][d];
             }
         }
     }
@@ -565,7 +603,16 @@ fn cholesky_solve<const N: usize>(h: impl Fn(usize, usize) -> f64, g: impl Fn(us
 pub fn closed_form(p: &Problem, rows: &[usize], u0: &[f64], u: &mut [f64]) {
     let m = p.m;
     u[..m].copy_from_slice(&u0[..m]);
-    let n = rows.len();
+    // Rows that do not (measurably) depend on u cannot be met by any u: left out.
+    let mut kept = [0usize; QP_ROWS];
+    let mut n = 0;
+    for &i in rows {
+        if norm(&p.a[i][..m]) >= NEGLIGIBLE_GAIN {
+            kept[n] = i;
+            n += 1;
+        }
+    }
+    let rows = &kept[..n];
     if n == 0 {
         return;
     }

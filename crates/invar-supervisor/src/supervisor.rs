@@ -409,6 +409,17 @@ impl Supervisor {
                 }
             }
         }
+        // A row set that asks for an unbounded input (a gain near zero against a finite bound)
+        // can overflow any rule: then the least-violation input on the same halfspaces (rows
+        // normalised, negligible gains dropped), and if even that overflows, an error.
+        if u[..m].iter().any(|v| !v.is_finite()) {
+            qp::least_violation(&self.problem, u_nom, &mut self.solution);
+            u[..m].copy_from_slice(&self.solution.u[..m]);
+            report.feasible = false;
+            if u[..m].iter().any(|v| !v.is_finite()) {
+                return Err(SupervisorError::NonFinite("the rows ask for an unbounded input"));
+            }
+        }
         // Proposition 1 over the binding rows.
         let mut outer = report.binding;
         while outer != 0 {

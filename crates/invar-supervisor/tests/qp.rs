@@ -232,7 +232,8 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 1000, rng_seed: proptest::test_runner::RngSeed::Fixed(0x1_4A7A), ..ProptestConfig::default() })]
 
     /// Infeasible problems (a row and its negation, pushed apart): the output is finite, flagged,
-    /// and satisfies the elastic problem's optimality u = u₀ − Aᵀλ, λᵢ = ρ·max(0, aᵢᵀu − cᵢ).
+    /// and satisfies the elastic problem's optimality u = u₀ − Aᵀλ, λᵢ = ρ·max(0, aᵢᵀu − cᵢ)/‖aᵢ‖²
+    /// (violations weighted as distances to the halfspaces).
     #[test]
     fn least_violation_is_the_elastic_optimum((p, u0) in feasible_problem(), gap in 0.1..3.0f64) {
         let mut q = p.clone();
@@ -249,7 +250,8 @@ proptest! {
         // The dual is conditioned like ρ‖A‖²: multipliers are accurate relative to the largest.
         let lmax = s.lambda[..q.k].iter().fold(1.0f64, |a, b| a.max(*b));
         for i in 0..q.k {
-            let expected = rho * q.residual(i, &s.u).max(0.0);
+            let norm2: f64 = q.a[i][..q.m].iter().map(|x| x * x).sum();
+            let expected = rho * q.residual(i, &s.u).max(0.0) / norm2;
             prop_assert!((s.lambda[i] - expected).abs() <= 1e-6 * lmax, "λ{} = {} vs ρ·viol = {}", i, s.lambda[i], expected);
         }
         for d in 0..q.m {

@@ -364,3 +364,39 @@ mod bound {
         }
     }
 }
+
+/// Found by `tests/fuzz.rs`: two conflicting rows with gains near 4e8 made the least-violation
+/// solve return NaN (AAᵀ ≈ 1e17, where the regularisation 1/ρ is below rounding). With the rows
+/// normalised the answer is the point between the two halfspaces, u ≤ 0 and u ≥ u₂.
+#[test]
+fn conflicting_rows_with_huge_gains_get_a_finite_least_violation_input() {
+    use invar_supervisor::{Discretization, Mode, Row, Supervisor, SupervisorConfig};
+    let rows = [
+        Row::new1(0.0, &[352061041.3094513], 0.0),
+        Row::new3([0.0, 0.0, 0.0], -0.1, &[-415531320.735824], 4.402998572042975),
+    ];
+    let mode = Mode::Sampled {
+        dt: 0.0005,
+        discretization: Discretization::ZeroOrderHold,
+    };
+    // u₂: the second row alone, feasible, binding.
+    let mut alone = Supervisor::new(SupervisorConfig {
+        inputs: 1,
+        mode,
+        input_bounds: None,
+    })
+    .unwrap();
+    let mut u2 = [0.0];
+    let r = alone.step(&[0.0], &rows[1..], &mut u2).unwrap();
+    assert!(r.feasible && u2[0] > 1e-9, "{u2:?}");
+    let mut both = Supervisor::new(SupervisorConfig {
+        inputs: 1,
+        mode,
+        input_bounds: None,
+    })
+    .unwrap();
+    let mut u = [0.0];
+    let r = both.step(&[0.0], &rows, &mut u).unwrap();
+    assert!(!r.feasible);
+    assert!((u[0] - 0.5 * u2[0]).abs() <= 1e-6 * u2[0], "u = {u:?}, u₂ = {u2:?}");
+}
