@@ -117,12 +117,37 @@ fn inspect(urdf: &PathBuf) -> Result<()> {
     Ok(())
 }
 
-fn print_tree(robot: &Robot, link: usize, depth: usize) {
-    let indent = "  ".repeat(depth);
-    println!("{indent}{}", robot.links[link].name);
-    for (_, j) in robot.children(link) {
-        println!("{indent}  └─ {} ({})", j.name, j.kind.as_str());
-        print_tree(robot, j.child, depth + 2);
+/// Deepest indentation printed; deeper links print their depth instead, so that a long chain's
+/// tree stays linear in size.
+const MAX_INDENT: usize = 32;
+
+/// The kinematic tree from `root`, depth first, without recursion (a chain may be thousands of
+/// links deep) and with each link's children listed once.
+fn print_tree(robot: &Robot, root: usize, depth: usize) {
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+    for (k, j) in robot.joints.iter().enumerate() {
+        children[j.parent].push(k);
+    }
+    let indent = |d: usize| {
+        if d <= MAX_INDENT {
+            "  ".repeat(d)
+        } else {
+            format!("{}[depth {d}] ", "  ".repeat(MAX_INDENT))
+        }
+    };
+    // (index, depth, is a joint): a joint's line comes right before its child's subtree.
+    let mut stack = vec![(root, depth, false)];
+    while let Some((i, d, joint)) = stack.pop() {
+        if joint {
+            let j = &robot.joints[i];
+            println!("{}  └─ {} ({})", indent(d), j.name, j.kind.as_str());
+            continue;
+        }
+        println!("{}{}", indent(d), robot.links[i].name);
+        for &k in children[i].iter().rev() {
+            stack.push((robot.joints[k].child, d + 2, false));
+            stack.push((k, d, true));
+        }
     }
 }
 

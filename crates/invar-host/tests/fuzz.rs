@@ -155,7 +155,7 @@ fn mutated_scenes_never_panic_and_every_refusal_names_its_file() {
     let n = cases(300);
     let mut runner = TestRunner::new(Config {
         cases: n,
-        rng_seed: RngSeed::Fixed(0x5CE_9E5),
+        rng_seed: RngSeed::Fixed(0x005C_E9E5),
         failure_persistence: None,
         ..Config::default()
     });
@@ -211,5 +211,74 @@ fn mutated_scenes_never_panic_and_every_refusal_names_its_file() {
         counts[0].get(),
         counts[2].get(),
         counts[3].get()
+    );
+}
+
+#[test]
+fn mutated_urdfs_never_panic_and_what_loads_has_finite_dynamics() {
+    use invar_model::{Dynamics, Model, ModelOptions};
+    use invar_robot::Robot;
+    let n = cases(300);
+    let mut runner = TestRunner::new(Config {
+        cases: n,
+        rng_seed: RngSeed::Fixed(0x000D_F022),
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let urdf = std::fs::read_to_string(common::urdf()).unwrap();
+    let counts = [Cell::new(0u64), Cell::new(0u64), Cell::new(0u64)];
+    let strategy = prop::collection::vec((0u8..7, any::<[usize; 3]>()), 1..=3);
+    runner
+        .run(&strategy, |ops| {
+            let mut text = urdf.clone();
+            for (op, r) in &ops {
+                text = mutate(&text, *op, *r);
+            }
+            let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<bool, String> {
+                let robot = Robot::from_urdf_str(&text, None).map_err(|e| e.to_string())?;
+                let Ok(model) = Model::new(&robot, None, &ModelOptions::default()) else {
+                    return Ok(false);
+                };
+                let dof = model.dof();
+                let q: Vec<f64> = model
+                    .limits()
+                    .iter()
+                    .map(|l| {
+                        if l.lower.is_finite() {
+                            0.5 * (l.lower + l.upper)
+                        } else {
+                            0.3
+                        }
+                    })
+                    .collect();
+                let mut d = Dynamics::default();
+                model.evaluate(&q, &vec![0.5; dof], &mut d);
+                let finite = d
+                    .position
+                    .iter()
+                    .chain(d.mass_matrix.iter())
+                    .chain(d.bias.iter())
+                    .all(|x| x.is_finite());
+                Err(if finite {
+                    String::new()
+                } else {
+                    format!("non-finite dynamics at q = {q:?}")
+                })
+            }));
+            match outcome {
+                Err(_) => prop_assert!(false, "panic on URDF mutant:\n{text}"),
+                Ok(Err(e)) if e.is_empty() => counts[2].set(counts[2].get() + 1),
+                Ok(Err(e)) if e.starts_with("non-finite dynamics") => prop_assert!(false, "{e} for:\n{text}"),
+                Ok(Err(_)) => counts[0].set(counts[0].get() + 1),
+                Ok(Ok(_)) => counts[1].set(counts[1].get() + 1),
+            }
+            Ok(())
+        })
+        .unwrap();
+    eprintln!(
+        "URDF fuzz: {n} mutants: {} refused, {} loaded but not a model, {} modelled with finite dynamics",
+        counts[0].get(),
+        counts[1].get(),
+        counts[2].get()
     );
 }

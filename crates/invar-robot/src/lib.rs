@@ -31,4 +31,5 @@ mod resolve;
 pub use chain::{MAX_DOF, SerialChain};
 pub use description::{Geometry, Inertial, Joint, JointKind, JointLimits, Link, Robot, Shape};
 pub use error::RobotError;
+pub use load::{MAX_ANGLE, MAX_LENGTH, MAX_LIMIT, MAX_MASS};
 pub use resolve::resolve_resource;

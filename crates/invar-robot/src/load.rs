@@ -39,6 +39,16 @@ fn finite_non_negative(x: f64) -> bool {
     x.is_finite() && x >= 0.0
 }
 
+/// Largest length a description may hold (m): origins, shape sizes. Beyond it a value is a typo
+/// or an attack, and its squares overflow the model's arithmetic.
+pub const MAX_LENGTH: f64 = 1e3;
+/// Largest angle in an origin's rpy (rad).
+pub const MAX_ANGLE: f64 = 1e3;
+/// Largest link mass (kg) and inertia entry (kg·m²).
+pub const MAX_MASS: f64 = 1e6;
+/// Largest joint limit (rad or m), effort (N·m or N), velocity, damping and friction.
+pub const MAX_LIMIT: f64 = 1e9;
+
 struct Loader {
     origin: String,
     base: Option<PathBuf>,
@@ -99,17 +109,23 @@ impl Loader {
             });
         }
         // Breadth-first from the root gives tree order; links never reached sit on a cycle.
+        // Children listed once per parent, so that the walk is linear in the links.
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); urdf.links.len()];
+        for j in &urdf.joints {
+            children[link_ids[j.parent.link.as_str()]].push(link_ids[j.child.link.as_str()]);
+        }
         let mut order = vec![roots[0]];
         let mut k = 0;
         while k < order.len() {
-            let parent = &urdf.links[order[k]].name;
-            for j in urdf.joints.iter().filter(|j| &j.parent.link == parent) {
-                order.push(link_ids[j.child.link.as_str()]);
-            }
+            order.extend_from_slice(&children[order[k]]);
             k += 1;
         }
         if order.len() != urdf.links.len() {
-            let unreached = (0..urdf.links.len()).find(|i| !order.contains(i)).unwrap_or(0);
+            let mut reached = vec![false; urdf.links.len()];
+            for &i in &order {
+                reached[i] = true;
+            }
+            let unreached = reached.iter().position(|r| !r).unwrap_or(0);
             return Err(RobotError::Cycle {
                 origin: o(),
                 link: urdf.links[unreached].name.clone(),
@@ -146,6 +162,12 @@ impl Loader {
         let v = p.xyz.0.iter().chain(p.rpy.0.iter());
         if v.clone().any(|x| !x.is_finite()) {
             return Err(self.bad(element, "origin has a non-finite value".into()));
+        }
+        if let Some(x) = p.xyz.0.iter().find(|x| x.abs() > MAX_LENGTH) {
+            return Err(self.bad(element, format!("origin xyz {x:e} is beyond ±{MAX_LENGTH} m")));
+        }
+        if let Some(x) = p.rpy.0.iter().find(|x| x.abs() > MAX_ANGLE) {
+            return Err(self.bad(element, format!("origin rpy {x:e} is beyond ±{MAX_ANGLE} rad")));
         }
         let [x, y, z] = p.xyz.0;
         let [r, pi, ya] = p.rpy.0;
@@ -211,8 +233,28 @@ impl Loader {
                 l.effort, l.velocity
             )));
         }
+        let beyond = |x: f64| x.is_finite() && x.abs() > MAX_LIMIT;
+        if [lower, upper, l.effort, l.velocity].into_iter().any(beyond) {
+            return Err(bad_limits(&format!(
+                "lower {lower:e}, upper {upper:e}, effort {:e}, velocity {:e}: each within ±{MAX_LIMIT:e}",
+                l.effort, l.velocity
+            )));
+        }
+        if kind != JointKind::Continuous && kind != JointKind::Fixed && !(lower.is_finite() && upper.is_finite()) {
+            return Err(bad_limits(&format!("lower {lower} and upper {upper} must be finite")));
+        }
+        if let Some(m) = &j.mimic {
+            return Err(self.bad(
+                &element,
+                format!(
+                    "<mimic joint=\"{}\"> is not supported: the plant and the model would move this joint \
+                     on its own; remove the element, or make the joint fixed",
+                    m.joint
+                ),
+            ));
+        }
         let (damping, friction) = j.dynamics.as_ref().map_or((0.0, 0.0), |d| (d.damping, d.friction));
-        if !finite_non_negative(damping) || !finite_non_negative(friction) {
+        if !finite_non_negative(damping) || !finite_non_negative(friction) || damping.max(friction) > MAX_LIMIT {
             return Err(self.bad(
                 &element,
                 format!("<dynamics> damping {damping} and friction {friction} must be finite and non-negative"),
@@ -266,8 +308,10 @@ impl Loader {
             reason,
         };
         let m = i.mass.value;
-        if !m.is_finite() || m < 0.0 {
-            return Err(bad(format!("mass {m} must be finite and non-negative")));
+        if !(0.0..=MAX_MASS).contains(&m) {
+            return Err(bad(format!(
+                "mass {m:e} must be finite, non-negative and at most {MAX_MASS:e} kg"
+            )));
         }
         if m == 0.0 {
             return Ok(None);
@@ -276,6 +320,9 @@ impl Loader {
         let local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
         if !local.iter().all(|x| x.is_finite()) {
             return Err(bad("inertia has a non-finite entry".into()));
+        }
+        if local.iter().any(|x| x.abs() > MAX_MASS) {
+            return Err(bad(format!("an inertia entry is beyond ±{MAX_MASS:e} kg·m²")));
         }
         let ev = local.symmetric_eigenvalues();
         let (a, b, c) = (ev[0], ev[1], ev[2]);
@@ -309,10 +356,13 @@ impl Loader {
         element: &str,
     ) -> Result<Shape, RobotError> {
         let positive = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
+            if v.is_finite() && v > 0.0 && v <= MAX_LENGTH {
                 Ok(v)
             } else {
-                Err(self.bad(element, format!("{name} {v} must be finite and positive")))
+                Err(self.bad(
+                    element,
+                    format!("{name} {v:e} must be positive and at most {MAX_LENGTH} m"),
+                ))
             }
         };
         let geometry = match g {

@@ -196,3 +196,53 @@ fn shipped_robot_loads() {
             .all(|j| j.limits.effort == 11.0)
     );
 }
+
+#[test]
+fn overflowing_values_are_refused() {
+    // Finite, but their squares overflow the model's arithmetic (mass 1e308 printed NaN dynamics).
+    let heavy = r#"<link name="a"><inertial><mass value="1e308"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>"#;
+    let e = error_of(&robot(heavy));
+    assert!(e.contains("`a`") && e.contains("at most 1e6 kg"), "{e}");
+    let far = format!(
+        r#"<link name="a">{LINK}</link><link name="b">{LINK}</link>
+        <joint name="j" type="revolute"><origin xyz="1e308 0 0"/><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+        <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#
+    );
+    let e = error_of(&robot(&far));
+    assert!(e.contains("`j`") && e.contains("beyond ±1000 m"), "{e}");
+    let strong = joint("k", "a", "b").replace("effort=\"1\"", "effort=\"1e300\"");
+    let e = error_of(&robot(&format!(
+        r#"<link name="a">{LINK}</link><link name="b">{LINK}</link>{strong}"#
+    )));
+    assert!(e.contains("`k`") && e.contains("within ±1e9"), "{e}");
+}
+
+#[test]
+fn mimic_is_refused_with_its_joint_named() {
+    let body = format!(
+        r#"<link name="a">{LINK}</link><link name="b">{LINK}</link>
+        <joint name="m" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+        <limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="nowhere" multiplier="2"/></joint>"#
+    );
+    let e = error_of(&robot(&body));
+    assert!(
+        e.contains("`m`") && e.contains("<mimic joint=\"nowhere\"> is not supported"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_long_chain_loads_in_linear_time() {
+    // 20 000 links in a line: the tree walk used to scan every joint for every link (15 s for
+    // 10 000). Not timed (no timed tests): the walk is linear by construction; this loads it.
+    let n = 20_000;
+    let mut body = String::from(r#"<link name="l0"/>"#);
+    for i in 1..=n {
+        body.push_str(&format!(
+            r#"<link name="l{i}"/><joint name="j{i}" type="fixed"><parent link="l{}"/><child link="l{i}"/></joint>"#,
+            i - 1
+        ));
+    }
+    let r = Robot::from_urdf_str(&robot(&body), None).unwrap();
+    assert_eq!(r.links.len(), n + 1);
+}
