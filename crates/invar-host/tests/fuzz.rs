@@ -103,7 +103,10 @@ fn numbers(text: &str) -> Vec<(usize, usize)> {
 /// One mutation of `text`, chosen by `op` with random numbers `r`.
 fn mutate(text: &str, op: u8, r: [usize; 3]) -> String {
     let lines: Vec<&str> = text.lines().collect();
-    let line = r[0] % lines.len().max(1);
+    if lines.is_empty() {
+        return format!("{text}\n{}", EXTREMES[r[1] % EXTREMES.len()]);
+    }
+    let line = r[0] % lines.len();
     match op {
         0..=2 => {
             let nums = numbers(text);
