@@ -37,19 +37,24 @@ fn check(surfaces: &[Mesh; 6], y: impl Fn([f64; 3]) -> [f64; 6], names: &[&str])
     }
 }
 
+/// The trajectory scene's sector around `center`.
+fn sector(center: [f64; 2]) -> CylinderSector {
+    CylinderSector {
+        center,
+        x1_min: 0.05,
+        x2_min: 0.05,
+        z_min: 0.30,
+        z_max: 0.60,
+        r_min: 0.30,
+        r_max: 0.52,
+        gamma: Gamma::All(-10.0),
+    }
+}
+
 #[test]
 fn sector_walls_bound_the_sector() {
     for center in [[0.0, 0.0], [0.01, -0.02]] {
-        let s = CylinderSector {
-            center,
-            x1_min: 0.05,
-            x2_min: 0.05,
-            z_min: 0.30,
-            z_max: 0.60,
-            r_min: 0.30,
-            r_max: 0.52,
-            gamma: Gamma::All(-10.0),
-        };
+        let s = sector(center);
         check(&s.surfaces(), |p| s.violations_m(p), &CylinderSector::NAMES);
         // The walls are the whole boundary: their areas add up to the sector's surface.
         let th = |r: f64| (0.05 / r).acos() - (0.05 / r).asin();
@@ -103,16 +108,7 @@ fn box_walls_and_floor_bound_the_box() {
 #[test]
 fn the_sectors_row_scales_give_its_exact_distances_even_on_the_axis() {
     use invar_constraints::PositionSet;
-    let s = CylinderSector {
-        center: [0.01, -0.02],
-        x1_min: 0.05,
-        x2_min: 0.05,
-        z_min: 0.30,
-        z_max: 0.60,
-        r_min: 0.30,
-        r_max: 0.52,
-        gamma: Gamma::All(-10.0),
-    };
+    let s = sector([0.01, -0.02]);
     let gamma = s.checked_gamma().unwrap();
     let mut rows = [Row::new1(0.0, &[0.0], 0.0); 6];
     // From the axis itself (where 1/‖∇h‖ = 1/(2r) is infinite) out past the outer radius.

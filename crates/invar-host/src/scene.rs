@@ -253,9 +253,18 @@ impl Scene {
     /// Reads and parses a scene file; errors carry file:line:column.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene, HostError> {
         let path = path.as_ref().to_path_buf();
-        let text = std::fs::read_to_string(&path).map_err(|e| HostError::Io {
+        let bytes = std::fs::read(&path).map_err(|e| HostError::Io {
             path: path.clone(),
             message: e.to_string(),
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            // Located at the first byte that is not UTF-8.
+            let valid = e.utf8_error().valid_up_to();
+            let prefix = String::from_utf8_lossy(&e.as_bytes()[..valid]).into_owned();
+            HostError::Scene {
+                at: Location::at(&path, &prefix, valid),
+                message: "the scene is not UTF-8 text (TOML files are UTF-8)".into(),
+            }
         })?;
         Scene::parse(path, text)
     }

@@ -202,3 +202,21 @@ fn a_tick_beyond_its_budget_is_that_plugins_fault() {
     assert_eq!(r.faults[0].tick, 10);
     assert!(top <= CEILING + 1e-6, "true tool height {top}");
 }
+
+#[test]
+fn a_huge_operator_force_is_the_operators_fault_not_the_sets() {
+    // A hand pressing with 1e9 N used to push the arm through the ceiling and blame the set.
+    let hand = plugin(
+        "operator",
+        "invar_plugin_hand",
+        "stiffness = 1e12\ndamping = 0.0\nmax_force = 1e9\nwaypoints = [[0.0, 0.288, 0.242, 0.374], [1.0, 0.288, 0.242, 0.9]]",
+    );
+    let (r, top, _) = run(
+        "huge-hand",
+        &format!("{}{hand}", standard(&pd(), &ceiling(""), &invariance())),
+    );
+    assert!(!r.faults.is_empty() && r.faults[0].plugin == "hand", "{:?}", r.faults);
+    assert!(r.faults[0].message.contains("[limits] force") && r.faults[0].message.contains("set to zero"));
+    assert!(r.faults.iter().all(|f| f.plugin == "hand"), "{:?}", r.faults);
+    assert!(top <= CEILING + 1e-6, "true tool height {top}");
+}

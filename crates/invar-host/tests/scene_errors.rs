@@ -235,3 +235,13 @@ fn a_duration_override_is_checked_too() {
     let e = Simulation::new(&scene, &options).err().unwrap().to_string();
     assert!(e.contains("beyond the limit") && e.contains("duration override"), "{e}");
 }
+
+#[test]
+fn a_scene_that_is_not_utf8_names_the_first_bad_byte() {
+    let path = scene("latin1", "");
+    let mut bytes = std::fs::read(&path).unwrap();
+    bytes.extend_from_slice(b"name = \"caf\xe9\"\n");
+    std::fs::write(&path, bytes).unwrap();
+    let e = Scene::load(&path).unwrap_err().to_string();
+    assert!(e.contains("not UTF-8") && at_line(&e, 7) && e.contains(":7:12:"), "{e}");
+}
