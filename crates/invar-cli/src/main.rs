@@ -23,10 +23,17 @@ enum Command {
     /// Inspect a robot description.
     #[command(subcommand)]
     Robot(robot_cmd::RobotCommand),
+    /// Serve one process-isolated plugin to a host over stdin/stdout (started by the host).
+    #[command(hide = true)]
+    PluginWorker,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if matches!(cli.command, Command::PluginWorker) {
+        // Before any logging is set up: the worker's stdout is its channel to the host.
+        return ExitCode::from(invar_host::serve_plugin_worker().clamp(0, 255) as u8);
+    }
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
@@ -35,6 +42,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run_cmd::run(args),
         Command::Check(args) => run_cmd::check(args),
         Command::Robot(cmd) => robot_cmd::run(cmd),
+        Command::PluginWorker => Ok(()), // served above, before logging
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

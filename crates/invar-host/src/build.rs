@@ -4,9 +4,9 @@
 use crate::actuation::{Actuation, ReferenceState};
 use crate::error::{HostError, Location};
 use crate::guard::{FrameGuard, group_names};
-use crate::plugin::{Instance, load_declaration};
+use crate::plugin::{Instance, Isolated, load_declaration};
 use crate::run::{RunOptions, RunState, Simulation, Slot, TIMING_SAMPLES, default_plugin_dirs};
-use crate::scene::{Kind, Scene, plugin_candidates};
+use crate::scene::{Isolation, Kind, Scene, plugin_candidates};
 use crate::stats::RowStats;
 use invar_abi::{CreateInfo, Frame, MAX_DOF, MAX_INPUTS, MAX_ROWS, fields};
 use invar_model::rac::{RacOptions, RacOutput};
@@ -243,12 +243,24 @@ impl Simulation {
                 .config
                 .as_ref()
                 .map_or(at.clone(), |c| scene.location(c.span().start));
-            let instance =
-                Instance::create(decl, &name, &config, info, row_offset).map_err(|message| HostError::Plugin {
-                    at: config_at,
-                    plugin: name.clone(),
-                    message,
-                })?;
+            let created = match entry.isolation {
+                Isolation::InProcess => Instance::create(decl, &name, &config, info, row_offset),
+                Isolation::Process => {
+                    let worker = plugin_worker(options, &dirs).map_err(&err)?;
+                    let budget = std::time::Duration::from_secs_f64(f.limits.call_budget_ms / 1e3);
+                    let isolated = Isolated {
+                        worker: &worker,
+                        library: &path,
+                        budget,
+                    };
+                    Instance::create_isolated(decl, &isolated, &name, &config, info, row_offset)
+                }
+            };
+            let instance = created.map_err(|message| HostError::Plugin {
+                at: config_at,
+                plugin: name.clone(),
+                message,
+            })?;
             // The instance's own reads (its config may need less than the declaration says).
             let missing = instance.reads & !available;
             if missing != 0 {
@@ -365,3 +377,26 @@ impl Simulation {
 
 /// Placeholder until [`Instance::create`] installs the host's callback.
 unsafe extern "C" fn dummy_log(_: *mut std::ffi::c_void, _: u32, _: *const u8, _: usize) {}
+
+/// The program (and arguments) that runs a process-isolated plugin: the run's own choice, else
+/// `invar-plugin-worker` from the plugin directories (cargo builds it next to the plugins).
+fn plugin_worker(options: &RunOptions, dirs: &[std::path::PathBuf]) -> Result<Vec<String>, String> {
+    if !options.plugin_worker.is_empty() {
+        return Ok(options.plugin_worker.clone());
+    }
+    let name = format!("invar-plugin-worker{}", std::env::consts::EXE_SUFFIX);
+    dirs.iter()
+        .map(|d| d.join(&name))
+        .find(|p| p.is_file())
+        .map(|p| vec![p.display().to_string()])
+        .ok_or_else(|| {
+            format!(
+                "isolation = \"process\" needs the {name} executable (cargo build -p invar-host --bins), \
+                 or `invar`, which runs it itself; looked in {}",
+                dirs.iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+}

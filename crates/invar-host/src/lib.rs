@@ -12,6 +12,7 @@ mod actuation;
 mod build;
 mod error;
 mod guard;
+mod isolation;
 mod limits;
 mod paper;
 mod plugin;
@@ -24,7 +25,8 @@ mod tick;
 mod validate;
 
 pub use error::{HostError, Location};
-pub use plugin::{Declaration, Instance, load_declaration};
+pub use isolation::serve as serve_plugin_worker;
+pub use plugin::{Declaration, Instance, Isolated, load_declaration};
 pub use report::{
     ConstraintReport, CorrectiveWork, Fault, PaperComparison, Percentiles, PluginReport, RealtimeReport, Report,
 };
@@ -33,7 +35,7 @@ pub use run::{
     run_scene,
 };
 pub use scene::{
-    ConstraintFault, ControlSection, FaultsSection, Kind, Limits, ModelSection, PaperSection, PlantSection,
+    ConstraintFault, ControlSection, FaultsSection, Isolation, Kind, Limits, ModelSection, PaperSection, PlantSection,
     PluginEntry, RecordingSection, Scene, SceneFile, SceneKind, SensorSection, Supervised, library_file_name,
     plugin_candidates,
 };

@@ -25,6 +25,21 @@ pub struct Declaration {
 }
 
 impl Declaration {
+    /// The checked `create` entry point (for the process-isolation worker).
+    pub(crate) fn raw_create(&self) -> CreateFn {
+        self.create
+    }
+
+    /// The checked `tick` entry point.
+    pub(crate) fn raw_tick(&self) -> TickFn {
+        self.tick
+    }
+
+    /// The checked `destroy` entry point.
+    pub(crate) fn raw_destroy(&self) -> DestroyFn {
+        self.destroy
+    }
+
     /// The plugin's own name.
     pub fn name(&self) -> String {
         self.name.to_string()
@@ -221,6 +236,17 @@ unsafe extern "C" fn host_log(context: *mut c_void, level: u32, message: *const 
     }
 }
 
+/// How to run a plugin in a worker process.
+#[derive(Debug, Clone, Copy)]
+pub struct Isolated<'a> {
+    /// The worker's program and arguments.
+    pub worker: &'a [String],
+    /// The plugin's library, which the worker loads.
+    pub library: &'a Path,
+    /// The longest any call may take before the worker is killed.
+    pub budget: std::time::Duration,
+}
+
 /// A created plugin instance.
 pub struct Instance {
     decl: Declaration,
@@ -232,6 +258,8 @@ pub struct Instance {
     /// The fields it reads (its `create`'s answer, within the declaration's).
     pub reads: u64,
     log: Box<LogContext>,
+    /// Set when the instance lives in a worker process (`instance` is then null).
+    remote: Option<crate::isolation::Remote>,
 }
 
 fn c_text(buf: &[u8]) -> String {
@@ -265,6 +293,45 @@ impl Instance {
         });
         // SAFETY: all pointers are valid for the call; `config` is readable for its length.
         let status = unsafe { (decl.create)(config.as_ptr(), config.len(), &info, &mut *out) };
+        Instance::created(decl, status, *out, log, row_offset, None)
+    }
+
+    /// [`Instance::create`] in a worker process, as `isolated` says.
+    pub fn create_isolated(
+        decl: Declaration,
+        isolated: &Isolated<'_>,
+        entry_name: &str,
+        config: &str,
+        mut info: CreateInfo,
+        row_offset: u32,
+    ) -> Result<Instance, String> {
+        let Isolated {
+            worker,
+            library,
+            budget,
+        } = *isolated;
+        let log = Box::new(LogContext {
+            plugin: entry_name.to_string(),
+            last_error: RefCell::new(String::new()),
+        });
+        info.row_offset = row_offset;
+        let (remote, out) = crate::isolation::Remote::create(worker, library, entry_name, config, &info, budget)?;
+        let mut out = out;
+        // The worker's instance pointer means nothing here; non-null says it exists.
+        out.instance = std::ptr::NonNull::<c_void>::dangling().as_ptr();
+        let mut created = Instance::created(decl, Status::OK, out, log, row_offset, Some(remote))?;
+        created.instance = std::ptr::null_mut();
+        Ok(created)
+    }
+
+    fn created(
+        decl: Declaration,
+        status: Status,
+        out: CreateResult,
+        log: Box<LogContext>,
+        row_offset: u32,
+        remote: Option<crate::isolation::Remote>,
+    ) -> Result<Instance, String> {
         if !status.is_ok() {
             let msg = c_text(&out.error);
             let what = if status == Status::PANIC {
@@ -303,6 +370,7 @@ impl Instance {
             row_names,
             reads: out.reads,
             log,
+            remote,
         })
     }
 
@@ -313,6 +381,9 @@ impl Instance {
 
     /// One tick; on failure the plugin's last error message.
     pub fn tick(&mut self, frame: &mut Frame) -> Result<(), String> {
+        if let Some(remote) = &mut self.remote {
+            return remote.tick(frame);
+        }
         // SAFETY: `instance` came from this declaration's `create` and is alive; `frame` is
         // exclusively borrowed for the call.
         let status = unsafe { (self.decl.tick)(self.instance, frame, self.slot) };
@@ -325,6 +396,9 @@ impl Instance {
     /// A constraint set's rows for `frame`'s state, into its slot, without advancing the
     /// instance (the ABI's `evaluate`); `None` if the plugin has no `evaluate`.
     pub fn evaluate(&self, frame: &mut Frame) -> Option<Result<(), String>> {
+        if self.remote.is_some() {
+            return None;
+        }
         let evaluate: EvaluateFn = self.decl.raw.evaluate?;
         // SAFETY: `instance` came from this declaration's `create` and is alive; `frame` is
         // exclusively borrowed for the call; no tick runs meanwhile (the host is single-threaded
@@ -353,6 +427,9 @@ impl Instance {
     /// The state the instance carries between ticks (`save_state`); an error if the plugin has
     /// no `save_state` or cannot save. Not for the tick path: it allocates.
     pub fn save_state(&mut self) -> Result<Vec<u8>, String> {
+        if self.remote.is_some() {
+            return Err("does not support snapshots (it runs in a worker process)".into());
+        }
         let Some(save) = self.decl.raw.save_state else {
             return Err("does not support snapshots (no save_state)".into());
         };
@@ -376,6 +453,9 @@ impl Instance {
 
     /// Restores what [`Instance::save_state`] returned.
     pub fn load_state(&mut self, state: &[u8]) -> Result<(), String> {
+        if self.remote.is_some() {
+            return Err("does not support snapshots (it runs in a worker process)".into());
+        }
         let Some(load) = self.decl.raw.load_state else {
             return Err("does not support snapshots (no load_state)".into());
         };
@@ -392,6 +472,9 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
+        if self.remote.is_some() {
+            return; // The worker destroys it (`Remote`'s drop).
+        }
         // SAFETY: `instance` came from `create` and is destroyed exactly once, here.
         unsafe { (self.decl.destroy)(self.instance) };
     }

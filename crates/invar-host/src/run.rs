@@ -36,6 +36,9 @@ pub struct RunOptions {
     pub plugin_dirs: Vec<PathBuf>,
     /// Pace ticks to wall-clock time and record deadline misses and jitter.
     pub realtime: bool,
+    /// The program and arguments that run a process-isolated plugin (empty: find
+    /// `invar-plugin-worker` in the plugin directories; the `invar` binary passes itself).
+    pub plugin_worker: Vec<String>,
 }
 
 /// The directory of the running executable and its `deps/` subdirectory, where cargo places

@@ -236,6 +236,22 @@ pub struct PluginEntry {
     /// The plugin's own configuration table.
     #[serde(default)]
     pub config: Option<Spanned<toml::Table>>,
+    /// Where the plugin runs: in the host's process (default) or in a worker process of its own.
+    #[serde(default)]
+    pub isolation: Isolation,
+}
+
+/// Where a plugin runs (`isolation = "in_process" | "process"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Isolation {
+    /// In the host's process: a call costs nanoseconds, but a hang, `abort()` or segfault in
+    /// the plugin takes the host with it.
+    #[default]
+    InProcess,
+    /// In a worker process: a hang, `abort()`, segfault or `exit()` is a fault of the plugin and
+    /// the host goes on to its safe state; a call costs a round trip between processes.
+    Process,
 }
 
 /// A scene file read from disk: its text (for error locations) and parsed content.

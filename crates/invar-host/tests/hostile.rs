@@ -113,3 +113,57 @@ fn a_declared_write_of_an_unknown_bit_is_named() {
         "{e}"
     );
 }
+
+/// The C plugin in a worker process (`isolation = "process"`), attacking from tick 100 on with
+/// what no in-process check survives. Each run completes and reports the fault with the
+/// plugin's name and how its worker ended, and the arm is braked to rest.
+#[test]
+fn with_process_isolation_abort_segfault_hang_and_exit_are_faults_and_the_arm_is_braked() {
+    let Some(lib) = hostile_library() else { return };
+    for (attack, how) in [
+        ("abort", "killed by signal 6 (SIGABRT)"),
+        ("null", "killed by signal 11 (SIGSEGV)"),
+        ("hang", "did not return within the budget of 200 ms"),
+        ("exit", "exited with status 3"),
+        ("none", ""),
+    ] {
+        let hostile = plugin("constraint", lib.to_str().unwrap(), &format!("attack = \"{attack}\"")).replace(
+            "kind = \"constraint\"",
+            "kind = \"constraint\"\nisolation = \"process\"",
+        );
+        let path = scene(
+            &format!("isolated-{attack}"),
+            &format!(
+                "[limits]\ncall_budget_ms = 200.0\n{}",
+                standard(&pd(), &format!("{}{hostile}", ceiling("")), &invariance())
+            ),
+        );
+        let scene = invar_host::Scene::load(&path).unwrap();
+        let options = RunOptions {
+            duration: Some(1.0),
+            ..Default::default()
+        };
+        let mut sim = invar_host::Simulation::new(&scene, &options).unwrap();
+        for _ in 0..sim.total_ticks() {
+            sim.step();
+        }
+        let speed: f64 = sim.frame().tool_velocity[..3].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let r = sim.report(0.0);
+        if attack == "none" {
+            // The same plugin behaving: no fault, the ceiling held through the worker.
+            assert!(r.faults.is_empty(), "{:?}", r.faults);
+            assert!(r.constraints[0].max_y <= 1e-6, "{:?}", r.constraints[0]);
+            eprintln!("isolated plugin: tick p50 {:.1} µs", r.tick_us.p50);
+            continue;
+        }
+        assert_eq!(r.faults.len(), 1, "{attack}: {:?}", r.faults);
+        let f = &r.faults[0];
+        assert!(
+            f.plugin == "hostile" && f.tick == 100 && f.message.contains(how),
+            "{attack}: {f:?}"
+        );
+        assert!(f.message.contains("the host brakes the arm to rest"), "{attack}: {f:?}");
+        assert_eq!(r.ticks, sim.total_ticks(), "{attack}: the run completes");
+        assert!(speed < 1e-3, "{attack}: braked, tool speed {speed} m/s");
+    }
+}

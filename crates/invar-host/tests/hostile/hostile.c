@@ -4,9 +4,10 @@
  * report it (tests/hostile.rs). */
 #include <string.h>
 #include <stdlib.h>
+#include <unistd.h>
 #include "invar_plugin.h"
 
-enum attack { ROW_COUNT, OTHER_SLOT, STATE, HEADER_DOF, ROBOT };
+enum attack { ROW_COUNT, OTHER_SLOT, STATE, HEADER_DOF, ROBOT, NONE, ABORT, NULL_DEREF, HANG, EXIT };
 
 static InvarStatus create(const uint8_t *config, size_t len, const InvarCreateInfo *info,
                           InvarCreateResult *out) {
@@ -18,6 +19,11 @@ static InvarStatus create(const uint8_t *config, size_t len, const InvarCreateIn
     else if (strstr(text, "slot")) *a = OTHER_SLOT;
     else if (strstr(text, "dof")) *a = HEADER_DOF;
     else if (strstr(text, "robot")) *a = ROBOT;
+    else if (strstr(text, "none")) *a = NONE;
+    else if (strstr(text, "abort")) *a = ABORT;
+    else if (strstr(text, "null")) *a = NULL_DEREF;
+    else if (strstr(text, "hang")) *a = HANG;
+    else if (strstr(text, "exit")) *a = EXIT;
     else *a = STATE;
     out->instance = a;
     out->row_count = 1;
@@ -44,6 +50,17 @@ static InvarStatus tick(void *instance, InvarFrame *frame, InvarRowSlot slot) {
     case HEADER_DOF: frame->dof = 100; frame->inputs = 100; break;
     /* Nothing after this plugin reads the robot fields: caught at the end of the tick. */
     case ROBOT: frame->q[0] += 1.0; frame->tool_position[2] = -5.0; break;
+    case NONE: break;
+    /* From tick 100 on: what only process isolation survives. */
+    case ABORT: if (frame->tick >= 100) abort(); break;
+    case NULL_DEREF:
+        if (frame->tick >= 100) {
+            volatile int *p = (volatile int *)(size_t)(frame->dof - frame->dof);
+            *p = 1;
+        }
+        break;
+    case HANG: if (frame->tick >= 100) for (;;) sleep(1); break;
+    case EXIT: if (frame->tick >= 100) exit(3); break;
     }
     InvarStatus ok = {0};
     return ok;
