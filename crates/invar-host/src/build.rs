@@ -252,6 +252,7 @@ impl Simulation {
                         worker: &worker,
                         library: &path,
                         budget,
+                        create_budget: std::time::Duration::from_secs_f64(f.limits.create_budget_ms / 1e3),
                     };
                     Instance::create_isolated(decl, &isolated, &name, &config, info, row_offset)
                 }

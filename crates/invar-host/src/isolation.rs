@@ -9,7 +9,7 @@
 //! `T` (tick: the frame's head and its rows up to `row_count`), `D` (destroy); worker → host
 //! `L` (a log line: level u32 and text) any number of times, then `R` (status code i32, error
 //! text, and the create result or the frame prefix). The host waits for each reply at most the
-//! call budget (`[limits] call_budget_ms`; `create` at least 5 s), polling the pipe, and kills
+//! call budget (`[limits] call_budget_ms`; `create`: `create_budget_ms`), polling the pipe, and kills
 //! the worker when it is over. Not isolated: the host loads the library too, to read its
 //! declaration (code that runs at load time runs in the host), and snapshots and `evaluate` are
 //! not offered across the boundary yet.
@@ -73,6 +73,8 @@ pub(crate) struct Remote {
     buf: Vec<u8>,
     /// The next message to send (reused).
     out: Vec<u8>,
+    /// The wait limit of the reply being read (for its message).
+    limit: Duration,
 }
 
 impl Remote {
@@ -85,6 +87,7 @@ impl Remote {
         config: &str,
         info: &CreateInfo,
         budget: Duration,
+        create_budget: Duration,
     ) -> Result<(Remote, CreateResult), String> {
         let (program, args) = worker.split_first().ok_or("no worker program")?;
         let mut child = Command::new(program)
@@ -104,6 +107,7 @@ impl Remote {
             dead: false,
             buf: Vec::new(),
             out: Vec::new(),
+            limit: budget,
         };
         let path = library.to_string_lossy().into_owned();
         let info_bytes = as_bytes(info, std::mem::size_of::<CreateInfo>());
@@ -114,7 +118,7 @@ impl Remote {
             &[path.as_bytes(), entry_name.as_bytes(), config.as_bytes(), info_bytes],
         );
         sent.map_err(|e| remote.died(&format!("create could not be sent ({e})")))?;
-        let (a, b) = remote.reply(budget.max(Duration::from_secs(5)), "create")?;
+        let (a, b) = remote.reply(create_budget, "create")?;
         let payload = &remote.buf[a..b];
         if payload.len() != std::mem::size_of::<CreateResult>() {
             return Err(remote.died("create's reply has the wrong size"));
@@ -148,6 +152,7 @@ impl Remote {
     /// Waits up to `limit` for the reply to `doing`, forwarding log lines; where its payload
     /// lies in `buf`, or the fault (the worker is killed on a timeout or a broken reply).
     fn reply(&mut self, limit: Duration, doing: &str) -> Result<(usize, usize), String> {
+        self.limit = limit;
         let deadline = Instant::now() + limit;
         loop {
             let mut head = [0u8; 5];
@@ -210,10 +215,22 @@ impl Remote {
             // SAFETY: one valid pollfd for the duration of the call.
             let ready = unsafe { libc::poll(&mut fd, 1, ms) };
             if ready == 0 {
+                let key = if doing == "create" {
+                    "create_budget_ms"
+                } else {
+                    "call_budget_ms"
+                };
                 return Err(self.died(&format!(
-                    "its {doing} did not return within the budget of {} ms ([limits] call_budget_ms); its worker process was killed",
-                    self.budget.as_millis()
+                    "its {doing} did not return within the budget of {} ms ([limits] {key}); its worker process was killed",
+                    self.limit.as_millis()
                 )));
+            }
+            if ready < 0 {
+                let e = std::io::Error::last_os_error();
+                if e.kind() == std::io::ErrorKind::Interrupted {
+                    continue;
+                }
+                return Err(self.died(&format!("waiting for its reply to {doing} failed ({e})")));
             }
             match self.from.read(&mut buf[filled..]) {
                 Ok(0) => return Err(self.died(&format!("its worker process ended during {doing}"))),

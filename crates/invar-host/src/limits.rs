@@ -27,6 +27,9 @@ pub struct Limits {
     /// process isolation. Generous by default, so that a loaded machine's scheduling stalls are
     /// not blamed on a plugin; set it near `dt` for real-time work.
     pub call_budget_ms: f64,
+    /// The longest a process-isolated plugin's `create` may take (ms) before its worker is
+    /// killed and the scene refused. (In process, `create` cannot be cut off.)
+    pub create_budget_ms: f64,
 }
 
 impl Default for Limits {
@@ -38,13 +41,14 @@ impl Default for Limits {
             force: 1e4,
             row: 1e9,
             call_budget_ms: 1000.0,
+            create_budget_ms: 10_000.0,
         }
     }
 }
 
 impl Limits {
     /// The limits by key, for validation messages.
-    pub fn entries(&self) -> [(&'static str, f64); 6] {
+    pub fn entries(&self) -> [(&'static str, f64); 7] {
         [
             ("acceleration", self.acceleration),
             ("velocity", self.velocity),
@@ -52,6 +56,7 @@ impl Limits {
             ("force", self.force),
             ("row", self.row),
             ("call_budget_ms", self.call_budget_ms),
+            ("create_budget_ms", self.create_budget_ms),
         ]
     }
 }

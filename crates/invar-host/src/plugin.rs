@@ -243,8 +243,10 @@ pub struct Isolated<'a> {
     pub worker: &'a [String],
     /// The plugin's library, which the worker loads.
     pub library: &'a Path,
-    /// The longest any call may take before the worker is killed.
+    /// The longest a tick may take before the worker is killed.
     pub budget: std::time::Duration,
+    /// The longest `create` may take.
+    pub create_budget: std::time::Duration,
 }
 
 /// A created plugin instance.
@@ -309,13 +311,15 @@ impl Instance {
             worker,
             library,
             budget,
+            create_budget,
         } = *isolated;
         let log = Box::new(LogContext {
             plugin: entry_name.to_string(),
             last_error: RefCell::new(String::new()),
         });
         info.row_offset = row_offset;
-        let (remote, out) = crate::isolation::Remote::create(worker, library, entry_name, config, &info, budget)?;
+        let (remote, out) =
+            crate::isolation::Remote::create(worker, library, entry_name, config, &info, budget, create_budget)?;
         let mut out = out;
         // The worker's instance pointer means nothing here; non-null says it exists.
         out.instance = std::ptr::NonNull::<c_void>::dangling().as_ptr();

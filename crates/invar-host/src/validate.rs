@@ -228,13 +228,17 @@ impl Scene {
         for (key, v) in f.limits.entries() {
             c.value(&["limits", key], v, above(0.0, f64::MAX), "a positive, finite bound")?;
         }
-        let budget = f.limits.call_budget_ms;
-        c.value(
-            &["limits", "call_budget_ms"],
-            budget,
-            above(0.0, 3.6e6),
-            "a budget in (0, 3600000] ms",
-        )?;
+        for (key, budget) in [
+            ("call_budget_ms", f.limits.call_budget_ms),
+            ("create_budget_ms", f.limits.create_budget_ms),
+        ] {
+            c.value(
+                &["limits", key],
+                budget,
+                above(0.0, 3.6e6),
+                "a budget in (0, 3600000] ms",
+            )?;
+        }
         Ok(())
     }
 }

@@ -167,3 +167,26 @@ fn with_process_isolation_abort_segfault_hang_and_exit_are_faults_and_the_arm_is
         assert!(speed < 1e-3, "{attack}: braked, tool speed {speed} m/s");
     }
 }
+
+#[test]
+fn with_process_isolation_a_create_that_never_returns_is_refused_within_its_budget() {
+    let Some(lib) = hostile_library() else { return };
+    let hostile = plugin("constraint", lib.to_str().unwrap(), "attack = \"hang_create\"").replace(
+        "kind = \"constraint\"",
+        "kind = \"constraint\"\nisolation = \"process\"",
+    );
+    let path = scene(
+        "isolated-hang-create",
+        &format!(
+            "[limits]\ncreate_budget_ms = 300.0\n{}",
+            standard(&pd(), &format!("{}{hostile}", ceiling("")), &invariance())
+        ),
+    );
+    let e = run_scene(&path, &RunOptions::default())
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        e.contains("plugin `hostile`") && e.contains("create did not return within the budget of 300 ms"),
+        "{e}"
+    );
+}

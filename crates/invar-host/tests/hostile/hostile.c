@@ -14,6 +14,7 @@ static InvarStatus create(const uint8_t *config, size_t len, const InvarCreateIn
     (void)info;
     char text[256] = {0};
     memcpy(text, config, len < 255 ? len : 255);
+    if (strstr(text, "hang_create")) for (;;) sleep(1); /* only process isolation survives it */
     enum attack *a = malloc(sizeof *a);
     if (strstr(text, "row_count")) *a = ROW_COUNT;
     else if (strstr(text, "slot")) *a = OTHER_SLOT;
