@@ -220,3 +220,23 @@ fn a_huge_operator_force_is_the_operators_fault_not_the_sets() {
     assert!(r.faults.iter().all(|f| f.plugin == "hand"), "{:?}", r.faults);
     assert!(top <= CEILING + 1e-6, "true tool height {top}");
 }
+
+#[test]
+fn a_huge_reference_is_the_references_fault_and_the_ceiling_holds() {
+    // A reference of 1e300 m (finite) made the supervisor infeasible every tick, unfaulted.
+    let reference = plugin(
+        "reference",
+        "invar_plugin_test_faulty_reference",
+        "point = [0.288, 0.242, 0.45]\nfault = \"value\"\nvalue = 1e300\nfrom_tick = 100",
+    );
+    let body = format!("{reference}{}{}{}", pd(), ceiling(""), invariance());
+    let (r, top, _) = run("huge-reference", &body);
+    blamed(
+        &r,
+        "test-faulty-reference",
+        "reference_position[0] = 1e300 is beyond the scene's limit 1e3",
+    );
+    assert!(r.faults[0].message.contains("holding its last reference"));
+    assert_eq!(r.infeasible_ticks, 0);
+    assert!(top <= CEILING + 1e-6, "true tool height {top}");
+}
