@@ -262,6 +262,14 @@ impl Simulation {
                 plugin: name.clone(),
                 message,
             })?;
+            if kind == Kind::Constraint && supervised == crate::scene::Supervised::Reference && !instance.has_evaluate()
+            {
+                tracing::warn!(
+                    plugin = %name,
+                    "its rows are not measured on the robot's real coordinates (no evaluate, or \
+                     process-isolated): their max_y in the report stays null"
+                );
+            }
             // The instance's own reads (its config may need less than the declaration says).
             let missing = instance.reads & !available;
             if missing != 0 {

@@ -397,6 +397,11 @@ impl Instance {
         Err(self.last_error(status, "tick"))
     }
 
+    /// Whether [`Instance::evaluate`] is offered (the plugin has `evaluate` and runs in process).
+    pub fn has_evaluate(&self) -> bool {
+        self.remote.is_none() && self.decl.raw.evaluate.is_some()
+    }
+
     /// A constraint set's rows for `frame`'s state, into its slot, without advancing the
     /// instance (the ABI's `evaluate`); `None` if the plugin has no `evaluate`.
     pub fn evaluate(&self, frame: &mut Frame) -> Option<Result<(), String>> {
