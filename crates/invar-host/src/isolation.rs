@@ -97,7 +97,10 @@ impl Remote {
             .stderr(Stdio::inherit())
             .spawn()
             .map_err(|e| format!("cannot start the plugin worker {program}: {e}"))?;
-        let (to, from) = (child.stdin.take().unwrap(), child.stdout.take().unwrap());
+        let (Some(to), Some(from)) = (child.stdin.take(), child.stdout.take()) else {
+            let _ = child.kill();
+            return Err("the plugin worker has no pipes".into());
+        };
         let mut remote = Remote {
             child,
             to,
@@ -157,7 +160,7 @@ impl Remote {
         loop {
             let mut head = [0u8; 5];
             self.read_until(&mut head, deadline, doing)?;
-            let len = u32::from_le_bytes(head[1..5].try_into().unwrap()) as usize;
+            let len = u32::from_le_bytes([head[1], head[2], head[3], head[4]]) as usize;
             if len > 16 << 20 {
                 return Err(self.died("sent a message of more than 16 MiB"));
             }
@@ -170,7 +173,7 @@ impl Remote {
                         return Err(self.died("sent a malformed log message"));
                     };
                     let text = String::from_utf8_lossy(text);
-                    match u32::from_le_bytes((*level).try_into().unwrap()) {
+                    match u32::from_le_bytes([level[0], level[1], level[2], level[3]]) {
                         l if l == LogLevel::Error as u32 => tracing::error!(plugin = %self.plugin, "{text}"),
                         l if l == LogLevel::Warn as u32 => tracing::warn!(plugin = %self.plugin, "{text}"),
                         l if l == LogLevel::Info as u32 => tracing::info!(plugin = %self.plugin, "{text}"),
@@ -182,7 +185,7 @@ impl Remote {
                     let Some([code, error, payload]) = parts::<3>(&body).filter(|[c, _, _]| c.len() == 4) else {
                         return Err(self.died("sent a malformed reply"));
                     };
-                    let code = i32::from_le_bytes(code.try_into().unwrap());
+                    let code = i32::from_le_bytes([code[0], code[1], code[2], code[3]]);
                     if code != 0 {
                         let error = String::from_utf8_lossy(error).into_owned();
                         return Err(if error.is_empty() {
