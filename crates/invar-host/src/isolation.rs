@@ -14,8 +14,8 @@
 //! declaration (code that runs at load time runs in the host), and snapshots and `evaluate` are
 //! not offered across the boundary yet.
 
-use crate::plugin::{Declaration, load_declaration};
-use invar_abi::{AbiRow, CreateInfo, CreateResult, ERROR_BYTES, Frame, LogLevel, MAX_ROWS, NAME_BYTES, RowSlot};
+use crate::plugin::{Declaration, blank_result, create_error, load_declaration};
+use invar_abi::{AbiRow, CreateInfo, CreateResult, Frame, LogLevel, MAX_ROWS, RowSlot};
 use std::cell::RefCell;
 use std::io::{Read, Write};
 use std::os::fd::AsRawFd;
@@ -325,22 +325,14 @@ pub fn serve() -> i32 {
     let mut info = unsafe { std::ptr::read_unaligned(info.as_ptr() as *const CreateInfo) };
     info.log = worker_log;
     info.log_context = std::ptr::null_mut();
-    let mut result = CreateResult {
-        instance: std::ptr::null_mut(),
-        row_count: 0,
-        _reserved: 0,
-        reads: decl.reads(),
-        row_names: [[0; NAME_BYTES]; MAX_ROWS],
-        error: [0; ERROR_BYTES],
-    };
+    let mut result = blank_result(decl.reads());
     // SAFETY: as the host's own create call: every pointer is valid for the call.
     let status = unsafe { (decl.raw_create())(config.as_ptr(), config.len(), &info, &mut result) };
     let code = if status.is_ok() { 0 } else { status.code.max(1) };
     let error = if status.is_ok() {
         String::new()
     } else {
-        let end = result.error.iter().position(|&b| b == 0).unwrap_or(ERROR_BYTES);
-        format!("create failed: {}", String::from_utf8_lossy(&result.error[..end]))
+        create_error(status, &result)
     };
     reply(code, &error, as_bytes(&result, std::mem::size_of::<CreateResult>()));
     if !status.is_ok() || result.instance.is_null() {

@@ -264,6 +264,37 @@ pub struct Instance {
     remote: Option<crate::isolation::Remote>,
 }
 
+/// A `CreateResult` for `create` to fill, with the declaration's `reads` as the default.
+pub(crate) fn blank_result(reads: u64) -> CreateResult {
+    CreateResult {
+        instance: std::ptr::null_mut(),
+        row_count: 0,
+        _reserved: 0,
+        reads,
+        row_names: [[0; NAME_BYTES]; MAX_ROWS],
+        error: [0; ERROR_BYTES],
+    }
+}
+
+/// The message of a failed `create` (`status`, with the plugin's text in `out.error`).
+pub(crate) fn create_error(status: Status, out: &CreateResult) -> String {
+    let msg = c_text(&out.error);
+    let what = if status == Status::PANIC {
+        "panicked in create"
+    } else if status == Status::BAD_CONFIG {
+        "bad config"
+    } else {
+        "create failed"
+    };
+    if msg.is_empty() {
+        what.to_string()
+    } else if msg.starts_with("panicked") {
+        msg
+    } else {
+        format!("{what}: {msg}")
+    }
+}
+
 fn c_text(buf: &[u8]) -> String {
     let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
     String::from_utf8_lossy(&buf[..end]).into_owned()
@@ -285,14 +316,7 @@ impl Instance {
         info.log = host_log;
         info.log_context = &*log as *const LogContext as *mut c_void;
         info.row_offset = row_offset;
-        let mut out = Box::new(CreateResult {
-            instance: std::ptr::null_mut(),
-            row_count: 0,
-            _reserved: 0,
-            reads: decl.reads(),
-            row_names: [[0; NAME_BYTES]; MAX_ROWS],
-            error: [0; ERROR_BYTES],
-        });
+        let mut out = Box::new(blank_result(decl.reads()));
         // SAFETY: all pointers are valid for the call; `config` is readable for its length.
         let status = unsafe { (decl.create)(config.as_ptr(), config.len(), &info, &mut *out) };
         Instance::created(decl, status, *out, log, row_offset, None)
@@ -320,12 +344,7 @@ impl Instance {
         info.row_offset = row_offset;
         let (remote, out) =
             crate::isolation::Remote::create(worker, library, entry_name, config, &info, budget, create_budget)?;
-        let mut out = out;
-        // The worker's instance pointer means nothing here; non-null says it exists.
-        out.instance = std::ptr::NonNull::<c_void>::dangling().as_ptr();
-        let mut created = Instance::created(decl, Status::OK, out, log, row_offset, Some(remote))?;
-        created.instance = std::ptr::null_mut();
-        Ok(created)
+        Instance::created(decl, Status::OK, out, log, row_offset, Some(remote))
     }
 
     fn created(
@@ -337,23 +356,10 @@ impl Instance {
         remote: Option<crate::isolation::Remote>,
     ) -> Result<Instance, String> {
         if !status.is_ok() {
-            let msg = c_text(&out.error);
-            let what = if status == Status::PANIC {
-                "panicked in create"
-            } else if status == Status::BAD_CONFIG {
-                "bad config"
-            } else {
-                "create failed"
-            };
-            return Err(if msg.is_empty() {
-                what.to_string()
-            } else if msg.starts_with("panicked") {
-                msg
-            } else {
-                format!("{what}: {msg}")
-            });
+            return Err(create_error(status, &out));
         }
-        if out.instance.is_null() {
+        // A remote instance's pointer is the worker's (the worker checked it); never used here.
+        if remote.is_none() && out.instance.is_null() {
             return Err("create returned no instance".into());
         }
         if out.reads & !decl.reads() != 0 {
@@ -366,7 +372,11 @@ impl Instance {
         let row_names = (0..count as usize).map(|i| c_text(&out.row_names[i])).collect();
         Ok(Instance {
             decl,
-            instance: out.instance,
+            instance: if remote.is_some() {
+                std::ptr::null_mut()
+            } else {
+                out.instance
+            },
             slot: RowSlot {
                 offset: row_offset,
                 count,

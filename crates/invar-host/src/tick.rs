@@ -230,13 +230,12 @@ impl Simulation {
     pub(crate) fn fault(&mut self, s: usize, message: String) {
         let slot = &mut self.slots[s];
         slot.faulted = true;
+        let brakes = slot.kind == Kind::Constraint && self.constraint_fault == ConstraintFault::Brake;
+        self.run.braking |= brakes;
         let action = match slot.kind {
             Kind::Reference => "holding its last reference",
             Kind::Nominal => "nominal input replaced by braking",
-            Kind::Constraint if self.constraint_fault == ConstraintFault::Brake => {
-                self.run.braking = true;
-                "keeping its last valid rows; the host brakes the arm to rest"
-            }
+            Kind::Constraint if brakes => "keeping its last valid rows; the host brakes the arm to rest",
             Kind::Constraint => "keeping its last valid rows ([faults] constraint = \"hold\"); run marked faulted",
             Kind::Supervisor => "the host brakes the arm to rest",
             Kind::Operator => "operator force set to zero",

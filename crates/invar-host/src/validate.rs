@@ -44,10 +44,7 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn at(&self, path: &[&str]) -> Location {
-        self.doc
-            .as_ref()
-            .and_then(|d| offset_in(d, path))
-            .map_or_else(|| Location::file(&self.scene.path), |o| self.scene.location(o))
+        self.scene.location_in(self.doc.as_ref(), path)
     }
 
     /// `ok(v)` or an error at `path` saying what was expected.
@@ -85,9 +82,12 @@ impl Scene {
     /// Where the value at `path` (table keys; array indices as numbers, e.g.
     /// `["plant", "friction", "1"]`) is written; the file alone if it is not.
     pub fn locate(&self, path: &[&str]) -> Location {
-        DeTable::parse(&self.text)
-            .ok()
-            .and_then(|d| offset_in(&d, path))
+        self.location_in(DeTable::parse(&self.text).ok().as_ref(), path)
+    }
+
+    /// [`Scene::locate`] in an already parsed document of this scene's text.
+    fn location_in(&self, doc: Option<&Spanned<DeTable<'_>>>, path: &[&str]) -> Location {
+        doc.and_then(|d| offset_in(d, path))
             .map_or_else(|| Location::file(&self.path), |o| self.location(o))
     }
 
