@@ -41,4 +41,4 @@ pub use scene::{
 };
 pub use snapshot::Snapshot;
 pub use stats::in_metres;
-pub use validate::{MAX_DT, MAX_SOLVER_ITERATIONS, MAX_TICKS};
+pub use validate::{MAX_DT, MAX_LIMIT, MAX_SOLVER_ITERATIONS, MAX_TICKS};

@@ -100,8 +100,12 @@ fn row_fault(r: &AbiRow, i: usize, inputs: usize, limit: f64) -> Result<(), Stri
     if ![units::NONE, units::METRE, units::RADIAN, units::OTHER].contains(&r.unit) {
         return Err(format!("row {i} has unknown unit {}", r.unit));
     }
-    if !(r.scale.is_finite() && r.scale >= 0.0) {
-        return Err(format!("row {i} has scale {}; finite and ≥ 0 expected", r.scale));
+    // Bounded like the row's values, so that y × scale in the report stays finite.
+    if !(r.scale >= 0.0 && r.scale <= limit) {
+        return Err(format!(
+            "row {i} has scale {:e}; in [0, {limit:e}] expected ([limits] row)",
+            r.scale
+        ));
     }
     check(|| format!("row {i} y"), &r.y[..d], limit, "row")?;
     check(|| format!("row {i} a"), &r.a[..inputs], limit, "row")?;
@@ -246,7 +250,7 @@ mod tests {
     #[test]
     fn ill_formed_rows_are_faults_of_their_set() {
         type Spoil = fn(&mut AbiRow);
-        let cases: [(&str, Spoil); 6] = [
+        let cases: [(&str, Spoil); 7] = [
             ("relative degree 7", |r| r.degree = 7),
             ("relative degree 0", |r| r.degree = 0),
             ("a braking γ < 0", |r| r.gamma = 3.0),
@@ -256,6 +260,7 @@ mod tests {
                 r.hessian[2][0] = f64::NAN
             }),
             ("unknown unit", |r| r.unit = 99),
+            ("scale 1e300", |r| r.scale = 1e300),
         ];
         for (what, spoil) in cases {
             let mut f = frame();

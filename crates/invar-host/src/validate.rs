@@ -12,6 +12,9 @@ pub const MAX_TICKS: u64 = 1_000_000_000;
 /// Longest tick (s).
 pub const MAX_DT: f64 = 1.0;
 
+/// Largest value of any `[limits]` entry.
+pub const MAX_LIMIT: f64 = 1e12;
+
 /// Most rapier solver iterations per step.
 pub const MAX_SOLVER_ITERATIONS: usize = 64;
 
@@ -225,8 +228,15 @@ impl Scene {
                 }
             }
         }
+        // A limit itself must keep the host's arithmetic on a limited value far from overflow
+        // (a row limit of 1e308 would let y = 1e301 through again).
         for (key, v) in f.limits.entries() {
-            c.value(&["limits", key], v, above(0.0, f64::MAX), "a positive, finite bound")?;
+            c.value(
+                &["limits", key],
+                v,
+                above(0.0, MAX_LIMIT),
+                "a positive, finite bound of at most 1e12",
+            )?;
         }
         for (key, budget) in [
             ("call_budget_ms", f.limits.call_budget_ms),

@@ -214,6 +214,7 @@ fn out_of_range_values_are_refused_at_their_value() {
             "8:16",
         ),
         ("", "", "[limits]\nforce = 0.0\n", "a positive, finite bound", "8:9"),
+        ("", "", "[limits]\nrow = 1e308\n", "bound of at most 1e12", "8:7"),
     ];
     for (from, to, appended, what, at) in cases {
         let e = edited("range", from, to, appended);
