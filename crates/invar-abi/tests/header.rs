@@ -44,18 +44,21 @@ fn c_header_is_current() {
     let path = format!("{crate_dir}/include/invar_plugin.h");
     if std::env::var_os("INVAR_BLESS").is_some() {
         std::fs::write(&path, &generated).unwrap();
+        eprintln!("INVAR_BLESS: include/invar_plugin.h rewritten; its staleness is not checked in this run");
+    } else {
+        let committed = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            committed == generated,
+            "include/invar_plugin.h is stale: rerun with INVAR_BLESS=1"
+        );
     }
-    let committed = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(
-        committed == generated,
-        "include/invar_plugin.h is stale: rerun with INVAR_BLESS=1"
-    );
     // It is valid C (and C++) for plugin authors.
     let status = std::process::Command::new("cc")
         .args(["-fsyntax-only", "-Wall", "-Werror", "-x", "c", &path])
         .status();
-    if let Ok(status) = status {
-        assert!(status.success(), "the header does not compile as C");
+    match status {
+        Ok(status) => assert!(status.success(), "the header does not compile as C"),
+        Err(e) => eprintln!("SKIPPED: the header's C syntax is not checked: no C compiler (`cc`: {e})"),
     }
     for name in [
         "InvarPluginDeclaration",

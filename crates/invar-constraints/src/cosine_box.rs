@@ -98,6 +98,53 @@ impl BoxCosineFloor {
             + self.nu * (self.omega2 * (x2 - self.x2_min)).cos()
     }
 
+    /// The exact signed distance from `p` to the cosine floor's surface x₃ = floor(x₁, x₂),
+    /// positive below it (outside the set, as y₆): Newton's method on the closest point of
+    /// the surface, from the point straight above or below `p`. `None` where it does not
+    /// settle (far above a trough, where the closest point is not unique).
+    pub fn floor_distance(&self, p: [f64; 3]) -> Option<f64> {
+        let (mut u1, mut u2) = (p[0], p[1]);
+        for _ in 0..32 {
+            let (s1, c1) = (self.omega1 * (u1 - self.x1_min)).sin_cos();
+            let (s2, c2) = (self.omega2 * (u2 - self.x2_min)).sin_cos();
+            let e = self.floor + self.mu * c1 + self.nu * c2 - p[2];
+            let (f1, f2) = (-self.mu * self.omega1 * s1, -self.nu * self.omega2 * s2);
+            let (f11, f22) = (
+                -self.mu * self.omega1 * self.omega1 * c1,
+                -self.nu * self.omega2 * self.omega2 * c2,
+            );
+            // ∇ and ∇² of ½|u − p|² + ½ e².
+            let (g1, g2) = (u1 - p[0] + e * f1, u2 - p[1] + e * f2);
+            let (h11, h12, h22) = (1.0 + f1 * f1 + e * f11, f1 * f2, 1.0 + f2 * f2 + e * f22);
+            let det = h11 * h22 - h12 * h12;
+            if !(h11 > 0.0 && det > 0.0) {
+                return None;
+            }
+            let (d1, d2) = ((h22 * g1 - h12 * g2) / det, (h11 * g2 - h12 * g1) / det);
+            u1 -= d1;
+            u2 -= d2;
+            if d1.abs().max(d2.abs()) < 1e-15 {
+                let e = self.floor_height(u1, u2) - p[2];
+                let d = ((u1 - p[0]).powi(2) + (u2 - p[1]).powi(2) + e * e).sqrt();
+                let above = self.floor_height(p[0], p[1]) < p[2];
+                return Some(if above { -d } else { d });
+            }
+        }
+        None
+    }
+
+    /// Per row, y × scale = the exact signed distance outside the row's surface: 1 for the
+    /// planes; for the cosine floor [`BoxCosineFloor::floor_distance`] / y₆ where y₆ is clear of
+    /// rounding (|y₆| > 1e-9 m), else the first-order 1/‖∇h₆‖ (exact to O(y₆² κ), κ = μω²).
+    pub fn distance_scales(&self, p: [f64; 3], y6: f64, grad6: &[f64]) -> [f64; 6] {
+        let first_order = 1.0 / (grad6[0] * grad6[0] + grad6[1] * grad6[1] + grad6[2] * grad6[2]).sqrt();
+        let floor = match self.floor_distance(p) {
+            Some(d) if y6.abs() > 1e-9 && d / y6 > 0.0 => d / y6,
+            _ => first_order,
+        };
+        [1.0, 1.0, 1.0, 1.0, 1.0, floor]
+    }
+
     /// Writes the six rows at position `p`, velocity `v` into `out` (hand-written derivatives).
     pub fn rows(&self, gamma: &[f64; 6], p: [f64; 3], v: [f64; 3], out: &mut [Row; 6]) {
         let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];

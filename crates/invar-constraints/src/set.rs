@@ -51,4 +51,7 @@ impl PositionSet for BoxCosineFloor {
     fn write_rows(&self, gamma: &[f64; 6], p: [f64; 3], v: [f64; 3], out: &mut [Row; 6]) {
         self.rows(gamma, p, v, out)
     }
+    fn distance_scales(&self, p: [f64; 3], rows: &[Row; 6]) -> [f64; 6] {
+        self.distance_scales(p, rows[5].y[0], &rows[5].a)
+    }
 }

@@ -81,9 +81,8 @@ fn sector_walls_bound_the_sector() {
     }
 }
 
-#[test]
-fn box_walls_and_floor_bound_the_box() {
-    let b = BoxCosineFloor {
+fn paper_box() -> BoxCosineFloor {
+    BoxCosineFloor {
         x1_min: 0.34,
         x1_max: 0.50,
         x2_min: 0.04,
@@ -95,7 +94,12 @@ fn box_walls_and_floor_bound_the_box() {
         omega1: 41.89,
         omega2: 41.89,
         gamma: Gamma::All(-40.0),
-    };
+    }
+}
+
+#[test]
+fn box_walls_and_floor_bound_the_box() {
+    let b = paper_box();
     let gamma = b.validate().unwrap();
     let y = |p: [f64; 3]| {
         let mut rows = [Row::new1(0.0, &[0.0], 0.0); 6];
@@ -128,4 +132,60 @@ fn the_sectors_row_scales_give_its_exact_distances_even_on_the_axis() {
             );
         }
     }
+}
+
+/// The distance from `p` to the surface x₃ = floor(x₁, x₂) by brute force: the nearest of a
+/// grid of surface points around p, refined three times around the best.
+fn brute_force_floor_distance(b: &BoxCosineFloor, p: [f64; 3]) -> f64 {
+    let (mut c1, mut c2, mut half) = (p[0], p[1], 0.02);
+    let mut best = f64::INFINITY;
+    for _ in 0..4 {
+        let (mut b1, mut b2) = (c1, c2);
+        for i in -100..=100 {
+            for j in -100..=100 {
+                let (u1, u2) = (c1 + half * i as f64 / 100.0, c2 + half * j as f64 / 100.0);
+                let d = ((u1 - p[0]).powi(2) + (u2 - p[1]).powi(2) + (b.floor_height(u1, u2) - p[2]).powi(2)).sqrt();
+                if d < best {
+                    (best, b1, b2) = (d, u1, u2);
+                }
+            }
+        }
+        (c1, c2, half) = (b1, b2, half / 50.0);
+    }
+    best
+}
+
+#[test]
+fn the_cosine_floors_scale_gives_its_exact_distance() {
+    use invar_constraints::PositionSet;
+    let b = paper_box();
+    let gamma = b.checked_gamma().unwrap();
+    let mut rows = [Row::new1(0.0, &[0.0], 0.0); 6];
+    let mut worst_first_order = 0.0f64;
+    // Points on the slopes of the waves (where ‖∇h‖ is largest), 0.01 to 5 mm below the floor
+    // (violations) and above it.
+    for k in 0..40 {
+        let (x1, x2) = (0.34 + 0.004 * k as f64, 0.04 + 0.0037 * k as f64);
+        for depth in [1e-5, 1e-4, 1e-3, 5e-3, -1e-4, -2e-3] {
+            let p = [x1, x2, b.floor_height(x1, x2) - depth];
+            b.write_rows(&gamma, p, [0.0; 3], &mut rows);
+            let scale = PositionSet::distance_scales(&b, p, &rows)[5];
+            let y = rows[5].y[0];
+            let exact = brute_force_floor_distance(&b, p) * depth.signum();
+            let d = y * scale;
+            assert!(
+                (d - exact).abs() <= 1e-9 + 1e-7 * exact.abs(),
+                "at {p:?}: y·scale = {d}, brute force {exact}"
+            );
+            let g = (rows[5].a[0].powi(2) + rows[5].a[1].powi(2) + 1.0).sqrt();
+            worst_first_order = worst_first_order.max(((y / g) - exact).abs() / exact.abs());
+        }
+    }
+    // y/‖∇h‖ errs by O(y κ) relative (κ = μω² = 14 /m): 2.3e-3 at 5 mm on these waves, which
+    // the exact scale removes. (y itself, the vertical gap, is up to 10 % above the distance.)
+    eprintln!("worst relative error of y/‖∇h‖: {worst_first_order:.3e}");
+    assert!(
+        worst_first_order > 1e-3,
+        "the first-order distance should differ: {worst_first_order}"
+    );
 }

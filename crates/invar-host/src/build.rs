@@ -6,12 +6,12 @@ use crate::error::{HostError, Location};
 use crate::guard::{FrameGuard, group_names};
 use crate::plugin::{Instance, Isolated, load_declaration};
 use crate::run::{RunOptions, RunState, Simulation, Slot, TIMING_SAMPLES, default_plugin_dirs};
-use crate::scene::{Isolation, Kind, Scene, plugin_candidates};
+use crate::scene::{Isolation, Kind, Scene, Supervised, VelocitySensing, plugin_candidates};
 use crate::stats::RowStats;
 use invar_abi::{CreateInfo, Frame, MAX_DOF, MAX_INPUTS, MAX_ROWS, fields};
 use invar_model::rac::{RacOptions, RacOutput};
 use invar_model::{Dynamics, Model, ModelError, ModelOptions};
-use invar_plant::sensors::{Encoder, ForceSensor};
+use invar_plant::sensors::{Encoder, ForceSensor, VelocityEstimator};
 use invar_plant::{Plant, PlantError, PlantOptions};
 use invar_robot::Robot;
 use nalgebra::Vector3;
@@ -86,8 +86,9 @@ impl Simulation {
             }
             None => joints.iter().map(|j| j.limits.effort).collect(),
         };
+        let substeps = f.plant.substeps.unwrap_or(1);
         let plant_options = PlantOptions {
-            dt: f.dt,
+            dt: f.dt / f64::from(substeps),
             damping: f.plant.damping.clone(),
             friction: f.plant.friction.clone(),
             armature: f.plant.armature.clone().unwrap_or_default(),
@@ -129,6 +130,45 @@ impl Simulation {
         // The model assumes the URDF's damping (× [model] damping_scale) even where [plant]
         // overrides the plant's: what the controller knows is the URDF.
         let encoder = f.sensors.encoder_counts_per_rev.map(|c| Encoder { counts_per_rev: c });
+        // With encoders the controller estimates q̇ from the readings unless told otherwise.
+        let velocity_sensing = f.sensors.velocity.unwrap_or(if encoder.is_some() {
+            VelocitySensing::Filtered
+        } else {
+            VelocitySensing::Exact
+        });
+        let velocity = {
+            let read: Vec<f64> = q0.iter().map(|q| encoder.map_or(*q, |e| e.quantize(*q))).collect();
+            match velocity_sensing {
+                VelocitySensing::Exact => None,
+                VelocitySensing::Difference => Some(VelocityEstimator::new(f.dt, None, &read, &qd0)),
+                VelocitySensing::Filtered => Some(VelocityEstimator::new(
+                    f.dt,
+                    Some(f.sensors.velocity_cutoff_hz.unwrap_or(crate::run::VELOCITY_CUTOFF_HZ)),
+                    &read,
+                    &qd0,
+                )),
+            }
+        };
+        let delay_ticks = f.control.delay_ticks.unwrap_or(0);
+        if f.control.predict_delay && f.control.supervised != Supervised::Tool {
+            return Err(HostError::Scene {
+                at: scene.locate(&["control", "predict_delay"]),
+                message: format!(
+                    "predict_delay works on supervised = \"tool\" only (here \"{}\": {})",
+                    match f.control.supervised {
+                        Supervised::Reference => "reference",
+                        _ => "joints",
+                    },
+                    match f.control.supervised {
+                        Supervised::Reference =>
+                            "the reference is integrated without delay; the delay acts on the arm's torques",
+                        _ => "a joint-space prediction would need the model at the predicted state; not built yet",
+                    }
+                ),
+            });
+        }
+        let urdf_friction: Vec<f64> = joints.iter().map(|j| j.friction).collect();
+        let fidelity = crate::fidelity::fidelity(f, velocity_sensing, &urdf_friction);
         let force_sensor = if f.sensors.force_noise_std.is_some() || f.sensors.force_bias.is_some() {
             Some(ForceSensor::new(
                 Vector3::from(f.sensors.force_bias.unwrap_or([0.0; 3])),
@@ -322,6 +362,20 @@ impl Simulation {
         let mut frame = Box::new(Frame::new(n as u32, inputs as u32, supervised.abi(), f.dt));
         frame.row_count = row_offset;
         let scratch = frame.clone();
+        let measures_truth =
+            encoder.is_some() || velocity.is_some() || substeps > 1 || (f.control.predict_delay && delay_ticks > 0);
+        let mut row_measured = [false; MAX_ROWS];
+        for s in slots.iter().filter(|s| s.kind == Kind::Constraint) {
+            let (o, c) = (s.instance.slot.offset as usize, s.instance.slot.count as usize);
+            row_measured[o..o + c].fill(measures_truth && s.instance.has_evaluate());
+            if measures_truth && !s.instance.has_evaluate() {
+                tracing::warn!(
+                    plugin = %s.name,
+                    "its rows cannot be evaluated on the plant's true state (no evaluate, or \
+                     process-isolated): their figures are on the sensed state, at the samples only"
+                );
+            }
+        }
         let kinds: Vec<_> = slots.iter().map(|s| (s.kind, s.instance.reads)).collect();
         let guard = FrameGuard::new(&frame, &kinds);
         Ok(Simulation {
@@ -336,6 +390,8 @@ impl Simulation {
                 dynamics,
                 rac_out: RacOutput::default(),
                 force_sensor,
+                velocity,
+                delay: crate::delay::Delay::new(delay_ticks),
                 guard,
                 row_unit: [crate::stats::RowUnit::Other; MAX_ROWS],
                 rows: [RowStats::EMPTY; MAX_ROWS],
@@ -360,6 +416,12 @@ impl Simulation {
             rac,
             frame,
             scratch,
+            truth: Dynamics::default(),
+            substeps,
+            measures_truth,
+            row_measured,
+            predict_delay: f.control.predict_delay && delay_ticks > 0,
+            fidelity,
             slots,
             supervised,
             actuation,

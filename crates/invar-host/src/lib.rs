@@ -10,10 +10,13 @@
 
 mod actuation;
 mod build;
+mod delay;
 mod error;
+mod fidelity;
 mod guard;
 mod isolation;
 mod limits;
+mod measure;
 mod paper;
 mod plugin;
 mod report;
@@ -28,7 +31,8 @@ pub use error::{HostError, Location};
 pub use isolation::serve as serve_plugin_worker;
 pub use plugin::{Declaration, Instance, Isolated, load_declaration};
 pub use report::{
-    ConstraintReport, CorrectiveWork, Fault, PaperComparison, Percentiles, PluginReport, RealtimeReport, Report,
+    ConstraintReport, CorrectiveWork, Fault, Fidelity, PaperComparison, Percentiles, PluginReport, RealtimeReport,
+    Report,
 };
 pub use run::{
     BRAKE_TIME_CONSTANT, ConstraintSet, RunOptions, Simulation, TIMING_SAMPLES, check_scene, default_plugin_dirs,
@@ -41,4 +45,4 @@ pub use scene::{
 };
 pub use snapshot::Snapshot;
 pub use stats::in_metres;
-pub use validate::{MAX_DT, MAX_LIMIT, MAX_SOLVER_ITERATIONS, MAX_TICKS};
+pub use validate::{MAX_DELAY_TICKS, MAX_DT, MAX_LIMIT, MAX_SOLVER_ITERATIONS, MAX_SUBSTEPS, MAX_TICKS};

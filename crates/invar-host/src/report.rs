@@ -45,14 +45,44 @@ pub struct PluginReport {
 pub struct ConstraintReport {
     /// `plugin/row`.
     pub name: String,
-    /// max yᵢ on the robot's real coordinates (position rows: yᵢ/‖∇hᵢ‖, metres).
+    /// max yᵢ on the robot's real coordinates and true state, at and (with plant substeps)
+    /// between samples; position rows as a distance in metres (y × the row's scale).
     pub max_y: f64,
+    /// The same between samples only (`[plant] substeps` > 1).
+    pub max_y_between_samples: Option<f64>,
     /// max yᵢ on the reference coordinates, when the supervised system is a reference.
     pub max_y_reference: Option<f64>,
     /// Ticks in which the row bound the supervisor's solution.
     pub active_ticks: u64,
     /// Number of separate spans of binding.
     pub activations: u64,
+}
+
+/// What a scene's loop idealises and what it models: the figures of an idealised loop are not
+/// comparable with hardware.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fidelity {
+    /// `true` if any idealisation below is present.
+    pub idealised: bool,
+    /// The idealisations, e.g. "exact model", "plant stepped once per tick".
+    pub idealisations: Vec<String>,
+    /// What the loop models of a real one, e.g. "encoders (200000 counts/rev)".
+    pub modelled: Vec<String>,
+}
+
+impl Fidelity {
+    /// One line: `idealised: a, b (models: c)` or `realistic: c`.
+    pub fn label(&self) -> String {
+        if self.idealised {
+            let mut s = format!("idealised: {}", self.idealisations.join(", "));
+            if !self.modelled.is_empty() {
+                s += &format!(" (models: {})", self.modelled.join(", "));
+            }
+            s
+        } else {
+            format!("realistic: {}", self.modelled.join(", "))
+        }
+    }
 }
 
 /// A plugin fault.
@@ -119,10 +149,17 @@ pub struct Report {
     pub plugins: Vec<PluginReport>,
     /// Every constraint row.
     pub constraints: Vec<ConstraintReport>,
-    /// max(0, max over position rows of max_y), metres.
+    /// max(0, max over position rows of max_y), metres: on the plant's true state, at every
+    /// plant step.
     pub max_violation_m: f64,
+    /// The same at the sampling instants only.
+    pub max_violation_at_samples_m: f64,
+    /// The same between samples only (`[plant] substeps` > 1; else absent).
+    pub max_violation_between_samples_m: Option<f64>,
     /// max(0, every angle row's `max_y`) (rad): joint positions, axes against cones.
     pub max_violation_rad: f64,
+    /// What the loop idealises (or models): the label of every figure in this report.
+    pub fidelity: Fidelity,
     /// RMS distance of the tool from the reference (when a reference plugin runs).
     pub tracking_rmse_m: Option<f64>,
     /// Ticks in which the supervisor's problem was infeasible.
@@ -171,7 +208,14 @@ impl Report {
             "tick p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs; supervisor p50 {:.2} µs, p99 {:.2} µs\n",
             self.tick_us.p50, self.tick_us.p99, self.tick_us.max, self.supervisor_us.p50, self.supervisor_us.p99
         );
+        s += &format!("loop {}\n", self.fidelity.label());
         s += &format!("max violation {:.3e} m", self.max_violation_m);
+        if let Some(b) = self.max_violation_between_samples_m {
+            s += &format!(
+                " (true state; at samples {:.3e} m, between {b:.3e} m)",
+                self.max_violation_at_samples_m
+            );
+        }
         if self.max_violation_rad > 0.0 {
             s += &format!(" and {:.3e} rad", self.max_violation_rad);
         }
@@ -198,7 +242,15 @@ impl Report {
         if !self.paper.is_empty() {
             s += &format!(
                 "  {:<44} {:>12} {:>12}\n",
-                format!("vs the paper ({})", self.paper_source.as_deref().unwrap_or("published")),
+                format!(
+                    "vs the paper ({}, hardware){}",
+                    self.paper_source.as_deref().unwrap_or("published"),
+                    if self.fidelity.idealised {
+                        " - ours idealised"
+                    } else {
+                        ""
+                    }
+                ),
                 "paper",
                 "ours"
             );

@@ -3,9 +3,11 @@
 //! `snapshot.rs`.
 
 use crate::actuation::{Actuation, ReferenceState};
+use crate::delay::Delay;
 use crate::error::HostError;
 use crate::guard::FrameGuard;
 use crate::plugin::Instance;
+use crate::report::Fidelity;
 use crate::report::{PluginReport, Report};
 use crate::scene::{ConstraintFault, Kind, Limits, PaperSection, Scene, Supervised};
 use crate::stats::RowStats;
@@ -13,7 +15,7 @@ use invar_abi::{AbiRow, Frame, MAX_ROWS};
 use invar_model::rac::{RacOptions, RacOutput};
 use invar_model::{Dynamics, Model};
 use invar_plant::Plant;
-use invar_plant::sensors::{Encoder, ForceSensor};
+use invar_plant::sensors::{Encoder, ForceSensor, VelocityEstimator};
 use invar_robot::Robot;
 use nalgebra::Vector3;
 use std::path::PathBuf;
@@ -25,6 +27,9 @@ pub const TIMING_SAMPLES: usize = 4_000_000;
 
 /// Time constant of the host's safe braking (s): ẍ = −ẋ / τ.
 pub const BRAKE_TIME_CONSTANT: f64 = 0.1;
+
+/// Default cut-off of the filtered joint-velocity estimate (`[sensors] velocity_cutoff_hz`).
+pub const VELOCITY_CUTOFF_HZ: f64 = 200.0;
 
 /// How to run a scene.
 #[derive(Debug, Clone, Default)]
@@ -96,6 +101,10 @@ pub(crate) struct RunState {
     pub(crate) rac_out: RacOutput,
     pub(crate) reference: ReferenceState,
     pub(crate) force_sensor: Option<ForceSensor>,
+    /// The joint-velocity estimator, when the controller does not see the plant's q̇.
+    pub(crate) velocity: Option<VelocityEstimator>,
+    /// Torques (and their inputs) in flight under an actuation delay.
+    pub(crate) delay: Delay,
     pub(crate) guard: FrameGuard,
     pub(crate) row_unit: [crate::stats::RowUnit; MAX_ROWS],
     pub(crate) rows: [RowStats; MAX_ROWS],
@@ -126,8 +135,22 @@ pub struct Simulation {
     pub(crate) plant: Plant,
     pub(crate) rac: RacOptions,
     pub(crate) frame: Box<Frame>,
-    /// The frame the constraint sets are evaluated on for the real coordinates (Fig. 6).
+    /// The frame the constraint sets are evaluated on for the real coordinates (Fig. 6) and
+    /// the true state (`measure.rs`).
     pub(crate) scratch: Box<Frame>,
+    /// The model at the plant's true state (`measure.rs`).
+    pub(crate) truth: Dynamics,
+    /// Plant steps per tick (`[plant] substeps`).
+    pub(crate) substeps: u32,
+    /// Whether the rows are measured on the true state after every plant step, because the
+    /// tick's own rows are not on it (encoders, estimated velocity, prediction, substeps).
+    pub(crate) measures_truth: bool,
+    /// Per row: its values come from the true-state measurement (its set can be evaluated).
+    pub(crate) row_measured: [bool; MAX_ROWS],
+    /// The supervised state handed to the plugins is predicted over the actuation delay.
+    pub(crate) predict_delay: bool,
+    /// What the loop idealises (the report's label).
+    pub(crate) fidelity: Fidelity,
     pub(crate) slots: Vec<Slot>,
     pub(crate) supervised: Supervised,
     pub(crate) actuation: Actuation,

@@ -117,6 +117,10 @@ pub struct PlantSection {
     pub solver_iterations: Option<usize>,
     /// Hard stops at the URDF limits (default true).
     pub joint_limits: Option<bool>,
+    /// rapier steps per control tick, each of dt / substeps, with the tick's torques and force
+    /// held (zero-order hold); violations are measured on the true state after every one
+    /// (default 1).
+    pub substeps: Option<u32>,
 }
 
 /// `[model]`.
@@ -145,6 +149,24 @@ pub struct SensorSection {
     pub force_bias: Option<[f64; 3]>,
     /// Seed of the noise.
     pub seed: Option<u64>,
+    /// The joint velocity the controller sees: `"exact"` (the plant's own; the default without
+    /// encoders), `"difference"` or `"filtered"` (estimated from the encoder readings; with
+    /// encoders the default is `"filtered"`).
+    pub velocity: Option<VelocitySensing>,
+    /// Cut-off of the `"filtered"` estimate's first-order low-pass (Hz, default 200).
+    pub velocity_cutoff_hz: Option<f64>,
+}
+
+/// How the controller's joint velocity is obtained (`[sensors] velocity`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocitySensing {
+    /// The plant's true q̇ (an idealisation when encoders quantise q).
+    Exact,
+    /// (qₖ − qₖ₋₁)/dt of the encoder readings.
+    Difference,
+    /// The difference through a first-order low-pass at `velocity_cutoff_hz`.
+    Filtered,
 }
 
 /// Which double integrator the supervisor acts on (`[control] supervised`).
@@ -200,6 +222,14 @@ pub struct ControlSection {
     /// Mass of the supervised reference (kg, reference mode) for the report's corrective work;
     /// default 1 (the work is then per kg).
     pub reference_mass: Option<f64>,
+    /// Actuation delay in ticks: the torque computed from the samples of tick k acts from
+    /// tick k + delay_ticks on (default 0).
+    pub delay_ticks: Option<u32>,
+    /// With a delay, hand the plugins the supervised state predicted over the delay (the
+    /// commanded inputs still in flight integrated on the double integrator), so that the
+    /// supervisor decides for the state its input will act on (default false).
+    #[serde(default)]
+    pub predict_delay: bool,
 }
 
 /// A plugin kind as written in scenes (`kind = "nominal"`): the ABI's [`PluginKind`], whose

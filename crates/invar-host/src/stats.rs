@@ -8,7 +8,10 @@ use invar_abi::AbiRow;
 /// Per-row statistics.
 #[derive(Clone, Copy)]
 pub(crate) struct RowStats {
+    /// On the real coordinates at the sampling instants (the true state when measured).
     pub(crate) max_y: f64,
+    /// On the real coordinates between samples (plant substeps; true state).
+    pub(crate) max_y_between: f64,
     pub(crate) max_y_reference: f64,
     pub(crate) active_ticks: u64,
     pub(crate) activations: u64,
@@ -18,6 +21,7 @@ impl RowStats {
     /// Before the first tick.
     pub(crate) const EMPTY: RowStats = RowStats {
         max_y: f64::NEG_INFINITY,
+        max_y_between: f64::NEG_INFINITY,
         max_y_reference: f64::NEG_INFINITY,
         active_ticks: 0,
         activations: 0,
@@ -65,13 +69,15 @@ impl RowUnit {
 }
 
 /// y of a row in reporting units ([`in_metres`]).
-fn report_y(r: &AbiRow) -> f64 {
+pub(crate) fn report_y(r: &AbiRow) -> f64 {
     in_metres(r, r.y[0])
 }
 
 impl Simulation {
-    /// Statistics on the rows the supervisor saw this tick (and, in Fig. 6 scenes, on the
-    /// same rows on the robot's real coordinates).
+    /// Statistics on the rows the supervisor saw this tick: which bind, and, where they are
+    /// on the true state (exact sensing, one plant step per tick) or a set cannot be
+    /// evaluated, their values (in Fig. 6 scenes also the same rows on the robot's real
+    /// coordinates). Otherwise the values come from [`Simulation::measure`].
     pub(crate) fn record_rows(&mut self) {
         let fr = &*self.frame;
         let count = fr.row_count as usize;
@@ -84,10 +90,12 @@ impl Simulation {
             self.run.row_unit[i] = RowUnit::of(r);
             let y = report_y(r);
             let st = &mut self.run.rows[i];
-            if reference_mode {
-                st.max_y_reference = st.max_y_reference.max(y);
-            } else {
-                st.max_y = st.max_y.max(y);
+            if !self.row_measured[i] {
+                if reference_mode {
+                    st.max_y_reference = st.max_y_reference.max(y);
+                } else {
+                    st.max_y = st.max_y.max(y);
+                }
             }
             let bit = 1u64 << i;
             if binding & bit != 0 {
@@ -98,7 +106,7 @@ impl Simulation {
             }
         }
         self.run.prev_binding = binding;
-        if reference_mode {
+        if reference_mode && !self.measures_truth {
             self.record_real_rows();
         }
     }
@@ -132,13 +140,15 @@ impl Simulation {
         let ticks = self.frame.tick;
         let sim = ticks as f64 * self.dt;
         let reference_mode = self.supervised == Supervised::Reference;
+        let between = self.substeps > 1;
         let constraints: Vec<ConstraintReport> = self
             .row_names
             .iter()
             .enumerate()
             .map(|(i, name)| ConstraintReport {
                 name: name.clone(),
-                max_y: self.run.rows[i].max_y,
+                max_y: self.run.rows[i].max_y.max(self.run.rows[i].max_y_between),
+                max_y_between_samples: between.then_some(self.run.rows[i].max_y_between),
                 max_y_reference: reference_mode.then_some(self.run.rows[i].max_y_reference),
                 active_ticks: self.run.rows[i].active_ticks,
                 activations: self.run.rows[i].activations,
@@ -150,14 +160,16 @@ impl Simulation {
         let max_reference = (0..self.row_names.len())
             .map(|i| self.run.rows[i].max_y_reference)
             .fold(0.0f64, f64::max);
-        let max_violation = |unit: RowUnit| {
+        let max_violation = |unit: RowUnit, of: fn(&RowStats) -> f64| {
             (0..self.row_names.len())
                 .filter(|&i| self.run.row_unit[i] == unit)
-                .map(|i| self.run.rows[i].max_y)
+                .map(|i| of(&self.run.rows[i]))
                 .fold(0.0f64, f64::max)
         };
-        let max_violation_m = max_violation(RowUnit::Metre);
-        let max_violation_rad = max_violation(RowUnit::Radian);
+        let at_samples_m = max_violation(RowUnit::Metre, |s| s.max_y);
+        let between_m = max_violation(RowUnit::Metre, |s| s.max_y_between);
+        let max_violation_m = at_samples_m.max(between_m);
+        let max_violation_rad = max_violation(RowUnit::Radian, |s| s.max_y.max(s.max_y_between));
         Report {
             scene: self.name.clone(),
             dt_s: self.dt,
@@ -170,7 +182,10 @@ impl Simulation {
             plugins: self.plugin_reports(),
             constraints,
             max_violation_m,
+            max_violation_at_samples_m: at_samples_m,
+            max_violation_between_samples_m: between.then_some(between_m),
             max_violation_rad,
+            fidelity: self.fidelity.clone(),
             tracking_rmse_m: (self.run.tracking_n > 0)
                 .then(|| (self.run.tracking_sq / self.run.tracking_n as f64).sqrt()),
             infeasible_ticks: self.run.infeasible_ticks,

@@ -6,19 +6,24 @@ use crate::guard::{FrameGuard, group_names};
 use crate::run::{BRAKE_TIME_CONSTANT, Simulation, Slot};
 use crate::scene::{ConstraintFault, Kind, Supervised};
 use invar_abi::{Frame, MAX_DOF, MAX_INPUTS};
+use invar_model::Dynamics;
+use invar_model::rac::forward_acceleration;
 use nalgebra::Vector3;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 impl Simulation {
     /// One tick: [`Simulation::control_phase`] then [`Simulation::plant_phase`].
+    /// The tick's time in the report leaves out the measurement on the true state
+    /// (`measure.rs`), which is instrumentation, not control.
     pub fn step(&mut self) {
         let start = Instant::now();
         let supervisor_time = self.control_phase();
-        self.plant_phase();
+        let measuring = self.plant_phase();
         self.run.last_supervisor_us = supervisor_time;
         // Never beyond the preallocated capacity: no allocation in the loop.
         if self.tick_us.len() < self.tick_us.capacity() {
-            self.tick_us.push(start.elapsed().as_secs_f32() * 1e6);
+            let took = start.elapsed().saturating_sub(measuring);
+            self.tick_us.push(took.as_secs_f32() * 1e6);
             self.supervisor_us.push(supervisor_time);
         }
     }
@@ -33,60 +38,47 @@ impl Simulation {
         supervisor_time
     }
 
-    /// The plant part of a tick: one rapier step under the torques and force set by
-    /// [`Simulation::control_phase`].
-    pub fn plant_phase(&mut self) {
-        self.plant.step();
+    /// The plant part of a tick: `[plant] substeps` rapier steps under the torques and force
+    /// set by [`Simulation::control_phase`] (held: zero-order hold), the true state measured
+    /// after each when the scene needs it ([`Simulation::measure`]). Returns the time the
+    /// measurement took.
+    pub fn plant_phase(&mut self) -> Duration {
+        let k = self.substeps;
+        let mut measuring = Duration::ZERO;
+        for j in 1..=k {
+            self.plant.step();
+            if self.measures_truth {
+                let t = Instant::now();
+                self.measure(j, k);
+                measuring += t.elapsed();
+            }
+        }
         self.frame.tick += 1;
+        measuring
     }
 
-    /// Plant → frame: q (through the encoder model), q̇, the model once (tool pose, twist,
-    /// Jacobian, J̇q̇, per-link kinematics), the measured force and the supervised state.
+    /// Plant → frame: q (through the encoder model), q̇ (the plant's, or estimated from the
+    /// readings), the model once (tool pose, twist, Jacobian, J̇q̇, per-link kinematics), the
+    /// measured force and the supervised state (predicted over the actuation delay when the
+    /// scene asks).
     fn sense(&mut self) -> [f64; MAX_DOF] {
         let n = self.model.dof();
         let mut q = [0.0; MAX_DOF];
         let mut qd = [0.0; MAX_DOF];
         q[..n].copy_from_slice(self.plant.q());
-        qd[..n].copy_from_slice(self.plant.qd());
         if let Some(e) = &self.encoder {
             for v in q[..n].iter_mut() {
                 *v = e.quantize(*v);
             }
         }
+        match &mut self.run.velocity {
+            Some(estimator) => qd[..n].copy_from_slice(estimator.update(&q[..n])),
+            None => qd[..n].copy_from_slice(self.plant.qd()),
+        }
         self.model.evaluate(&q[..n], &qd[..n], &mut self.run.dynamics);
-        let d = &self.run.dynamics;
         let fr = &mut *self.frame;
         fr.time = self.plant.time();
-        fr.q = q;
-        fr.qd = qd;
-        fr.tool_position = d.position.into();
-        fr.tool_velocity = d.velocity.into();
-        fr.tool_angular_velocity = d.angular_velocity.into();
-        for r in 0..3 {
-            for c in 0..3 {
-                fr.tool_rotation[r][c] = d.rotation[(r, c)];
-            }
-            // Columns beyond `n` stay zero from the start (the guard restores any write there).
-            for c in 0..n {
-                fr.jacobian[r][c] = d.jacobian[(r, c)];
-                fr.jacobian[r + 3][c] = d.angular_jacobian[(r, c)];
-            }
-            fr.jdot_qdot[r] = d.jdot_qdot[r];
-            fr.jdot_qdot[r + 3] = d.angular_jdot_qdot[r];
-        }
-        for b in 0..=n {
-            fr.body_position[b] = d.body_position(b).into();
-            let rot = d.body_rotation(b);
-            for r in 0..3 {
-                for c in 0..3 {
-                    fr.body_rotation[b][r][c] = rot[(r, c)];
-                }
-            }
-        }
-        for k in 0..n {
-            fr.joint_axis[k] = d.joint_axis(k).into();
-            fr.joint_origin[k] = d.joint_origin(k).into();
-        }
+        write_robot(fr, &self.run.dynamics, &q, &qd, n);
         let true_force = self.plant.tool_force();
         let measured = match &mut self.run.force_sensor {
             Some(s) => s.measure(&true_force),
@@ -107,6 +99,23 @@ impl Simulation {
                 fr.state_position[..n].copy_from_slice(&q[..n]);
                 fr.state_velocity[..n].copy_from_slice(&qd[..n]);
             }
+        }
+        if self.predict_delay {
+            // The tool's acceleration under each torque in flight, by the model at the sensed
+            // state (saturation included: the torques are the applied ones).
+            let (model, d, rac) = (&self.model, &self.run.dynamics, &self.rac);
+            let accel = |tau: &[f64; MAX_DOF]| {
+                let mut a = [0.0; MAX_INPUTS];
+                if let Some(qdd) = forward_acceleration(model, d, &qd[..n], &tau[..n], rac) {
+                    let x = d.jacobian * qdd + d.jdot_qdot;
+                    a[..3].copy_from_slice(x.as_slice());
+                }
+                a
+            };
+            let m = fr.inputs as usize;
+            self.run
+                .delay
+                .predict(&mut fr.state_position, &mut fr.state_velocity, m, self.dt, accel);
         }
         self.run.guard.sensed(fr);
         qd
@@ -223,7 +232,8 @@ impl Simulation {
             self.run.tracking_sq += e.norm_squared();
             self.run.tracking_n += 1;
         }
-        self.plant.set_torques(&self.run.rac_out.tau[..n]);
+        let applied = self.run.delay.pass(&self.run.rac_out.tau);
+        self.plant.set_torques(&applied[..n]);
         self.plant.set_tool_force(Vector3::from(fr.operator_force));
     }
 
@@ -276,4 +286,39 @@ fn brake(v: &[f64; MAX_INPUTS], inputs: usize) -> [f64; MAX_INPUTS] {
         out[i] = -v[i] / BRAKE_TIME_CONSTANT;
     }
     out
+}
+
+/// The robot's fields of a frame from the model evaluated at (`q`, `q̇`): joints, the tool's
+/// pose, twist, Jacobian and J̇q̇, every body's pose, every joint's axis and origin. Columns and
+/// bodies beyond `n` stay as they are (zero from the start; the guard restores any write).
+pub(crate) fn write_robot(fr: &mut Frame, d: &Dynamics, q: &[f64; MAX_DOF], qd: &[f64; MAX_DOF], n: usize) {
+    fr.q = *q;
+    fr.qd = *qd;
+    fr.tool_position = d.position.into();
+    fr.tool_velocity = d.velocity.into();
+    fr.tool_angular_velocity = d.angular_velocity.into();
+    for r in 0..3 {
+        for c in 0..3 {
+            fr.tool_rotation[r][c] = d.rotation[(r, c)];
+        }
+        for c in 0..n {
+            fr.jacobian[r][c] = d.jacobian[(r, c)];
+            fr.jacobian[r + 3][c] = d.angular_jacobian[(r, c)];
+        }
+        fr.jdot_qdot[r] = d.jdot_qdot[r];
+        fr.jdot_qdot[r + 3] = d.angular_jdot_qdot[r];
+    }
+    for b in 0..=n {
+        fr.body_position[b] = d.body_position(b).into();
+        let rot = d.body_rotation(b);
+        for r in 0..3 {
+            for c in 0..3 {
+                fr.body_rotation[b][r][c] = rot[(r, c)];
+            }
+        }
+    }
+    for k in 0..n {
+        fr.joint_axis[k] = d.joint_axis(k).into();
+        fr.joint_origin[k] = d.joint_origin(k).into();
+    }
 }

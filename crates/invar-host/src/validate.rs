@@ -18,6 +18,12 @@ pub const MAX_LIMIT: f64 = 1e12;
 /// Most rapier solver iterations per step.
 pub const MAX_SOLVER_ITERATIONS: usize = 64;
 
+/// Most plant steps per control tick (`[plant] substeps`).
+pub const MAX_SUBSTEPS: u32 = 1000;
+
+/// Longest actuation delay (`[control] delay_ticks`).
+pub const MAX_DELAY_TICKS: u32 = 64;
+
 /// The byte offset of the value at `path` (table keys; array indices as numbers) in a parsed
 /// document, if it is written there.
 fn offset_in(doc: &Spanned<DeTable<'_>>, path: &[&str]) -> Option<usize> {
@@ -155,6 +161,15 @@ impl Scene {
                 &expected,
             )?;
         }
+        if let Some(n) = p.substeps {
+            let expected = format!("an integer in [1, {MAX_SUBSTEPS}]");
+            c.value(
+                &["plant", "substeps"],
+                n as f64,
+                within(1.0, MAX_SUBSTEPS as f64),
+                &expected,
+            )?;
+        }
         let m = &f.model;
         for (key, v) in [("mass_scale", m.mass_scale), ("inertia_scale", m.inertia_scale)] {
             if let Some(v) = v {
@@ -192,7 +207,24 @@ impl Scene {
         if let Some(v) = &s.force_bias {
             c.values(&["sensors", "force_bias"], v, within(-1e6, 1e6), "a bias within ±1e6 N")?;
         }
+        if let Some(v) = s.velocity_cutoff_hz {
+            c.value(
+                &["sensors", "velocity_cutoff_hz"],
+                v,
+                above(0.0, 0.5 / f.dt),
+                &format!("a cut-off in (0, {}] Hz (half the tick rate)", 0.5 / f.dt),
+            )?;
+        }
         let k = &f.control;
+        if let Some(d) = k.delay_ticks {
+            let expected = format!("an integer in [0, {MAX_DELAY_TICKS}]");
+            c.value(
+                &["control", "delay_ticks"],
+                d as f64,
+                within(0.0, MAX_DELAY_TICKS as f64),
+                &expected,
+            )?;
+        }
         if let Some(v) = k.inner_kp {
             c.value(
                 &["control", "inner_kp"],

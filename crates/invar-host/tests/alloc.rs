@@ -34,11 +34,17 @@ static GLOBAL: Counting = Counting;
 fn control_phase_does_not_allocate_after_warm_up() {
     // Fig. 1 (supervised robot) and Fig. 6 (supervised reference, operator, real-coordinate rows).
     for name in ["trajectory_supervision.toml", "haptic_rendering.toml"] {
-        check(name);
+        check(name, 20_000, 1);
+    }
+    // The realistic loop: encoder velocity estimate, actuation delay with its prediction, and the
+    // measurement on the true state after each of the 10 plant steps per tick (in the plant
+    // phase, where only rapier may allocate).
+    for name in ["trajectory_realistic.toml", "haptic_realistic.toml"] {
+        check(name, 4_000, 10);
     }
 }
 
-fn check(name: &str) {
+fn check(name: &str, ticks: u64, substeps: u64) {
     let path = format!("{}/../../scenes/{name}", env!("CARGO_MANIFEST_DIR"));
     let scene = Scene::load(&path).unwrap();
     let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
@@ -47,25 +53,35 @@ fn check(name: &str) {
     for _ in 0..200 {
         sim.step();
     }
-    let (mut host, mut plugins, mut plant) = (0, 0, 0);
-    // 10 s of the scene: walls, edges and corners are reached.
-    for _ in 0..20_000 {
+    let (mut host, mut plugins, mut plant, mut measuring) = (0, 0, 0, 0);
+    // 10 s of the scene (the first 2 s of the realistic ones): walls, edges and corners are
+    // reached.
+    for _ in 0..ticks {
         let h0 = HOST_ALLOCATIONS.load(Ordering::Relaxed);
         let p0 = sim.plugin_allocations().expect("SDK plugins count allocations");
         sim.control_phase();
         host += HOST_ALLOCATIONS.load(Ordering::Relaxed) - h0;
         plugins += sim.plugin_allocations().unwrap() - p0;
         let r0 = HOST_ALLOCATIONS.load(Ordering::Relaxed);
+        let p0 = sim.plugin_allocations().unwrap();
         sim.plant_phase();
         plant += HOST_ALLOCATIONS.load(Ordering::Relaxed) - r0;
+        measuring += sim.plugin_allocations().unwrap() - p0;
     }
     eprintln!(
-        "{name}: allocations over 20000 ticks: control phase {host} (host) + {plugins} (plugins); rapier plant step {plant}"
+        "{name}: allocations over {ticks} ticks: control phase {host} (host) + {plugins} (plugins); plant phase {plant}"
     );
     assert_eq!(host, 0, "{name}: the host's control phase allocated");
     assert_eq!(plugins, 0, "{name}: the plugins allocated in tick");
     // rapier's step allocates internally (8 per step in release, 9 in debug: change tracking,
     // solver vectors, LU factorisations; see ARCHITECTURE.md): recorded, not avoidable through
     // its API; it must at least stay bounded per step.
-    assert!(plant <= 20_000 * 64, "rapier allocations per step grew: {plant}");
+    // Exactly rapier's own per step and nothing else: the measurement on the true state (host
+    // and plugins' evaluate) allocates nothing.
+    let per_step = if cfg!(debug_assertions) { 9 } else { 8 };
+    assert!(
+        plant <= ticks * substeps * per_step,
+        "{name}: the plant phase allocated {plant} times, more than rapier's {per_step} per step"
+    );
+    assert_eq!(measuring, 0, "{name}: the plugins allocated in evaluate");
 }

@@ -215,6 +215,29 @@ fn out_of_range_values_are_refused_at_their_value() {
         ),
         ("", "", "[limits]\nforce = 0.0\n", "a positive, finite bound", "8:9"),
         ("", "", "[limits]\nrow = 1e308\n", "bound of at most 1e12", "8:7"),
+        ("", "", "substeps = 0\n", "an integer in [1, 1000]", "7:12"),
+        ("", "", "[control]\ndelay_ticks = 65\n", "an integer in [0, 64]", "8:15"),
+        (
+            "",
+            "",
+            "[sensors]\nvelocity_cutoff_hz = 2000.0\n",
+            "Hz (half the tick rate)",
+            "8:22",
+        ),
+        (
+            "",
+            "",
+            "[sensors]\nvelocity = \"guess\"\n",
+            "unknown variant `guess`",
+            "8:12",
+        ),
+        (
+            "",
+            "",
+            "[control]\nsupervised = \"reference\"\ndelay_ticks = 1\npredict_delay = true\n",
+            "predict_delay works on supervised = \"tool\" only",
+            "10:17",
+        ),
     ];
     for (from, to, appended, what, at) in cases {
         let e = edited("range", from, to, appended);

@@ -156,25 +156,117 @@ fn supervised_run_equals_the_passthrough_run_until_the_first_activation() {
 }
 
 #[test]
-fn model_error_scenes_stay_within_a_tenth_of_a_millimetre() {
-    // Documented: 1.5e-5 m and 0 m (README); within 3×.
-    for (name, bound) in [
-        ("trajectory_model_error.toml", 4.5e-5),
-        ("haptic_model_error.toml", 1e-9),
-    ] {
-        let r = run_scene(scene(name), &RunOptions::default()).unwrap();
-        assert!(r.faults.is_empty(), "{name}: {:?}", r.faults);
-        assert!(
-            r.max_violation_m <= bound,
-            "{name}: max violation {} m",
-            r.max_violation_m
-        );
-        // The reference is the host's own double integrator even with model error: the
-        // correction stays passive (every binding curved row on its mid-step tangent).
-        if let Some(w) = &r.corrective_work {
-            assert!(w.net_j <= 0.0 && w.positive_j < 1e-6, "{name}: corrective work {w:?}");
-        }
-    }
+fn model_error_scenes_keep_their_documented_figures() {
+    // Documented (README): trajectory 1.4e-5 m on the true state (encoder readings, filtered
+    // velocity); within 3×.
+    let r = run_scene(scene("trajectory_model_error.toml"), &RunOptions::default()).unwrap();
+    assert!(r.faults.is_empty(), "{:?}", r.faults);
+    assert!(
+        r.fidelity.idealised,
+        "one plant step per tick and no delay are idealisations"
+    );
+    assert!(
+        r.max_violation_m <= 4.2e-5 && r.max_violation_m > 1.4e-5 / 3.0,
+        "trajectory_model_error: {} m",
+        r.max_violation_m
+    );
+    // Haptic: the model believes the arm 10 % heavier, so the tool floats above the floor
+    // (documented: 7.4e-4 m above it) while x_d rests on it (2.5e-11 m); within 3× both.
+    let r = run_scene(scene("haptic_model_error.toml"), &RunOptions::default()).unwrap();
+    assert!(r.faults.is_empty(), "{:?}", r.faults);
+    let floor = r.constraints.iter().find(|c| c.name.ends_with("cosine_floor")).unwrap();
+    let on_xd = floor.max_y_reference.unwrap();
+    assert!(on_xd <= 7.5e-11, "y6 on x_d {on_xd}");
+    assert!(
+        floor.max_y < -7.4e-4 / 3.0 && floor.max_y > -7.4e-4 * 3.0,
+        "the tool hovers above the floor: y6 on the tool {}",
+        floor.max_y
+    );
+    let w = r.corrective_work.unwrap();
+    assert!(w.net_j <= 0.0 && w.positive_j < 4.5e-7, "corrective work {w:?}");
+}
+
+#[test]
+fn realistic_trajectory_scene_meets_its_target_on_the_true_state() {
+    let r = run_scene(scene("trajectory_realistic.toml"), &RunOptions::default()).unwrap();
+    eprintln!("{}", r.summary());
+    assert!(r.faults.is_empty(), "{:?}", r.faults);
+    assert!(!r.fidelity.idealised, "{}", r.fidelity.label());
+    // Target ≤ 1e-4 m (the paper's hardware: 4e-4 m); documented 3.3e-5 m, within 3×.
+    assert!(
+        r.max_violation_m <= 1e-4 && r.max_violation_m > 3.3e-5 / 3.0,
+        "max violation {} m",
+        r.max_violation_m
+    );
+    let between = r
+        .max_violation_between_samples_m
+        .expect("substeps measure between samples");
+    assert!(between > 0.0 && r.max_violation_m == r.max_violation_at_samples_m.max(between));
+    assert!(r.max_active_constraints >= 2);
+}
+
+#[test]
+fn realistic_haptic_scene_meets_its_targets_on_the_true_state() {
+    let r = run_scene(scene("haptic_realistic.toml"), &RunOptions::default()).unwrap();
+    eprintln!("{}", r.summary());
+    assert!(r.faults.is_empty(), "{:?}", r.faults);
+    assert!(!r.fidelity.idealised, "{}", r.fidelity.label());
+    // Target: y₆ on x_d ≤ 2.5e-5 m (the paper's chattering); documented 2.1e-7 m (between
+    // samples: x_d at the samples stays within 1e-10 m), within 3×.
+    let floor = r.constraints.iter().find(|c| c.name.ends_with("cosine_floor")).unwrap();
+    let on_xd = floor.max_y_reference.unwrap();
+    assert!(
+        on_xd <= 6.3e-7 && on_xd > 2.1e-7 / 3.0,
+        "y6 on x_d {on_xd} (target 2.5e-5)"
+    );
+    // The heavier arm sags into the floor: documented 3.6e-3 m on the tool, within 3×.
+    assert!(
+        floor.max_y > 3.6e-3 / 3.0 && floor.max_y < 3.6e-3 * 3.0,
+        "y6 on the tool {}",
+        floor.max_y
+    );
+    // Net dissipative: documented net −5.2e-2 J, positive part 1.7e-7 J; within 3×.
+    let w = r.corrective_work.unwrap();
+    assert!(w.net_j < -1.7e-2 && w.positive_j < 5.1e-7, "corrective work {w:?}");
+    assert_eq!(r.max_active_constraints, 3);
+}
+
+#[test]
+fn substeps_show_the_continuous_time_rule_overshooting_between_samples() {
+    // The exact (continuous-time) rule, the plant stepped 10 times per tick: the worst violation
+    // lies between two samples. Documented (README): 5.9e-5 m; within 3×.
+    let path = variant(
+        "trajectory_supervision.toml",
+        &[
+            ("mode = \"sampled\"", "mode = \"exact\""),
+            ("[plant]\n", "[plant]\nsubsteps = 10\n"),
+        ],
+        "",
+    );
+    let r = run_scene(&path, &RunOptions::default()).unwrap();
+    let between = r.max_violation_between_samples_m.unwrap();
+    assert!(
+        between > r.max_violation_at_samples_m,
+        "between samples {between} m, at samples {} m",
+        r.max_violation_at_samples_m
+    );
+    assert!(
+        between <= 1.8e-4 && between > 2e-5,
+        "exact mode between samples {between} m"
+    );
+    // The sampled rule no longer copies the plant's integrator: documented 4.9e-6 m (1.6e-9 m
+    // with one plant step per tick); within 3×.
+    let path = variant(
+        "trajectory_supervision.toml",
+        &[("[plant]\n", "[plant]\nsubsteps = 10\n")],
+        "",
+    );
+    let r = run_scene(&path, &RunOptions::default()).unwrap();
+    assert!(
+        r.max_violation_m <= 1.5e-5 && r.max_violation_m > 1.6e-6,
+        "sampled with substeps: {} m",
+        r.max_violation_m
+    );
 }
 
 #[test]
@@ -192,8 +284,9 @@ fn cbf_baseline_and_joint_limits_run_on_the_trajectory_scene() {
     assert!(r.faults.is_empty(), "{:?}", r.faults);
     assert_eq!(r.constraints.len(), 6 + 12, "sector rows and 4 rows per joint");
     assert!(r.constraints.iter().any(|c| c.name.contains("joint-limits/q1_upper")));
-    // The CBF filter is a different rule, but it must keep the sector to the paper's order too.
-    assert!(r.max_violation_m < 1e-3, "cbf-qp violation {}", r.max_violation_m);
+    // The joint-limit rows must not change the CBF filter's figure on the sector (documented for
+    // trajectory_cbf: 2.1e-7 m; here 2.1e-7 m too); within 3×.
+    assert!(r.max_violation_m <= 6.3e-7, "cbf-qp violation {}", r.max_violation_m);
     assert!(
         r.plugins
             .iter()
@@ -282,7 +375,12 @@ fn realtime_runs_are_paced_to_the_wall_clock() {
     assert!(r.wall_time_s >= 0.24, "a paced 0.25 s run took {} s", r.wall_time_s);
     assert!(r.realtime_factor <= 1.05, "realtime factor {}", r.realtime_factor);
     let rt = r.realtime.expect("pacing statistics");
-    assert!(rt.jitter_us.max >= 0.0 && rt.deadline_misses <= r.ticks);
+    // Every tick's lateness was recorded: a sleep always wakes a little late.
+    assert!(
+        rt.jitter_us.p50 > 0.0 && rt.jitter_us.p99 >= rt.jitter_us.p50 && rt.jitter_us.max >= rt.jitter_us.p99,
+        "jitter {:?}",
+        rt.jitter_us
+    );
     // Unpaced runs report no pacing.
     let r = run_scene(
         scene("trajectory_supervision.toml"),

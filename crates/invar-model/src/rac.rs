@@ -5,7 +5,7 @@
 //! near a singularity (and for non-square J), where the result is flagged.
 
 use crate::{Dynamics, MAX_DOF, Model};
-use nalgebra::{Matrix3, SVector, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Settings of the resolved acceleration controller.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,6 +119,33 @@ pub fn computed_torque(
     }
     out.singular = false;
     torques(model, dynamics, qd, &a, force, options, out);
+}
+
+/// The model's forward dynamics: the joint acceleration q̈ = M⁻¹(τ − n − D q̇) that torque
+/// `tau` gives at the state evaluated in `dynamics` (velocity `qd`), with the model's viscous
+/// damping D where `options` compensates it (so that the torques of [`resolve`] and
+/// [`computed_torque`] give back their q̈ unless they saturated). `None` if M is not positive
+/// definite. Allocation-free (Cholesky on the fixed-size matrix).
+pub fn forward_acceleration(
+    model: &Model,
+    dynamics: &Dynamics,
+    qd: &[f64],
+    tau: &[f64],
+    options: &RacOptions,
+) -> Option<SVector<f64, MAX_DOF>> {
+    let n = model.dof();
+    let mut m = SMatrix::<f64, MAX_DOF, MAX_DOF>::identity();
+    m.view_mut((0, 0), (n, n))
+        .copy_from(&dynamics.mass_matrix.view((0, 0), (n, n)));
+    let mut rhs = SVector::<f64, MAX_DOF>::zeros();
+    for k in 0..n {
+        rhs[k] = tau[k] - dynamics.bias[k];
+        if options.compensate_damping {
+            rhs[k] -= model.damping()[k] * qd[k];
+        }
+    }
+    let qdd = m.cholesky()?.solve(&rhs);
+    qdd.iter().all(|v| v.is_finite()).then_some(qdd)
 }
 
 /// τ = M q̈ + n [+ D q̇] [− Jᵀ f̂], saturated, into `out`.

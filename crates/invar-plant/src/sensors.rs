@@ -1,8 +1,10 @@
-//! Sensor models: encoder quantization and a force/torque sensor with bias and Gaussian noise.
+//! Sensor models: encoder quantization, joint velocity estimated from encoder readings, and a
+//! force/torque sensor with bias and Gaussian noise.
 //!
-//! Both are deterministic (the noise comes from a seeded generator), allocation-free, and
+//! All are deterministic (the noise comes from a seeded generator), allocation-free, and
 //! optional: a scene that configures none reads the plant's exact state.
 
+use invar_robot::MAX_DOF;
 use nalgebra::Vector3;
 
 /// An incremental encoder: positions are reported in whole counts.
@@ -27,6 +29,57 @@ impl Encoder {
     pub fn quantize(&self, q: f64) -> f64 {
         let r = self.resolution();
         (q / r).round() * r
+    }
+}
+
+/// Joint velocity estimated from sampled (quantised) joint positions: the backward difference
+/// dₖ = (qₖ − qₖ₋₁)/dt, optionally through a first-order low-pass
+/// vₖ = vₖ₋₁ + α (dₖ − vₖ₋₁) with α = 1 − exp(−2π f_c dt) (the exact discretisation of a
+/// first-order lag of cut-off f_c). The difference lags the true velocity by about dt/2, the
+/// low-pass by a further 1/(2π f_c); one encoder count changes the difference by
+/// resolution/dt (ViSHaRD3 at 2 kHz: 0.063 rad/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelocityEstimator {
+    dt: f64,
+    alpha: f64,
+    n: usize,
+    last: [f64; MAX_DOF],
+    estimate: [f64; MAX_DOF],
+}
+
+impl VelocityEstimator {
+    /// An estimator for `n ≤ MAX_DOF` joints at sample time `dt`, starting from the readings
+    /// `q0` and the velocity `qd0` (the scene's initial state, known to the controller).
+    /// `cutoff_hz = None` is the plain difference.
+    pub fn new(dt: f64, cutoff_hz: Option<f64>, q0: &[f64], qd0: &[f64]) -> VelocityEstimator {
+        let n = q0.len().min(MAX_DOF);
+        let mut last = [0.0; MAX_DOF];
+        let mut estimate = [0.0; MAX_DOF];
+        last[..n].copy_from_slice(&q0[..n]);
+        estimate[..n].copy_from_slice(&qd0[..n.min(qd0.len())]);
+        let alpha = cutoff_hz.map_or(1.0, |f| 1.0 - (-std::f64::consts::TAU * f * dt).exp());
+        VelocityEstimator {
+            dt,
+            alpha,
+            n,
+            last,
+            estimate,
+        }
+    }
+
+    /// The low-pass gain α (1 for the plain difference).
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+
+    /// Takes the readings `q` of this sample and returns the velocity estimate.
+    pub fn update(&mut self, q: &[f64]) -> &[f64] {
+        for k in 0..self.n {
+            let d = (q[k] - self.last[k]) / self.dt;
+            self.estimate[k] += self.alpha * (d - self.estimate[k]);
+        }
+        self.last[..self.n].copy_from_slice(&q[..self.n]);
+        &self.estimate[..self.n]
     }
 }
 
@@ -132,6 +185,31 @@ mod tests {
             assert!((m - q).abs() <= r / 2.0 + 1e-15);
             assert!(((m / r) - (m / r).round()).abs() < 1e-6);
         }
+    }
+
+    #[test]
+    fn velocity_estimates_follow_a_ramp_with_their_lag() {
+        // q = w t, read through the ViSHaRD3's encoders at 2 kHz.
+        let (dt, w) = (0.0005, 0.3);
+        let e = Encoder::VISHARD3;
+        let mut diff = VelocityEstimator::new(dt, None, &[0.0], &[w]);
+        let mut lp = VelocityEstimator::new(dt, Some(200.0), &[0.0], &[w]);
+        let (mut worst_diff, mut worst_lp) = (0.0f64, 0.0f64);
+        for k in 1..4000 {
+            let q = e.quantize(w * k as f64 * dt);
+            worst_diff = worst_diff.max((diff.update(&[q])[0] - w).abs());
+            worst_lp = worst_lp.max((lp.update(&[q])[0] - w).abs());
+        }
+        // The difference errs by at most one count per sample; the low-pass by less.
+        let count = e.resolution() / dt;
+        assert!(worst_diff <= count * 1.000001, "difference off by {worst_diff}");
+        assert!(worst_diff > 0.5 * count, "the quantisation must show: {worst_diff}");
+        assert!(
+            worst_lp < 0.7 * worst_diff,
+            "low-pass {worst_lp} vs difference {worst_diff}"
+        );
+        // α of a 200 Hz lag at 2 kHz.
+        assert!((lp.alpha() - (1.0 - (-std::f64::consts::TAU * 0.1f64).exp())).abs() < 1e-15);
     }
 
     #[test]

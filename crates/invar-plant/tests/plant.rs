@@ -319,3 +319,64 @@ fn a_restored_state_replays_bit_for_bit() {
     // And the run moved: the comparison is not between constants.
     assert!(first[0].0 != first[999].0);
 }
+
+/// The torque of the swing below at time `s`.
+fn swing_torque(s: f64) -> [f64; 3] {
+    [3.0 * (7.0 * s).sin(), 6.0 + 2.0 * (11.0 * s).cos(), -1.5]
+}
+
+fn swing_plant(k: usize) -> Plant {
+    let mut plant = Plant::new(
+        &robot(),
+        None,
+        &PlantOptions {
+            dt: 0.0005 / k as f64,
+            friction: Some(vec![0.0; 3]),
+            joint_limits: false,
+            ..PlantOptions::default()
+        },
+    )
+    .unwrap();
+    plant.set_state(&[0.7, 0.8, -1.8], &[0.0; 3]).unwrap();
+    plant
+}
+
+/// Why the realistic scenes step rapier 10 times per tick. rapier integrates to first order, so
+/// the error of one 0.5 ms tick (from the same state, under the same held torque) against 200
+/// substeps falls as 1/k. Along 0.4 s of a fast swing from rest (tool speeds up to 1.6 m/s),
+/// worst tool-position error of one tick (release build): k = 1: 1.6e-5 m, k = 10: 1.5e-6 m,
+/// k = 40: 3.1e-7 m. With k = 1 rapier's own error per tick is as large as the encoder
+/// quantisation at the tool (1.6e-5 m) and of the order of the violations the realistic scenes
+/// measure; with k = 10 it is a tenth of both, at 4.4 µs per substep.
+#[test]
+fn substeps_converge_at_first_order() {
+    let (dt, ticks) = (0.0005, 800);
+    let mut reference = swing_plant(200);
+    let mut plants: Vec<(usize, Plant, f64)> = [1, 10, 40].iter().map(|&k| (k, swing_plant(k), 0.0)).collect();
+    for t in 0..ticks {
+        let tau = swing_torque(t as f64 * dt);
+        let start = reference.state();
+        reference.set_torques(&tau);
+        for _ in 0..200 {
+            reference.step();
+        }
+        for (k, p, worst) in plants.iter_mut() {
+            p.restore(&start).unwrap();
+            p.set_torques(&tau);
+            for _ in 0..*k {
+                p.step();
+            }
+            *worst = worst.max((p.tool_position() - reference.tool_position()).norm());
+        }
+    }
+    let e: Vec<f64> = plants.iter().map(|p| p.2).collect();
+    eprintln!(
+        "one-tick tool error vs 200 substeps: k=1 {:.2e} m, k=10 {:.2e} m, k=40 {:.2e} m",
+        e[0], e[1], e[2]
+    );
+    // First order: ten times the substeps, about a tenth of the error; and the documented figure
+    // for k = 10 within 3×.
+    assert!(e[1] < e[0] / 5.0 && e[1] > e[0] / 20.0, "k=1 {}, k=10 {}", e[0], e[1]);
+    assert!(e[2] < e[1] / 2.5, "k=10 {}, k=40 {}", e[1], e[2]);
+    assert!(e[1] < 3.0 * 1.5e-6 && e[1] > 1.5e-6 / 3.0, "k=10: {}", e[1]);
+}

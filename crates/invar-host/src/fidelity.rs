@@ -1,0 +1,71 @@
+//! What a scene's loop idealises and what it models of a real one (the report's `fidelity`,
+//! the label of every figure it prints), read from the scene as the host builds it.
+
+use crate::report::Fidelity;
+use crate::scene::{SceneFile, VelocitySensing};
+
+/// The loop of scene `f`, built with `velocity` sensing.
+pub(crate) fn fidelity(f: &SceneFile, velocity: VelocitySensing, urdf_friction: &[f64]) -> Fidelity {
+    let mut idealisations = Vec::new();
+    let mut modelled = Vec::new();
+    let m = &f.model;
+    let scales = [
+        ("mass", m.mass_scale.unwrap_or(1.0)),
+        ("inertia", m.inertia_scale.unwrap_or(1.0)),
+        ("damping", m.damping_scale.unwrap_or(1.0)),
+    ];
+    let mut errors: Vec<String> = scales
+        .iter()
+        .filter(|(_, s)| *s != 1.0)
+        .map(|(what, s)| format!("model {what} ×{s}"))
+        .collect();
+    let friction = f.plant.friction.as_deref().unwrap_or(urdf_friction);
+    if let Some(worst) = friction.iter().copied().reduce(f64::max).filter(|v| *v > 0.0) {
+        errors.push(format!("dry friction up to {worst} N·m not in the model"));
+    }
+    if f.plant.damping.is_some() {
+        errors.push("plant damping differs from the model's".into());
+    }
+    if m.armature.is_some() && m.armature != f.plant.armature {
+        errors.push("armature differs from the model's".into());
+    }
+    if errors.is_empty() {
+        idealisations.push("exact model".to_string());
+    } else {
+        modelled.push(errors.join(", "));
+    }
+    match f.sensors.encoder_counts_per_rev {
+        Some(c) => modelled.push(format!("encoders ({c} counts/rev)")),
+        None => idealisations.push("exact joint angles".into()),
+    }
+    match velocity {
+        VelocitySensing::Exact => idealisations.push("true joint velocity".into()),
+        VelocitySensing::Difference => modelled.push("velocity by difference".into()),
+        VelocitySensing::Filtered => modelled.push(format!(
+            "velocity filtered at {} Hz",
+            f.sensors.velocity_cutoff_hz.unwrap_or(crate::run::VELOCITY_CUTOFF_HZ)
+        )),
+    }
+    match f.control.delay_ticks.unwrap_or(0) {
+        0 => idealisations.push("no actuation delay".into()),
+        d => modelled.push(format!(
+            "{d} tick(s) actuation delay{}",
+            if f.control.predict_delay { ", predicted" } else { "" }
+        )),
+    }
+    match f.plant.substeps.unwrap_or(1) {
+        1 => idealisations.push(
+            "plant stepped once per tick (a prediction can copy its integrator; nothing measured between samples)"
+                .into(),
+        ),
+        k => modelled.push(format!("{k} plant steps per tick, measured at each")),
+    }
+    if f.sensors.force_noise_std.is_some() || f.sensors.force_bias.is_some() {
+        modelled.push("F/T noise and bias".into());
+    }
+    Fidelity {
+        idealised: !idealisations.is_empty(),
+        idealisations,
+        modelled,
+    }
+}
