@@ -243,19 +243,17 @@ impl Report {
             s += &format!(
                 "  {:<44} {:>12} {:>12}\n",
                 format!(
-                    "vs the paper ({}, hardware){}",
-                    self.paper_source.as_deref().unwrap_or("published"),
-                    if self.fidelity.idealised {
-                        " - ours idealised"
-                    } else {
-                        ""
-                    }
+                    "vs the paper ({}, hardware)",
+                    self.paper_source.as_deref().unwrap_or("published")
                 ),
                 "paper",
                 "ours"
             );
             for c in &self.paper {
                 s += &format!("  {:<44} {:>12.3e} {:>12.3e}\n", c.quantity, c.paper, c.ours);
+            }
+            if self.fidelity.idealised {
+                s += "  (ours from an idealised loop: not like for like with the hardware)\n";
             }
         }
         if let Some(w) = self.corrective_work {

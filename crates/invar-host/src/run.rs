@@ -188,7 +188,8 @@ impl Simulation {
         self.model.joint_names()
     }
 
-    /// Joint torques commanded in the last tick (saturated), N·m.
+    /// Joint torques commanded in the last tick (saturated), N·m; under `[control]
+    /// delay_ticks = d` the plant is driven by the ones commanded d ticks earlier.
     pub fn torques(&self) -> &[f64] {
         &self.run.rac_out.tau[..self.model.dof()]
     }
@@ -255,7 +256,9 @@ impl Simulation {
 
     /// The constraint rows evaluated on the robot's real coordinates (tool position and
     /// velocity) when the supervised system is a reference (Fig. 6); `None` in Fig. 1 scenes,
-    /// where [`Frame::rows`] already are. Updated each tick.
+    /// where [`Frame::rows`] already are. Updated each tick: at the sensed state, or, where the
+    /// host measures the true state (`measure.rs`), at the true state after the tick's last
+    /// plant step.
     pub fn real_rows(&self) -> Option<&[AbiRow]> {
         (self.supervised == Supervised::Reference).then(|| &self.scratch.rows[..self.frame.row_count as usize])
     }

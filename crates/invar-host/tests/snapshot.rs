@@ -103,12 +103,15 @@ fn a_plugin_that_cannot_save_its_state_is_named() {
 
 #[test]
 fn the_other_shipped_scenes_replay_from_a_snapshot_too() {
-    // Unsupervised, friction and encoders, the CBF baseline, the exact-model haptic scene.
+    // Unsupervised, friction and encoders, the CBF baseline, the exact-model haptic scene, and
+    // the realistic loops (velocity estimator, torques in flight, true-state statistics).
     for name in [
         "trajectory_passthrough.toml",
         "trajectory_model_error.toml",
         "trajectory_cbf.toml",
         "haptic_rendering.toml",
+        "trajectory_realistic.toml",
+        "haptic_realistic.toml",
     ] {
         replays(name, 3000, 3000);
     }
