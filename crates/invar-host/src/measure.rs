@@ -12,7 +12,7 @@ use invar_abi::{MAX_DOF, MAX_INPUTS};
 
 /// Which statistic a measurement feeds.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Stat {
+pub(crate) enum Stat {
     /// The real coordinates at a sampling instant.
     Sample,
     /// The real coordinates between two samples.
@@ -81,7 +81,7 @@ impl Simulation {
     }
 
     /// Every healthy constraint set's rows on the scratch frame, into the statistic `into`.
-    fn evaluate_rows(&mut self, into: Stat) {
+    pub(crate) fn evaluate_rows(&mut self, into: Stat) {
         let sc = &mut *self.scratch;
         for slot in self
             .slots

@@ -173,6 +173,11 @@ pub struct Simulation {
 }
 
 impl Simulation {
+    /// What the scene's loop idealises and models (the report's `fidelity`).
+    pub fn fidelity(&self) -> &Fidelity {
+        &self.fidelity
+    }
+
     /// The scene's name.
     pub fn name(&self) -> &str {
         &self.name
@@ -254,13 +259,14 @@ impl Simulation {
             .collect()
     }
 
-    /// The constraint rows evaluated on the robot's real coordinates (tool position and
-    /// velocity) when the supervised system is a reference (Fig. 6); `None` in Fig. 1 scenes,
-    /// where [`Frame::rows`] already are. Updated each tick: at the sensed state, or, where the
-    /// host measures the true state (`measure.rs`), at the true state after the tick's last
-    /// plant step.
+    /// The constraint rows on the robot's real coordinates and true state, where they differ
+    /// from the rows the supervisor saw ([`Frame::rows`]): in Fig. 6 scenes (evaluated on the
+    /// tool's state instead of the reference's) and wherever the host measures the true state
+    /// (encoders, estimated velocity, prediction, substeps: then at the end of the tick's last
+    /// plant step). `None` otherwise, where [`Frame::rows`] already are. Updated each tick.
     pub fn real_rows(&self) -> Option<&[AbiRow]> {
-        (self.supervised == Supervised::Reference).then(|| &self.scratch.rows[..self.frame.row_count as usize])
+        (self.supervised == Supervised::Reference || self.measures_truth)
+            .then(|| &self.scratch.rows[..self.frame.row_count as usize])
     }
 
     /// The supervisor call's time in the last tick (µs).

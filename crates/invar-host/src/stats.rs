@@ -2,7 +2,7 @@
 
 use crate::report::{ConstraintReport, CorrectiveWork, Percentiles, RealtimeReport, Report};
 use crate::run::Simulation;
-use crate::scene::{Kind, Supervised};
+use crate::scene::Supervised;
 use invar_abi::AbiRow;
 
 /// Per-row statistics.
@@ -121,18 +121,7 @@ impl Simulation {
         sc.clone_from_head(fr);
         sc.state_position[..3].copy_from_slice(&fr.tool_position);
         sc.state_velocity[..3].copy_from_slice(&fr.tool_velocity);
-        for slot in self
-            .slots
-            .iter_mut()
-            .filter(|s| s.kind == Kind::Constraint && !s.faulted)
-        {
-            if let Some(Ok(())) = slot.instance.evaluate(sc) {
-                let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
-                for i in o..o + c {
-                    self.run.rows[i].max_y = self.run.rows[i].max_y.max(report_y(&sc.rows[i]));
-                }
-            }
-        }
+        self.evaluate_rows(crate::measure::Stat::Sample);
     }
 
     /// The report of the ticks run so far.

@@ -67,6 +67,12 @@ impl Checker<'_> {
         })
     }
 
+    /// An integer `n` (at `path`) in [lo, hi].
+    fn integer(&self, path: &[&str], n: u64, lo: u64, hi: u64) -> Result<(), HostError> {
+        let expected = format!("an integer in [{lo}, {hi}]");
+        self.value(path, n as f64, within(lo as f64, hi as f64), &expected)
+    }
+
     /// Every entry of `v` (at `path`), as [`Checker::value`].
     fn values(&self, path: &[&str], v: &[f64], ok: impl Fn(f64) -> bool, expected: &str) -> Result<(), HostError> {
         for (i, x) in v.iter().enumerate() {
@@ -153,22 +159,15 @@ impl Scene {
             }
         }
         if let Some(n) = p.solver_iterations {
-            let expected = format!("an integer in [1, {MAX_SOLVER_ITERATIONS}]");
-            c.value(
+            c.integer(
                 &["plant", "solver_iterations"],
-                n as f64,
-                within(1.0, MAX_SOLVER_ITERATIONS as f64),
-                &expected,
+                n as u64,
+                1,
+                MAX_SOLVER_ITERATIONS as u64,
             )?;
         }
         if let Some(n) = p.substeps {
-            let expected = format!("an integer in [1, {MAX_SUBSTEPS}]");
-            c.value(
-                &["plant", "substeps"],
-                n as f64,
-                within(1.0, MAX_SUBSTEPS as f64),
-                &expected,
-            )?;
+            c.integer(&["plant", "substeps"], n.into(), 1, MAX_SUBSTEPS.into())?;
         }
         let m = &f.model;
         for (key, v) in [("mass_scale", m.mass_scale), ("inertia_scale", m.inertia_scale)] {
@@ -217,13 +216,7 @@ impl Scene {
         }
         let k = &f.control;
         if let Some(d) = k.delay_ticks {
-            let expected = format!("an integer in [0, {MAX_DELAY_TICKS}]");
-            c.value(
-                &["control", "delay_ticks"],
-                d as f64,
-                within(0.0, MAX_DELAY_TICKS as f64),
-                &expected,
-            )?;
+            c.integer(&["control", "delay_ticks"], d.into(), 0, MAX_DELAY_TICKS.into())?;
         }
         if let Some(v) = k.inner_kp {
             c.value(

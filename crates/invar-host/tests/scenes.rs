@@ -352,12 +352,13 @@ fn on_the_boundary_the_tool_follows_the_projected_reference() {
         "{checked} ticks on the boundary; distance from the projected reference: planes {planes:.3e} m, radii {curved:.3e} m"
     );
     assert!(checked > 2000, "the excursions are long enough to test");
-    assert!(planes <= 1e-3, "tool {planes} m from the projection on a plane wall");
+    // Documented (docs/paper.md): 6e-6 m on the planes, 6e-4 m on the radii; within 3×.
+    assert!(planes <= 1.8e-5, "tool {planes} m from the projection on a plane wall");
     // On the radius walls the PD's velocity feed-forward is the reference's own tangential
     // velocity, not the projection's (ω·r_ref instead of ω·r_wall), so the tool lags along the
     // wall by an amount that grows with the excursion's depth: 2.5e-3 m for a reference 9 cm
     // inside the inner radius, 6e-4 m for the shipped 3.8 cm.
-    assert!(curved <= 1e-3, "tool {curved} m from the projection on a radius wall");
+    assert!(curved <= 1.8e-3, "tool {curved} m from the projection on a radius wall");
 }
 
 #[test]

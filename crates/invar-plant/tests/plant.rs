@@ -229,7 +229,8 @@ fn resolved_acceleration_holds_pose_under_gravity() {
     let errors = closed_loop(|_| (hold, Vector3::zeros(), Vector3::zeros()), 3.0, q0);
     let steady = errors[errors.len() - 200..].iter().cloned().fold(0.0, f64::max);
     eprintln!("steady-state hold error: {steady:.3e} m");
-    assert!(steady <= 1e-6, "steady-state error {steady} m");
+    // Documented (README): 7e-15 m, rounding; bounded at 1e-13 m so that any bias fails.
+    assert!(steady <= 1e-13, "steady-state error {steady} m");
 }
 
 #[test]
@@ -253,7 +254,8 @@ fn resolved_acceleration_tracks_circle() {
     let tail = &errors[2000..];
     let rms = (tail.iter().map(|e| e * e).sum::<f64>() / tail.len() as f64).sqrt();
     eprintln!("circle tracking RMS error: {rms:.3e} m");
-    assert!(rms <= 1e-4, "RMS {rms} m");
+    // Documented (README): 1.6e-5 m; within 3×.
+    assert!(rms <= 4.8e-5, "RMS {rms} m");
 }
 
 #[test]

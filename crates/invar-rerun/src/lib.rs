@@ -156,6 +156,13 @@ impl Recorder {
         .send(&rec)?;
         rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
             .map_err(rr)?;
+        // What the loop idealises, first in the events: every figure of the recording is of it.
+        rec.set_duration_secs("sim_time", 0.0);
+        rec.log(
+            "events",
+            &rerun::TextLog::new(format!("loop {}", sim.fidelity().label())).with_level(rerun::TextLogLevel::INFO),
+        )
+        .map_err(rr)?;
         shapes::log_robot(&rec, sim, &links)?;
         rec.log_static("world/tool_frame", &rerun::TransformAxes3D::new(0.05))
             .map_err(rr)?;

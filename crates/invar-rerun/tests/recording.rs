@@ -121,7 +121,8 @@ fn trajectory_recording_reads_back_with_the_report_values() {
         rows["/world/constraints/sector/outer_radius"] >= 3,
         "mesh, then recoloured on and off"
     );
-    assert!(rows["/events"] >= 1, "an IC phase starts within 3 s");
+    // The loop's fidelity line at the start, then the phases.
+    assert!(rows["/events"] >= 2, "the loop line and an IC phase within 3 s");
     assert!(
         !rows.contains_key("/plots/y_reference/sector/top_wall"),
         "a robot-supervised scene"
