@@ -3,17 +3,24 @@
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use invar_model::{Dynamics, Model, ModelOptions};
-use invar_robot::Robot;
+use invar_robot::{ChainSpec, Robot};
 use serde_json::json;
 use std::path::PathBuf;
 
 /// Robot subcommands.
 #[derive(Subcommand)]
 pub enum RobotCommand {
-    /// Print the kinematic tree, joints, limits and masses.
+    /// Print the kinematic tree, joints, limits and masses, and whether the chain is usable
+    /// (exits non-zero when it is not).
     Inspect {
         /// The URDF file.
         urdf: PathBuf,
+        /// The chain's first link (default: the root link).
+        #[arg(long)]
+        base: Option<String>,
+        /// The tool link (default: the deepest leaf link).
+        #[arg(long)]
+        tool: Option<String>,
     },
     /// Print tool position, J, J̇q̇, M, n and g at a state (the controller's model).
     Dynamics {
@@ -37,7 +44,7 @@ pub enum RobotCommand {
 /// Runs a robot subcommand, printing to stdout.
 pub fn run(cmd: RobotCommand) -> Result<()> {
     match cmd {
-        RobotCommand::Inspect { urdf } => inspect(&urdf),
+        RobotCommand::Inspect { urdf, base, tool } => inspect(&urdf, base, tool),
         RobotCommand::Dynamics {
             urdf,
             q,
@@ -52,7 +59,7 @@ fn load(urdf: &PathBuf) -> Result<Robot> {
     Robot::from_urdf_file(urdf).with_context(|| format!("loading robot {}", urdf.display()))
 }
 
-fn inspect(urdf: &PathBuf) -> Result<()> {
+fn inspect(urdf: &PathBuf, base: Option<String>, tool: Option<String>) -> Result<()> {
     let robot = load(urdf)?;
     println!(
         "robot `{}` ({}): {} links, {} joints, {:.3} kg",
@@ -106,15 +113,28 @@ fn inspect(urdf: &PathBuf) -> Result<()> {
             None => println!("  {:<14} massless", l.name),
         }
     }
-    match robot.serial_chain(None) {
-        Ok(chain) => println!(
-            "\nserial chain: {} DoF, tool frame `{}`",
-            chain.dof(),
-            robot.links[chain.tool_link].name
-        ),
-        Err(e) => println!("\nnot usable as a serial chain: {e}"),
+    let spec = ChainSpec {
+        base,
+        tool,
+        ..ChainSpec::default()
+    };
+    match robot.chain(&spec) {
+        Ok(chain) => {
+            println!(
+                "\nserial chain: {} DoF, tool frame `{}`",
+                chain.dof(),
+                robot.links[chain.tool_link].name
+            );
+            for (j, q) in &chain.locked {
+                println!("  locked off the chain: `{}` at {q}", robot.joints[*j].name);
+            }
+            for w in chain.warnings(&robot) {
+                println!("  warning: {w}");
+            }
+            Ok(())
+        }
+        Err(e) => bail!("not usable as a serial chain: {e} (choose the chain with --base and --tool)"),
     }
-    Ok(())
 }
 
 /// Deepest indentation printed; deeper links print their depth instead, so that a long chain's

@@ -13,8 +13,8 @@ use invar_model::rac::{RacOptions, RacOutput};
 use invar_model::{Dynamics, Model, ModelError, ModelOptions};
 use invar_plant::sensors::{Encoder, ForceSensor, VelocityEstimator};
 use invar_plant::{Plant, PlantError, PlantOptions};
-use invar_robot::Robot;
-use nalgebra::Vector3;
+use invar_robot::{ChainSpec, Robot};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 impl Simulation {
     /// Builds robot, model, plant and plugins from a scene, checking the wiring.
@@ -40,12 +40,37 @@ impl Simulation {
             at: robot_at.clone(),
             message: e.to_string(),
         })?;
-        let chain = robot
-            .serial_chain(f.tool_frame.as_deref())
-            .map_err(|e| HostError::Robot {
-                at: robot_at.clone(),
-                message: e.to_string(),
-            })?;
+        let pose = |xyz: Option<[f64; 3]>, rpy: Option<[f64; 3]>| {
+            let [x, y, z] = xyz.unwrap_or([0.0; 3]);
+            let [r, p, w] = rpy.unwrap_or([0.0; 3]);
+            Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(r, p, w))
+        };
+        let ch = &f.chain;
+        let spec = ChainSpec {
+            base: ch.base.clone(),
+            tool: ch.tool.clone().or_else(|| f.tool_frame.clone()),
+            tool_offset: pose(ch.tool_offset, ch.tool_rpy),
+            locked: ch.lock.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+            mount: pose(ch.mount_xyz, ch.mount_rpy),
+        };
+        let chain = robot.chain(&spec).map_err(|e| HostError::Robot {
+            at: if ch == &crate::scene::ChainSection::default() {
+                robot_at.clone()
+            } else {
+                scene.locate(&["chain"])
+            },
+            message: e.to_string(),
+        })?;
+        for w in chain.warnings(&robot) {
+            tracing::warn!("{}: {w}", robot_path.display());
+        }
+        for (j, q) in &chain.locked {
+            tracing::info!(
+                joint = %robot.joints[*j].name,
+                position = q,
+                "off the base-to-tool chain: locked ([chain] lock)"
+            );
+        }
         let n = chain.dof();
         let joints: Vec<_> = chain.joints.iter().map(|&j| robot.joints[j].clone()).collect();
         let q0 = f.initial_q.get_ref().clone();

@@ -39,9 +39,9 @@ pub use run::{
     run_scene,
 };
 pub use scene::{
-    ConstraintFault, ControlSection, FaultsSection, Isolation, Kind, Limits, ModelSection, PaperSection, PlantSection,
-    PluginEntry, RecordingSection, Scene, SceneFile, SceneKind, SensorSection, Supervised, library_file_name,
-    plugin_candidates,
+    ChainSection, ConstraintFault, ControlSection, FaultsSection, Isolation, Kind, Limits, ModelSection, PaperSection,
+    PlantSection, PluginEntry, RecordingSection, Scene, SceneFile, SceneKind, SensorSection, Supervised,
+    VelocitySensing, library_file_name, plugin_candidates,
 };
 pub use snapshot::Snapshot;
 pub use stats::in_metres;

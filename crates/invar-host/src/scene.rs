@@ -15,8 +15,11 @@ pub struct SceneFile {
     pub name: Option<String>,
     /// URDF path, relative to the scene file.
     pub robot: Spanned<String>,
-    /// The tool link (default: the deepest leaf).
+    /// The tool link (default: the deepest leaf); `[chain] tool` says the same.
     pub tool_frame: Option<String>,
+    /// Which part of the robot is the simulated chain, its tool point and its mounting.
+    #[serde(default)]
+    pub chain: ChainSection,
     /// Tick length (s).
     pub dt: f64,
     /// Run length (s).
@@ -53,6 +56,28 @@ pub struct SceneFile {
     /// The host's safe states where the scene may choose.
     #[serde(default)]
     pub faults: FaultsSection,
+}
+
+/// `[chain]`: the chain from `base` to `tool` is simulated and controlled; every other movable
+/// joint is locked (at its `lock` position, else at 0 clamped into its limits).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChainSection {
+    /// The link the chain starts at (default: the URDF's root); joints above it are locked.
+    pub base: Option<String>,
+    /// The tool link (default: the deepest leaf link).
+    pub tool: Option<String>,
+    /// The tool point in the tool link's frame (m).
+    pub tool_offset: Option<[f64; 3]>,
+    /// The tool frame's rotation in the tool link's frame, roll-pitch-yaw as in URDF (rad).
+    pub tool_rpy: Option<[f64; 3]>,
+    /// The root link's position in the world (m).
+    pub mount_xyz: Option<[f64; 3]>,
+    /// The root link's orientation in the world, roll-pitch-yaw (rad).
+    pub mount_rpy: Option<[f64; 3]>,
+    /// Positions of locked joints by name (rad or m), e.g. `{ panda_finger_joint1 = 0.02 }`.
+    #[serde(default)]
+    pub lock: std::collections::BTreeMap<String, f64>,
 }
 
 /// `[faults]`: what the host does when a plugin fails (the other kinds' safe outputs are fixed:

@@ -148,6 +148,26 @@ impl Scene {
                 "positive, finite torques (N·m)",
             )?;
         }
+        let ch = &f.chain;
+        for (key, v) in [("tool_offset", ch.tool_offset), ("mount_xyz", ch.mount_xyz)] {
+            if let Some(v) = v {
+                c.values(&["chain", key], &v, within(-1e3, 1e3), "lengths within ±1000 m")?;
+            }
+        }
+        for (key, v) in [("tool_rpy", ch.tool_rpy), ("mount_rpy", ch.mount_rpy)] {
+            if let Some(v) = v {
+                c.values(&["chain", key], &v, within(-1e3, 1e3), "angles within ±1000 rad")?;
+            }
+        }
+        for (name, v) in &ch.lock {
+            c.value(&["chain", "lock", name], *v, f64::is_finite, "a finite joint position")?;
+        }
+        if let (Some(_), Some(_)) = (&f.tool_frame, &ch.tool) {
+            return Err(HostError::Scene {
+                at: c.at(&["chain", "tool"]),
+                message: "the tool link is given twice (`tool_frame` and `[chain] tool`); keep one".into(),
+            });
+        }
         let p = &f.plant;
         for (key, v) in [
             ("damping", &p.damping),

@@ -15,10 +15,14 @@ fn hostile_library() -> Option<PathBuf> {
     hostile_library_with("hostile", &[])
 }
 
-/// Builds the C plugin as library `name` with extra compiler arguments (`-D…`).
+/// Builds the C plugin as library `name` with extra compiler arguments (`-D…`), into a file of
+/// its own per call: the tests run in parallel, and one compiling over a library another has
+/// just loaded made that load fail now and then.
 fn hostile_library_with(name: &str, defines: &[&str]) -> Option<PathBuf> {
+    static BUILDS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = BUILDS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir = env!("CARGO_MANIFEST_DIR");
-    let out = scratch_dir().join(invar_host::library_file_name(name));
+    let out = scratch_dir().join(invar_host::library_file_name(&format!("{name}-{n}")));
     let status = std::process::Command::new("cc")
         .args(["-shared", "-fPIC", "-std=c11", "-Wall", "-Werror"])
         .args(defines)

@@ -73,7 +73,7 @@ fn haptic_scene_renders_the_floor_rigidly_in_reference_coordinates() {
     // The corner: three constraints at once.
     assert_eq!(r.max_active_constraints, 3);
     // Passivity: the corrective input dissipates on balance.
-    // Documented: net −5.2e-2 J, positive part 1.2e-7 J; within 3×.
+    // Documented: net −5.2e-2 J, positive part 1.1e-7 J; within 3×.
     let w = r.corrective_work.unwrap();
     assert!(w.net_j < -1.7e-2, "net corrective work {} J", w.net_j);
     assert!(w.positive_j < 3.7e-7, "positive corrective work {} J", w.positive_j);
@@ -192,9 +192,9 @@ fn realistic_trajectory_scene_meets_its_target_on_the_true_state() {
     eprintln!("{}", r.summary());
     assert!(r.faults.is_empty(), "{:?}", r.faults);
     assert!(!r.fidelity.idealised, "{}", r.fidelity.label());
-    // Target ≤ 1e-4 m (the paper's hardware: 4e-4 m); documented 3.3e-5 m, within 3×.
+    // Target ≤ 1e-4 m (the paper's hardware: 4e-4 m); documented 3.2e-5 m, within 3×.
     assert!(
-        r.max_violation_m <= 1e-4 && r.max_violation_m > 3.3e-5 / 3.0,
+        r.max_violation_m <= 1e-4 && r.max_violation_m > 3.2e-5 / 3.0,
         "max violation {} m",
         r.max_violation_m
     );

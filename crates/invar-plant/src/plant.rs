@@ -188,8 +188,7 @@ impl Plant {
             };
             let mut builder = builder.pose(pose_to_rapier(pose)).can_sleep(false);
             if let Some(i) = chain.body_inertial(robot, b, |_| 1.0).filter(|_| b > 0) {
-                let props =
-                    MassProperties::with_inertia_matrix(vec_to_rapier(&i.com), i.mass, nalgebra_to_mat3(&i.inertia));
+                let props = mass_properties(&i);
                 builder = builder.additional_mass_properties(props);
             }
             let handle = world.insert_body(builder);
@@ -536,11 +535,26 @@ impl Plant {
     }
 }
 
-fn nalgebra_to_mat3(m: &nalgebra::Matrix3<f64>) -> rapier3d_f64::math::Matrix {
-    rapier3d_f64::math::Matrix::from_cols(
-        vec_to_rapier(&m.column(0).into_owned()),
-        vec_to_rapier(&m.column(1).into_owned()),
-        vec_to_rapier(&m.column(2).into_owned()),
+/// rapier's mass properties of an inertial, its principal axes found by nalgebra's symmetric
+/// eigensolver: `MassProperties::with_inertia_matrix` uses a lower-precision one, which put the
+/// SO-101's joint-space inertia 5e-4 (relative) off the model (`tests/arms.rs`).
+fn mass_properties(i: &invar_robot::Inertial) -> MassProperties {
+    let mut eigen = i.inertia.symmetric_eigen();
+    if eigen.eigenvectors.determinant() < 0.0 {
+        eigen.eigenvectors.swap_columns(1, 2);
+        eigen.eigenvalues.swap_rows(1, 2);
+    }
+    let frame = UnitQuaternion::from_matrix(&eigen.eigenvectors);
+    let principal = Vector3::new(
+        eigen.eigenvalues[0].max(0.0),
+        eigen.eigenvalues[1].max(0.0),
+        eigen.eigenvalues[2].max(0.0),
+    );
+    MassProperties::with_principal_inertia_frame(
+        vec_to_rapier(&i.com),
+        i.mass,
+        vec_to_rapier(&principal),
+        crate::convert::rot_to_rapier(&frame),
     )
 }
 
@@ -559,13 +573,24 @@ fn collider_for(link: &str, g: &Geometry) -> Result<ColliderBuilder, PlantError>
                 shape,
             )]));
         }
-        Geometry::Mesh { path, .. } => {
-            return Err(PlantError::Geometry {
+        Geometry::Mesh { path, scale, .. } => {
+            // A mesh becomes its convex hull (parry's, through rapier).
+            let err = |reason: String| PlantError::Geometry {
                 link: link.to_string(),
-                reason: format!(
-                    "mesh collision geometry ({}) is not supported by the plant yet; use primitive shapes",
-                    path.display()
-                ),
+                reason,
+            };
+            let path = path.as_ref().map_err(|e| err(e.clone()))?;
+            let points: Vec<_> = invar_robot::mesh_vertices(path, scale)
+                .map_err(&err)?
+                .iter()
+                .map(|p| vec_to_rapier(&p.coords))
+                .collect();
+            return ColliderBuilder::convex_hull(&points).ok_or_else(|| {
+                err(format!(
+                    "the mesh {} has no convex hull ({} vertices, all on a plane or fewer than four)",
+                    path.display(),
+                    points.len()
+                ))
             });
         }
     })

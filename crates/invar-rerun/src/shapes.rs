@@ -48,9 +48,17 @@ pub(crate) fn log_robot(rec: &RecordingStream, sim: &Simulation, links: &[String
                         .with_fill_mode(rerun::FillMode::Solid);
                     rec.log_static(path, &cylinder).map_err(rr)?;
                 }
-                Geometry::Mesh { path: file, .. } => {
-                    rec.log_static(path, &rerun::Asset3D::from_file_path(file).map_err(rr)?)
-                        .map_err(rr)?;
+                Geometry::Mesh { path: file, uri, .. } => {
+                    // A visual the viewer cannot show is left out with a warning: the run and its
+                    // figures do not depend on it.
+                    match file
+                        .as_ref()
+                        .map_err(String::clone)
+                        .and_then(|f| rerun::Asset3D::from_file_path(f).map_err(|e| format!("{}: {e}", f.display())))
+                    {
+                        Ok(asset) => rec.log_static(path, &asset).map_err(rr)?,
+                        Err(e) => tracing::warn!("visual mesh `{uri}` not drawn: {e}"),
+                    }
                 }
             }
         }

@@ -1,8 +1,8 @@
 //! The serial chain from the root link to the tool link: what the model and the plant simulate.
 
-use crate::description::{Inertial, Robot};
+use crate::description::{Inertial, Joint, Robot};
 use crate::error::RobotError;
-use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// Largest number of movable joints in a chain (the fixed capacity of the model and the tick frame).
 pub const MAX_DOF: usize = 8;
@@ -22,14 +22,96 @@ pub struct SerialChain {
     pub link_body: Vec<(usize, Isometry3<f64>)>,
     /// Pose of movable joint `k`'s frame in body `k`'s frame (fixed joints before it folded in).
     pub joint_origins: Vec<Isometry3<f64>>,
-    /// Pose of the tool link frame in the last body's frame.
+    /// Pose of the tool frame (the tool link's frame times the tool offset) in the last body's
+    /// frame.
     pub tool: Isometry3<f64>,
+    /// The movable joints off the base-to-tool path, locked (indices into [`Robot::joints`] and
+    /// their positions): their links are folded rigidly into the body they hang from.
+    pub locked: Vec<(usize, f64)>,
+}
+
+/// Which chain of a robot to simulate: [`Robot::chain`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainSpec {
+    /// The link the chain starts at (default: the root link); joints above it are locked.
+    pub base: Option<String>,
+    /// The tool link (default: the deepest leaf link, if there is exactly one).
+    pub tool: Option<String>,
+    /// The tool point and frame in the tool link's frame.
+    pub tool_offset: Isometry3<f64>,
+    /// Positions of movable joints off the base-to-tool path, by name; the others off the path
+    /// are locked at 0 clamped into their limits.
+    pub locked: Vec<(String, f64)>,
+    /// The root link's pose in the world (the robot's mounting).
+    pub mount: Isometry3<f64>,
+}
+
+impl Default for ChainSpec {
+    fn default() -> Self {
+        ChainSpec {
+            base: None,
+            tool: None,
+            tool_offset: Isometry3::identity(),
+            locked: Vec::new(),
+            mount: Isometry3::identity(),
+        }
+    }
+}
+
+/// The child frame of joint `j` at position `q` in its parent link's frame.
+fn joint_pose(j: &Joint, q: f64) -> Isometry3<f64> {
+    let motion = if j.kind.is_rotational() {
+        Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&j.axis, q))
+    } else {
+        Isometry3::from_parts(Translation3::from(j.axis.into_inner() * q), UnitQuaternion::identity())
+    };
+    j.origin * motion
 }
 
 impl SerialChain {
     /// Number of movable joints.
     pub fn dof(&self) -> usize {
         self.joints.len()
+    }
+
+    /// What about this chain of `robot` a user should hear before running it, one line each,
+    /// naming the joint: limits that lock a joint (lower = upper), a zero effort (every torque
+    /// saturates at 0), a zero velocity limit, and a tool point on the last joint's axis (that
+    /// joint cannot move it).
+    pub fn warnings(&self, robot: &Robot) -> Vec<String> {
+        let mut out = Vec::new();
+        for &ji in &self.joints {
+            let j = &robot.joints[ji];
+            let l = &j.limits;
+            if l.lower == l.upper {
+                out.push(format!(
+                    "joint `{}`: lower = upper = {}: the joint cannot move",
+                    j.name, l.lower
+                ));
+            }
+            if l.effort == 0.0 {
+                out.push(format!(
+                    "joint `{}`: effort 0: its torque saturates at 0 unless the scene sets torque_limits",
+                    j.name
+                ));
+            }
+            if l.velocity == 0.0 {
+                out.push(format!("joint `{}`: velocity limit 0", j.name));
+            }
+        }
+        if let Some(&last) = self.joints.last() {
+            let j = &robot.joints[last];
+            let t = self.tool.translation.vector;
+            let a = j.axis.into_inner();
+            if j.kind.is_rotational() && (t - a * t.dot(&a)).norm() < 1e-9 {
+                out.push(format!(
+                    "the tool point lies on the axis of the last joint `{}`, which therefore does not move it \
+                     (a tool offset moves the point off the axis)",
+                    j.name
+                ));
+            }
+        }
+        out
     }
 
     /// The links of body `b`, with their poses in the body frame.
@@ -72,10 +154,21 @@ impl SerialChain {
 }
 
 impl Robot {
-    /// Extracts the serial chain that ends at `tool_link` (a link name), or at the deepest leaf
-    /// link when `None`. Fails if a movable joint is off the root-to-tool path, if the deepest
-    /// leaf is ambiguous, or if the chain exceeds [`MAX_DOF`].
+    /// The serial chain that ends at `tool_link` (a link name), or at the deepest leaf link when
+    /// `None`, from the root: [`Robot::chain`] with that tool and nothing else set.
     pub fn serial_chain(&self, tool_link: Option<&str>) -> Result<SerialChain, RobotError> {
+        self.chain(&ChainSpec {
+            tool: tool_link.map(str::to_string),
+            ..ChainSpec::default()
+        })
+    }
+
+    /// Extracts the chain `spec` names: the movable joints from its base link to its tool link;
+    /// every other movable joint locked (at its position in `spec.locked`, else at 0 clamped
+    /// into its limits) and folded into the body it hangs from. Fails if a link is unknown, the
+    /// base is not above the tool, the deepest leaf is ambiguous, a locked position is outside
+    /// its joint's limits or names no joint off the path, or the chain exceeds [`MAX_DOF`].
+    pub fn chain(&self, spec: &ChainSpec) -> Result<SerialChain, RobotError> {
         let depth = |mut l: usize| {
             let mut d = 0;
             while let Some(j) = self.links[l].parent_joint {
@@ -84,10 +177,12 @@ impl Robot {
             }
             d
         };
-        let tool = match tool_link {
-            Some(name) => self
-                .link_index(name)
-                .ok_or_else(|| RobotError::UnknownToolLink(name.to_string()))?,
+        let link = |name: &str| {
+            self.link_index(name)
+                .ok_or_else(|| RobotError::UnknownToolLink(name.to_string()))
+        };
+        let tool = match &spec.tool {
+            Some(name) => link(name)?,
             None => {
                 let leaves: Vec<usize> = (0..self.links.len())
                     .filter(|&l| self.children(l).next().is_none())
@@ -104,30 +199,102 @@ impl Robot {
                 deepest[0]
             }
         };
-        // Movable joints on the path root → tool.
+        let base = match &spec.base {
+            Some(name) => link(name)?,
+            None => 0,
+        };
+        // Movable joints on the path base → tool.
         let mut on_path = vec![false; self.joints.len()];
         let mut l = tool;
-        while let Some(j) = self.links[l].parent_joint {
+        while l != base {
+            let Some(j) = self.links[l].parent_joint else {
+                return Err(RobotError::NotSerial(format!(
+                    "the base link `{}` is not on the path from the root to the tool link `{}`",
+                    self.links[base].name, self.links[tool].name
+                )));
+            };
             on_path[j] = true;
             l = self.joints[j].parent;
         }
+        for (name, q) in &spec.locked {
+            let Some(ji) = self.joints.iter().position(|j| &j.name == name) else {
+                return Err(RobotError::NotSerial(format!("no joint named `{name}` to lock")));
+            };
+            let j = &self.joints[ji];
+            if on_path[ji] || !j.kind.is_movable() {
+                return Err(RobotError::NotSerial(format!(
+                    "joint `{name}` cannot be locked: it is {}",
+                    if on_path[ji] {
+                        "on the path from the base to the tool"
+                    } else {
+                        "fixed"
+                    }
+                )));
+            }
+            if !(q.is_finite() && *q >= j.limits.lower && *q <= j.limits.upper) {
+                return Err(RobotError::NotSerial(format!(
+                    "joint `{name}` locked at {q}, outside its limits [{}, {}]",
+                    j.limits.lower, j.limits.upper
+                )));
+            }
+        }
+        // Where each movable joint off the path is locked: as the scene says, else 0 clamped into
+        // its limits; a mimic joint where its leader's lock puts it.
+        let mut lock_at: Vec<Option<f64>> = self
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(ji, j)| {
+                (j.kind.is_movable() && !on_path[ji]).then(|| {
+                    spec.locked
+                        .iter()
+                        .find(|(n, _)| n == &j.name)
+                        .map_or_else(|| 0.0f64.clamp(j.limits.lower, j.limits.upper), |(_, q)| *q)
+                })
+            })
+            .collect();
+        for (ji, j) in self.joints.iter().enumerate() {
+            let Some(m) = &j.mimic else { continue };
+            let leader = self.joint_index(&m.joint).ok_or_else(|| {
+                RobotError::NotSerial(format!("joint `{}` mimics `{}`, which does not exist", j.name, m.joint))
+            })?;
+            if on_path[ji] || on_path[leader] {
+                return Err(RobotError::NotSerial(format!(
+                    "joint `{}` mimics `{}` and one of them is on the chain from the base to the tool: \
+                     a mimic joint can only be locked with its leader, off the chain",
+                    j.name, m.joint
+                )));
+            }
+            if spec.locked.iter().any(|(n, _)| n == &j.name) {
+                return Err(RobotError::NotSerial(format!(
+                    "joint `{}` mimics `{}`: lock `{}` instead",
+                    j.name, m.joint, m.joint
+                )));
+            }
+            let q = m.multiplier * lock_at[leader].unwrap_or(0.0) + m.offset;
+            if !(q >= j.limits.lower && q <= j.limits.upper) {
+                return Err(RobotError::NotSerial(format!(
+                    "joint `{}` mimics `{}` at {q}, outside its limits [{}, {}]",
+                    j.name, m.joint, j.limits.lower, j.limits.upper
+                )));
+            }
+            lock_at[ji] = Some(q);
+        }
         let mut joints = Vec::new();
         let mut joint_origins = Vec::new();
-        let mut link_body = vec![(0usize, Isometry3::identity()); self.links.len()];
+        let mut locked = Vec::new();
+        let mut link_body = vec![(0usize, spec.mount); self.links.len()];
         for (li, link) in self.links.iter().enumerate().skip(1) {
             let ji = link.parent_joint.expect("non-root links have a parent joint");
             let j = &self.joints[ji];
             let (pb, ppose) = link_body[j.parent];
-            if j.kind.is_movable() {
-                if !on_path[ji] {
-                    return Err(RobotError::NotSerial(format!(
-                        "movable joint `{}` is not on the path from `{}` to the tool link `{}`",
-                        j.name, self.links[0].name, self.links[tool].name
-                    )));
-                }
+            if j.kind.is_movable() && on_path[ji] {
                 joints.push(ji);
                 joint_origins.push(ppose * j.origin);
                 link_body[li] = (joints.len(), Isometry3::identity());
+            } else if let Some(q) = lock_at[ji] {
+                locked.push((ji, q));
+                link_body[li] = (pb, ppose * joint_pose(j, q));
             } else {
                 link_body[li] = (pb, ppose * j.origin);
             }
@@ -150,7 +317,8 @@ impl Robot {
             tool_link: tool,
             link_body,
             joint_origins,
-            tool: tool_pose,
+            tool: tool_pose * spec.tool_offset,
+            locked,
         })
     }
 }
@@ -184,5 +352,93 @@ mod tests {
             .unwrap();
         assert!((half.mass - 1.0).abs() < 1e-15 && half.com.norm() < 1e-15);
         assert!(chain.body_inertial(&robot, 0, |_| 1.0).is_none());
+    }
+}
+
+#[cfg(test)]
+mod spec_tests {
+    use super::*;
+    use crate::Robot;
+
+    /// base → j1 (revolute z) → arm → j2 (revolute y) → hand, and a finger (prismatic x) on
+    /// the arm, off the path to the hand.
+    fn tree() -> Robot {
+        let i = r#"<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>"#;
+        let urdf = format!(
+            r#"<robot name="t">
+          <link name="base"/><link name="arm">{i}</link><link name="hand">{i}</link><link name="finger">{i}</link>
+          <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+            <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+          <joint name="j2" type="revolute"><origin xyz="0 0 0.5"/><parent link="arm"/><child link="hand"/><axis xyz="0 1 0"/>
+            <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+          <joint name="slide" type="prismatic"><origin xyz="0.1 0 0.2"/><parent link="arm"/><child link="finger"/><axis xyz="1 0 0"/>
+            <limit lower="0.01" upper="0.04" effort="1" velocity="1"/></joint>
+        </robot>"#
+        );
+        Robot::from_urdf_str(&urdf, None).unwrap()
+    }
+
+    #[test]
+    fn joints_off_the_path_are_locked_into_their_parent_body() {
+        let r = tree();
+        let c = r.serial_chain(Some("hand")).unwrap();
+        assert_eq!(c.dof(), 2);
+        let finger = r.link_index("finger").unwrap();
+        // Locked at 0 clamped into [0.01, 0.04]: on the arm's body, 0.01 along x from its origin.
+        assert_eq!(c.locked, vec![(2, 0.01)]);
+        let (body, pose) = c.link_body[finger];
+        assert_eq!(body, 1);
+        assert!((pose.translation.vector - Vector3::new(0.11, 0.0, 0.2)).norm() < 1e-15);
+        let c = r
+            .chain(&ChainSpec {
+                tool: Some("hand".into()),
+                locked: vec![("slide".into(), 0.03)],
+                ..ChainSpec::default()
+            })
+            .unwrap();
+        assert!((c.link_body[finger].1.translation.x - 0.13).abs() < 1e-15);
+        // The finger's mass rides on the arm's body.
+        assert!((c.body_inertial(&r, 1, |_| 1.0).unwrap().mass - 2.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn base_offset_and_mount_move_the_chain() {
+        let r = tree();
+        let mount = Isometry3::translation(1.0, 2.0, 3.0);
+        let offset = Isometry3::translation(0.0, 0.0, 0.1);
+        let c = r
+            .chain(&ChainSpec {
+                base: Some("arm".into()),
+                tool: Some("hand".into()),
+                tool_offset: offset,
+                mount,
+                ..ChainSpec::default()
+            })
+            .unwrap();
+        // From the arm: j1 is locked at 0 and j2 is the only joint.
+        assert_eq!(c.dof(), 1);
+        assert_eq!(c.locked, vec![(0, 0.0), (2, 0.01)]);
+        assert!((c.joint_origins[0].translation.vector - Vector3::new(1.0, 2.0, 3.5)).norm() < 1e-15);
+        assert!((c.tool.translation.vector - Vector3::new(0.0, 0.0, 0.1)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn bad_specs_are_refused_by_name() {
+        let r = tree();
+        let err = |spec: ChainSpec| r.chain(&spec).unwrap_err().to_string();
+        let lock = |name: &str, q: f64| ChainSpec {
+            tool: Some("hand".into()),
+            locked: vec![(name.into(), q)],
+            ..ChainSpec::default()
+        };
+        assert!(err(lock("j2", 0.0)).contains("on the path"));
+        assert!(err(lock("slide", 0.5)).contains("outside its limits"));
+        assert!(err(lock("nope", 0.0)).contains("no joint named `nope`"));
+        let e = err(ChainSpec {
+            base: Some("finger".into()),
+            tool: Some("hand".into()),
+            ..ChainSpec::default()
+        });
+        assert!(e.contains("base link `finger` is not on the path"), "{e}");
     }
 }

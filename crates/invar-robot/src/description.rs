@@ -83,10 +83,13 @@ pub enum Geometry {
         /// Radius (m).
         radius: f64,
     },
-    /// A mesh file, resolved to a path that exists.
+    /// A mesh file. Resolved at load, but an unresolvable one is an error only where the mesh
+    /// is used (the plant's collision shapes, a recording's visuals), not for dynamics.
     Mesh {
-        /// Absolute or working-directory-relative path of the mesh file.
-        path: PathBuf,
+        /// The URI as written in the URDF.
+        uri: String,
+        /// The mesh file (absolute or working-directory-relative), or why `uri` did not resolve.
+        path: Result<PathBuf, String>,
         /// Per-axis scale.
         scale: Vector3<f64>,
     },
@@ -161,6 +164,20 @@ pub struct Joint {
     pub damping: f64,
     /// Dry (Coulomb) friction from `<dynamics friction>` (N·m or N).
     pub friction: f64,
+    /// `<mimic>`: this joint's position is another's times a multiplier plus an offset. Allowed
+    /// only off the simulated chain, where both are locked.
+    pub mimic: Option<Mimic>,
+}
+
+/// A `<mimic>` element: q = multiplier · q_joint + offset.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mimic {
+    /// The joint followed.
+    pub joint: String,
+    /// Factor on its position.
+    pub multiplier: f64,
+    /// Offset (rad or m).
+    pub offset: f64,
 }
 
 impl Robot {

@@ -128,16 +128,6 @@ pub enum RobotError {
         /// What is wrong.
         reason: String,
     },
-    /// A `package://` or relative resource path that does not resolve to an existing file.
-    #[error("{origin}: cannot resolve `{uri}`: {reason}")]
-    Unresolved {
-        /// File name.
-        origin: String,
-        /// The URI as written.
-        uri: String,
-        /// Where it was looked for.
-        reason: String,
-    },
     /// The requested tool link does not exist.
     #[error("no link named `{0}` (the tool frame must be a link of the robot)")]
     UnknownToolLink(String),

@@ -1,6 +1,7 @@
 //! Robot descriptions for Invar.
 //!
-//! [`Robot::from_urdf_file`] parses a URDF with `urdf-rs`, resolves mesh paths, and checks the
+//! [`Robot::from_urdf_file`] parses a URDF with `urdf-rs`, resolves mesh paths (an unresolved
+//! mesh is an error only where it is used), and checks the
 //! kinematic tree (one root, no cycles, every joint names known links, sane inertials). The model
 //! (`invar-model`) and the plant (`invar-plant`) are both built from the same [`Robot`], via the
 //! [`SerialChain`] that runs from the root to the tool link.
@@ -26,10 +27,12 @@ mod chain;
 mod description;
 mod error;
 mod load;
+mod mesh;
 mod resolve;
 
-pub use chain::{MAX_DOF, SerialChain};
-pub use description::{Geometry, Inertial, Joint, JointKind, JointLimits, Link, Robot, Shape};
+pub use chain::{ChainSpec, MAX_DOF, SerialChain};
+pub use description::{Geometry, Inertial, Joint, JointKind, JointLimits, Link, Mimic, Robot, Shape};
 pub use error::RobotError;
 pub use load::{MAX_ANGLE, MAX_LENGTH, MAX_LIMIT, MAX_MASS};
+pub use mesh::{MAX_MESH_VERTICES, mesh_vertices};
 pub use resolve::resolve_resource;

@@ -1,6 +1,6 @@
 //! URDF → [`Robot`]: parsing with `urdf-rs`, then every check the rest of Invar relies on.
 
-use crate::description::{Geometry, Inertial, Joint, JointKind, JointLimits, Link, Robot, Shape};
+use crate::description::{Geometry, Inertial, Joint, JointKind, JointLimits, Link, Mimic, Robot, Shape};
 use crate::error::RobotError;
 use crate::resolve::resolve_resource;
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
@@ -243,16 +243,23 @@ impl Loader {
         if kind != JointKind::Continuous && kind != JointKind::Fixed && !(lower.is_finite() && upper.is_finite()) {
             return Err(bad_limits(&format!("lower {lower} and upper {upper} must be finite")));
         }
-        if let Some(m) = &j.mimic {
-            return Err(self.bad(
-                &element,
-                format!(
-                    "<mimic joint=\"{}\"> is not supported: the plant and the model would move this joint \
-                     on its own; remove the element, or make the joint fixed",
-                    m.joint
-                ),
-            ));
-        }
+        let mimic = match &j.mimic {
+            Some(m) => {
+                let (multiplier, offset) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
+                if !(multiplier.is_finite() && offset.is_finite() && multiplier.abs().max(offset.abs()) <= MAX_LIMIT) {
+                    return Err(self.bad(
+                        &element,
+                        format!("<mimic> multiplier {multiplier} and offset {offset} must be finite"),
+                    ));
+                }
+                Some(Mimic {
+                    joint: m.joint.clone(),
+                    multiplier,
+                    offset,
+                })
+            }
+            None => None,
+        };
         let (damping, friction) = j.dynamics.as_ref().map_or((0.0, 0.0), |d| (d.damping, d.friction));
         if !finite_non_negative(damping) || !finite_non_negative(friction) || damping.max(friction) > MAX_LIMIT {
             return Err(self.bad(
@@ -275,6 +282,7 @@ impl Loader {
             },
             damping,
             friction,
+            mimic,
         })
     }
 
@@ -384,14 +392,11 @@ impl Loader {
                 radius: positive("radius", *radius)?,
             },
             urdf_rs::Geometry::Mesh { filename, scale } => {
-                let path =
-                    resolve_resource(filename, self.base.as_deref()).map_err(|reason| RobotError::Unresolved {
-                        origin: self.origin.clone(),
-                        uri: filename.clone(),
-                        reason,
-                    })?;
+                let path = resolve_resource(filename, self.base.as_deref())
+                    .map_err(|reason| format!("{}: cannot resolve `{filename}`: {reason}", self.origin));
                 let s = scale.map_or([1.0; 3], |s| s.0);
                 Geometry::Mesh {
+                    uri: filename.clone(),
                     path,
                     scale: Vector3::new(
                         positive("scale x", s[0])?,

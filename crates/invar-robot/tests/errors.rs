@@ -89,13 +89,20 @@ fn two_roots() {
 }
 
 #[test]
-fn unresolvable_package_path() {
+fn unresolvable_package_path_is_an_error_only_where_the_mesh_is_used() {
+    // The robot loads (dynamics needs no mesh); the mesh carries why it did not resolve.
     let body = r#"<link name="a"><visual><geometry><mesh filename="package://no_such_pkg/meshes/a.stl"/></geometry></visual></link>"#;
-    let e = error_of(&robot(body));
-    assert!(
-        e.contains("package://no_such_pkg/meshes/a.stl") && e.contains("no_such_pkg"),
-        "{e}"
-    );
+    let r = Robot::from_urdf_str(&robot(body), None).unwrap();
+    match &r.links[0].visuals[0].geometry {
+        invar_robot::Geometry::Mesh { uri, path, .. } => {
+            let e = path.as_ref().unwrap_err();
+            assert!(
+                uri == "package://no_such_pkg/meshes/a.stl" && e.contains("no_such_pkg"),
+                "{e}"
+            );
+        }
+        g => panic!("unexpected {g:?}"),
+    }
 }
 
 #[test]
@@ -114,7 +121,7 @@ fn package_path_resolves_next_to_the_urdf() {
     let r = Robot::from_urdf_file(&urdf).unwrap();
     match &r.links[0].visuals[0].geometry {
         invar_robot::Geometry::Mesh { path, .. } => {
-            assert!(path.ends_with("my_robot/meshes/a.stl"))
+            assert!(path.as_ref().unwrap().ends_with("my_robot/meshes/a.stl"))
         }
         g => panic!("unexpected {g:?}"),
     }
@@ -164,18 +171,21 @@ fn unphysical_inertia() {
 }
 
 #[test]
-fn movable_side_branch_is_not_serial() {
+fn a_movable_side_branch_is_locked_and_an_ambiguous_tool_refused() {
     let body = format!(
-        r#"<link name="r"/><link name="a">{LINK}</link><link name="b">{LINK}</link><link name="c">{LINK}</link>{}{}{}"#,
+        r#"<link name="r"/><link name="a">{LINK}</link><link name="b">{LINK}</link><link name="c">{LINK}</link><link name="d">{LINK}</link>{}{}{}{}"#,
         joint("ra", "r", "a"),
         joint("ab", "a", "b"),
-        joint("rc", "r", "c")
+        joint("rc", "r", "c"),
+        joint("cd", "c", "d")
     );
     let e = error_of(&robot(&body));
-    assert!(e.contains("serial") || e.contains("ambiguous"), "{e}");
+    assert!(e.contains("ambiguous") && e.contains("b, d"), "{e}");
     let r = Robot::from_urdf_str(&robot(&body), None).unwrap();
-    let e = r.serial_chain(Some("b")).unwrap_err().to_string();
-    assert!(e.contains("`rc`"), "{e}");
+    let c = r.serial_chain(Some("b")).unwrap();
+    assert_eq!(c.dof(), 2);
+    let names: Vec<&str> = c.locked.iter().map(|(j, _)| r.joints[*j].name.as_str()).collect();
+    assert_eq!(names, ["rc", "cd"]);
     assert!(r.serial_chain(Some("nope")).unwrap_err().to_string().contains("nope"));
 }
 
@@ -218,17 +228,34 @@ fn overflowing_values_are_refused() {
 }
 
 #[test]
-fn mimic_is_refused_with_its_joint_named() {
+fn mimic_joints_lock_with_their_leader_off_the_chain_only() {
+    // A gripper of two fingers, the second mimicking the first, beside the arm's joint.
     let body = format!(
-        r#"<link name="a">{LINK}</link><link name="b">{LINK}</link>
-        <joint name="m" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
-        <limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="nowhere" multiplier="2"/></joint>"#
+        r#"<link name="a"/><link name="arm">{LINK}</link><link name="f1">{LINK}</link><link name="f2">{LINK}</link>{}
+        <joint name="g1" type="prismatic"><parent link="arm"/><child link="f1"/><axis xyz="1 0 0"/>
+        <limit lower="0" upper="0.04" effort="1" velocity="1"/></joint>
+        <joint name="g2" type="prismatic"><parent link="arm"/><child link="f2"/><axis xyz="1 0 0"/>
+        <limit lower="-0.04" upper="0" effort="1" velocity="1"/><mimic joint="g1" multiplier="-1"/></joint>"#,
+        joint("j", "a", "arm")
     );
-    let e = error_of(&robot(&body));
-    assert!(
-        e.contains("`m`") && e.contains("<mimic joint=\"nowhere\"> is not supported"),
-        "{e}"
-    );
+    let r = Robot::from_urdf_str(&robot(&body), None).unwrap();
+    let spec = |lock: &[(&str, f64)], tool: &str| invar_robot::ChainSpec {
+        tool: Some(tool.into()),
+        locked: lock.iter().map(|(n, q)| (n.to_string(), *q)).collect(),
+        ..Default::default()
+    };
+    let c = r.chain(&spec(&[("g1", 0.03)], "arm")).unwrap();
+    assert_eq!(c.locked, vec![(1, 0.03), (2, -0.03)]);
+    // Locking the follower, or a chain through either finger, is refused by name.
+    let e = r.chain(&spec(&[("g2", -0.01)], "arm")).unwrap_err().to_string();
+    assert!(e.contains("`g2` mimics `g1`: lock `g1` instead"), "{e}");
+    let e = r.chain(&spec(&[], "f2")).unwrap_err().to_string();
+    assert!(e.contains("`g2` mimics `g1`") && e.contains("on the chain"), "{e}");
+    // An unknown leader is named.
+    let bad = body.replace(r#"mimic joint="g1""#, r#"mimic joint="nowhere""#);
+    let r = Robot::from_urdf_str(&robot(&bad), None).unwrap();
+    let e = r.chain(&spec(&[], "arm")).unwrap_err().to_string();
+    assert!(e.contains("`g2` mimics `nowhere`, which does not exist"), "{e}");
 }
 
 #[test]

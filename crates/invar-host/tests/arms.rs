@@ -1,0 +1,96 @@
+//! The published arms (robots/example-robot-data) run as scenes from their URDFs unchanged:
+//! the chain named in `[chain]` (fingers and jaw locked), a tool offset, collision meshes as
+//! convex hulls, joint-space supervision of the joint limits while a joint-space PD pulls one
+//! joint past its limit.
+
+mod common;
+
+use common::scratch_dir;
+use invar_host::{RunOptions, run_scene};
+
+/// URDF, tool link, tool offset, initial q, the joint pulled past its upper limit, its target.
+type Arm = (&'static str, &'static str, &'static str, &'static [f64], usize, f64);
+
+const ARMS: [Arm; 3] = [
+    (
+        "panda_description/urdf/panda.urdf",
+        "panda_hand",
+        "[0.0, 0.0, 0.1034]",
+        &[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+        0,
+        3.5,
+    ),
+    (
+        "ur_description/urdf/ur5_robot.urdf",
+        "tool0",
+        "[0.0, 0.0, 0.1]",
+        &[0.0, -1.57, 1.57, -1.57, -1.57, 0.0],
+        2,
+        3.6,
+    ),
+    (
+        "so_arm_description/urdf/so101.urdf",
+        "gripper_frame_link",
+        "[0.0, 0.0, 0.0]",
+        &[0.0, 0.0, 0.0, 0.0, 0.0],
+        0,
+        2.4,
+    ),
+];
+
+#[test]
+fn each_published_arm_runs_supervised_on_its_joints() {
+    let robots = format!("{}/../../robots/example-robot-data/robots", env!("CARGO_MANIFEST_DIR"));
+    for (urdf, tool, offset, q0, joint, target) in ARMS {
+        let mut goal = q0.to_vec();
+        goal[joint] = target;
+        let fmt = |v: &[f64]| format!("{v:?}");
+        let text = format!(
+            r#"robot = "{robots}/{urdf}"
+dt = 0.0005
+duration = 1.5
+initial_q = {q0}
+[chain]
+tool = "{tool}"
+tool_offset = {offset}
+[plant]
+friction = {zeros}
+[control]
+supervised = "joints"
+[[plugins]]
+kind = "nominal"
+path = "invar_plugin_joint_pd"
+[plugins.config]
+kp = 25.0
+target = {goal}
+[[plugins]]
+kind = "constraint"
+path = "invar_plugin_joint_limits"
+[plugins.config]
+gamma = -20.0
+margin = 0.05
+[[plugins]]
+kind = "supervisor"
+path = "invar_plugin_invariance"
+[plugins.config]
+mode = "sampled"
+discretization = "semi_implicit_euler"
+"#,
+            q0 = fmt(q0),
+            zeros = fmt(&vec![0.0; q0.len()]),
+            goal = fmt(&goal),
+        );
+        let path = scratch_dir().join(format!("arm-{}.toml", q0.len()));
+        std::fs::write(&path, text).unwrap();
+        let r = run_scene(&path, &RunOptions::default()).unwrap_or_else(|e| panic!("{urdf}: {e}"));
+        eprintln!("{urdf}: {}", r.summary().lines().nth(3).unwrap_or(""));
+        assert!(r.faults.is_empty(), "{urdf}: {:?}", r.faults);
+        // The pulled joint's upper-limit row binds and holds (joint-space supervision is exact
+        // on q̈ = u with the exact model and unsaturated computed torque).
+        let name = format!("/q{joint}_upper");
+        let upper = r.constraints.iter().find(|c| c.name.ends_with(&name)).unwrap();
+        assert!(upper.active_ticks > 100, "{urdf}: {} never bound", upper.name);
+        // Measured: 1.6e-13 rad (Panda) and below; the issue's bound is 1e-6.
+        assert!(r.max_violation_rad <= 1e-9, "{urdf}: {} rad", r.max_violation_rad);
+    }
+}
