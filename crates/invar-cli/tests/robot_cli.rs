@@ -61,3 +61,40 @@ fn bad_input_is_a_clear_error() {
     let (ok, _, err) = invar(&["robot", "inspect", "/no/such.urdf"]);
     assert!(!ok && err.contains("/no/such.urdf"), "{err}");
 }
+
+const PANDA: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../robots/example-robot-data/robots/panda_description/urdf/panda.urdf"
+);
+
+#[test]
+fn a_published_arm_inspects_with_its_chain_and_warnings_and_fails_when_unusable() {
+    // Two leaves as deep as each other (the fingers): not usable until the tool is named.
+    let (ok, _, err) = invar(&["robot", "inspect", PANDA]);
+    assert!(!ok && err.contains("ambiguous") && err.contains("--tool"), "{err}");
+    let (ok, out, err) = invar(&["robot", "inspect", PANDA, "--tool", "panda_hand"]);
+    assert!(ok, "{err}");
+    for line in [
+        "serial chain: 7 DoF, tool frame `panda_hand`",
+        "locked off the chain: `panda_finger_joint1` at 0",
+        "locked off the chain: `panda_finger_joint2` at 0",
+        "warning: the tool point lies on the axis of the last joint `panda_joint7`",
+    ] {
+        assert!(out.contains(line), "missing `{line}` in:\n{out}");
+    }
+}
+
+#[test]
+fn dynamics_needs_no_visual_mesh() {
+    // The Panda's COLLADA visuals are not vendored; its dynamics are still there.
+    let (ok, out, err) = invar(&[
+        "robot",
+        "dynamics",
+        PANDA,
+        "--tool",
+        "panda_hand",
+        "--q",
+        "0,-0.785,0,-2.356,0,1.571,0.785",
+    ]);
+    assert!(ok && out.contains("panda_hand"), "{err}\n{out}");
+}

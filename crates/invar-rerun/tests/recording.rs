@@ -18,7 +18,16 @@ struct Decoded {
 
 /// Records `duration` s of a shipped scene and decodes the file.
 fn record(scene: &str, duration: f64, ghost: bool) -> (Report, u64, Decoded) {
-    let scene = Scene::load(format!("{}/../../scenes/{scene}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    record_file(
+        &format!("{}/../../scenes/{scene}", env!("CARGO_MANIFEST_DIR")),
+        duration,
+        ghost,
+    )
+}
+
+/// Records `duration` s of the scene file at `path` and decodes the recording.
+fn record_file(path: &str, duration: f64, ghost: bool) -> (Report, u64, Decoded) {
+    let scene = Scene::load(path).unwrap();
     let options = RunOptions {
         duration: Some(duration),
         ..Default::default()
@@ -152,4 +161,39 @@ fn haptic_recording_has_both_coordinates_of_the_floor() {
     assert!(d.rows.contains_key("/world/constraints/box/cosine_floor"));
     // The hand presses the floor within 4 s: the floor row binds, so its surface is recoloured.
     assert!(d.rows["/world/constraints/box/cosine_floor"] >= 2);
+}
+
+#[test]
+fn a_link_whose_visual_mesh_cannot_be_shown_is_drawn_by_its_collision_shapes() {
+    // The Panda's visuals are COLLADA files, not vendored (robots/example-robot-data/README.md):
+    // each link shows its collision mesh (STL) instead.
+    let robots = format!("{}/../../robots/example-robot-data/robots", env!("CARGO_MANIFEST_DIR"));
+    let text = format!(
+        r#"robot = "{robots}/panda_description/urdf/panda.urdf"
+dt = 0.0005
+duration = 0.05
+initial_q = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+[chain]
+tool = "panda_hand"
+[control]
+supervised = "joints"
+[[plugins]]
+kind = "nominal"
+path = "invar_plugin_joint_pd"
+[plugins.config]
+kp = 25.0
+target = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+[[plugins]]
+kind = "supervisor"
+path = "invar_plugin_passthrough"
+"#
+    );
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("panda-{}.toml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let (_, _, d) = record_file(path.to_str().unwrap(), 0.05, false);
+    let link1: Vec<&String> = d.rows.keys().filter(|k| k.contains("panda_link1/")).collect();
+    assert!(
+        link1.iter().any(|k| k.ends_with("/collision_0")) && !link1.iter().any(|k| k.contains("/visual_")),
+        "{link1:?}"
+    );
 }

@@ -442,3 +442,42 @@ mod spec_tests {
         assert!(e.contains("base link `finger` is not on the path"), "{e}");
     }
 }
+
+#[cfg(test)]
+mod warning_tests {
+    use crate::Robot;
+
+    #[test]
+    fn locking_limits_zero_effort_and_a_tool_on_the_axis_are_named() {
+        let i = r#"<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>"#;
+        let urdf = format!(
+            r#"<robot name="w"><link name="a"/><link name="b">{i}</link><link name="c">{i}</link>
+          <joint name="stuck" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+            <limit lower="0" upper="0" effort="0" velocity="0"/></joint>
+          <joint name="last" type="revolute"><origin xyz="0 0 0.3"/><parent link="b"/><child link="c"/><axis xyz="0 0 1"/>
+            <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#
+        );
+        let r = Robot::from_urdf_str(&urdf, None).unwrap();
+        let w = r.serial_chain(None).unwrap().warnings(&r).join("\n");
+        for part in [
+            "joint `stuck`: lower = upper = 0",
+            "joint `stuck`: effort 0",
+            "joint `stuck`: velocity limit 0",
+            "axis of the last joint `last`",
+        ] {
+            assert!(w.contains(part), "missing `{part}` in:\n{w}");
+        }
+        // A tool offset off the axis silences the last one.
+        let spec = crate::ChainSpec {
+            tool_offset: nalgebra::Isometry3::translation(0.1, 0.0, 0.0),
+            ..Default::default()
+        };
+        assert!(
+            !r.chain(&spec)
+                .unwrap()
+                .warnings(&r)
+                .join("\n")
+                .contains("axis of the last joint")
+        );
+    }
+}
