@@ -18,6 +18,8 @@ pub(crate) fn transform(p: &nalgebra::Isometry3<f64>) -> rerun::Transform3D {
 /// visuals can be drawn (a mesh that did not resolve, or a format the viewer does not read, such
 /// as COLLADA) shows its collision shapes instead, at `<link path>/collision_<k>`.
 pub(crate) fn log_robot(rec: &RecordingStream, sim: &Simulation, links: &[String]) -> Result<(), RecordError> {
+    // Links drawn by their collision shapes instead, and the first reason (one warning in all).
+    let (mut replaced, mut first_reason): (Vec<&str>, Option<String>) = (Vec::new(), None);
     for (l, link) in sim.robot().links.iter().enumerate() {
         let mut drawn = link.visuals.is_empty();
         let mut missing = Vec::new();
@@ -34,15 +36,17 @@ pub(crate) fn log_robot(rec: &RecordingStream, sim: &Simulation, links: &[String
         for (k, shape) in link.collisions.iter().enumerate() {
             fallback |= log_shape(rec, &format!("{}/collision_{k}", links[l]), shape)?.is_none();
         }
+        tracing::debug!("link `{}`: visual not drawn: {}", link.name, missing.join("; "));
+        if fallback {
+            replaced.push(link.name.as_str());
+        }
+        first_reason = first_reason.or(missing.into_iter().next());
+    }
+    if let Some(reason) = first_reason {
         tracing::warn!(
-            "link `{}`: visual not drawn ({}){}",
-            link.name,
-            missing.join("; "),
-            if fallback {
-                "; its collision shapes are drawn instead"
-            } else {
-                ""
-            }
+            "{} link(s) drawn by their collision shapes, their visuals not shown ({}); the first: {reason}",
+            replaced.len(),
+            replaced.join(", ")
         );
     }
     Ok(())

@@ -105,8 +105,9 @@ impl SerialChain {
             let a = j.axis.into_inner();
             if j.kind.is_rotational() && (t - a * t.dot(&a)).norm() < 1e-9 {
                 out.push(format!(
-                    "the tool point lies on the axis of the last joint `{}`, which therefore does not move it \
-                     (a tool offset moves the point off the axis)",
+                    "the tool point lies on the axis of the last joint `{}`, which therefore does not move it: \
+                     for a position task that joint acts only in the null space (a tool offset off the axis \
+                     changes that)",
                     j.name
                 ));
             }
