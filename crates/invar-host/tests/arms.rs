@@ -121,10 +121,7 @@ fn the_panda_scene_keeps_its_box_cone_and_limits_and_its_companion_does_not() {
     }
     // Unsupervised: documented 8.0e-2 m out of the box and 0.28 rad past the cone; within 3×.
     let p = run_scene(format!("{scenes}/panda_passthrough.toml"), &RunOptions::default()).unwrap();
-    assert!(
-        p.max_violation_m > 8.0e-2 / 3.0 && p.max_violation_m >= 1e-2,
-        "{} m",
-        p.max_violation_m
-    );
+    // (The issue asks for at least 1 cm; 8.0e-2 / 3 is above it.)
+    assert!(p.max_violation_m > 8.0e-2 / 3.0, "{} m", p.max_violation_m);
     assert!(p.max_violation_rad > 0.28 / 3.0, "{} rad", p.max_violation_rad);
 }
