@@ -100,6 +100,9 @@ fn trajectory_gammas_are_reachable_within_90_percent_of_the_torque_limit() {
     }
 }
 
+/// The Panda's "ready" pose, the scene's initial_q.
+const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+
 /// The Panda scene's γ (`scenes/panda_workspace.toml`) are reachable the same way: at every
 /// sampled configuration (uniform within ±1 rad of the ready pose, inside the joint limits:
 /// uniform over all the limits puts 13 in 40 000 in the box and the cone) whose tool centre point lies in the
@@ -110,9 +113,6 @@ fn trajectory_gammas_are_reachable_within_90_percent_of_the_torque_limit() {
 /// - the cone: an angular acceleration of |γ| / sin(angle) about each horizontal world axis
 ///   (y = cos θ − dᵀa changes by sin θ per radian of tilt), by J_ω⁺ α;
 /// - each joint limit: q̈ = ±|γ| on that joint alone.
-/// The Panda's "ready" pose, the scene's initial_q.
-const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
-
 #[test]
 fn panda_gammas_are_reachable_within_90_percent_of_the_torque_limits() {
     use invar_robot::ChainSpec;
