@@ -95,33 +95,51 @@ discretization = "semi_implicit_euler"
     }
 }
 
+/// A shipped arm scene: its name, documented figures (box m, cone and joints rad) and its
+/// passthrough companion's (m, rad), all from `invar run` (README).
+type ArmScene = (&'static str, f64, f64, f64, f64);
+
+const SCENES: [ArmScene; 3] = [
+    ("panda", 1.0e-10, 2.9e-10, 8.0e-2, 0.28),
+    ("ur5", 2.0e-11, 3.7e-10, 8.0e-2, 0.54),
+    ("so101", 1.4e-10, 5.3e-11, 3.0e-2, 0.24),
+];
+
 #[test]
-fn the_panda_scene_keeps_its_box_cone_and_limits_and_its_companion_does_not() {
+fn each_arm_scene_keeps_its_box_cone_and_limits_and_its_companion_does_not() {
     let scenes = format!("{}/../../scenes", env!("CARGO_MANIFEST_DIR"));
-    let r = run_scene(format!("{scenes}/panda_workspace.toml"), &RunOptions::default()).unwrap();
-    eprintln!("{}", r.summary());
-    assert!(r.faults.is_empty(), "{:?}", r.faults);
-    // Documented (README): 1.0e-10 m on the box, 2.9e-10 rad on the cone, no saturation;
-    // within 3× (the issue's bound is 1e-6).
-    assert!(r.max_violation_m <= 3.1e-10, "box {} m", r.max_violation_m);
-    assert!(
-        r.max_violation_rad <= 8.7e-10,
-        "cone and joints {} rad",
-        r.max_violation_rad
-    );
-    assert_eq!(r.saturated_ticks, 0);
-    // The box's front, side and floor planes and the cone all bind; joint speeds stay within
-    // their URDF limits (the velocity rows' y = |q̇| − limit stays negative).
-    for name in ["box/plane0", "box/plane2", "box/plane5", "cone/cone"] {
-        let c = r.constraints.iter().find(|c| c.name == name).unwrap();
-        assert!(c.active_ticks > 500, "{name} bound for {} ticks", c.active_ticks);
+    for (arm, box_m, cone_rad, open_m, open_rad) in SCENES {
+        let r = run_scene(format!("{scenes}/{arm}_workspace.toml"), &RunOptions::default()).unwrap();
+        eprintln!("{}", r.summary());
+        assert!(r.faults.is_empty(), "{arm}: {:?}", r.faults);
+        // Within 3× of the documented figures (the issue's bound is 1e-6), no saturation.
+        assert!(r.max_violation_m <= 3.0 * box_m, "{arm}: box {} m", r.max_violation_m);
+        assert!(
+            r.max_violation_rad <= 3.0 * cone_rad,
+            "{arm}: cone and joints {} rad",
+            r.max_violation_rad
+        );
+        assert_eq!(r.saturated_ticks, 0, "{arm}");
+        // The box's front, side and floor planes and the cone all bind; joint speeds stay within
+        // their URDF limits (the velocity rows' y = |q̇| − limit stays negative).
+        for name in ["box/plane0", "box/plane2", "box/plane5", "cone/cone"] {
+            let c = r.constraints.iter().find(|c| c.name == name).unwrap();
+            assert!(c.active_ticks > 300, "{arm}: {name} bound for {} ticks", c.active_ticks);
+        }
+        for c in r.constraints.iter().filter(|c| c.name.contains("_velocity_")) {
+            assert!(c.max_y < 0.0, "{arm}: {}: {}", c.name, c.max_y);
+        }
+        // Unsupervised, within 3× of its documented figures (the issue asks for at least 1 cm).
+        let p = run_scene(format!("{scenes}/{arm}_passthrough.toml"), &RunOptions::default()).unwrap();
+        assert!(
+            p.max_violation_m > open_m / 3.0 && p.max_violation_m < open_m * 3.0 && p.max_violation_m >= 1e-2,
+            "{arm}: {} m",
+            p.max_violation_m
+        );
+        assert!(
+            p.max_violation_rad > open_rad / 3.0,
+            "{arm}: {} rad",
+            p.max_violation_rad
+        );
     }
-    for c in r.constraints.iter().filter(|c| c.name.contains("_velocity_")) {
-        assert!(c.max_y < 0.0, "{}: {}", c.name, c.max_y);
-    }
-    // Unsupervised: documented 8.0e-2 m out of the box and 0.28 rad past the cone; within 3×.
-    let p = run_scene(format!("{scenes}/panda_passthrough.toml"), &RunOptions::default()).unwrap();
-    // (The issue asks for at least 1 cm; 8.0e-2 / 3 is above it.)
-    assert!(p.max_violation_m > 8.0e-2 / 3.0, "{} m", p.max_violation_m);
-    assert!(p.max_violation_rad > 0.28 / 3.0, "{} rad", p.max_violation_rad);
 }

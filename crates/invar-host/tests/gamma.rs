@@ -100,110 +100,165 @@ fn trajectory_gammas_are_reachable_within_90_percent_of_the_torque_limit() {
     }
 }
 
-/// The Panda's "ready" pose, the scene's initial_q.
-const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+/// One of the published arms' workspace scenes, as `arm_gammas_are_reachable…` samples it.
+struct ArmScene {
+    scene: &'static str,
+    urdf: &'static str,
+    tool: &'static str,
+    tool_offset: [f64; 3],
+    lock: Option<(&'static str, f64)>,
+    /// The scene's initial_q; samples are drawn within ±`spread` rad of it.
+    start: &'static [f64],
+    spread: f64,
+    /// x, y, z ranges of the box.
+    bounds: [[f64; 2]; 3],
+    /// The cone's world direction (unit) and half-angle.
+    cone: ([f64; 3], f64),
+}
 
-/// The Panda scene's γ (`scenes/panda_workspace.toml`) are reachable the same way: at every
-/// sampled configuration (uniform within ±1 rad of the ready pose, inside the joint limits:
-/// uniform over all the limits puts 13 in 40 000 in the box and the cone) whose tool centre point lies in the
-/// box and whose hand is within the cone, braking at |γ| needs at most 90 % of every joint's
-/// URDF effort, gravity included, at rest, for
-/// - each box plane: a tool acceleration of |γ| along the plane's inward normal, by the
-///   minimum-norm joint acceleration J⁺(−n a);
-/// - the cone: an angular acceleration of |γ| / sin(angle) about each horizontal world axis
-///   (y = cos θ − dᵀa changes by sin θ per radian of tilt), by J_ω⁺ α;
+const ARM_SCENES: [ArmScene; 3] = [
+    ArmScene {
+        scene: "panda_workspace.toml",
+        urdf: "panda_description/urdf/panda.urdf",
+        tool: "panda_hand",
+        tool_offset: [0.0, 0.0, 0.1034],
+        lock: Some(("panda_finger_joint1", 0.03)),
+        start: &[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+        spread: 1.0,
+        bounds: [[0.25, 0.55], [-0.2, 0.2], [0.25, 0.65]],
+        cone: ([0.0, 0.0, -1.0], 0.3),
+    },
+    ArmScene {
+        scene: "ur5_workspace.toml",
+        urdf: "ur_description/urdf/ur5_robot.urdf",
+        tool: "tool0",
+        tool_offset: [0.0, 0.0, 0.1],
+        lock: None,
+        start: &[0.0, -1.57, 1.57, -1.57, -1.57, 0.0],
+        spread: 0.6,
+        bounds: [[0.45, 0.70], [-0.05, 0.25], [0.30, 0.55]],
+        cone: ([1.0, 0.0, 0.0], 0.3),
+    },
+    ArmScene {
+        scene: "so101_workspace.toml",
+        urdf: "so_arm_description/urdf/so101.urdf",
+        tool: "gripper_frame_link",
+        tool_offset: [0.0, 0.0, 0.0],
+        lock: Some(("gripper", 0.0)),
+        start: &[0.0, -0.8, 0.8, 0.8, 0.0],
+        spread: 1.0,
+        bounds: [[0.18, 0.29], [-0.06, 0.06], [0.06, 0.18]],
+        cone: ([-0.70, 0.0, 0.71], 0.2),
+    },
+];
+
+/// The published arms' workspace scenes' γ are reachable the same way: at every sampled
+/// configuration (uniform within ±1 rad, ±0.6 on the UR5, of the scene's start, inside the joint limits: uniform
+/// over all the limits put 13 in 40 000 of the Panda's in its box and cone) whose tool point lies
+/// in the box and whose tool axis is within the cone, braking at |γ| needs at most 90 % of every
+/// joint's URDF effort, gravity included, at rest, for
+/// - each box plane: a tool acceleration of |γ| along the plane's normal, either way, by the
+///   minimum-norm joint acceleration J⁺(n a);
+/// - the cone: an angular acceleration of |γ| / sin(angle) about either axis across the cone's
+///   direction (y = cos θ − dᵀa changes by sin θ per radian of tilt), by J_ω⁺ α;
 /// - each joint limit: q̈ = ±|γ| on that joint alone.
 #[test]
-fn panda_gammas_are_reachable_within_90_percent_of_the_torque_limits() {
+fn arm_gammas_are_reachable_within_90_percent_of_the_torque_limits() {
     use invar_robot::ChainSpec;
-    use nalgebra::{Isometry3, SMatrix};
+    use nalgebra::{DMatrix, DVector, Isometry3};
     let root = env!("CARGO_MANIFEST_DIR");
-    let robot = Robot::from_urdf_file(format!(
-        "{root}/../../robots/example-robot-data/robots/panda_description/urdf/panda.urdf"
-    ))
-    .unwrap();
-    let chain = robot
-        .chain(&ChainSpec {
-            tool: Some("panda_hand".into()),
-            tool_offset: Isometry3::translation(0.0, 0.0, 0.1034),
-            locked: vec![("panda_finger_joint1".into(), 0.03)],
-            ..ChainSpec::default()
-        })
-        .unwrap();
-    let model = Model::from_chain(&robot, &chain, &ModelOptions::default()).unwrap();
-    let scene = std::fs::read_to_string(format!("{root}/../../scenes/panda_workspace.toml")).unwrap();
-    let gamma = |section: &str| -> f64 {
-        let at = scene.find(&format!("name = \"{section}\"")).unwrap();
-        let line = scene[at..].lines().find(|l| l.starts_with("gamma = ")).unwrap();
-        line[8..].trim().parse().unwrap()
-    };
-    let (g_box, g_cone, g_limits) = (gamma("box").abs(), gamma("cone").abs(), gamma("limits").abs());
-    let limits: Vec<_> = chain.joints.iter().map(|&j| robot.joints[j].limits).collect();
-    let effort: Vec<f64> = limits.iter().map(|l| 0.9 * l.effort).collect();
-    let (angle, n) = (0.3f64, 7);
-    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut uniform = || {
-        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let mut d = Dynamics::default();
-    let (mut samples, mut reachable) = (0, [f64::INFINITY; 3]); // box, cone, limits
-    // The largest a with |a·wᵢ + gᵢ| ≤ effortᵢ for every joint.
-    let largest = |w: &SMatrix<f64, 7, 1>, g: &SMatrix<f64, 7, 1>| {
-        (0..n)
-            .map(|i| {
-                if w[i].abs() < 1e-12 {
-                    f64::INFINITY
-                } else {
-                    ((effort[i] - g[i] * w[i].signum()) / w[i].abs()).max(0.0)
-                }
+    for arm in &ARM_SCENES {
+        let robot =
+            Robot::from_urdf_file(format!("{root}/../../robots/example-robot-data/robots/{}", arm.urdf)).unwrap();
+        let [ox, oy, oz] = arm.tool_offset;
+        let chain = robot
+            .chain(&ChainSpec {
+                tool: Some(arm.tool.into()),
+                tool_offset: Isometry3::translation(ox, oy, oz),
+                locked: arm.lock.iter().map(|(n, q)| (n.to_string(), *q)).collect(),
+                ..ChainSpec::default()
             })
-            .fold(f64::INFINITY, f64::min)
-    };
-    for _ in 0..100_000 {
-        let q: Vec<f64> = limits
-            .iter()
-            .zip(READY)
-            .map(|(l, r)| (r + 2.0 * uniform() - 1.0).clamp(l.lower, l.upper))
-            .collect();
-        model.evaluate(&q, &[0.0; 7], &mut d);
-        let p = d.position;
-        let tilt = (-d.rotation.column(2).z).clamp(-1.0, 1.0).acos();
-        if !(0.25..=0.55).contains(&p.x) || p.y.abs() > 0.2 || !(0.25..=0.65).contains(&p.z) || tilt > angle {
-            continue;
-        }
-        samples += 1;
-        let m = d.mass_matrix.fixed_view::<7, 7>(0, 0).into_owned();
-        let g = d.gravity.fixed_rows::<7>(0).into_owned();
-        let pinv = |j: SMatrix<f64, 3, 7>| j.transpose() * (j * j.transpose()).try_inverse().unwrap();
-        let jl = pinv(d.jacobian.fixed_columns::<7>(0).into_owned());
-        let ja = pinv(d.angular_jacobian.fixed_columns::<7>(0).into_owned());
-        for normal in [Vector3::x(), Vector3::y(), Vector3::z()] {
+            .unwrap();
+        let n = chain.dof();
+        let model = Model::from_chain(&robot, &chain, &ModelOptions::default()).unwrap();
+        let scene = std::fs::read_to_string(format!("{root}/../../scenes/{}", arm.scene)).unwrap();
+        let gamma = |section: &str| -> f64 {
+            let at = scene.find(&format!("name = \"{section}\"")).unwrap();
+            let line = scene[at..].lines().find(|l| l.starts_with("gamma = ")).unwrap();
+            line[8..].trim().parse::<f64>().unwrap().abs()
+        };
+        let wanted = [gamma("box"), gamma("cone"), gamma("limits")];
+        let limits: Vec<_> = chain.joints.iter().map(|&j| robot.joints[j].limits).collect();
+        let effort: Vec<f64> = limits.iter().map(|l| 0.9 * l.effort).collect();
+        let (dir, angle) = (Vector3::from(arm.cone.0).normalize(), arm.cone.1);
+        let across = [
+            dir.cross(&Vector3::x()),
+            dir.cross(&Vector3::y()),
+            dir.cross(&Vector3::z()),
+        ]
+        .into_iter()
+        .filter(|a| a.norm() > 0.5)
+        .map(|a| a.normalize())
+        .collect::<Vec<_>>();
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut uniform = || {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut d = Dynamics::default();
+        let (mut samples, mut reachable) = (0, [f64::INFINITY; 3]); // box, cone, limits
+        for _ in 0..100_000 {
+            let q: Vec<f64> = limits
+                .iter()
+                .zip(arm.start)
+                .map(|(l, s)| (s + arm.spread * (2.0 * uniform() - 1.0)).clamp(l.lower, l.upper))
+                .collect();
+            model.evaluate(&q, &vec![0.0; n], &mut d);
+            let p = d.position;
+            let inside = (0..3).all(|k| (arm.bounds[k][0]..=arm.bounds[k][1]).contains(&p[k]));
+            let tilt = d.rotation.column(2).dot(&dir).clamp(-1.0, 1.0).acos();
+            if !inside || tilt > angle {
+                continue;
+            }
+            samples += 1;
+            let m = DMatrix::from_fn(n, n, |i, j| d.mass_matrix[(i, j)]);
+            let g = DVector::from_fn(n, |i, _| d.gravity[i]);
+            let pinv = |j: DMatrix<f64>| j.transpose() * (&j * j.transpose()).try_inverse().unwrap();
+            let jl = pinv(DMatrix::from_fn(3, n, |i, j| d.jacobian[(i, j)]));
+            let ja = pinv(DMatrix::from_fn(3, n, |i, j| d.angular_jacobian[(i, j)]));
+            // The largest a ≥ 0 with |a·wᵢ + gᵢ| ≤ effortᵢ for every joint.
+            let largest = |w: DVector<f64>| {
+                (0..n)
+                    .map(|i| {
+                        if w[i].abs() < 1e-12 {
+                            f64::INFINITY
+                        } else {
+                            ((effort[i] - g[i] * w[i].signum()) / w[i].abs()).max(0.0)
+                        }
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let v = |a: Vector3<f64>| DVector::from_column_slice(a.as_slice());
             for s in [1.0, -1.0] {
-                reachable[0] = reachable[0].min(largest(&(m * (jl * (normal * s))), &g));
-                if normal.z == 0.0 {
-                    let a = largest(&(m * (ja * (normal * s))), &g);
-                    reachable[1] = reachable[1].min(a * angle.sin());
+                for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+                    reachable[0] = reachable[0].min(largest(&m * (&jl * v(axis * s))));
+                }
+                for axis in &across {
+                    reachable[1] = reachable[1].min(largest(&m * (&ja * v(axis * s))) * angle.sin());
+                }
+                for k in 0..n {
+                    reachable[2] = reachable[2].min(largest(m.column(k) * s));
                 }
             }
         }
-        for k in 0..n {
-            for s in [1.0, -1.0] {
-                reachable[2] = reachable[2].min(largest(&(m.column(k) * s), &g));
-            }
+        eprintln!(
+            "{}: {samples} samples in the box and the cone; largest reachable |γ|: box {:.2} m/s², cone {:.2} 1/s², \
+             joint limits {:.2} rad/s²; scene: {wanted:?}",
+            arm.scene, reachable[0], reachable[1], reachable[2]
+        );
+        assert!(samples > 200, "{}: {samples} samples", arm.scene);
+        for (what, (g, r)) in ["box", "cone", "limits"].iter().zip(wanted.iter().zip(reachable)) {
+            assert!(*g <= r, "{}: {what}: |γ| = {g} exceeds the reachable {r:.2}", arm.scene);
         }
-    }
-    eprintln!(
-        "{samples} Panda samples in the box and the cone; largest reachable |γ|: box {:.2} m/s², cone {:.2} 1/s², \
-         joint limits {:.2} rad/s²; scene: {g_box}, {g_cone}, {g_limits}",
-        reachable[0], reachable[1], reachable[2]
-    );
-    assert!(samples > 200, "{samples} samples");
-    for (what, g, r) in [
-        ("box", g_box, reachable[0]),
-        ("cone", g_cone, reachable[1]),
-        ("limits", g_limits, reachable[2]),
-    ] {
-        assert!(g <= r, "{what}: |γ| = {g} exceeds the reachable {r:.2}");
     }
 }
