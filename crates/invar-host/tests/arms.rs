@@ -143,3 +143,103 @@ fn each_arm_scene_keeps_its_box_cone_and_limits_and_its_companion_does_not() {
         );
     }
 }
+
+#[test]
+fn the_pandas_redundancy_does_not_drift_over_ten_closed_loops() {
+    // The TCP around a closed 4 s loop (20 cm × 15 cm in a tilted plane) ten times, tracked by
+    // the operational-space controller with its null-space posture on the ready pose, under the
+    // joint position and velocity limits. Without the posture the spare joint only gets velocity
+    // damping and wanders (the issue measured 0.64 rad over ten loops).
+    let robots = format!("{}/../../robots/example-robot-data/robots", env!("CARGO_MANIFEST_DIR"));
+    let ready = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    let corners = [
+        [0.307, 0.0, 0.487],
+        [0.45, 0.08, 0.45],
+        [0.45, -0.07, 0.40],
+        [0.33, -0.07, 0.52],
+    ];
+    let mut waypoints = Vec::new();
+    for lap in 0..10 {
+        for (k, c) in corners.iter().enumerate() {
+            let t = 4.0 * lap as f64 + k as f64;
+            waypoints.push(format!("[{t}, {}, {}, {}]", c[0], c[1], c[2]));
+        }
+    }
+    waypoints.push(format!(
+        "[40.0, {}, {}, {}]",
+        corners[0][0], corners[0][1], corners[0][2]
+    ));
+    let text = format!(
+        r#"robot = "{robots}/panda_description/urdf/panda.urdf"
+dt = 0.0005
+duration = 40.0
+initial_q = {ready:?}
+[chain]
+tool = "panda_hand"
+tool_offset = [0.0, 0.0, 0.1034]
+[plant]
+friction = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+[control]
+supervised = "joints"
+[[plugins]]
+kind = "reference"
+path = "invar_plugin_spline"
+[plugins.config]
+waypoints = [{}]
+[[plugins]]
+kind = "nominal"
+path = "invar_plugin_operational_space"
+[plugins.config]
+kp = 100.0
+posture = {ready:?}
+posture_kp = 25.0
+[[plugins]]
+name = "limits"
+kind = "constraint"
+path = "invar_plugin_joint_limits"
+[plugins.config]
+gamma = -5.0
+margin = 0.05
+[[plugins]]
+kind = "supervisor"
+path = "invar_plugin_invariance"
+[plugins.config]
+mode = "sampled"
+discretization = "semi_implicit_euler"
+"#,
+        waypoints.join(", ")
+    );
+    let path = scratch_dir().join("panda-loops.toml");
+    std::fs::write(&path, text).unwrap();
+    let scene = invar_host::Scene::load(&path).unwrap();
+    let mut sim = invar_host::Simulation::new(&scene, &RunOptions::default()).unwrap();
+    let per_loop = (4.0 / sim.dt()).round() as u64;
+    let mut starts = vec![sim.plant().q().to_vec()];
+    for k in 1..=sim.total_ticks() {
+        sim.step();
+        if k % per_loop == 0 {
+            starts.push(sim.plant().q().to_vec());
+        }
+    }
+    let report = sim.report(0.0);
+    let drift: Vec<f64> = starts
+        .windows(2)
+        .map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max))
+        .collect();
+    let worst = drift.iter().copied().fold(0.0, f64::max);
+    let shown: Vec<String> = drift.iter().map(|d| format!("{d:.1e}")).collect();
+    eprintln!(
+        "Panda: joint drift per loop [{}]; tracking RMSE {:?}",
+        shown.join(", "),
+        report.tracking_rmse_m
+    );
+    assert_eq!(drift.len(), 10);
+    // Measured: 1.2e-3 rad in the first loop (from rest into the loop), 7.4e-4 in the last (the
+    // clamped spline's end), below 1e-5 between; asserted within 3× (the issue's bound: 0.01).
+    assert!(worst <= 3.6e-3, "drift {worst} rad in a loop");
+    assert!(report.faults.is_empty(), "{:?}", report.faults);
+    // No joint reaches a limit: no limit row ever binds.
+    for c in report.constraints.iter() {
+        assert_eq!(c.active_ticks, 0, "{} bound", c.name);
+    }
+}
