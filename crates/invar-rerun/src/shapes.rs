@@ -55,14 +55,10 @@ pub(crate) fn log_robot(rec: &RecordingStream, sim: &Simulation, links: &[String
 /// Logs one shape at `path` (static); `Some(reason)` if the viewer cannot show it.
 fn log_shape(rec: &RecordingStream, path: &str, shape: &invar_robot::Shape) -> Result<Option<String>, RecordError> {
     // A mesh is read first: nothing is logged under `path` for a shape that cannot be shown.
-    let asset = match &shape.geometry {
-        Geometry::Mesh { path: file, uri, .. } => {
-            let asset = file
-                .as_ref()
-                .map_err(String::clone)
-                .and_then(|f| rerun::Asset3D::from_file_path(f).map_err(|e| format!("{}: {e}", f.display())));
-            match asset {
-                Ok(asset) => Some(asset),
+    let drawn = match &shape.geometry {
+        Geometry::Mesh { path: file, uri, scale } => {
+            match file.as_ref().map_err(String::clone).and_then(|f| mesh(f, scale)) {
+                Ok(m) => Some(m),
                 Err(e) => return Ok(Some(format!("`{uri}`: {e}"))),
             }
         }
@@ -97,11 +93,66 @@ fn log_shape(rec: &RecordingStream, path: &str, shape: &invar_robot::Shape) -> R
                 .with_fill_mode(rerun::FillMode::Solid);
             rec.log_static(path, &cylinder).map_err(rr)?;
         }
-        Geometry::Mesh { .. } => {
-            if let Some(asset) = asset {
-                rec.log_static(path, &asset).map_err(rr)?;
+        Geometry::Mesh { .. } => match drawn {
+            Some(Drawn::Asset(asset)) => rec.log_static(path, asset.as_ref()).map_err(rr)?,
+            Some(Drawn::Parts(parts)) => {
+                for (k, part) in parts.into_iter().enumerate() {
+                    rec.log_static(format!("{path}/part_{k}"), &part).map_err(rr)?;
+                }
             }
-        }
+            None => {}
+        },
     }
     Ok(None)
+}
+
+/// A mesh as the viewer takes it.
+enum Drawn {
+    /// A file it reads itself (STL, OBJ, glTF).
+    Asset(Box<rerun::Asset3D>),
+    /// Triangles read here (COLLADA, which it does not read).
+    Parts(Vec<rerun::Mesh3D>),
+}
+
+/// The mesh file `file` at `scale`, for the viewer.
+fn mesh(file: &std::path::Path, scale: &nalgebra::Vector3<f64>) -> Result<Drawn, String> {
+    let is_dae = file.extension().is_some_and(|e| e.eq_ignore_ascii_case("dae"));
+    if !is_dae {
+        // (A scale other than 1 is not applied to assets the viewer reads itself.)
+        return rerun::Asset3D::from_file_path(file)
+            .map(|a| Drawn::Asset(Box::new(a)))
+            .map_err(|e| format!("{}: {e}", file.display()));
+    }
+    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let parts = invar_robot::collada_parts(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+    Ok(Drawn::Parts(
+        parts
+            .into_iter()
+            .map(|p| {
+                let positions: Vec<[f32; 3]> = p
+                    .positions
+                    .iter()
+                    .map(|v| [(v.x * scale.x) as f32, (v.y * scale.y) as f32, (v.z * scale.z) as f32])
+                    .collect();
+                // Smooth normals: each vertex the sum of its faces' (area-weighted) normals.
+                let mut normals = vec![nalgebra::Vector3::<f32>::zeros(); positions.len()];
+                for t in &p.triangles {
+                    let [a, b, c] = t.map(|i| nalgebra::Vector3::from(positions[i as usize]));
+                    let n = (b - a).cross(&(c - a));
+                    for i in t {
+                        normals[*i as usize] += n;
+                    }
+                }
+                let normals: Vec<[f32; 3]> = normals
+                    .iter()
+                    .map(|n| n.try_normalize(0.0).unwrap_or(*n).into())
+                    .collect();
+                let color: [u8; 4] = p.color.map_or([200, 200, 205, 255], |c| c.map(|v| (v * 255.0) as u8));
+                rerun::Mesh3D::new(positions)
+                    .with_triangle_indices(p.triangles.iter().map(|t| rerun::TriangleIndices::from(*t)))
+                    .with_vertex_normals(normals)
+                    .with_albedo_factor(color)
+            })
+            .collect(),
+    ))
 }

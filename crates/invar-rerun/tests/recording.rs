@@ -163,18 +163,15 @@ fn haptic_recording_has_both_coordinates_of_the_floor() {
     assert!(d.rows["/world/constraints/box/cosine_floor"] >= 2);
 }
 
-#[test]
-fn a_link_whose_visual_mesh_cannot_be_shown_is_drawn_by_its_collision_shapes() {
-    // The Panda's visuals are COLLADA files, not vendored (robots/example-robot-data/README.md):
-    // each link shows its collision mesh (STL) instead.
-    let robots = format!("{}/../../robots/example-robot-data/robots", env!("CARGO_MANIFEST_DIR"));
+/// A scene of `urdf` (a path) on its joints, held by `joint-pd` at `q0`, unsupervised.
+fn joint_scene(name: &str, urdf: &str, tool: &str, q0: &str) -> String {
     let text = format!(
-        r#"robot = "{robots}/panda_description/urdf/panda.urdf"
+        r#"robot = "{urdf}"
 dt = 0.0005
 duration = 0.05
-initial_q = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+initial_q = {q0}
 [chain]
-tool = "panda_hand"
+tool = "{tool}"
 [control]
 supervised = "joints"
 [[plugins]]
@@ -182,18 +179,60 @@ kind = "nominal"
 path = "invar_plugin_joint_pd"
 [plugins.config]
 kp = 25.0
-target = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+target = {q0}
 [[plugins]]
 kind = "supervisor"
 path = "invar_plugin_passthrough"
 "#
     );
-    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("panda-{}.toml", std::process::id()));
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-{}.toml", std::process::id()));
     std::fs::write(&path, text).unwrap();
-    let (_, _, d) = record_file(path.to_str().unwrap(), 0.05, false);
+    path.to_string_lossy().into_owned()
+}
+
+#[test]
+fn collada_visuals_are_drawn_as_meshes() {
+    // The Panda's visuals are COLLADA files, which the viewer does not read: the recorder reads
+    // them (invar_robot::collada_parts) and logs their triangles, one Mesh3D per part.
+    let urdf = format!(
+        "{}/../../robots/example-robot-data/robots/panda_description/urdf/panda.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let path = joint_scene(
+        "panda",
+        &urdf,
+        "panda_hand",
+        "[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]",
+    );
+    let (_, _, d) = record_file(&path, 0.05, false);
     let link1: Vec<&String> = d.rows.keys().filter(|k| k.contains("panda_link1/")).collect();
+    assert!(link1.iter().any(|k| k.ends_with("/visual_0/part_0")), "{link1:?}");
+    assert!(!link1.iter().any(|k| k.contains("/collision_")), "{link1:?}");
+}
+
+#[test]
+fn a_link_whose_visual_cannot_be_shown_is_drawn_by_its_collision_shapes() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fallback-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = dir.join("arm.urdf");
+    let inertial =
+        r#"<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>"#;
+    std::fs::write(
+        &urdf,
+        format!(
+            r#"<robot name="a"><link name="base"/>
+  <link name="arm">{inertial}<visual><geometry><mesh filename="missing.dae"/></geometry></visual>
+    <collision><origin xyz="0 0 0.1"/><geometry><box size="0.05 0.05 0.2"/></geometry></collision></link>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="50" velocity="5"/></joint></robot>"#
+        ),
+    )
+    .unwrap();
+    let path = joint_scene("fallback", urdf.to_str().unwrap(), "arm", "[0.3]");
+    let (_, _, d) = record_file(&path, 0.05, false);
+    let arm: Vec<&String> = d.rows.keys().filter(|k| k.contains("/arm/")).collect();
     assert!(
-        link1.iter().any(|k| k.ends_with("/collision_0")) && !link1.iter().any(|k| k.contains("/visual_")),
-        "{link1:?}"
+        arm.iter().any(|k| k.ends_with("/collision_0")) && !arm.iter().any(|k| k.contains("/visual_")),
+        "{arm:?}"
     );
 }

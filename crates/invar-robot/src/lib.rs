@@ -24,6 +24,7 @@
 //! ```
 
 mod chain;
+mod collada;
 mod description;
 mod error;
 mod load;
@@ -31,6 +32,7 @@ mod mesh;
 mod resolve;
 
 pub use chain::{ChainSpec, MAX_DOF, SerialChain};
+pub use collada::{MeshPart, collada_parts};
 pub use description::{Geometry, Inertial, Joint, JointKind, JointLimits, Link, Mimic, Robot, Shape};
 pub use error::RobotError;
 pub use load::{MAX_ANGLE, MAX_LENGTH, MAX_LIMIT, MAX_MASS};

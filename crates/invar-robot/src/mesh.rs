@@ -1,5 +1,5 @@
-//! Mesh files read for their vertices (the plant's convex hulls): binary and ASCII STL, and
-//! Wavefront OBJ. Bounded: a file claiming more triangles than it holds is refused.
+//! Mesh files read for their vertices (the plant's convex hulls): binary and ASCII STL,
+//! Wavefront OBJ and COLLADA. Bounded: a file claiming more triangles than it holds is refused.
 
 use nalgebra::{Point3, Vector3};
 use std::path::Path;
@@ -18,9 +18,11 @@ pub fn mesh_vertices(path: &Path, scale: &Vector3<f64>) -> Result<Vec<Point3<f64
     let mut points = match ext.as_str() {
         "stl" => stl(&bytes),
         "obj" => obj(&bytes),
-        _ => Err(format!(
-            "mesh format `.{ext}` is not read for collision geometry (STL and OBJ are)"
-        )),
+        "dae" => std::str::from_utf8(&bytes)
+            .map_err(|_| "a COLLADA file is text, this is not UTF-8".to_string())
+            .and_then(crate::collada::collada_parts)
+            .map(|parts| parts.into_iter().flat_map(|p| p.positions).collect()),
+        _ => Err(format!("mesh format `.{ext}` is not read (STL, OBJ and COLLADA are)")),
     }
     .map_err(|e| format!("{}: {e}", path.display()))?;
     for p in &mut points {
@@ -141,7 +143,7 @@ mod tests {
         assert!(stl(&short).unwrap_err().contains("length does not match"));
         assert!(stl(b"solid x\nvertex 1 2\n").unwrap_err().contains("line 2"));
         assert!(obj(b"v 1 two 3\n").unwrap_err().contains("`two` is not a number"));
-        let e = mesh_vertices(Path::new("x.dae"), &Vector3::repeat(1.0)).unwrap_err();
-        assert!(e.contains("cannot read") || e.contains(".dae"), "{e}");
+        let e = mesh_vertices(Path::new("x.ply"), &Vector3::repeat(1.0)).unwrap_err();
+        assert!(e.contains("cannot read") || e.contains(".ply"), "{e}");
     }
 }

@@ -273,3 +273,47 @@ fn a_long_chain_loads_in_linear_time() {
     let r = Robot::from_urdf_str(&robot(&body), None).unwrap();
     assert_eq!(r.links.len(), n + 1);
 }
+
+#[test]
+fn collada_visuals_and_stl_collisions_of_the_published_arms_agree() {
+    // Independent check of the COLLADA reader: each Panda and UR5 link's visual (COLLADA) and
+    // collision (STL, published separately) meshes span the same box to within 1.5 cm.
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/example-robot-data/robots");
+    let one = nalgebra::Vector3::repeat(1.0);
+    let bounds = |path: &str| {
+        let v = invar_robot::mesh_vertices(std::path::Path::new(path), &one).unwrap();
+        let lo = v
+            .iter()
+            .fold(nalgebra::Vector3::repeat(f64::INFINITY), |a, p| a.inf(&p.coords));
+        let hi = v
+            .iter()
+            .fold(nalgebra::Vector3::repeat(f64::NEG_INFINITY), |a, p| a.sup(&p.coords));
+        (lo, hi)
+    };
+    let mut checked = 0;
+    for (dir, visual, collision, names) in [
+        (
+            "panda_description/meshes",
+            "visual",
+            "collision",
+            &[
+                "link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand",
+            ][..],
+        ),
+        (
+            "ur_description/meshes/ur5",
+            "visual",
+            "collision",
+            &["base", "shoulder", "upperarm", "forearm", "wrist1", "wrist2", "wrist3"][..],
+        ),
+    ] {
+        for n in names {
+            let (vl, vh) = bounds(&format!("{root}/{dir}/{visual}/{n}.dae"));
+            let (cl, ch) = bounds(&format!("{root}/{dir}/{collision}/{n}.stl"));
+            let off = (vl - cl).amax().max((vh - ch).amax());
+            assert!(off < 0.015, "{dir}/{n}: visual {vl:?}–{vh:?}, collision {cl:?}–{ch:?}");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 16);
+}
