@@ -1,5 +1,6 @@
 //! `invar`: the command-line front end of Invar.
 
+mod plugin_cmd;
 mod robot_cmd;
 mod run_cmd;
 
@@ -23,6 +24,11 @@ enum Command {
     /// Inspect a robot description.
     #[command(subcommand)]
     Robot(robot_cmd::RobotCommand),
+    /// List the plugin libraries the lookup finds, with their declarations.
+    Plugins(plugin_cmd::ListArgs),
+    /// Inspect one plugin library.
+    #[command(subcommand)]
+    Plugin(plugin_cmd::PluginCommand),
     /// Serve one process-isolated plugin to a host over stdin/stdout (started by the host).
     #[command(hide = true)]
     PluginWorker,
@@ -42,6 +48,8 @@ fn main() -> ExitCode {
         Command::Run(args) => run_cmd::run(args),
         Command::Check(args) => run_cmd::check(args),
         Command::Robot(cmd) => robot_cmd::run(cmd),
+        Command::Plugins(args) => plugin_cmd::list(args),
+        Command::Plugin(cmd) => plugin_cmd::run(cmd),
         Command::PluginWorker => Ok(()), // served above, before logging
     };
     match result {

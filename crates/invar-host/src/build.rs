@@ -205,8 +205,8 @@ impl Simulation {
         };
 
         // Plugins: phase order, stable within a phase.
-        let mut entries: Vec<_> = f.plugins.iter().collect();
-        entries.sort_by_key(|e| e.kind.get_ref().0.phase());
+        let mut entries: Vec<_> = f.plugins.iter().enumerate().collect();
+        entries.sort_by_key(|(_, e)| e.kind.get_ref().0.phase());
         let dirs = if options.plugin_dirs.is_empty() {
             default_plugin_dirs()
         } else {
@@ -248,7 +248,7 @@ impl Simulation {
         let mut row_names = Vec::new();
         let mut row_offset = 0u32;
         let mut supervisors = 0;
-        for entry in entries {
+        for (index, entry) in entries {
             let kind = entry.kind.get_ref().0;
             let at = scene.location(entry.path.span().start);
             let label = entry.name.clone().unwrap_or_else(|| entry.path.get_ref().clone());
@@ -323,7 +323,16 @@ impl Simulation {
                 }
             };
             let instance = created.map_err(|message| HostError::Plugin {
-                at: config_at,
+                // An error the SDK tied to a key (`key `waypoints[2]`: …`) is located at it.
+                at: config_key(&message)
+                    .and_then(|key| {
+                        let mut path = vec!["plugins".to_string(), index.to_string(), "config".to_string()];
+                        path.extend(key);
+                        let path: Vec<&str> = path.iter().map(String::as_str).collect();
+                        let at = scene.locate(&path);
+                        (at.line > 0).then_some(at)
+                    })
+                    .unwrap_or(config_at),
                 plugin: name.clone(),
                 message,
             })?;
@@ -495,4 +504,24 @@ fn plugin_worker(options: &RunOptions, dirs: &[std::path::PathBuf]) -> Result<Ve
                     .join(", ")
             )
         })
+}
+
+/// The key path of a config error the SDK tied to a key (`key `gains.kd`: …`,
+/// `key `waypoints[2]`: …`), as scene path components (`gains`, `kd`; `waypoints`, `2`).
+fn config_key(message: &str) -> Option<Vec<String>> {
+    // At the start, or after the host's own prefix (`bad config: key `kp`: …`).
+    let at = message
+        .find("key `")
+        .filter(|&i| i == 0 || message[..i].ends_with(": "))?;
+    let rest = &message[at + 5..];
+    let key = &rest[..rest.find('`')?];
+    let mut out = Vec::new();
+    for part in key.split('.') {
+        let mut pieces = part.split('[');
+        out.push(pieces.next()?.to_string());
+        for index in pieces {
+            out.push(index.strip_suffix(']')?.to_string());
+        }
+    }
+    Some(out)
 }

@@ -203,9 +203,9 @@ impl FrameGuard {
     }
 }
 
-/// The names of the groups in `bits` (with [`HEADER`] as "the header (row_count, dof, inputs,
-/// …)"), comma-separated.
-pub(crate) fn group_names(bits: u64) -> String {
+/// The names of the frame's field groups in `bits` (with [`HEADER`] as "the header (row_count,
+/// dof, inputs, …)"), comma-separated: how the host names a plugin's declared reads and writes.
+pub fn group_names(bits: u64) -> String {
     let mut out: Vec<String> = Vec::new();
     if bits & HEADER != 0 {
         out.push("the header (row_count, dof, inputs, …)".into());

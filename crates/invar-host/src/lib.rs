@@ -28,6 +28,7 @@ mod tick;
 mod validate;
 
 pub use error::{HostError, Location};
+pub use guard::group_names;
 pub use isolation::serve as serve_plugin_worker;
 pub use plugin::{Declaration, Instance, Isolated, load_declaration};
 pub use report::{

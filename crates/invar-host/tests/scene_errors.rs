@@ -80,10 +80,41 @@ fn bad_plugin_config_names_plugin_and_key() {
         ),
     );
     assert!(
-        e.contains("test-faulty-nominal") && e.contains("unknown field `falt`"),
+        e.contains("test-faulty-nominal") && e.contains("key `falt`: unknown field `falt`"),
         "{e}"
     );
-    assert!(at_line(&e, 11), "points at the config table: {e}");
+    assert!(e.contains(".toml:12:8:"), "points at the key's line and value: {e}");
+    // A wrong type names the key and points at its value; so does an element of an array.
+    let e = error(
+        "bad-type",
+        &format!(
+            "{}{}",
+            plugin("nominal", "invar_plugin_pd", "kp = \"200\""),
+            invariance()
+        ),
+    );
+    assert!(
+        e.contains(".toml:12:6:")
+            && e.contains("plugin `pd`: bad config: key `kp`: invalid type: string \"200\", expected f64"),
+        "{e}"
+    );
+    let e = error(
+        "bad-length",
+        &format!(
+            "{}{}{}",
+            plugin(
+                "reference",
+                "invar_plugin_spline",
+                "waypoints = [[0.0, 0.288, 0.242, 0.374],\n  [0.3, 0.288, 0.45]]"
+            ),
+            pd(),
+            invariance()
+        ),
+    );
+    assert!(
+        e.contains(".toml:13:3:") && e.contains("key `waypoints[1]`: invalid length 3"),
+        "{e}"
+    );
 }
 
 #[test]

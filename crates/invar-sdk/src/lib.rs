@@ -59,6 +59,7 @@ macro_rules! default_state_methods {
     };
 }
 
+pub mod config_key;
 mod kinds;
 pub mod shim;
 pub mod state;

@@ -83,7 +83,7 @@ unsafe extern "C" fn create<T: Plugin>(
         let config: T::Config = match toml::from_str(text) {
             Ok(c) => c,
             Err(e) => {
-                write_message(&mut out.error, e.message());
+                write_message(&mut out.error, &crate::config_key::config_error(text, &e));
                 return Status::BAD_CONFIG;
             }
         };

@@ -1,0 +1,137 @@
+//! `invar plugins` and `invar plugin inspect`: what the plugin lookup finds, and one library's
+//! declaration (or why the host refuses it).
+
+use anyhow::{Result, bail};
+use clap::{Args, Subcommand};
+use invar_host::{
+    Declaration, default_plugin_dirs, group_names, library_file_name, load_declaration, plugin_candidates,
+};
+use std::path::{Path, PathBuf};
+
+/// `invar plugins`.
+#[derive(Args)]
+pub struct ListArgs {
+    /// Also look in this directory (searched before the defaults, as `run` does).
+    #[arg(long)]
+    pub plugin_dir: Vec<PathBuf>,
+}
+
+/// `invar plugin …`.
+#[derive(Subcommand)]
+pub enum PluginCommand {
+    /// One library's declaration: kind, name, ABI version, fields read and written; or why the
+    /// host refuses it (exits non-zero then).
+    Inspect {
+        /// A library file, or a bare library name (`invar_plugin_pd`) looked up as `run` does.
+        library: String,
+        /// Also look in this directory.
+        #[arg(long)]
+        plugin_dir: Vec<PathBuf>,
+    },
+}
+
+fn dirs(extra: &[PathBuf]) -> Vec<PathBuf> {
+    let mut d = extra.to_vec();
+    d.extend(default_plugin_dirs());
+    d
+}
+
+fn describe(d: &Declaration) -> String {
+    format!(
+        "{:<10} {:<22} ABI {}  reads: {}; writes: {}{}",
+        d.kind().name(),
+        d.name(),
+        invar_abi::ABI_VERSION,
+        group_names(d.reads()),
+        group_names(d.writes()),
+        if d.evaluates() { "; has evaluate" } else { "" }
+    )
+}
+
+/// Lists every `invar_plugin_*` library in the lookup directories (the first of each file name,
+/// in lookup order), with its declaration or the reason it is refused.
+pub fn list(args: ListArgs) -> Result<()> {
+    let prefix = library_file_name("invar_plugin_");
+    let prefix = prefix.trim_end_matches(std::env::consts::DLL_SUFFIX);
+    let mut seen = std::collections::BTreeSet::new();
+    let mut found = 0;
+    for dir in dirs(&args.plugin_dir) {
+        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+        let mut files: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        files.sort();
+        for path in files {
+            let Some(file) = path.file_name().and_then(|f| f.to_str()).map(str::to_string) else {
+                continue;
+            };
+            if !file.starts_with(prefix) || !file.ends_with(std::env::consts::DLL_SUFFIX) || !seen.insert(file.clone())
+            {
+                continue;
+            }
+            found += 1;
+            // The library name a scene's `path` takes (`invar_plugin_pd`).
+            let name = &file[std::env::consts::DLL_PREFIX.len()..file.len() - std::env::consts::DLL_SUFFIX.len()];
+            let line = match load_declaration(&path) {
+                Ok(d) => format!("{name:<34} {}\n", describe(&d)),
+                Err(e) => format!("{name:<34} refused: {e}\n"),
+            };
+            if !print(&line) {
+                return Ok(());
+            }
+        }
+    }
+    if found == 0 {
+        bail!(
+            "no plugin libraries (`{prefix}*{}`) in {}; build them with `cargo build --release`, or add --plugin-dir",
+            std::env::consts::DLL_SUFFIX,
+            dirs(&args.plugin_dir)
+                .iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// Runs a plugin subcommand.
+pub fn run(cmd: PluginCommand) -> Result<()> {
+    match cmd {
+        PluginCommand::Inspect { library, plugin_dir } => {
+            let dirs = dirs(&plugin_dir);
+            let candidates = plugin_candidates(&library, Path::new("."), &dirs);
+            let Some(path) = candidates.iter().find(|p| p.is_file()) else {
+                bail!(
+                    "library not found; looked for {}",
+                    candidates
+                        .iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            };
+            match load_declaration(path) {
+                Ok(d) => {
+                    print(&format!(
+                        "{}\n  kind      {}\n  name      {}\n  ABI       version {}\n  reads     {}\n  writes    {}\n  evaluate  {}\n",
+                        path.display(),
+                        d.kind().name(),
+                        d.name(),
+                        invar_abi::ABI_VERSION,
+                        group_names(d.reads()),
+                        group_names(d.writes()),
+                        if d.evaluates() { "yes" } else { "no" }
+                    ));
+                    Ok(())
+                }
+                Err(e) => bail!("{} is refused: {e}", path.display()),
+            }
+        }
+    }
+}
+
+/// Writes `text` to stdout; `false` once the reader has gone (a closed pipe, as `| head` does),
+/// which ends the listing quietly instead of panicking.
+fn print(text: &str) -> bool {
+    use std::io::Write;
+    std::io::stdout().lock().write_all(text.as_bytes()).is_ok()
+}
