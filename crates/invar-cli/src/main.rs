@@ -13,6 +13,10 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// More log output: -v shows plugin and host info lines, -vv debug, -vvv trace
+    /// (`RUST_LOG`, when set, decides instead).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
 }
 
 #[derive(Subcommand)]
@@ -40,9 +44,17 @@ fn main() -> ExitCode {
         // Before any logging is set up: the worker's stdout is its channel to the host.
         return ExitCode::from(invar_host::serve_plugin_worker().clamp(0, 255) as u8);
     }
+    let quiet = matches!(&cli.command, Command::Run(a) if a.quiet);
+    let level = match (quiet, cli.verbose) {
+        (true, 0) => "error",
+        (_, 0) => "warn",
+        (_, 1) => "info",
+        (_, 2) => "debug",
+        _ => "trace",
+    };
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| level.into()))
         .init();
     let result = match cli.command {
         Command::Run(args) => run_cmd::run(args),

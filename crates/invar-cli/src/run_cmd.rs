@@ -11,7 +11,8 @@ use std::path::PathBuf;
 pub struct RunArgs {
     /// The scene file.
     pub scene: PathBuf,
-    /// Start no viewer (the recording is still written unless `--no-record`).
+    /// No viewer and no recording, unless `--save` names a file (the default writes
+    /// `<scene name>.rrd`).
     #[arg(long)]
     pub headless: bool,
     /// Record nothing (what tests and benchmarks use).
@@ -41,7 +42,7 @@ pub struct RunArgs {
     /// Also look for plugin libraries here (after the scene's directory).
     #[arg(long)]
     pub plugin_dir: Vec<PathBuf>,
-    /// No progress bar and no summary.
+    /// No progress bar and no warnings (errors and the summary still print).
     #[arg(long, short)]
     pub quiet: bool,
 }
@@ -113,9 +114,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     if let Some(path) = &args.report {
         std::fs::write(path, report.to_json()).with_context(|| format!("writing the report to {}", path.display()))?;
     }
-    if !args.quiet {
-        print!("{}", report.summary());
-    }
+    print!("{}", report.summary());
     if let Some(Err(e)) = recorded {
         return Err(e).context("recording");
     }
@@ -125,7 +124,7 @@ pub fn run(args: RunArgs) -> Result<()> {
 /// The recording sink the flags ask for, if any.
 fn recorder(args: &RunArgs, sim: &Simulation) -> Result<Option<invar_rerun::Recorder>> {
     use invar_rerun::{Recorder, Sink};
-    if args.no_record {
+    if args.no_record || (args.headless && args.save.is_none()) {
         return Ok(None);
     }
     let file = args

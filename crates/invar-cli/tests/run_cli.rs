@@ -50,14 +50,49 @@ fn run_writes_the_report_and_a_summary() {
     for p in ["p50", "p99", "max"] {
         assert!(json["tick_us"][p].as_f64().unwrap() > 0.0);
     }
-    let (ok, out, _) = invar(&[
+    // --quiet: no progress and no warnings, the summary still; --headless: nothing recorded.
+    let dir = scratch_dir().join("quiet");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_invar"))
+        .args([
+            "run",
+            &scene("panda_workspace.toml"),
+            "--duration",
+            "0.1",
+            "--quiet",
+            "--headless",
+        ])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(
+        out.status.success() && stdout.contains("max violation"),
+        "{stdout}{stderr}"
+    );
+    assert!(stderr.is_empty(), "quiet prints no warnings: {stderr}");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "headless records nothing");
+    // -v shows the host's info lines (here: the Panda's locked fingers), warnings show by default.
+    let (ok, _, err) = invar(&[
         "run",
-        &scene("trajectory_supervision.toml"),
+        &scene("panda_workspace.toml"),
         "--duration",
-        "0.1",
-        "--quiet",
+        "0.01",
+        "--no-record",
+        "-v",
     ]);
-    assert!(ok && out.is_empty(), "quiet prints nothing: {out}");
+    assert!(ok && err.contains("locked") && err.contains("INFO"), "{err}");
+    let (ok, _, err) = invar(&[
+        "run",
+        &scene("panda_workspace.toml"),
+        "--duration",
+        "0.01",
+        "--no-record",
+    ]);
+    assert!(ok && err.contains("WARN") && !err.contains("INFO"), "{err}");
 }
 
 #[test]
