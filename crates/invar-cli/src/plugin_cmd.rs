@@ -36,16 +36,22 @@ fn dirs(extra: &[PathBuf]) -> Vec<PathBuf> {
     d
 }
 
-fn describe(d: &Declaration) -> String {
-    format!(
-        "{:<10} {:<22} ABI {}  reads: {}; writes: {}{}",
-        d.kind().name(),
+/// What a declaration says: kind, name, ABI version, reads, writes, evaluate.
+fn fields(d: &Declaration) -> [String; 6] {
+    [
+        d.kind().name().to_string(),
         d.name(),
-        invar_abi::ABI_VERSION,
+        invar_abi::ABI_VERSION.to_string(),
         group_names(d.reads()),
         group_names(d.writes()),
-        if d.evaluates() { "; has evaluate" } else { "" }
-    )
+        if d.evaluates() { "yes" } else { "no" }.to_string(),
+    ]
+}
+
+fn describe(d: &Declaration) -> String {
+    let [kind, name, abi, reads, writes, evaluate] = fields(d);
+    let evaluate = if evaluate == "yes" { "; has evaluate" } else { "" };
+    format!("{kind:<10} {name:<22} ABI {abi}  reads: {reads}; writes: {writes}{evaluate}")
 }
 
 /// Lists every `invar_plugin_*` library in the lookup directories (the first of each file name,
@@ -111,16 +117,17 @@ pub fn run(cmd: PluginCommand) -> Result<()> {
             };
             match load_declaration(path) {
                 Ok(d) => {
-                    print(&format!(
-                        "{}\n  kind      {}\n  name      {}\n  ABI       version {}\n  reads     {}\n  writes    {}\n  evaluate  {}\n",
-                        path.display(),
-                        d.kind().name(),
-                        d.name(),
-                        invar_abi::ABI_VERSION,
-                        group_names(d.reads()),
-                        group_names(d.writes()),
-                        if d.evaluates() { "yes" } else { "no" }
-                    ));
+                    let labels = ["kind", "name", "ABI", "reads", "writes", "evaluate"];
+                    let mut text = format!("{}\n", path.display());
+                    for (label, value) in labels.iter().zip(fields(&d)) {
+                        let value = if *label == "ABI" {
+                            format!("version {value}")
+                        } else {
+                            value
+                        };
+                        text += &format!("  {label:<9} {value}\n");
+                    }
+                    print(&text);
                     Ok(())
                 }
                 Err(e) => bail!("{} is refused: {e}", path.display()),

@@ -62,26 +62,22 @@ fn stl(bytes: &[u8]) -> Result<Vec<Point3<f64>>, String> {
     if !text.trim_start().starts_with("solid") {
         return Err("neither a binary STL (its length does not match its triangle count) nor ASCII STL".into());
     }
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let mut words = line.split_whitespace();
-        if words.next() == Some("vertex") {
-            out.push(coordinates(words, i + 1)?);
-            if out.len() > MAX_MESH_VERTICES {
-                return Err(format!("more than {MAX_MESH_VERTICES} vertices"));
-            }
-        }
-    }
-    Ok(out)
+    tagged_vertices(text, "vertex")
 }
 
 /// The `v x y z` lines of an OBJ file.
 fn obj(bytes: &[u8]) -> Result<Vec<Point3<f64>>, String> {
     let text = std::str::from_utf8(bytes).map_err(|_| "an OBJ file is text, this is not UTF-8".to_string())?;
+    tagged_vertices(text, "v")
+}
+
+/// The coordinates of every line of `text` that starts with the word `tag` (ASCII STL's
+/// `vertex`, OBJ's `v`), bounded by [`MAX_MESH_VERTICES`].
+fn tagged_vertices(text: &str, tag: &str) -> Result<Vec<Point3<f64>>, String> {
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
-        if words.next() == Some("v") {
+        if words.next() == Some(tag) {
             out.push(coordinates(words, i + 1)?);
             if out.len() > MAX_MESH_VERTICES {
                 return Err(format!("more than {MAX_MESH_VERTICES} vertices"));
