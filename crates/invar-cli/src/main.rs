@@ -1,5 +1,27 @@
 //! `invar`: the command-line front end of Invar.
 
+/// `print!` for this binary: when stdout has been closed (`invar plugins | head`), the process
+/// ends quietly, as Unix tools do, instead of panicking as std's `print!` does. Defined before
+/// the modules, so that it is the `print!` they see.
+macro_rules! print {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if write!(std::io::stdout(), $($arg)*).is_err() {
+            std::process::exit(0);
+        }
+    }};
+}
+
+/// `println!` for this binary, as [`print!`].
+macro_rules! println {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if writeln!(std::io::stdout(), $($arg)*).is_err() {
+            std::process::exit(0);
+        }
+    }};
+}
+
 mod plugin_cmd;
 mod robot_cmd;
 mod run_cmd;

@@ -76,12 +76,9 @@ pub fn list(args: ListArgs) -> Result<()> {
             found += 1;
             // The library name a scene's `path` takes (`invar_plugin_pd`).
             let name = &file[std::env::consts::DLL_PREFIX.len()..file.len() - std::env::consts::DLL_SUFFIX.len()];
-            let line = match load_declaration(&path) {
-                Ok(d) => format!("{name:<34} {}\n", describe(&d)),
-                Err(e) => format!("{name:<34} refused: {e}\n"),
-            };
-            if !print(&line) {
-                return Ok(());
+            match load_declaration(&path) {
+                Ok(d) => println!("{name:<34} {}", describe(&d)),
+                Err(e) => println!("{name:<34} refused: {e}"),
             }
         }
     }
@@ -127,18 +124,11 @@ pub fn run(cmd: PluginCommand) -> Result<()> {
                         };
                         text += &format!("  {label:<9} {value}\n");
                     }
-                    print(&text);
+                    print!("{text}");
                     Ok(())
                 }
                 Err(e) => bail!("{} is refused: {e}", path.display()),
             }
         }
     }
-}
-
-/// Writes `text` to stdout; `false` once the reader has gone (a closed pipe, as `| head` does),
-/// which ends the listing quietly instead of panicking.
-fn print(text: &str) -> bool {
-    use std::io::Write;
-    std::io::stdout().lock().write_all(text.as_bytes()).is_ok()
 }

@@ -52,3 +52,28 @@ fn inspect_says_why_a_library_is_refused() {
         "{err}"
     );
 }
+
+#[test]
+fn a_closed_stdout_ends_the_output_quietly() {
+    // As `invar plugins | head -1` does once head has its line: the reader is gone before invar
+    // writes. std's print! would panic; invar ends with success and says nothing.
+    for args in [
+        &["plugins"][..],
+        &[
+            "robot",
+            "inspect",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/vishard3/vishard3.urdf"),
+        ][..],
+    ] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_invar"))
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success() && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}
