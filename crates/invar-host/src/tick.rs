@@ -7,7 +7,7 @@ use crate::run::{BRAKE_TIME_CONSTANT, Simulation, Slot};
 use crate::scene::{ConstraintFault, Kind, Supervised};
 use invar_abi::{Frame, MAX_DOF, MAX_INPUTS};
 use invar_model::Dynamics;
-use invar_model::rac::forward_acceleration;
+use invar_model::rac::ForwardDynamics;
 use nalgebra::Vector3;
 use std::time::{Duration, Instant};
 
@@ -102,11 +102,12 @@ impl Simulation {
         }
         if self.predict_delay {
             // The tool's acceleration under each torque in flight, by the model at the sensed
-            // state (saturation included: the torques are the applied ones).
-            let (model, d, rac) = (&self.model, &self.run.dynamics, &self.rac);
+            // state (saturation included: the torques are the applied ones); M factorised once.
+            let d = &self.run.dynamics;
+            let forward = ForwardDynamics::new(&self.model, d, &qd[..n], &self.rac);
             let accel = |tau: &[f64; MAX_DOF]| {
                 let mut a = [0.0; MAX_INPUTS];
-                if let Some(qdd) = forward_acceleration(model, d, &qd[..n], &tau[..n], rac) {
+                if let Some(qdd) = forward.as_ref().and_then(|f| f.acceleration(&tau[..n])) {
                     let x = d.jacobian * qdd + d.jdot_qdot;
                     a[..3].copy_from_slice(x.as_slice());
                 }

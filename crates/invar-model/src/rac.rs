@@ -121,31 +121,52 @@ pub fn computed_torque(
     torques(model, dynamics, qd, &a, force, options, out);
 }
 
-/// The model's forward dynamics: the joint acceleration q̈ = M⁻¹(τ − n − D q̇) that torque
-/// `tau` gives at the state evaluated in `dynamics` (velocity `qd`), with the model's viscous
-/// damping D where `options` compensates it (so that the torques of [`resolve`] and
-/// [`computed_torque`] give back their q̈ unless they saturated). `None` if M is not positive
-/// definite. Allocation-free (Cholesky on the fixed-size matrix).
-pub fn forward_acceleration(
-    model: &Model,
-    dynamics: &Dynamics,
-    qd: &[f64],
-    tau: &[f64],
-    options: &RacOptions,
-) -> Option<SVector<f64, MAX_DOF>> {
-    let n = model.dof();
-    let mut m = SMatrix::<f64, MAX_DOF, MAX_DOF>::identity();
-    m.view_mut((0, 0), (n, n))
-        .copy_from(&dynamics.mass_matrix.view((0, 0), (n, n)));
-    let mut rhs = SVector::<f64, MAX_DOF>::zeros();
-    for k in 0..n {
-        rhs[k] = tau[k] - dynamics.bias[k];
-        if options.compensate_damping {
-            rhs[k] -= model.damping()[k] * qd[k];
+/// The model's forward dynamics at one state: the joint acceleration q̈ = M⁻¹(τ − n − D q̇)
+/// that a torque τ gives at the state evaluated in `dynamics`, with the model's viscous damping
+/// D where the options compensate it (so that the torques of [`resolve`] and
+/// [`computed_torque`] give back their q̈ unless they saturated). M is factorised once (Cholesky
+/// on the fixed-size matrix, allocation-free); each torque is then one solve.
+pub struct ForwardDynamics {
+    factor: nalgebra::Cholesky<f64, nalgebra::Const<MAX_DOF>>,
+    /// n (zero beyond the joint count).
+    bias: SVector<f64, MAX_DOF>,
+    /// D q̇ where compensated, else zero.
+    damping: SVector<f64, MAX_DOF>,
+    dof: usize,
+}
+
+impl ForwardDynamics {
+    /// At the state evaluated in `dynamics` with velocity `qd`; `None` if M is not positive
+    /// definite.
+    pub fn new(model: &Model, dynamics: &Dynamics, qd: &[f64], options: &RacOptions) -> Option<ForwardDynamics> {
+        let n = model.dof();
+        let mut m = SMatrix::<f64, MAX_DOF, MAX_DOF>::identity();
+        m.view_mut((0, 0), (n, n))
+            .copy_from(&dynamics.mass_matrix.view((0, 0), (n, n)));
+        let (mut bias, mut damping) = (SVector::<f64, MAX_DOF>::zeros(), SVector::<f64, MAX_DOF>::zeros());
+        for k in 0..n {
+            bias[k] = dynamics.bias[k];
+            if options.compensate_damping {
+                damping[k] = model.damping()[k] * qd[k];
+            }
         }
+        Some(ForwardDynamics {
+            factor: m.cholesky()?,
+            bias,
+            damping,
+            dof: n,
+        })
     }
-    let qdd = m.cholesky()?.solve(&rhs);
-    qdd.iter().all(|v| v.is_finite()).then_some(qdd)
+
+    /// q̈ for the torques `tau` (the joint count used); `None` if it is not finite.
+    pub fn acceleration(&self, tau: &[f64]) -> Option<SVector<f64, MAX_DOF>> {
+        let mut rhs = SVector::<f64, MAX_DOF>::zeros();
+        for k in 0..self.dof {
+            rhs[k] = tau[k] - self.bias[k] - self.damping[k];
+        }
+        let qdd = self.factor.solve(&rhs);
+        qdd.iter().all(|v| v.is_finite()).then_some(qdd)
+    }
 }
 
 /// τ = M q̈ + n [+ D q̇] [− Jᵀ f̂], saturated, into `out`.
