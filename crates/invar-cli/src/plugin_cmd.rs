@@ -104,12 +104,13 @@ pub fn run(cmd: PluginCommand) -> Result<()> {
             let candidates = plugin_candidates(&library, Path::new("."), &dirs);
             let Some(path) = candidates.iter().find(|p| p.is_file()) else {
                 bail!(
-                    "library not found; looked for {}",
+                    "library not found; looked for {} (add its directory with --plugin-dir or to {})",
                     candidates
                         .iter()
                         .map(|p| p.display().to_string())
                         .collect::<Vec<_>>()
-                        .join(", ")
+                        .join(", "),
+                    invar_host::PLUGIN_PATH_VAR
                 );
             };
             match load_declaration(path) {

@@ -261,14 +261,15 @@ impl Simulation {
             let path = candidates.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
                 err(format!(
                     "library not found; looked for {} (a bare name such as `invar_plugin_pd` means the \
-                     file {}; add the directory that holds it with --plugin-dir, or give a path \
-                     relative to the scene)",
+                     file {}; add the directory that holds it with --plugin-dir or to the \
+                     {} variable, or give a path relative to the scene)",
                     candidates
                         .iter()
                         .map(|p| p.display().to_string())
                         .collect::<Vec<_>>()
                         .join(", "),
-                    crate::scene::library_file_name("invar_plugin_pd")
+                    crate::scene::library_file_name("invar_plugin_pd"),
+                    crate::run::PLUGIN_PATH_VAR
                 ))
             })?;
             let decl = load_declaration(&path).map_err(&err)?;
@@ -301,7 +302,7 @@ impl Simulation {
                 }
             }
             let config = match &entry.config {
-                Some(t) => toml::to_string(t.get_ref()).map_err(|e| err(e.to_string()))?,
+                Some(t) => crate::config_text::flat_toml(t.get_ref()),
                 None => String::new(),
             };
             let config_at = entry
@@ -506,15 +507,11 @@ fn plugin_worker(options: &RunOptions, dirs: &[std::path::PathBuf]) -> Result<Ve
         })
 }
 
-/// The key path of a config error the SDK tied to a key (`key `gains.kd`: …`,
-/// `key `waypoints[2]`: …`), as scene path components (`gains`, `kd`; `waypoints`, `2`).
+/// The key path of a config error tied to a key (`key 'gains.kd': …`, `key 'waypoints[2]': …`),
+/// as scene path components (`gains`, `kd`; `waypoints`, `2`).
 fn config_key(message: &str) -> Option<Vec<String>> {
-    // At the start, or after the host's own prefix (`bad config: key `kp`: …`).
-    let at = message
-        .find("key `")
-        .filter(|&i| i == 0 || message[..i].ends_with(": "))?;
-    let rest = &message[at + 5..];
-    let key = &rest[..rest.find('`')?];
+    let rest = message.strip_prefix("key '")?;
+    let key = &rest[..rest.find("': ")?];
     let mut out = Vec::new();
     for part in key.split('.') {
         let mut pieces = part.split('[');

@@ -67,7 +67,7 @@ pub enum HostError {
         message: String,
     },
     /// A plugin could not be loaded, checked or created.
-    #[error("{at}: plugin `{plugin}`: {message}")]
+    #[error("{at}: plugin '{plugin}': {message}")]
     Plugin {
         /// The scene entry.
         at: Location,
@@ -85,7 +85,7 @@ pub enum HostError {
         message: String,
     },
     /// A snapshot could not be taken or restored.
-    #[error("snapshot: {}{message}", if plugin.is_empty() { String::new() } else { format!("plugin `{plugin}`: ") })]
+    #[error("snapshot: {}{message}", if plugin.is_empty() { String::new() } else { format!("plugin '{plugin}': ") })]
     Snapshot {
         /// The plugin at fault (empty when it is not a plugin's).
         plugin: String,

@@ -10,6 +10,7 @@
 
 mod actuation;
 mod build;
+mod config_text;
 mod delay;
 mod error;
 mod fidelity;
@@ -27,6 +28,7 @@ mod stats;
 mod tick;
 mod validate;
 
+pub use config_text::flat_toml;
 pub use error::{HostError, Location};
 pub use guard::group_names;
 pub use isolation::serve as serve_plugin_worker;
@@ -36,8 +38,8 @@ pub use report::{
     Report,
 };
 pub use run::{
-    BRAKE_TIME_CONSTANT, ConstraintSet, RunOptions, Simulation, TIMING_SAMPLES, check_scene, default_plugin_dirs,
-    run_scene,
+    BRAKE_TIME_CONSTANT, ConstraintSet, PLUGIN_PATH_VAR, RunOptions, Simulation, TIMING_SAMPLES, check_scene,
+    default_plugin_dirs, run_scene,
 };
 pub use scene::{
     ChainSection, ConstraintFault, ControlSection, FaultsSection, Isolation, Kind, Limits, ModelSection, PaperSection,

@@ -286,7 +286,13 @@ pub(crate) fn create_error(status: Status, out: &CreateResult) -> String {
     } else {
         "create failed"
     };
-    if msg.is_empty() {
+    if let Some(rest) = msg.strip_prefix("key `")
+        && let Some((key, tail)) = rest.split_once("`: ")
+    {
+        // A config error tied to a key (the SDK's, or a C plugin's `key `KEY`: …`): the key
+        // is what matters, and the host locates it.
+        format!("key '{key}': {tail}")
+    } else if msg.is_empty() {
         what.to_string()
     } else if msg.starts_with("panicked") {
         msg

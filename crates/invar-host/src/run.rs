@@ -37,7 +37,8 @@ pub struct RunOptions {
     /// Override the scene's duration (s).
     pub duration: Option<f64>,
     /// Directories searched for plugin libraries after the scene's own directory; empty means
-    /// [`default_plugin_dirs`].
+    /// [`default_plugin_dirs`] ([`PLUGIN_PATH_VAR`], then the executable's directory). A test
+    /// crate outside this workspace sets `INVAR_PLUGIN_PATH` to find the shipped plugins.
     pub plugin_dirs: Vec<PathBuf>,
     /// Pace ticks to wall-clock time and record deadline misses and jitter.
     pub realtime: bool,
@@ -46,21 +47,37 @@ pub struct RunOptions {
     pub plugin_worker: Vec<String>,
 }
 
-/// The directory of the running executable and its `deps/` subdirectory, where cargo places
-/// the workspace's plugin libraries.
+/// The environment variable naming more plugin directories, separated as `PATH` is (`:` on
+/// Unix): searched after the scene's directory and any `--plugin-dir`, before the executable's
+/// own directory. Point it at a build of this repository (`…/invar/target/release`) to run
+/// scenes with the shipped plugins from a test crate outside the workspace.
+pub const PLUGIN_PATH_VAR: &str = "INVAR_PLUGIN_PATH";
+
+/// The directories of [`PLUGIN_PATH_VAR`], then the running executable's `deps/`
+/// subdirectory, its own directory (and its parent, for a test binary in `deps/`): where cargo
+/// places the workspace's plugin libraries.
 pub fn default_plugin_dirs() -> Vec<PathBuf> {
-    let mut out = Vec::new();
+    let mut out: Vec<PathBuf> = std::env::var_os(PLUGIN_PATH_VAR)
+        .map(|v| {
+            std::env::split_paths(&v)
+                .filter(|p| !p.as_os_str().is_empty())
+                .collect()
+        })
+        .unwrap_or_default();
     if let Some(dir) = std::env::current_exe()
         .ok()
         .and_then(|e| e.parent().map(|p| p.to_path_buf()))
     {
+        // `deps/` first: cargo rebuilds the libraries there with the binary that depends on
+        // them, while the copies next to the binary are only refreshed when a plugin package
+        // is built on its own, and may be stale.
         out.push(dir.join("deps"));
+        out.push(dir.clone());
         if dir.file_name().is_some_and(|n| n == "deps")
             && let Some(parent) = dir.parent()
         {
             out.push(parent.to_path_buf());
         }
-        out.insert(0, dir);
     }
     out
 }

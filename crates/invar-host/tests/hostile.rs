@@ -190,7 +190,7 @@ fn with_process_isolation_a_create_that_never_returns_is_refused_within_its_budg
         .expect_err("refused")
         .to_string();
     assert!(
-        e.contains("plugin `hostile`") && e.contains("create did not return within the budget of 300 ms"),
+        e.contains("plugin 'hostile'") && e.contains("create did not return within the budget of 300 ms"),
         "{e}"
     );
 }

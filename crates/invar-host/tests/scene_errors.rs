@@ -80,7 +80,7 @@ fn bad_plugin_config_names_plugin_and_key() {
         ),
     );
     assert!(
-        e.contains("test-faulty-nominal") && e.contains("key `falt`: unknown field `falt`"),
+        e.contains("test-faulty-nominal") && e.contains("key 'falt': unknown field `falt`"),
         "{e}"
     );
     assert!(e.contains(".toml:12:8:"), "points at the key's line and value: {e}");
@@ -94,8 +94,7 @@ fn bad_plugin_config_names_plugin_and_key() {
         ),
     );
     assert!(
-        e.contains(".toml:12:6:")
-            && e.contains("plugin `pd`: bad config: key `kp`: invalid type: string \"200\", expected f64"),
+        e.contains(".toml:12:6:") && e.contains("plugin 'pd': key 'kp': invalid type: string \"200\", expected f64"),
         "{e}"
     );
     let e = error(
@@ -112,7 +111,7 @@ fn bad_plugin_config_names_plugin_and_key() {
         ),
     );
     assert!(
-        e.contains(".toml:13:3:") && e.contains("key `waypoints[1]`: invalid length 3"),
+        e.contains(".toml:13:3:") && e.contains("key 'waypoints[1]': invalid length 3"),
         "{e}"
     );
 }

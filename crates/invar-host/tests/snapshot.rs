@@ -96,7 +96,7 @@ fn a_plugin_that_cannot_save_its_state_is_named() {
     sim.step();
     let e = sim.snapshot().err().expect("no snapshot").to_string();
     assert!(
-        e.contains("plugin `pd`") && e.contains("does not support snapshots"),
+        e.contains("plugin 'pd'") && e.contains("does not support snapshots"),
         "{e}"
     );
 }

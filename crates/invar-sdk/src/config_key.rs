@@ -95,6 +95,9 @@ mod tests {
         assert!(e.starts_with("key `waypoints[1]`: invalid length 1"), "{e}");
         let e = err("kp = 1.0\nwaypoints = []\n[gains]\nkd = true\n");
         assert!(e.starts_with("key `gains.kd`: invalid type"), "{e}");
+        // The host sends flat TOML (dotted keys, one leaf per line): the same keys come out.
+        let e = err("gains.kd = true\nkp = 1.0\nwaypoints = []\n");
+        assert!(e.starts_with("key `gains.kd`: invalid type"), "{e}");
         let e = err("kp = 1.0\nwaypoints = []\nkpp = 2.0\n");
         assert!(e.starts_with("key `kpp`: unknown field `kpp`"), "{e}");
     }

@@ -60,6 +60,7 @@ macro_rules! default_state_methods {
 }
 
 pub mod config_key;
+pub mod harness;
 mod kinds;
 pub mod shim;
 pub mod state;

@@ -50,11 +50,33 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Silences this library's default panic output: panics are caught and reported through the
-/// host's log instead.
+thread_local! {
+    /// Whether this thread is inside one of the entry points (where a panic is caught).
+    static INSIDE: core::cell::Cell<bool> = const { core::cell::Cell::new(false) };
+}
+
+/// Silences the default panic output for panics inside the entry points, which are caught and
+/// reported through the host's log instead. Other panics (a test's failing assertion, when a
+/// test links the plugin through [`crate::harness`]) still reach the previous hook.
 fn quiet_panics() {
     static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| std::panic::set_hook(Box::new(|_| {})));
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !INSIDE.with(|i| i.get()) {
+                previous(info)
+            }
+        }))
+    });
+}
+
+/// Runs `f` with its panics caught and not printed.
+fn guarded<R>(f: impl FnOnce() -> R) -> std::thread::Result<R> {
+    quiet_panics();
+    let outer = INSIDE.with(|i| i.replace(true));
+    let result = catch_unwind(AssertUnwindSafe(f));
+    INSIDE.with(|i| i.set(outer));
+    result
 }
 
 /// # Safety
@@ -66,8 +88,7 @@ unsafe extern "C" fn create<T: Plugin>(
     info: *const CreateInfo,
     out: *mut CreateResult,
 ) -> Status {
-    quiet_panics();
-    let result = catch_unwind(AssertUnwindSafe(|| {
+    let result = guarded(|| {
         // SAFETY: guaranteed by the caller (see # Safety).
         let (bytes, info, out) = unsafe { (std::slice::from_raw_parts(config, config_len), *info, &mut *out) };
         out.instance = core::ptr::null_mut();
@@ -114,7 +135,7 @@ unsafe extern "C" fn create<T: Plugin>(
         out.reads = reads;
         out.instance = Box::into_raw(Box::new(Instance { plugin, ctx })) as *mut c_void;
         Status::OK
-    }));
+    });
     match result {
         Ok(status) => status,
         Err(payload) => {
@@ -143,7 +164,7 @@ unsafe extern "C" fn tick<T: Plugin>(instance: *mut c_void, frame: *mut Frame, s
     let inst = unsafe { &mut *(instance as *mut Instance<T>) };
     // SAFETY: as above.
     let frame = unsafe { &mut *frame };
-    let result = catch_unwind(AssertUnwindSafe(|| inst.plugin.tick(frame, slot, &inst.ctx)));
+    let result = guarded(|| inst.plugin.tick(frame, slot, &inst.ctx));
     status_of(&inst.ctx, "tick", result)
 }
 
@@ -176,7 +197,7 @@ unsafe extern "C" fn evaluate<T: Plugin>(instance: *const c_void, frame: *mut Fr
     let inst = unsafe { &*(instance as *const Instance<T>) };
     // SAFETY: as above.
     let frame = unsafe { &mut *frame };
-    let result = catch_unwind(AssertUnwindSafe(|| inst.plugin.evaluate(frame, slot, &inst.ctx)));
+    let result = guarded(|| inst.plugin.evaluate(frame, slot, &inst.ctx));
     status_of(&inst.ctx, "evaluate", result)
 }
 
@@ -186,10 +207,10 @@ unsafe extern "C" fn destroy<T: Plugin>(instance: *mut c_void) {
     if instance.is_null() {
         return;
     }
-    let _ = catch_unwind(AssertUnwindSafe(|| {
+    let _ = guarded(|| {
         // SAFETY: guaranteed by the caller (see # Safety): ownership returns to Rust once.
         drop(unsafe { Box::from_raw(instance as *mut Instance<T>) });
-    }));
+    });
 }
 
 /// # Safety
@@ -207,10 +228,10 @@ unsafe extern "C" fn save_state<T: Plugin>(
     }
     // SAFETY: guaranteed by the caller (see # Safety).
     let inst = unsafe { &*(instance as *const Instance<T>) };
-    let result = catch_unwind(AssertUnwindSafe(|| {
+    let result = guarded(|| {
         let mut state = Vec::new();
         inst.plugin.save_state(&mut state).map(|()| state)
-    }));
+    });
     match result {
         Ok(Ok(state)) => {
             // SAFETY: `written` is writable per the caller's contract.
@@ -255,7 +276,7 @@ unsafe extern "C" fn load_state<T: Plugin>(instance: *mut c_void, buffer: *const
         // SAFETY: `buffer` holds `len` readable bytes per the caller's contract.
         unsafe { std::slice::from_raw_parts(buffer, len) }
     };
-    let result = catch_unwind(AssertUnwindSafe(|| inst.plugin.load_state(bytes)));
+    let result = guarded(|| inst.plugin.load_state(bytes));
     match result {
         Ok(Ok(())) => Status::OK,
         Ok(Err(None)) => Status::NO_SNAPSHOT,

@@ -77,16 +77,16 @@ static const char NAME[] = "hostile";
 #endif
 
 static const InvarPluginDeclaration DECLARATION = {
-    .abi_version = InvarABI_VERSION,
+    .abi_version = INVAR_ABI_VERSION,
     .declaration_size = sizeof(InvarPluginDeclaration),
     .frame_size = sizeof(InvarFrame),
     .kind = InvarPluginKind_Constraint,
     .name = NAME,
-    .reads = InvarSTATE,
+    .reads = INVAR_FIELD_STATE,
 #ifdef UNKNOWN_WRITES
-    .writes = InvarROWS | (1ull << 40), /* a bit that names no field group */
+    .writes = INVAR_FIELD_ROWS | (1ull << 40), /* a bit that names no field group */
 #else
-    .writes = InvarROWS,
+    .writes = INVAR_FIELD_ROWS,
 #endif
     .create = create,
     .tick = tick,

@@ -1,0 +1,178 @@
+//! The plugin test harness calls a plugin through its exported entry points on hand-made
+//! frames, and catches what the host would fault: errors with their message, writes outside
+//! the output, non-finite values, rows outside the slot.
+
+use invar_sdk::harness::{Harness, NoConfig};
+use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, Nominal, NominalPlugin, fields};
+
+/// A spring toward the reference; misbehaves on request through its config.
+struct Spring {
+    k: f64,
+    misbehave: String,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpringConfig {
+    k: f64,
+    #[serde(default)]
+    misbehave: String,
+}
+
+impl Nominal for Spring {
+    invar_sdk::stateless!();
+    type Config = SpringConfig;
+    const NAME: &'static core::ffi::CStr = c"spring";
+    const READS: u64 = fields::STATE | fields::REFERENCE;
+
+    fn create(c: SpringConfig, _: &Context) -> Result<Self, String> {
+        if c.k <= 0.0 {
+            return Err(format!("k = {} must be positive", c.k));
+        }
+        Ok(Spring {
+            k: c.k,
+            misbehave: c.misbehave,
+        })
+    }
+
+    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+        for (i, u) in u.iter_mut().enumerate() {
+            *u = self.k * (f.reference_position[i] - f.state_position[i]);
+        }
+        match self.misbehave.as_str() {
+            "error" => Err(format!("diverged at t = {}", f.time)),
+            "nan" => {
+                u[0] = f64::NAN;
+                Ok(())
+            }
+            "panic" => panic!("boom"),
+            _ => Ok(()),
+        }
+    }
+}
+
+#[test]
+fn a_nominal_tick_on_a_hand_made_frame() {
+    let start = std::time::Instant::now();
+    let mut h = Harness::of::<NominalPlugin<Spring>>().create("k = 4.0").unwrap();
+    h.frame_mut().state_position[..3].copy_from_slice(&[0.1, 0.2, 0.3]);
+    h.frame_mut().reference_position[..3].copy_from_slice(&[0.2, 0.2, 0.2]);
+    h.tick().unwrap();
+    let u = &h.frame().u_nominal[..h.inputs()];
+    for (got, want) in u.iter().zip([0.4, 0.0, -0.4]) {
+        assert!((got - want).abs() < 1e-12, "{u:?}");
+    }
+    assert_eq!(h.frame().tick, 1);
+    // A thousand ticks in well under a second, even in a debug build.
+    for _ in 0..1000 {
+        h.tick().unwrap();
+    }
+    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+}
+
+#[test]
+fn create_errors_are_the_plugins_own_with_the_key() {
+    let e = Harness::of::<NominalPlugin<Spring>>().create("k = -1.0").err().unwrap();
+    assert_eq!(e, "k = -1 must be positive");
+    let e = Harness::of::<NominalPlugin<Spring>>()
+        .create("k = \"4\"")
+        .err()
+        .unwrap();
+    assert!(e.contains("key `k`"), "{e}");
+    let e = Harness::of::<NominalPlugin<Spring>>().create("kk = 4.0").err().unwrap();
+    assert!(e.contains("kk"), "{e}");
+}
+
+#[test]
+fn tick_faults_are_caught_as_the_host_would() {
+    for (how, want) in [
+        ("error", "diverged at t = 0"),
+        ("nan", "non-finite"),
+        ("panic", "panicked in tick: boom"),
+    ] {
+        let mut h = Harness::of::<NominalPlugin<Spring>>()
+            .create(&format!("k = 1.0\nmisbehave = \"{how}\""))
+            .unwrap();
+        let e = h.tick().err().unwrap_or_else(|| panic!("{how}: not caught"));
+        assert!(e.contains(want), "{how}: {e}");
+    }
+}
+
+/// A ceiling z ≤ c.
+struct Ceiling {
+    c: f64,
+}
+
+#[derive(serde::Deserialize)]
+struct CeilingConfig {
+    c: f64,
+}
+
+impl Constraint for Ceiling {
+    invar_sdk::stateless!();
+    type Config = CeilingConfig;
+    const NAME: &'static core::ffi::CStr = c"ceiling";
+    const READS: u64 = fields::STATE;
+
+    fn create(c: CeilingConfig, _: &Context) -> Result<Self, String> {
+        Ok(Ceiling { c: c.c })
+    }
+
+    fn row_names(&self) -> Vec<String> {
+        vec!["z".into()]
+    }
+
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+        let r = &mut out[0];
+        r.y = [f.state_position[2] - self.c, f.state_velocity[2], 0.0];
+        r.degree = 2;
+        r.gamma = -100.0;
+        r.a = [0.0; invar_sdk::MAX_INPUTS];
+        r.a[2] = 1.0;
+        r.b = 0.0;
+        r.scale = 1.0;
+        Ok(())
+    }
+}
+
+#[test]
+fn a_constraint_writes_its_slot_and_nothing_else() {
+    let mut h = Harness::of::<ConstraintPlugin<Ceiling>>()
+        .row_offset(2)
+        .create("c = 0.5")
+        .unwrap();
+    assert_eq!(h.row_names(), ["z"]);
+    h.frame_mut().state_position[2] = 0.7;
+    h.tick().unwrap();
+    assert_eq!(h.rows()[0].y[0], 0.7 - 0.5);
+    assert_eq!(h.frame().rows[0], invar_sdk::AbiRow::EMPTY, "the rows before its slot");
+
+    let mut stray = Harness::of::<StrayCeiling>().create("c = 0.5").unwrap();
+    let e = stray.tick().err().unwrap();
+    assert!(e.contains("outside"), "{e}");
+}
+
+/// The same set, but it also writes the supervised state.
+type StrayCeiling = ConstraintPlugin<Stray>;
+struct Stray;
+impl invar_sdk::Constraint for Stray {
+    invar_sdk::stateless!();
+    type Config = NoConfig;
+    const NAME: &'static core::ffi::CStr = c"stray";
+    const READS: u64 = fields::STATE;
+    fn create(_: NoConfig, _: &Context) -> Result<Self, String> {
+        Ok(Stray)
+    }
+    fn row_names(&self) -> Vec<String> {
+        vec!["z".into()]
+    }
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+        // Through a raw pointer, as a C plugin could: the harness must see it.
+        let p = f as *const Frame as *mut Frame;
+        // SAFETY: deliberately wrong in what it writes, not in how: `f` is the frame the
+        // harness lent exclusively for this call, and nothing reads it during the write.
+        unsafe { (*p).state_position[0] = 9.0 };
+        out[0] = AbiRow::EMPTY;
+        Ok(())
+    }
+}
