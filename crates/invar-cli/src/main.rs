@@ -22,6 +22,7 @@ macro_rules! println {
     }};
 }
 
+mod new_cmd;
 mod plugin_cmd;
 mod robot_cmd;
 mod run_cmd;
@@ -55,6 +56,9 @@ enum Command {
     /// Inspect one plugin library.
     #[command(subcommand)]
     Plugin(plugin_cmd::PluginCommand),
+    /// Create a plugin of your own (Rust or C) with a scene and a test: `invar new plugin NAME --kind KIND`.
+    #[command(subcommand)]
+    New(new_cmd::NewCommand),
     /// Serve one process-isolated plugin to a host over stdin/stdout (started by the host).
     #[command(hide = true)]
     PluginWorker,
@@ -84,6 +88,7 @@ fn main() -> ExitCode {
         Command::Robot(cmd) => robot_cmd::run(cmd),
         Command::Plugins(args) => plugin_cmd::list(args),
         Command::Plugin(cmd) => plugin_cmd::run(cmd),
+        Command::New(cmd) => new_cmd::run(cmd),
         Command::PluginWorker => Ok(()), // served above, before logging
     };
     match result {

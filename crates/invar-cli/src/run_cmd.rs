@@ -45,6 +45,13 @@ pub struct RunArgs {
     /// No progress bar and no warnings (errors and the summary still print).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Exit with status 1 when any plugin faulted (for tests and CI).
+    #[arg(long)]
+    pub fail_on_fault: bool,
+    /// Exit with status 1 when the report's `max_violation_m` (on the true state) exceeds this
+    /// many metres (for tests and CI).
+    #[arg(long, value_name = "METRES")]
+    pub max_violation: Option<f64>,
 }
 
 /// Options of `invar check`.
@@ -76,6 +83,12 @@ fn options(plugin_dir: &[PathBuf], duration: Option<f64>, realtime: bool) -> Run
 pub fn run(args: RunArgs) -> Result<()> {
     if let Some(d) = args.duration {
         anyhow::ensure!(d.is_finite() && d > 0.0, "--duration must be positive, got {d}");
+    }
+    if let Some(m) = args.max_violation {
+        anyhow::ensure!(
+            m.is_finite() && m >= 0.0,
+            "--max-violation must be a non-negative length in metres, got {m}"
+        );
     }
     let scene = Scene::load(&args.scene)?;
     let opts = options(&args.plugin_dir, args.duration, args.realtime);
@@ -117,6 +130,19 @@ pub fn run(args: RunArgs) -> Result<()> {
     print!("{}", report.summary());
     if let Some(Err(e)) = recorded {
         return Err(e).context("recording");
+    }
+    if args.fail_on_fault && report.faulted {
+        let first = report.faults.first().map_or(String::new(), |f| {
+            format!("; the first at tick {}, plugin '{}': {}", f.tick, f.plugin, f.message)
+        });
+        anyhow::bail!("--fail-on-fault: {} fault(s){first}", report.faults.len());
+    }
+    if let Some(m) = args.max_violation {
+        anyhow::ensure!(
+            report.max_violation_m <= m,
+            "--max-violation: the run's max violation {:.3e} m exceeds {m:.3e} m",
+            report.max_violation_m
+        );
     }
     Ok(())
 }

@@ -37,7 +37,8 @@ pub trait Reference: Sized + 'static {
     /// Builds the generator.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// Position, velocity and acceleration at time `t` (s) into `out[0]`, `out[1]`, `out[2]`
-    /// (zero on entry; entries beyond the generator's dimension stay zero).
+    /// (zero on entry; entries beyond the generator's dimension stay zero): m, m/s, m/s² for a
+    /// tool path (world frame); rad, rad/s, rad/s² (m, … for a prismatic joint) per joint.
     fn reference(&mut self, t: f64, out: &mut [[f64; MAX_INPUTS]; 3]) -> Result<(), String>;
 
     default_state_methods!();
@@ -58,7 +59,9 @@ pub trait Nominal: Sized + 'static {
     /// Builds the controller.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// The nominal input into `u` (zero on entry), one entry per input of the supervised
-    /// system (`u.len() == ctx.inputs()`).
+    /// system (`u.len() == ctx.inputs()`): an acceleration of the supervised double
+    /// integrator, m/s² in the world frame when the tool or a reference is supervised, rad/s²
+    /// (m/s² if prismatic) per joint when the joints are.
     fn nominal(&mut self, frame: &Frame, u: &mut [f64]) -> Result<(), String>;
 
     default_state_methods!();
@@ -82,7 +85,9 @@ pub trait Constraint: Sized + 'static {
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
     /// Names of the rows, in order (their number is the slot size).
     fn row_names(&self) -> Vec<String>;
-    /// Writes the rows (exactly `row_names().len()` of them) into `out`, without changing `self`.
+    /// Writes the rows (exactly `row_names().len()` of them) into `out`, without changing `self`:
+    /// y ≤ 0 is safe, `y[k]` the k-th time derivative (unit of y per sᵏ), `degree` the relative
+    /// degree r, y⁽ʳ⁾ = a·u + b with u the supervised input (see `AbiRow`).
     fn rows(&self, frame: &Frame, out: &mut [AbiRow]) -> Result<(), String>;
     /// Once per tick, before [`Constraint::rows`]: advance the state the set carries (none by
     /// default).
@@ -108,8 +113,8 @@ pub trait Supervisor: Sized + 'static {
     }
     /// Builds the supervisor.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
-    /// The corrected input into `u` (zero on entry, `u.len() == ctx.inputs()`) and the step's
-    /// status.
+    /// The corrected input into `u` (zero on entry, `u.len() == ctx.inputs()`; the same unit
+    /// as the nominal's `u_nominal`, an acceleration) and the step's status.
     fn supervise(&mut self, frame: &Frame, u: &mut [f64]) -> Result<SupervisorStatus, String>;
 
     default_state_methods!();
@@ -129,7 +134,7 @@ pub trait Operator: Sized + 'static {
     }
     /// Builds the operator.
     fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
-    /// The force (N, world frame).
+    /// The force (N, world frame) applied at the tool point during the next plant step.
     fn force(&mut self, frame: &Frame) -> Result<[f64; 3], String>;
 
     default_state_methods!();
