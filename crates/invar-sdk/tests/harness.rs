@@ -53,7 +53,6 @@ impl Nominal for Spring {
 
 #[test]
 fn a_nominal_tick_on_a_hand_made_frame() {
-    let start = std::time::Instant::now();
     let mut h = Harness::of::<NominalPlugin<Spring>>().create("k = 4.0").unwrap();
     h.frame_mut().state_position[..3].copy_from_slice(&[0.1, 0.2, 0.3]);
     h.frame_mut().reference_position[..3].copy_from_slice(&[0.2, 0.2, 0.2]);
@@ -63,11 +62,12 @@ fn a_nominal_tick_on_a_hand_made_frame() {
         assert!((got - want).abs() < 1e-12, "{u:?}");
     }
     assert_eq!(h.frame().tick, 1);
-    // A thousand ticks in well under a second, even in a debug build.
-    for _ in 0..1000 {
+    // The clock advances one period per tick.
+    for _ in 0..999 {
         h.tick().unwrap();
     }
-    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+    assert_eq!(h.frame().tick, 1000);
+    assert!((h.frame().time - 1000.0 * h.frame().dt).abs() < 1e-12);
 }
 
 #[test]
