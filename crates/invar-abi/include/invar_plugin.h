@@ -23,7 +23,8 @@
  * once at the end, with what create returned, also after a fault.
  *
  * OWNERSHIP. `config`, `info` and `out` are the host's and valid only during create: copy what
- * you keep (info->log and info->log_context stay valid for the instance's life). The frame is
+ * you keep (info->log and info->log_context stay valid for the instance's life). info->scene is
+ * the scene's TOML text and info->scene_path its file, for plugins that need the world. The frame is
  * the host's, lent for the call: write only your kind's output (a constraint set only
  * rows[slot.offset .. slot.offset + slot.count)). The host compares the rest after every call,
  * restores it and faults the plugin. The instance is yours.
@@ -64,7 +65,7 @@ extern "C" {
 /**
  * The ABI version; bumped on every change to a type in this crate.
  */
-#define INVAR_ABI_VERSION 2
+#define INVAR_ABI_VERSION 3
 
 /**
  * Joint capacity of the frame.
@@ -336,6 +337,27 @@ typedef struct InvarCreateInfo {
    * Opaque host context for `log`.
    */
   void *log_context;
+  /**
+   * The scene the plugin runs in, as TOML text (UTF-8, `scene_len` bytes, not
+   * NUL-terminated; valid during `create` only): for plugins that need the world, such as
+   * the robot's file or the scene's obstacles. Null (and 0) when there is no scene, as in a
+   * test harness.
+   */
+  const uint8_t *scene;
+  /**
+   * Bytes at `scene`.
+   */
+  size_t scene_len;
+  /**
+   * The scene file's path (UTF-8, `scene_path_len` bytes, not NUL-terminated; valid during
+   * `create` only): relative paths in the scene are relative to its directory. Null (and 0)
+   * when there is none.
+   */
+  const uint8_t *scene_path;
+  /**
+   * Bytes at `scene_path`.
+   */
+  size_t scene_path_len;
 } InvarCreateInfo;
 
 /**

@@ -24,7 +24,7 @@
 use core::ffi::{c_char, c_void};
 
 /// The ABI version; bumped on every change to a type in this crate.
-pub const ABI_VERSION: u32 = 2;
+pub const ABI_VERSION: u32 = 3;
 /// Name of the symbol every plugin library exports (NUL-terminated for `dlsym`).
 pub const DECLARATION_SYMBOL: &[u8] = b"invar_plugin_declaration\0";
 /// Joint capacity of the frame.
@@ -256,6 +256,19 @@ pub struct CreateInfo {
     pub log: LogFn,
     /// Opaque host context for `log`.
     pub log_context: *mut c_void,
+    /// The scene the plugin runs in, as TOML text (UTF-8, `scene_len` bytes, not
+    /// NUL-terminated; valid during `create` only): for plugins that need the world, such as
+    /// the robot's file or the scene's obstacles. Null (and 0) when there is no scene, as in a
+    /// test harness.
+    pub scene: *const u8,
+    /// Bytes at `scene`.
+    pub scene_len: usize,
+    /// The scene file's path (UTF-8, `scene_path_len` bytes, not NUL-terminated; valid during
+    /// `create` only): relative paths in the scene are relative to its directory. Null (and 0)
+    /// when there is none.
+    pub scene_path: *const u8,
+    /// Bytes at `scene_path`.
+    pub scene_path_len: usize,
 }
 
 /// What `create` hands back.

@@ -43,7 +43,7 @@ fn inspect_says_why_a_library_is_refused() {
     );
     let (ok, _, err) = invar(&["plugin", "inspect", "invar_plugin_test_bad_version"]);
     assert!(
-        !ok && err.contains("ABI version 43, but this host speaks version 2"),
+        !ok && err.contains("ABI version 44, but this host speaks version 3"),
         "{err}"
     );
     let (ok, _, err) = invar(&["plugin", "inspect", "invar_plugin_nope"]);

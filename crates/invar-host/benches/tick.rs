@@ -23,6 +23,10 @@ fn info() -> CreateInfo {
         joint_prismatic: [0; MAX_DOF],
         log: no_log,
         log_context: std::ptr::null_mut(),
+        scene: std::ptr::null(),
+        scene_len: 0,
+        scene_path: std::ptr::null(),
+        scene_path_len: 0,
     }
 }
 
@@ -57,7 +61,8 @@ fn bench(c: &mut Criterion) {
         b.iter(|| dynamic.tick(black_box(&mut frame)).unwrap())
     });
     // The same plugin linked statically and called as a Rust trait object would be.
-    let ctx = Context::new(info());
+    // SAFETY: the info's scene pointers are null.
+    let ctx = unsafe { Context::new(info()) };
     let mut stat =
         invar_sdk::NominalPlugin::<invar_plugin_pd::Pd>::create(invar_plugin_pd::Config { kp: 200.0, kd: None }, &ctx)
             .unwrap();

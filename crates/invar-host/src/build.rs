@@ -222,6 +222,7 @@ impl Simulation {
                 ),
             });
         }
+        let scene_path = scene.path.to_string_lossy().into_owned();
         let mut info = CreateInfo {
             dt: f.dt,
             dof: n as u32,
@@ -235,6 +236,11 @@ impl Simulation {
             joint_prismatic: [0; MAX_DOF],
             log: dummy_log,
             log_context: std::ptr::null_mut(),
+            // Valid during every create below: `scene` and `scene_path` outlive this function.
+            scene: scene.text.as_ptr(),
+            scene_len: scene.text.len(),
+            scene_path: scene_path.as_ptr(),
+            scene_path_len: scene_path.len(),
         };
         for (k, j) in joints.iter().enumerate() {
             info.joint_lower[k] = j.limits.lower;

@@ -77,6 +77,18 @@ pub(crate) struct Remote {
     limit: Duration,
 }
 
+/// The bytes at `ptr` (`len` of them), or none for a null pointer.
+///
+/// # Safety
+/// A non-null `ptr` must point to `len` readable bytes that stay valid for `'a`.
+unsafe fn raw_slice<'a>(ptr: *const u8, len: usize) -> &'a [u8] {
+    if ptr.is_null() || len == 0 {
+        return &[];
+    }
+    // SAFETY: guaranteed by the caller (see # Safety).
+    unsafe { std::slice::from_raw_parts(ptr, len) }
+}
+
 impl Remote {
     /// Starts `worker` (program and arguments) and creates the plugin in it. Returns the remote
     /// and the plugin's create result.
@@ -114,11 +126,27 @@ impl Remote {
         };
         let path = library.to_string_lossy().into_owned();
         let info_bytes = as_bytes(info, std::mem::size_of::<CreateInfo>());
+        // SAFETY: the host's create info points at its scene text and path (`build.rs`), alive
+        // for this create call, with their lengths.
+        let (scene, scene_path) = unsafe {
+            (
+                raw_slice(info.scene, info.scene_len),
+                raw_slice(info.scene_path, info.scene_path_len),
+            )
+        };
         let sent = write_message(
             &mut remote.to,
             &mut remote.out,
             b'C',
-            &[path.as_bytes(), entry_name.as_bytes(), config.as_bytes(), info_bytes],
+            &[
+                path.as_bytes(),
+                entry_name.as_bytes(),
+                config.as_bytes(),
+                info_bytes,
+                // The scene and its path travel as bytes: the pointers in `info` are the host's.
+                scene,
+                scene_path,
+            ],
         );
         sent.map_err(|e| remote.died(&format!("create could not be sent ({e})")))?;
         let (a, b) = remote.reply(create_budget, "create")?;
@@ -306,7 +334,7 @@ pub fn serve() -> i32 {
     let Some((b'C', body)) = read_message(&mut input) else {
         return 2;
     };
-    let Some([path, _name, config, info]) = parts::<4>(&body) else {
+    let Some([path, _name, config, info, scene, scene_path]) = parts::<6>(&body) else {
         return 2;
     };
     let decl: Declaration = match load_declaration(Path::new(&*String::from_utf8_lossy(path))) {
@@ -325,6 +353,12 @@ pub fn serve() -> i32 {
     let mut info = unsafe { std::ptr::read_unaligned(info.as_ptr() as *const CreateInfo) };
     info.log = worker_log;
     info.log_context = std::ptr::null_mut();
+    // The host's scene pointers mean nothing here: point them at the copies it sent, which
+    // live until the end of this function (past the create call).
+    info.scene = scene.as_ptr();
+    info.scene_len = scene.len();
+    info.scene_path = scene_path.as_ptr();
+    info.scene_path_len = scene_path.len();
     let mut result = blank_result(decl.reads());
     // SAFETY: as the host's own create call: every pointer is valid for the call.
     let status = unsafe { (decl.raw_create())(config.as_ptr(), config.len(), &info, &mut result) };

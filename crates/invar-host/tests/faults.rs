@@ -134,7 +134,7 @@ fn load_error(name: &str, supervisor_path: &str) -> String {
 #[test]
 fn wrong_abi_version_is_refused() {
     let e = load_error("bad-version", "invar_plugin_test_bad_version");
-    assert!(e.contains("ABI version 43") && e.contains("speaks version 2"), "{e}");
+    assert!(e.contains("ABI version 44") && e.contains("speaks version 3"), "{e}");
 }
 
 #[test]

@@ -45,6 +45,8 @@ pub use crate::testing::NoConfig;
 pub struct Setup {
     declaration: PluginDeclaration,
     info: CreateInfo,
+    /// The scene text and its path, for plugins that read the world from it.
+    scene: Option<(String, String)>,
 }
 
 /// One log line a plugin sent.
@@ -124,7 +126,12 @@ impl Harness {
                 joint_prismatic: [0; MAX_DOF],
                 log: ignore,
                 log_context: std::ptr::null_mut(),
+                scene: std::ptr::null(),
+                scene_len: 0,
+                scene_path: std::ptr::null(),
+                scene_path_len: 0,
             },
+            scene: None,
         }
     }
 }
@@ -171,6 +178,13 @@ impl Setup {
         self
     }
 
+    /// The scene the plugin is told it runs in (TOML text) and that scene's path: for plugins
+    /// that read the world from it (`Context::scene_text`).
+    pub fn scene(mut self, text: &str, path: &str) -> Setup {
+        self.scene = Some((text.to_string(), path.to_string()));
+        self
+    }
+
     /// The creation info the plugin will get (its log callback is the harness's).
     pub fn info(&self) -> &CreateInfo {
         &self.info
@@ -195,6 +209,12 @@ impl Setup {
         let mut info = self.info;
         info.log = collect;
         info.log_context = &*log as *const Log as *mut c_void;
+        if let Some((text, path)) = &self.scene {
+            info.scene = text.as_ptr();
+            info.scene_len = text.len();
+            info.scene_path = path.as_ptr();
+            info.scene_path_len = path.len();
+        }
         let mut out = Box::new(CreateResult {
             instance: std::ptr::null_mut(),
             row_count: 0,

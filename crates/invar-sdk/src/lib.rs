@@ -77,15 +77,50 @@ pub use kinds::{
 
 use invar_abi::LogLevel;
 
-/// What a plugin instance knows about its host: the creation info and the logging callback.
+/// What a plugin instance knows about its host: the creation info, the scene and the logging
+/// callback.
 pub struct Context {
     info: CreateInfo,
+    scene: Option<String>,
+    scene_path: Option<std::path::PathBuf>,
 }
 
 impl Context {
-    /// Wraps the host's creation info.
-    pub fn new(info: CreateInfo) -> Context {
-        Context { info }
+    /// Wraps the host's creation info, copying the scene text and path it points to (they are
+    /// valid during `create` only; the copy's pointers are cleared).
+    ///
+    /// # Safety
+    /// `info.scene` and `info.scene_path`, when not null, must point to `scene_len` and
+    /// `scene_path_len` readable bytes, as the host's create info does during `create`.
+    pub unsafe fn new(info: CreateInfo) -> Context {
+        let text = |ptr: *const u8, len: usize| {
+            (!ptr.is_null()).then(|| {
+                // SAFETY: guaranteed by the caller (see # Safety).
+                String::from_utf8_lossy(unsafe { std::slice::from_raw_parts(ptr, len) }).into_owned()
+            })
+        };
+        let scene = text(info.scene, info.scene_len);
+        let scene_path = text(info.scene_path, info.scene_path_len).map(std::path::PathBuf::from);
+        let mut info = info;
+        info.scene = core::ptr::null();
+        info.scene_len = 0;
+        info.scene_path = core::ptr::null();
+        info.scene_path_len = 0;
+        Context {
+            info,
+            scene,
+            scene_path,
+        }
+    }
+
+    /// The scene the plugin runs in, as TOML text (`None` in a test harness without one).
+    pub fn scene_text(&self) -> Option<&str> {
+        self.scene.as_deref()
+    }
+
+    /// The scene file's path: relative paths in the scene are relative to its directory.
+    pub fn scene_path(&self) -> Option<&std::path::Path> {
+        self.scene_path.as_deref()
     }
 
     /// The creation info (dt, joint count and limits, row slot offset).

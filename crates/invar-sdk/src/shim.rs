@@ -108,7 +108,9 @@ unsafe extern "C" fn create<T: Plugin>(
                 return Status::BAD_CONFIG;
             }
         };
-        let ctx = Context::new(info);
+        // SAFETY: the host's info is valid for this create call (see # Safety), its scene
+        // pointers included; the context copies what they point to.
+        let ctx = unsafe { Context::new(info) };
         let plugin = match T::create(config, &ctx) {
             Ok(p) => p,
             Err(e) => {

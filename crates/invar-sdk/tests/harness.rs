@@ -176,3 +176,34 @@ impl invar_sdk::Constraint for Stray {
         Ok(())
     }
 }
+
+/// Reads its gain from the scene it runs in, as a plugin needing the world would.
+struct FromScene;
+impl Nominal for FromScene {
+    invar_sdk::stateless!();
+    type Config = NoConfig;
+    const NAME: &'static core::ffi::CStr = c"from-scene";
+    const READS: u64 = fields::STATE;
+    fn create(_: NoConfig, ctx: &Context) -> Result<Self, String> {
+        let text = ctx.scene_text().ok_or("no scene")?;
+        let path = ctx.scene_path().ok_or("no scene path")?;
+        if text.contains("dt = 0.001") && path.ends_with("s.toml") {
+            Ok(FromScene)
+        } else {
+            Err(format!("unexpected scene {path:?}: {text}"))
+        }
+    }
+    fn nominal(&mut self, _: &Frame, _: &mut [f64]) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+#[test]
+fn a_plugin_reads_the_scene_it_runs_in() {
+    let e = Harness::of::<NominalPlugin<FromScene>>().create("").err().unwrap();
+    assert_eq!(e, "no scene");
+    Harness::of::<NominalPlugin<FromScene>>()
+        .scene("dt = 0.001\n", "/scenes/s.toml")
+        .create("")
+        .unwrap();
+}
