@@ -13,8 +13,8 @@ use invar_model::rac::{RacOptions, RacOutput};
 use invar_model::{Dynamics, Model, ModelError, ModelOptions};
 use invar_plant::sensors::{Encoder, ForceSensor, VelocityEstimator};
 use invar_plant::{Plant, PlantError, PlantOptions};
-use invar_robot::{ChainSpec, Robot};
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use invar_robot::Robot;
+use nalgebra::Vector3;
 
 impl Simulation {
     /// Builds robot, model, plant and plugins from a scene, checking the wiring.
@@ -40,19 +40,8 @@ impl Simulation {
             at: robot_at.clone(),
             message: e.to_string(),
         })?;
-        let pose = |xyz: Option<[f64; 3]>, rpy: Option<[f64; 3]>| {
-            let [x, y, z] = xyz.unwrap_or([0.0; 3]);
-            let [r, p, w] = rpy.unwrap_or([0.0; 3]);
-            Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(r, p, w))
-        };
         let ch = &f.chain;
-        let spec = ChainSpec {
-            base: ch.base.clone(),
-            tool: ch.tool.clone().or_else(|| f.tool_frame.clone()),
-            tool_offset: pose(ch.tool_offset, ch.tool_rpy),
-            locked: ch.lock.iter().map(|(k, v)| (k.clone(), *v)).collect(),
-            mount: pose(ch.mount_xyz, ch.mount_rpy),
-        };
+        let spec = ch.spec(f.tool_frame.as_deref());
         let chain = robot.chain(&spec).map_err(|e| HostError::Robot {
             at: if ch == &crate::scene::ChainSection::default() {
                 robot_at.clone()
@@ -128,6 +117,26 @@ impl Simulation {
             },
             message: format!("[plant]: {e}"),
         })?;
+        let obstacles = invar_geometry::World::obstacles(&f.obstacles, &scene.dir()).map_err(|e| {
+            let key: Vec<&str> = e.key.iter().map(String::as_str).collect();
+            HostError::Scene {
+                at: scene.locate(&key),
+                message: format!("obstacle: {}", e.message),
+            }
+        })?;
+        let body_shapes = if obstacles.is_empty() {
+            invar_geometry::BodyShapes::default()
+        } else {
+            invar_geometry::BodyShapes::new(&robot, &chain).map_err(|message| HostError::Robot {
+                at: robot_at.clone(),
+                message,
+            })?
+        };
+        plant.add_obstacles(&body_shapes, &obstacles);
+        let (clearance, clearance_stats) = match crate::clearance::Clearance::new(body_shapes, obstacles) {
+            Some((c, s)) => (Some(c), s),
+            None => (None, Default::default()),
+        };
         plant.set_state(&q0, &qd0).map_err(|e| HostError::Scene {
             at: q_at.clone(),
             message: e.to_string(),
@@ -421,6 +430,7 @@ impl Simulation {
         let guard = FrameGuard::new(&frame, &kinds);
         Ok(Simulation {
             run: RunState {
+                clearance: clearance_stats,
                 reference: ReferenceState {
                     x_d: dynamics.position,
                     v_d: Vector3::zeros(),
@@ -483,6 +493,7 @@ impl Simulation {
             limits: f.limits,
             call_budget: std::time::Duration::from_secs_f64(f.limits.call_budget_ms / 1e3),
             constraint_fault: f.faults.constraint,
+            clearance,
         })
     }
 }

@@ -10,6 +10,7 @@
 
 mod actuation;
 mod build;
+mod clearance;
 mod config_text;
 mod delay;
 mod error;

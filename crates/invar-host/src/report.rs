@@ -185,6 +185,28 @@ pub struct Report {
     pub corrective_work: Option<CorrectiveWork>,
     /// Pacing, for `--realtime` runs.
     pub realtime: Option<RealtimeReport>,
+    /// With `[[obstacles]]`: per chain body (named by its first link with collision shapes)
+    /// and obstacle, the minimum distance over the run, measured on the plant's true poses
+    /// after every plant step (parry3d; negative when they penetrated).
+    pub clearance: Vec<ClearanceReport>,
+    /// Plant steps that ended with a link touching or penetrating an obstacle (rapier's
+    /// contacts).
+    pub contact_steps: u64,
+    /// The deepest link–obstacle penetration rapier reported (m), if any contact.
+    pub max_penetration_m: Option<f64>,
+}
+
+/// One robot body against one obstacle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClearanceReport {
+    /// The body's first link with collision shapes.
+    pub link: String,
+    /// The obstacle's name.
+    pub obstacle: String,
+    /// The minimum signed distance over the run (m).
+    pub min_distance_m: f64,
+    /// When it was reached (s).
+    pub at_s: f64,
 }
 
 impl Report {
@@ -255,6 +277,21 @@ impl Report {
             if self.fidelity.idealised {
                 s += "  (ours from an idealised loop: not like for like with the hardware)\n";
             }
+        }
+        if !self.clearance.is_empty() {
+            let worst = self
+                .clearance
+                .iter()
+                .min_by(|a, b| a.min_distance_m.total_cmp(&b.min_distance_m))
+                .expect("not empty");
+            s += &format!(
+                "closest to an obstacle {:.3e} m ({} to {} at {:.3} s, true poses); {} contact steps",
+                worst.min_distance_m, worst.link, worst.obstacle, worst.at_s, self.contact_steps
+            );
+            if let Some(p) = self.max_penetration_m {
+                s += &format!(", deepest penetration {p:.3e} m");
+            }
+            s += "\n";
         }
         if let Some(w) = self.corrective_work {
             s += &format!(

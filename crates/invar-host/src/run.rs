@@ -114,6 +114,8 @@ pub struct ConstraintSet {
 /// The host's state that ticks change, besides the plant, the frames and the plugins.
 #[derive(Clone)]
 pub(crate) struct RunState {
+    /// The distances to the obstacles measured so far (`clearance.rs`).
+    pub(crate) clearance: crate::clearance::ClearanceStats,
     pub(crate) dynamics: Dynamics,
     pub(crate) rac_out: RacOutput,
     pub(crate) reference: ReferenceState,
@@ -187,6 +189,9 @@ pub struct Simulation {
     pub(crate) call_budget: Duration,
     /// The answer to a failed constraint set (`[faults] constraint`).
     pub(crate) constraint_fault: ConstraintFault,
+    /// The robot's distance to the obstacles, measured after every plant step (scenes with
+    /// `[[obstacles]]`).
+    pub(crate) clearance: Option<crate::clearance::Clearance>,
 }
 
 impl Simulation {

@@ -45,6 +45,10 @@ pub struct SceneFile {
     /// The plugins, in order within each kind.
     #[serde(default)]
     pub plugins: Vec<PluginEntry>,
+    /// Obstacles in the world (`invar_geometry::ObstacleSpec`): colliders in the plant, and
+    /// the robot's distance to them measured after every step.
+    #[serde(default)]
+    pub obstacles: Vec<invar_geometry::ObstacleSpec>,
     /// Published figures to print beside the run's own (`invar run` summary, report `paper`).
     pub paper: Option<PaperSection>,
     /// What a recording adds (the Rerun recorder reads it; runs without recording ignore it).
@@ -58,27 +62,8 @@ pub struct SceneFile {
     pub faults: FaultsSection,
 }
 
-/// `[chain]`: the chain from `base` to `tool` is simulated and controlled; every other movable
-/// joint is locked (at its `lock` position, else at 0 clamped into its limits).
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ChainSection {
-    /// The link the chain starts at (default: the URDF's root); joints above it are locked.
-    pub base: Option<String>,
-    /// The tool link (default: the deepest leaf link).
-    pub tool: Option<String>,
-    /// The tool point in the tool link's frame (m).
-    pub tool_offset: Option<[f64; 3]>,
-    /// The tool frame's rotation in the tool link's frame, roll-pitch-yaw as in URDF (rad).
-    pub tool_rpy: Option<[f64; 3]>,
-    /// The root link's position in the world (m).
-    pub mount_xyz: Option<[f64; 3]>,
-    /// The root link's orientation in the world, roll-pitch-yaw (rad).
-    pub mount_rpy: Option<[f64; 3]>,
-    /// Positions of locked joints by name (rad or m), e.g. `{ panda_finger_joint1 = 0.02 }`.
-    #[serde(default)]
-    pub lock: std::collections::BTreeMap<String, f64>,
-}
+/// `[chain]`: which part of the robot is the simulated chain (`invar_robot::ChainTable`).
+pub type ChainSection = invar_robot::ChainTable;
 
 /// `[faults]`: what the host does when a plugin fails (the other kinds' safe outputs are fixed:
 /// see ARCHITECTURE.md).

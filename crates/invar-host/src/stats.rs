@@ -204,6 +204,12 @@ impl Simulation {
                 deadline_misses: self.deadline_misses,
                 jitter_us: Percentiles::of(&mut self.lateness_us.clone()),
             }),
+            clearance: self
+                .clearance
+                .as_ref()
+                .map_or_else(Vec::new, |c| c.report(&self.run.clearance)),
+            contact_steps: self.run.clearance.contact_steps,
+            max_penetration_m: self.run.clearance.max_penetration,
         }
     }
 }

@@ -47,6 +47,11 @@ impl Simulation {
         let mut measuring = Duration::ZERO;
         for j in 1..=k {
             self.plant.step();
+            if let Some(c) = &self.clearance {
+                let t = Instant::now();
+                c.measure(&self.plant, &mut self.run.clearance);
+                measuring += t.elapsed();
+            }
             if self.measures_truth {
                 let t = Instant::now();
                 self.measure(j, k);

@@ -104,6 +104,11 @@ pub struct Plant {
     link_body: Vec<(usize, Isometry3<f64>)>,
     link_names: Vec<String>,
     joint_names: Vec<String>,
+    /// The scene's obstacles in the world (moving ones kinematic) and their motion.
+    obstacles: Vec<(RigidBodyHandle, invar_geometry::Obstacle)>,
+    /// The deepest penetration between a link and an obstacle after the last step (m; 0
+    /// when touching, `None` without contact).
+    penetration: Option<f64>,
 }
 
 fn per_joint(option: &'static str, v: &[f64], n: usize) -> Result<(), PlantError> {
@@ -269,6 +274,8 @@ impl Plant {
             link_body: chain.link_body.clone(),
             link_names: robot.links.iter().map(|l| l.name.clone()).collect(),
             joint_names: joints.iter().map(|j| j.name.clone()).collect(),
+            obstacles: Vec::new(),
+            penetration: None,
         };
         {
             let (mb, _) = plant.world.multibody_joints.get_mut(joint).expect("present");
@@ -357,6 +364,7 @@ impl Plant {
         self.tau = state.tau;
         self.tool_force = state.tool_force;
         self.time = state.time;
+        self.place_obstacles(self.time, false);
         Ok(())
     }
 
@@ -453,6 +461,84 @@ impl Plant {
         (self.body_pose(self.n) * nalgebra::Point3::from(self.tool)).coords
     }
 
+    /// Puts the scene's obstacles into the world, and the robot's collision shapes (`bodies`,
+    /// massless, so that the dynamics do not change) with them: links then touch obstacles
+    /// (never each other), and [`Plant::penetration`] reports the deepest contact. Without
+    /// obstacles nothing is added (colliders cost time in every step). A moving obstacle is a
+    /// kinematic body driven along its motion.
+    pub fn add_obstacles(&mut self, bodies: &invar_geometry::BodyShapes, obstacles: &[invar_geometry::Obstacle]) {
+        if obstacles.is_empty() {
+            return;
+        }
+        const LINKS: Group = Group::GROUP_1;
+        const OBSTACLES: Group = Group::GROUP_2;
+        let links = InteractionGroups::new(LINKS, OBSTACLES, InteractionTestMode::And);
+        let things = InteractionGroups::new(OBSTACLES, LINKS, InteractionTestMode::And);
+        for (b, shapes) in bodies.bodies.iter().enumerate().take(self.bodies.len()) {
+            for shape in shapes {
+                let collider = ColliderBuilder::new(shape.shape.clone())
+                    .position(pose_to_rapier(&shape.local))
+                    .density(0.0)
+                    .collision_groups(links);
+                self.world.insert_collider(collider, Some(self.bodies[b]));
+            }
+        }
+        for o in obstacles {
+            let (pose, _, _) = o.at(self.time);
+            let builder = if o.motion.moves() {
+                RigidBodyBuilder::kinematic_position_based()
+            } else {
+                RigidBodyBuilder::fixed()
+            };
+            let h = self.world.insert_body(builder.pose(pose_to_rapier(&pose)));
+            let collider = ColliderBuilder::new(o.shape.clone()).collision_groups(things);
+            self.world.insert_collider(collider, Some(h));
+            self.obstacles.push((h, o.clone()));
+        }
+    }
+
+    /// The deepest penetration between a link and an obstacle after the last step (m, ≥ 0),
+    /// `None` when nothing touches.
+    pub fn penetration(&self) -> Option<f64> {
+        self.penetration
+    }
+
+    /// Places the moving obstacles at time `t`: now, or (`next`) as the target of the next step.
+    fn place_obstacles(&mut self, t: f64, next: bool) {
+        for (h, o) in &self.obstacles {
+            if o.motion.moves() {
+                let pose = pose_to_rapier(&o.at(t).0);
+                let rb = &mut self.world.bodies[*h];
+                if next {
+                    rb.set_next_kinematic_position(pose);
+                } else {
+                    rb.set_position(pose, false);
+                }
+            }
+        }
+    }
+
+    /// The deepest link–obstacle contact rapier found in the last step.
+    fn deepest_contact(&self) -> Option<f64> {
+        if self.obstacles.is_empty() {
+            return None;
+        }
+        let mut deepest: Option<f64> = None;
+        for pair in self.world.narrow_phase.contact_pairs() {
+            if !pair.has_any_active_contact() {
+                continue;
+            }
+            for m in pair.manifolds() {
+                for c in &m.points {
+                    if c.dist <= 0.0 {
+                        deepest = Some(deepest.map_or(-c.dist, |d: f64| d.max(-c.dist)));
+                    }
+                }
+            }
+        }
+        deepest
+    }
+
     /// Advances the simulation by one step of [`Plant::dt`] under the current torques and force.
     pub fn step(&mut self) {
         for &h in &self.bodies {
@@ -490,8 +576,12 @@ impl Plant {
             rb.add_torque((p - com).cross(f), false);
         }
         let before = self.qd;
+        if !self.obstacles.is_empty() {
+            self.place_obstacles(self.time + self.dt(), true);
+        }
         self.world.step();
         self.read_state();
+        self.penetration = self.deepest_contact();
         let dt = self.dt();
         for k in 0..self.n {
             self.qdd[k] = (self.qd[k] - before[k]) / dt;

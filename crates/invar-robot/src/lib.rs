@@ -24,6 +24,7 @@
 //! ```
 
 mod chain;
+mod chain_table;
 mod collada;
 mod description;
 mod error;
@@ -32,6 +33,7 @@ mod mesh;
 mod resolve;
 
 pub use chain::{ChainSpec, MAX_DOF, SerialChain};
+pub use chain_table::{ChainTable, pose};
 pub use collada::{MeshPart, collada_parts};
 pub use description::{Geometry, Inertial, Joint, JointKind, JointLimits, Link, Mimic, Robot, Shape};
 pub use error::RobotError;

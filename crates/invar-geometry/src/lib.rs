@@ -1,0 +1,27 @@
+//! Scene geometry for Invar, in `parry3d-f64`: the scene's obstacles ([`Obstacle`]: a convex
+//! shape, a pose and a motion known at every time), the robot's collision shapes per chain
+//! body ([`BodyShapes`]), and the distance between a body's shape and an obstacle with its
+//! witness points ([`closest`]).
+//!
+//! The plant (contacts), the host (the distance measured on the plant's true poses), the
+//! `collision` constraint plugin (rows on the model's poses) and the recorder (drawing) build
+//! their geometry here, from the same scene text, so that all four agree.
+
+mod body;
+mod convert;
+mod distance;
+mod error;
+mod motion;
+mod obstacle;
+mod shape;
+mod world;
+
+pub use body::{BodyShape, BodyShapes};
+pub use convert::{pose_from_parry, pose_to_parry, vec_from_parry, vec_to_parry};
+pub use distance::{Witness, closest};
+pub use error::GeometryError;
+pub use motion::Motion;
+pub use obstacle::{Obstacle, ObstacleSpec};
+pub use parry3d_f64 as parry;
+pub use shape::shape_for;
+pub use world::{World, WorldTables};

@@ -1,0 +1,69 @@
+//! The world a scene describes, rebuilt from its text: the robot's chain with its collision
+//! shapes, and the obstacles. What a plugin gets in `Context::scene_text` is enough.
+
+use crate::{BodyShapes, GeometryError, Obstacle, ObstacleSpec};
+use invar_robot::{ChainTable, Robot, SerialChain};
+use std::path::Path;
+
+/// The parts of a scene's TOML the geometry needs; every other key is ignored.
+#[derive(Debug, Clone, serde::Deserialize)]
+pub struct WorldTables {
+    /// The URDF, relative to the scene.
+    pub robot: String,
+    /// The older spelling of `[chain] tool`.
+    pub tool_frame: Option<String>,
+    /// `[chain]`.
+    #[serde(default)]
+    pub chain: ChainTable,
+    /// `[[obstacles]]`.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+}
+
+/// The robot, its chain, every body's collision shapes and the obstacles.
+pub struct World {
+    /// The robot description.
+    pub robot: Robot,
+    /// Its simulated chain.
+    pub chain: SerialChain,
+    /// The chain bodies' collision shapes.
+    pub bodies: BodyShapes,
+    /// The obstacles, in scene order.
+    pub obstacles: Vec<Obstacle>,
+}
+
+impl World {
+    /// The world of the scene `text`, whose file is `path`.
+    pub fn from_scene(text: &str, path: &Path) -> Result<World, String> {
+        let tables: WorldTables = toml::from_str(text).map_err(|e| format!("{}: {}", path.display(), e.message()))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let robot = Robot::from_urdf_file(dir.join(&tables.robot)).map_err(|e| e.to_string())?;
+        let chain = robot
+            .chain(&tables.chain.spec(tables.tool_frame.as_deref()))
+            .map_err(|e| e.to_string())?;
+        let bodies = BodyShapes::new(&robot, &chain)?;
+        let obstacles = Self::obstacles(&tables.obstacles, dir).map_err(|e| e.message)?;
+        Ok(World {
+            robot,
+            chain,
+            bodies,
+            obstacles,
+        })
+    }
+
+    /// The obstacles of `specs`; names must be unique.
+    pub fn obstacles(specs: &[ObstacleSpec], scene_dir: &Path) -> Result<Vec<Obstacle>, GeometryError> {
+        let mut out: Vec<Obstacle> = Vec::with_capacity(specs.len());
+        for (i, spec) in specs.iter().enumerate() {
+            if out.iter().any(|o| o.name == spec.name) {
+                return Err(GeometryError::obstacle(
+                    i,
+                    "name",
+                    format!("a second obstacle named `{}`", spec.name),
+                ));
+            }
+            out.push(Obstacle::new(spec, i, scene_dir)?);
+        }
+        Ok(out)
+    }
+}

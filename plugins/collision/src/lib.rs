@@ -1,0 +1,229 @@
+//! `collision`: whole-arm collision avoidance with the scene's `[[obstacles]]`, on the joints
+//! (`[control] supervised = "joints"`). One row per (link, obstacle) pair the config names,
+//! y = d_safe − d(link, obstacle) ≤ 0 (m), with d the signed distance between the link's
+//! collision shapes (their nearest, meshes as convex hulls) and the obstacle, computed by
+//! parry3d on the model's link poses (the frame's per-link kinematics) and the obstacle's pose
+//! at the frame's time.
+//!
+//! With n the unit normal from the obstacle's witness point p_O to the link's p_L:
+//! ẏ = −nᵀ(J_p q̇ − v_O), ÿ = −nᵀ(J_p q̈ + J̇_p q̇ − a_O) = a·u + b with u = q̈, where J_p is
+//! the Jacobian of the link's material point at p_L and v_O, a_O the obstacle's velocity and
+//! acceleration. Approximated: the witness points are taken as fixed material points for the
+//! instant, so the term from their sliding over curved surfaces (≥ 0 for a relative translation
+//! of convex shapes, which makes dropping it conservative there; zero against flat faces) is
+//! left out; rotation of the obstacles is not modelled (they translate).
+//!
+//! A pair farther than `d_safe + activation` writes an inactive row (y = −activation, a = 0), so
+//! the row count is fixed and nothing allocates per tick.
+//!
+//! ```toml
+//! [plugins.config]
+//! d_safe = 0.03                                # m, the distance to keep
+//! gamma = -20.0                                # m/s², negative: braking along the normal
+//! activation = 0.2                             # m beyond d_safe (default 0.2)
+//! links = ["panda_link5", "panda_hand"]        # default: every moving link with shapes
+//! obstacles = ["box", "ball"]                  # default: every obstacle
+//! ```
+
+use invar_geometry::{BodyShapes, Obstacle, World, closest};
+use invar_sdk::kinematics::{point_jacobian, point_jdot_qdot, prismatic_joints};
+use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, Supervised, fields};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+/// One supervised pair.
+struct Pair {
+    /// The link's body in the chain.
+    body: usize,
+    /// The link's shapes in `shapes.bodies[body]` (indices).
+    shapes: Vec<usize>,
+    /// Index into the obstacles.
+    obstacle: usize,
+}
+
+/// The set.
+pub struct Collision {
+    d_safe: f64,
+    gamma: f64,
+    activation: f64,
+    shapes: BodyShapes,
+    obstacles: Vec<Obstacle>,
+    pairs: Vec<Pair>,
+    names: Vec<String>,
+    prismatic: [bool; MAX_DOF],
+}
+
+/// The scene's `[plugins.config]` table.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// The distance to keep (m).
+    pub d_safe: f64,
+    /// γ (m/s², negative).
+    pub gamma: f64,
+    /// Beyond `d_safe` by this much (m), a pair's row is inactive.
+    pub activation: Option<f64>,
+    /// The links, by URDF name (default: every link with collision shapes past the base).
+    pub links: Option<Vec<String>>,
+    /// The obstacles, by name (default: all).
+    pub obstacles: Option<Vec<String>>,
+}
+
+/// The world pose of body `b` from the frame.
+fn body_pose(f: &Frame, b: usize) -> Isometry3<f64> {
+    let r = f.body_rotation[b];
+    let m = Matrix3::new(
+        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+    );
+    Isometry3::from_parts(
+        Translation3::from(Vector3::from(f.body_position[b])),
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m)),
+    )
+}
+
+impl Constraint for Collision {
+    invar_sdk::stateless!();
+
+    type Config = Config;
+    const NAME: &'static core::ffi::CStr = c"collision";
+    const READS: u64 = fields::TIME | fields::ROBOT;
+
+    fn create(c: Config, ctx: &Context) -> Result<Self, String> {
+        if ctx.supervised() != Supervised::Joints {
+            return Err("collision rows are on the joints: the scene needs `[control] supervised = \"joints\"`".into());
+        }
+        if !(c.d_safe.is_finite() && c.d_safe >= 0.0) {
+            return Err(format!(
+                "key `d_safe`: {} must be a non-negative distance (m)",
+                c.d_safe
+            ));
+        }
+        if !(c.gamma.is_finite() && c.gamma < 0.0) {
+            return Err(format!("key `gamma`: {} must be negative (m/s²)", c.gamma));
+        }
+        let activation = c.activation.unwrap_or(0.2);
+        if !(activation.is_finite() && activation > 0.0) {
+            return Err(format!("key `activation`: {activation} must be positive (m)"));
+        }
+        let (text, path) = ctx
+            .scene_text()
+            .zip(ctx.scene_path())
+            .ok_or("the host gave no scene: the collision set reads the robot and the obstacles from it")?;
+        let world = World::from_scene(text, path)?;
+        if world.obstacles.is_empty() {
+            return Err("the scene has no [[obstacles]]".into());
+        }
+        let bodies = &world.bodies.bodies;
+        let all_links: Vec<&str> =
+            bodies
+                .iter()
+                .skip(1)
+                .flatten()
+                .map(|s| s.link.as_str())
+                .fold(Vec::new(), |mut v, l| {
+                    if !v.contains(&l) {
+                        v.push(l);
+                    }
+                    v
+                });
+        let links: Vec<String> = match &c.links {
+            Some(l) => l.clone(),
+            None => all_links.iter().map(|s| s.to_string()).collect(),
+        };
+        let obstacle_names: Vec<String> = match &c.obstacles {
+            Some(o) => o.clone(),
+            None => world.obstacles.iter().map(|o| o.name.clone()).collect(),
+        };
+        let mut pairs = Vec::new();
+        let mut names = Vec::new();
+        for (i, link) in links.iter().enumerate() {
+            let body = world.bodies.body_of(link).filter(|&b| b > 0).ok_or_else(|| {
+                format!(
+                    "key `links[{i}]`: no moving link `{link}` with collision shapes on the chain; there are: {}",
+                    all_links.join(", ")
+                )
+            })?;
+            let shapes: Vec<usize> = (0..bodies[body].len())
+                .filter(|&s| bodies[body][s].link == *link)
+                .collect();
+            for (j, name) in obstacle_names.iter().enumerate() {
+                let obstacle = world.obstacles.iter().position(|o| o.name == *name).ok_or_else(|| {
+                    let known: Vec<&str> = world.obstacles.iter().map(|o| o.name.as_str()).collect();
+                    format!(
+                        "key `obstacles[{j}]`: no obstacle `{name}` in the scene; there are: {}",
+                        known.join(", ")
+                    )
+                })?;
+                pairs.push(Pair {
+                    body,
+                    shapes: shapes.clone(),
+                    obstacle,
+                });
+                names.push(format!("{link}/{name}"));
+            }
+        }
+        if pairs.len() > invar_sdk::MAX_ROWS {
+            return Err(format!(
+                "{} links × {} obstacles = {} rows; the frame holds {}",
+                links.len(),
+                obstacle_names.len(),
+                pairs.len(),
+                invar_sdk::MAX_ROWS
+            ));
+        }
+        Ok(Collision {
+            d_safe: c.d_safe,
+            gamma: c.gamma,
+            activation,
+            shapes: world.bodies,
+            obstacles: world.obstacles,
+            pairs,
+            names,
+            prismatic: prismatic_joints(ctx.info()),
+        })
+    }
+
+    fn row_names(&self) -> Vec<String> {
+        self.names.clone()
+    }
+
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+        let n = f.dof as usize;
+        let reach = self.d_safe + self.activation;
+        for (pair, row) in self.pairs.iter().zip(out.iter_mut()) {
+            *row = AbiRow::EMPTY;
+            row.degree = 2;
+            row.unit = invar_sdk::abi::units::METRE;
+            row.gamma = self.gamma;
+            row.scale = 1.0;
+            row.y = [-self.activation, 0.0, 0.0];
+            let body = body_pose(f, pair.body);
+            let obstacle = &self.obstacles[pair.obstacle];
+            let (pose, v_o, a_o) = obstacle.at(f.time);
+            let mut nearest: Option<invar_geometry::Witness> = None;
+            for &s in &pair.shapes {
+                let shape = &self.shapes.bodies[pair.body][s];
+                let at = body * shape.local;
+                if let Some(w) = closest(&*shape.shape.0, &at, &*obstacle.shape.0, &pose, reach)
+                    && nearest.is_none_or(|b| w.distance < b.distance)
+                {
+                    nearest = Some(w);
+                }
+            }
+            let Some(w) = nearest else { continue };
+            let p: [f64; 3] = w.point1.into();
+            let j = point_jacobian(f, pair.body, &p, &self.prismatic);
+            let jdqd = Vector3::from(point_jdot_qdot(f, pair.body, &p, &self.prismatic));
+            let mut v_p = Vector3::zeros();
+            for k in 0..n {
+                let col = Vector3::new(j[0][k], j[1][k], j[2][k]);
+                v_p += col * f.qd[k];
+                row.a[k] = -w.normal.dot(&col);
+            }
+            row.y = [self.d_safe - w.distance, -w.normal.dot(&(v_p - v_o)), 0.0];
+            row.b = -w.normal.dot(&(jdqd - a_o));
+        }
+        Ok(())
+    }
+}
+
+invar_sdk::export_plugin!(ConstraintPlugin<Collision>);
