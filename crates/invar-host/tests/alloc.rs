@@ -34,17 +34,24 @@ static GLOBAL: Counting = Counting;
 fn control_phase_does_not_allocate_after_warm_up() {
     // Fig. 1 (supervised robot) and Fig. 6 (supervised reference, operator, real-coordinate rows).
     for name in ["trajectory_supervision.toml", "haptic_rendering.toml"] {
-        check(name, 20_000, 1);
+        check(name, 20_000, 1, 0);
     }
     // The realistic loop: encoder velocity estimate, actuation delay with its prediction, and the
     // measurement on the true state after each of the 10 plant steps per tick (in the plant
     // phase, where only rapier may allocate).
     for name in ["trajectory_realistic.toml", "haptic_realistic.toml"] {
-        check(name, 4_000, 10);
+        check(name, 4_000, 10, 0);
     }
+    // Whole-arm collision rows (parry3d queries in the plugin's tick and evaluate) and the
+    // host's clearance measurement after every step: the first 3 s, ball and box included.
+    // With colliders rapier's broad and narrow phases allocate too: 11 per step measured in a
+    // debug build, where the chain alone takes 9; the 24 distance queries per step take none.
+    check("panda_obstacles.toml", 6_000, 1, 3);
 }
 
-fn check(name: &str, ticks: u64, substeps: u64) {
+/// Runs `ticks` of scene `name` and counts allocations per phase; rapier may allocate its own
+/// per step, and `contacts` more per step when the scene has colliders.
+fn check(name: &str, ticks: u64, substeps: u64, contacts: u64) {
     let path = format!("{}/../../scenes/{name}", env!("CARGO_MANIFEST_DIR"));
     let scene = Scene::load(&path).unwrap();
     let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
@@ -78,7 +85,7 @@ fn check(name: &str, ticks: u64, substeps: u64) {
     // its API; it must at least stay bounded per step.
     // Exactly rapier's own per step and nothing else: the measurement on the true state (host
     // and plugins' evaluate) allocates nothing.
-    let per_step = if cfg!(debug_assertions) { 9 } else { 8 };
+    let per_step = if cfg!(debug_assertions) { 9 } else { 8 } + contacts;
     assert!(
         plant <= ticks * substeps * per_step,
         "{name}: the plant phase allocated {plant} times, more than rapier's {per_step} per step"
