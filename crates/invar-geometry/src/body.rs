@@ -14,6 +14,8 @@ pub struct BodyShape {
     pub local: Isometry3<f64>,
     /// The convex shape (a mesh's convex hull).
     pub shape: SharedShape,
+    /// Its bounding sphere, for skipping far pairs.
+    pub bound: crate::Bound,
 }
 
 /// Every body's collision shapes: `bodies[b]` for body b (0 the base, k + 1 after joint k).
@@ -38,6 +40,7 @@ impl BodyShapes {
                     shapes.push(BodyShape {
                         link: link.name.clone(),
                         local: in_body * c.origin * turn,
+                        bound: crate::Bound::of(&*shape.0),
                         shape,
                     });
                 }

@@ -48,3 +48,47 @@ pub fn closest(
         normal: -vec_from_parry(c.normal1),
     })
 }
+
+/// A sphere around a shape, in the shape's frame: a cheap test before the exact query.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bound {
+    /// A bounded shape's sphere: centre (shape frame) and radius (m).
+    Sphere(Vector3<f64>, f64),
+    /// A half-space with this outward normal (shape frame): unbounded.
+    HalfSpace(Vector3<f64>),
+}
+
+impl Bound {
+    /// The bound of `shape`.
+    pub fn of(shape: &dyn Shape) -> Bound {
+        match shape.as_halfspace() {
+            Some(h) => Bound::HalfSpace(vec_from_parry(h.normal)),
+            None => {
+                let s = shape.compute_local_bounding_sphere();
+                Bound::Sphere(vec_from_parry(s.center()), s.radius())
+            }
+        }
+    }
+}
+
+/// Whether two shapes with bounds `b1` at `p1` and `b2` at `p2` may be closer than `reach`
+/// (m): `false` proves they are not, so the exact query can be skipped.
+pub fn may_reach(b1: &Bound, p1: &Isometry3<f64>, b2: &Bound, p2: &Isometry3<f64>, reach: f64) -> bool {
+    match (b1, b2) {
+        (Bound::Sphere(c1, r1), Bound::Sphere(c2, r2)) => {
+            let gap = ((p1 * nalgebra::Point3::from(*c1)) - (p2 * nalgebra::Point3::from(*c2))).norm() - r1 - r2;
+            gap <= reach
+        }
+        (Bound::Sphere(c, r), Bound::HalfSpace(n)) | (Bound::HalfSpace(n), Bound::Sphere(c, r)) => {
+            let (pc, ph) = if matches!(b1, Bound::Sphere(..)) {
+                (p1, p2)
+            } else {
+                (p2, p1)
+            };
+            let centre = pc * nalgebra::Point3::from(*c);
+            let normal = ph.rotation * n;
+            normal.dot(&(centre - nalgebra::Point3::from(ph.translation.vector))) - r <= reach
+        }
+        _ => true,
+    }
+}

@@ -18,7 +18,7 @@ mod world;
 
 pub use body::{BodyShape, BodyShapes};
 pub use convert::{pose_from_parry, pose_to_parry, vec_from_parry, vec_to_parry};
-pub use distance::{Witness, closest};
+pub use distance::{Bound, Witness, closest, may_reach};
 pub use error::GeometryError;
 pub use motion::Motion;
 pub use obstacle::{Obstacle, ObstacleSpec};

@@ -65,6 +65,8 @@ pub struct Obstacle {
     pub motion: Motion,
     /// Whether it is a half-space (unbounded: drawn as a large square).
     pub halfspace: bool,
+    /// Its bounding sphere (or half-space), for skipping far pairs.
+    pub bound: crate::Bound,
 }
 
 impl std::fmt::Debug for Obstacle {
@@ -218,6 +220,7 @@ impl Obstacle {
         ) * local;
         Ok(Obstacle {
             name: spec.name.clone(),
+            bound: crate::Bound::of(&*shape.0),
             shape,
             pose,
             motion,

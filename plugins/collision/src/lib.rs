@@ -25,7 +25,7 @@
 //! obstacles = ["box", "ball"]                  # default: every obstacle
 //! ```
 
-use invar_geometry::{BodyShapes, Obstacle, World, closest};
+use invar_geometry::{BodyShapes, Obstacle, World, closest, may_reach};
 use invar_sdk::kinematics::{point_jacobian, point_jdot_qdot, prismatic_joints};
 use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, Supervised, fields};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -203,6 +203,9 @@ impl Constraint for Collision {
             for &s in &pair.shapes {
                 let shape = &self.shapes.bodies[pair.body][s];
                 let at = body * shape.local;
+                if !may_reach(&shape.bound, &at, &obstacle.bound, &pose, reach) {
+                    continue;
+                }
                 if let Some(w) = closest(&*shape.shape.0, &at, &*obstacle.shape.0, &pose, reach)
                     && nearest.is_none_or(|b| w.distance < b.distance)
                 {

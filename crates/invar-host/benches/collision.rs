@@ -1,0 +1,77 @@
+//! The collision set's rows for 8 links × 3 obstacles (24 rows, `scenes/panda_obstacles.toml`):
+//! parry3d distances between the Panda's link hulls and a half-space, a box and a ball, with
+//! each active row's Jacobian terms. Once with the ball near the arm (t = 1.7 s: pairs within
+//! reach, several active) and once at the start (most pairs beyond reach: inactive rows).
+//! Goal (#16): ≤ 3 µs per tick.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use invar_host::{RunOptions, Scene, Simulation};
+use invar_plugin_collision::{Collision, Config};
+use invar_sdk::abi::{AbiRow, CreateInfo, Frame, MAX_DOF, MAX_ROWS};
+use invar_sdk::{Constraint, Context, Supervised};
+use std::hint::black_box;
+
+unsafe extern "C" fn no_log(_: *mut std::ffi::c_void, _: u32, _: *const u8, _: usize) {}
+
+fn bench(c: &mut Criterion) {
+    let path = format!("{}/../../scenes/panda_obstacles.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let scene = Scene::load(&path).unwrap();
+    let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
+    let start: Frame = *sim.frame();
+    for _ in 0..3400 {
+        sim.step();
+    }
+    let near: Frame = *sim.frame();
+    let info = CreateInfo {
+        dt: 0.0005,
+        dof: 7,
+        inputs: 7,
+        supervised: Supervised::Joints as u32,
+        row_offset: 0,
+        joint_lower: [-3.0; MAX_DOF],
+        joint_upper: [3.0; MAX_DOF],
+        joint_velocity: [2.0; MAX_DOF],
+        joint_effort: [87.0; MAX_DOF],
+        joint_prismatic: [0; MAX_DOF],
+        log: no_log,
+        log_context: std::ptr::null_mut(),
+        scene: text.as_ptr(),
+        scene_len: text.len(),
+        scene_path: path.as_ptr(),
+        scene_path_len: path.len(),
+    };
+    // SAFETY: the scene pointers are `text` and `path`, alive for the call.
+    let ctx = unsafe { Context::new(info) };
+    let links = [
+        "panda_link3",
+        "panda_link4",
+        "panda_link5",
+        "panda_link6",
+        "panda_link7",
+        "panda_hand",
+        "panda_leftfinger",
+        "panda_rightfinger",
+    ];
+    let config = Config {
+        d_safe: 0.03,
+        gamma: -5.0,
+        activation: Some(0.25),
+        links: Some(links.map(String::from).to_vec()),
+        obstacles: None,
+    };
+    let set = Collision::create(config, &ctx).unwrap();
+    assert_eq!(set.row_names().len(), 24);
+    let mut rows = [AbiRow::EMPTY; MAX_ROWS];
+    for (label, frame) in [("ball near the arm", &near), ("at the start", &start)] {
+        set.rows(frame, &mut rows[..24]).unwrap();
+        let active = rows[..24].iter().filter(|r| r.a.iter().any(|v| *v != 0.0)).count();
+        c.bench_function(
+            &format!("collision/8 links x 3 obstacles, {label} ({active} of 24 rows in reach)"),
+            |b| b.iter(|| set.rows(black_box(frame), black_box(&mut rows[..24])).unwrap()),
+        );
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
