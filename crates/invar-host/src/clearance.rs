@@ -78,6 +78,16 @@ impl Clearance {
         }
     }
 
+    /// The robot's collision shapes per body.
+    pub(crate) fn bodies(&self) -> &BodyShapes {
+        &self.bodies
+    }
+
+    /// The obstacles.
+    pub(crate) fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
     /// The report's rows: per pair, its link, obstacle, minimum distance and when.
     pub(crate) fn report(&self, stats: &ClearanceStats) -> Vec<crate::report::ClearanceReport> {
         self.pairs

@@ -200,6 +200,12 @@ impl Simulation {
         &self.fidelity
     }
 
+    /// The scene's obstacles and the robot's collision shapes per body (scenes with
+    /// `[[obstacles]]`), for drawing.
+    pub fn obstacle_geometry(&self) -> Option<(&invar_geometry::BodyShapes, &[invar_geometry::Obstacle])> {
+        self.clearance.as_ref().map(|c| (c.bodies(), c.obstacles()))
+    }
+
     /// The scene's name.
     pub fn name(&self) -> &str {
         &self.name

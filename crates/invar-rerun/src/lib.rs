@@ -27,6 +27,7 @@
 mod geometry;
 mod ghost;
 mod layout;
+mod obstacles;
 mod phases;
 mod series;
 mod shapes;
@@ -99,6 +100,7 @@ pub struct Recorder {
     every_3d: u64,
     series: series::SeriesBuffer,
     surfaces: geometry::Surfaces,
+    obstacles: Option<obstacles::Obstacles>,
     phases: phases::Phases,
     tool_path: Vec<[f32; 3]>,
     reference_path: Vec<[f32; 3]>,
@@ -167,6 +169,7 @@ impl Recorder {
         rec.log_static("world/tool_frame", &rerun::TransformAxes3D::new(0.05))
             .map_err(rr)?;
         let surfaces = geometry::Surfaces::log(&rec, sim)?;
+        let obstacles = obstacles::Obstacles::log(&rec, sim)?;
         Ok(Recorder {
             rec,
             flush_timeout: match sink {
@@ -176,6 +179,7 @@ impl Recorder {
             every_3d: frames_every(rate_3d_hz, sim.dt()),
             series: series::SeriesBuffer::new(paths),
             surfaces,
+            obstacles,
             phases: phases::Phases::new(names.to_vec()),
             tool_path: Vec::new(),
             reference_path: Vec::new(),
@@ -300,6 +304,9 @@ impl Recorder {
             )
             .map_err(rr)?;
             self.ghost_next += 1;
+        }
+        if let Some(o) = &self.obstacles {
+            o.frame(rec, sim)?;
         }
         self.surfaces.update(rec, f.supervisor.binding)
     }
