@@ -21,7 +21,7 @@ pub use body::{BodyShape, BodyShapes};
 pub use convert::{pose_from_parry, pose_to_parry, vec_from_parry, vec_to_parry};
 pub use distance::{Bound, Witness, closest, may_reach};
 pub use error::GeometryError;
-pub use mesh::{HALFSPACE_DRAWN_HALF_SIDE, trimesh};
+pub use mesh::{HALFSPACE_DRAWN_HALF_SIDE, TriMesh, trimesh};
 pub use motion::Motion;
 pub use obstacle::{Obstacle, ObstacleSpec};
 pub use parry3d_f64 as parry;

@@ -6,8 +6,11 @@ use parry3d_f64::shape::Shape;
 /// Half the side of the square drawn for a half-space (m).
 pub const HALFSPACE_DRAWN_HALF_SIDE: f64 = 1.0;
 
+/// A triangle mesh: vertices and index triples.
+pub type TriMesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
 /// Vertices (in the shape's frame) and triangles of `shape`; `None` for a kind not drawn.
-pub fn trimesh(shape: &dyn Shape) -> Option<(Vec<[f64; 3]>, Vec<[u32; 3]>)> {
+pub fn trimesh(shape: &dyn Shape) -> Option<TriMesh> {
     let (points, triangles) = if let Some(c) = shape.as_cuboid() {
         c.to_trimesh()
     } else if let Some(b) = shape.as_ball() {
