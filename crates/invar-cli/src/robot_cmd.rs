@@ -129,7 +129,7 @@ fn inspect(urdf: &PathBuf, base: Option<String>, tool: Option<String>) -> Result
                 println!("  locked off the chain: `{}` at {q}", robot.joints[*j].name);
             }
             for w in chain.warnings(&robot) {
-                println!("  warning: {w}");
+                println!("  warning: {}", w.located(urdf));
             }
             Ok(())
         }

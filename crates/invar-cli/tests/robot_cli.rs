@@ -78,7 +78,8 @@ fn a_published_arm_inspects_with_its_chain_and_warnings_and_fails_when_unusable(
         "serial chain: 7 DoF, tool frame `panda_hand`",
         "locked off the chain: `panda_finger_joint1` at 0",
         "locked off the chain: `panda_finger_joint2` at 0",
-        "warning: the tool point lies on the axis of the last joint `panda_joint7`",
+        // Located at the joint's element in the URDF.
+        "panda.urdf:197: the tool point lies on the axis of the last joint `panda_joint7`",
     ] {
         assert!(out.contains(line), "missing `{line}` in:\n{out}");
     }

@@ -16,6 +16,8 @@ pub struct BodyShape {
     pub shape: SharedShape,
     /// Its bounding sphere, for skipping far pairs.
     pub bound: crate::Bound,
+    /// Its form for the fast queries ([`crate::closest_convex`]).
+    pub convex: Option<crate::Convex>,
 }
 
 /// Every body's collision shapes: `bodies[b]` for body b (0 the base, k + 1 after joint k).
@@ -41,6 +43,7 @@ impl BodyShapes {
                         link: link.name.clone(),
                         local: in_body * c.origin * turn,
                         bound: crate::Bound::of(&*shape.0),
+                        convex: crate::Convex::of(&shape),
                         shape,
                     });
                 }

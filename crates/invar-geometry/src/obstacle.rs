@@ -67,6 +67,8 @@ pub struct Obstacle {
     pub halfspace: bool,
     /// Its bounding sphere (or half-space), for skipping far pairs.
     pub bound: crate::Bound,
+    /// Its form for the fast queries ([`crate::closest_convex`]).
+    pub convex: Option<crate::Convex>,
 }
 
 impl std::fmt::Debug for Obstacle {
@@ -221,6 +223,7 @@ impl Obstacle {
         Ok(Obstacle {
             name: spec.name.clone(),
             bound: crate::Bound::of(&*shape.0),
+            convex: crate::Convex::of(&shape),
             shape,
             pose,
             motion,

@@ -68,3 +68,66 @@ fn a_ball_against_a_box_face_and_corner() {
     // Farther than asked: none.
     assert!(closest(&*ball.0, &pose(2.0, 0.0, 0.0, 0.0, 0.0, 0.0), &*cuboid.0, &at, 1.0).is_none());
 }
+
+/// The fast queries (hill-climbing hulls, direct GJK) against parry's own dispatcher, on the
+/// Panda's link hulls against a ball, a box and a half-space, at many poses.
+#[test]
+fn the_fast_queries_agree_with_parry_s() {
+    use invar_geometry::{Convex, World, closest_convex};
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/panda_obstacles.toml");
+    let world = World::from_scene(&std::fs::read_to_string(&p).unwrap(), &p).unwrap();
+    let mut checked = 0;
+    let mut seed = 12345u64;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for shapes in &world.bodies.bodies {
+        for s in shapes {
+            let a = s.convex.as_ref().expect("link shapes are convex");
+            assert!(matches!(a, Convex::Hull(_) | Convex::Other(_)));
+            for o in &world.obstacles {
+                let b = o.convex.as_ref().unwrap();
+                for _ in 0..50 {
+                    let at = pose(
+                        0.5 * rnd(),
+                        0.5 * rnd(),
+                        0.3 + 0.4 * rnd(),
+                        3.0 * rnd(),
+                        3.0 * rnd(),
+                        3.0 * rnd(),
+                    );
+                    let (op, _, _) = o.at(0.0);
+                    let fast = closest_convex(a, &at, b, &op, 0.5);
+                    let slow = closest(&*s.shape.0, &at, &*o.shape.0, &op, 0.5);
+                    match (fast, slow) {
+                        (Some(f), Some(w)) => {
+                            assert!(
+                                (f.distance - w.distance).abs() < 1e-6,
+                                "{} against {}",
+                                f.distance,
+                                w.distance
+                            );
+                            if w.distance > 1e-3 {
+                                assert!(
+                                    (f.normal - w.normal).norm() < 1e-3,
+                                    "{:?} against {:?}",
+                                    f.normal,
+                                    w.normal
+                                );
+                            }
+                            checked += 1;
+                        }
+                        (None, None) => {}
+                        (f, w) => {
+                            // Only at the edge of the reach.
+                            let d = f.or(w).unwrap().distance;
+                            assert!((d - 0.5).abs() < 1e-6, "one query found {d}, the other nothing");
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(checked > 500, "{checked}");
+}

@@ -51,7 +51,7 @@ impl Simulation {
             message: e.to_string(),
         })?;
         for w in chain.warnings(&robot) {
-            tracing::warn!("{}: {w}", robot_path.display());
+            tracing::warn!("{}", w.located(&robot_path));
         }
         for (j, q) in &chain.locked {
             tracing::info!(

@@ -46,6 +46,31 @@ pub struct ChainSpec {
     pub mount: Isometry3<f64>,
 }
 
+/// Something about a chain worth a warning, with the URDF line of the joint it is about.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChainWarning {
+    /// The joint's line in the URDF, when known.
+    pub line: Option<usize>,
+    /// What is wrong, naming the joint.
+    pub message: String,
+}
+
+impl std::fmt::Display for ChainWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl ChainWarning {
+    /// `file:line: message` (or `file: message` without a line).
+    pub fn located(&self, file: &std::path::Path) -> String {
+        match self.line {
+            Some(l) => format!("{}:{l}: {}", file.display(), self.message),
+            None => format!("{}: {}", file.display(), self.message),
+        }
+    }
+}
+
 impl Default for ChainSpec {
     fn default() -> Self {
         ChainSpec {
@@ -74,29 +99,30 @@ impl SerialChain {
         self.joints.len()
     }
 
-    /// What about this chain of `robot` a user should hear before running it, one line each,
-    /// naming the joint: limits that lock a joint (lower = upper), a zero effort (every torque
-    /// saturates at 0), a zero velocity limit, and a tool point on the last joint's axis (that
-    /// joint cannot move it).
-    pub fn warnings(&self, robot: &Robot) -> Vec<String> {
+    /// What about this chain of `robot` a user should hear before running it, one warning each,
+    /// naming the joint and its URDF line: limits that lock a joint (lower = upper), a zero
+    /// effort (every torque saturates at 0), a zero velocity limit, and a tool point on the last
+    /// joint's axis (that joint then cannot move it).
+    pub fn warnings(&self, robot: &Robot) -> Vec<ChainWarning> {
         let mut out = Vec::new();
         for &ji in &self.joints {
             let j = &robot.joints[ji];
             let l = &j.limits;
+            let mut warn = |message: String| out.push(ChainWarning { line: j.line, message });
             if l.lower == l.upper {
-                out.push(format!(
+                warn(format!(
                     "joint `{}`: lower = upper = {}: the joint cannot move",
                     j.name, l.lower
                 ));
             }
             if l.effort == 0.0 {
-                out.push(format!(
+                warn(format!(
                     "joint `{}`: effort 0: its torque saturates at 0 unless the scene sets torque_limits",
                     j.name
                 ));
             }
             if l.velocity == 0.0 {
-                out.push(format!("joint `{}`: velocity limit 0", j.name));
+                warn(format!("joint `{}`: velocity limit 0", j.name));
             }
         }
         if let Some(&last) = self.joints.last() {
@@ -104,12 +130,15 @@ impl SerialChain {
             let t = self.tool.translation.vector;
             let a = j.axis.into_inner();
             if j.kind.is_rotational() && (t - a * t.dot(&a)).norm() < 1e-9 {
-                out.push(format!(
-                    "the tool point lies on the axis of the last joint `{}`, which therefore does not move it: \
+                out.push(ChainWarning {
+                    line: j.line,
+                    message: format!(
+                        "the tool point lies on the axis of the last joint `{}`, which therefore does not move it: \
                      for a position task that joint acts only in the null space (a tool offset off the axis \
                      changes that)",
-                    j.name
-                ));
+                        j.name
+                    ),
+                });
             }
         }
         out
@@ -459,7 +488,13 @@ mod warning_tests {
             <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#
         );
         let r = Robot::from_urdf_str(&urdf, None).unwrap();
-        let w = r.serial_chain(None).unwrap().warnings(&r).join("\n");
+        let warnings = r.serial_chain(None).unwrap().warnings(&r);
+        let w = warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>().join("\n");
+        // Each names its joint's line: `stuck` is on line 2 of the text, `last` on line 4.
+        assert_eq!(
+            warnings.iter().map(|w| w.line).collect::<Vec<_>>(),
+            [Some(2), Some(2), Some(2), Some(4)]
+        );
         for part in [
             "joint `stuck`: lower = upper = 0",
             "joint `stuck`: effort 0",
@@ -477,8 +512,8 @@ mod warning_tests {
             !r.chain(&spec)
                 .unwrap()
                 .warnings(&r)
-                .join("\n")
-                .contains("axis of the last joint")
+                .iter()
+                .any(|w| w.message.contains("axis of the last joint"))
         );
     }
 }

@@ -167,6 +167,8 @@ pub struct Joint {
     /// `<mimic>`: this joint's position is another's times a multiplier plus an offset. Allowed
     /// only off the simulated chain, where both are locked.
     pub mimic: Option<Mimic>,
+    /// The 1-based line of its `<joint>` element in the URDF text, for messages about it.
+    pub line: Option<usize>,
 }
 
 /// A `<mimic>` element: q = multiplier · q_joint + offset.

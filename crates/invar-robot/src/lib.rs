@@ -32,7 +32,7 @@ mod load;
 mod mesh;
 mod resolve;
 
-pub use chain::{ChainSpec, MAX_DOF, SerialChain};
+pub use chain::{ChainSpec, ChainWarning, MAX_DOF, SerialChain};
 pub use chain_table::{ChainTable, pose};
 pub use collada::{MeshPart, collada_parts};
 pub use description::{Geometry, Inertial, Joint, JointKind, JointLimits, Link, Mimic, Robot, Shape};

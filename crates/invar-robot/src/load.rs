@@ -29,6 +29,7 @@ impl Robot {
         Loader {
             origin,
             base: source.and_then(Path::parent).map(Path::to_path_buf),
+            joint_lines: joint_lines(text),
         }
         .build(parsed, source.map(Path::to_path_buf))
     }
@@ -52,6 +53,32 @@ pub const MAX_LIMIT: f64 = 1e9;
 struct Loader {
     origin: String,
     base: Option<PathBuf>,
+    /// The line of each `<joint name="…">` in the text.
+    joint_lines: HashMap<String, usize>,
+}
+
+/// The 1-based line of every `<joint … name="NAME"` element in URDF `text` (the first, for a
+/// name given twice; `<joint>` inside `<transmission>` has no `type` and is not a joint element
+/// of the tree, but naming the same joint it comes after the real one).
+fn joint_lines(text: &str) -> HashMap<String, usize> {
+    let mut out = HashMap::new();
+    let mut from = 0;
+    while let Some(i) = text[from..].find("<joint") {
+        let start = from + i;
+        from = start + 6;
+        let Some(end) = text[start..].find('>') else { break };
+        let tag = &text[start..start + end];
+        let name = ["name=\"", "name='"].iter().find_map(|q| {
+            let k = tag.find(q)? + q.len();
+            let close = tag[k..].find(['"', '\''])?;
+            Some(tag[k..k + close].to_string())
+        });
+        if let Some(name) = name {
+            let line = text[..start].matches('\n').count() + 1;
+            out.entry(name).or_insert(line);
+        }
+    }
+    out
 }
 
 impl Loader {
@@ -283,6 +310,7 @@ impl Loader {
             damping,
             friction,
             mimic,
+            line: self.joint_lines.get(&j.name).copied(),
         })
     }
 

@@ -13,6 +13,10 @@
 //! of convex shapes, which makes dropping it conservative there; zero against flat faces) is
 //! left out; rotation of the obstacles is not modelled (they translate).
 //!
+//! The distances come from GJK on the shapes' support maps, a hull's found by hill climbing
+//! over its vertex graph (`invar_geometry::closest_convex`); the host measures them again with
+//! parry's own queries on the plant's true poses.
+//!
 //! A pair farther than `d_safe + activation` writes an inactive row (y = −activation, a = 0), so
 //! the row count is fixed and nothing allocates per tick.
 //!
@@ -25,7 +29,7 @@
 //! obstacles = ["box", "ball"]                  # default: every obstacle
 //! ```
 
-use invar_geometry::{BodyShapes, Obstacle, World, closest, may_reach};
+use invar_geometry::{BodyShapes, Obstacle, World, closest, closest_convex, may_reach};
 use invar_sdk::kinematics::{point_jacobian, point_jdot_qdot, prismatic_joints};
 use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, Supervised, fields};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -206,7 +210,11 @@ impl Constraint for Collision {
                 if !may_reach(&shape.bound, &at, &obstacle.bound, &pose, reach) {
                     continue;
                 }
-                if let Some(w) = closest(&*shape.shape.0, &at, &*obstacle.shape.0, &pose, reach)
+                let w = match (&shape.convex, &obstacle.convex) {
+                    (Some(a), Some(b)) => closest_convex(a, &at, b, &pose, reach),
+                    _ => closest(&*shape.shape.0, &at, &*obstacle.shape.0, &pose, reach),
+                };
+                if let Some(w) = w
                     && nearest.is_none_or(|b| w.distance < b.distance)
                 {
                     nearest = Some(w);
