@@ -50,7 +50,7 @@ pub use joint_limits::JointLimits;
 pub use plugin::SetPlugin;
 pub use sector::CylinderSector;
 pub use set::PositionSet;
-pub use surface::Mesh;
+pub use surface::{Mesh, polytope_faces};
 
 /// Why a constraint set's parameters were refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -149,3 +149,107 @@ impl BoxCosineFloor {
         ]
     }
 }
+
+/// The faces of the polytope {p : nᵢᵀp ≤ dᵢ} (each `[nx, ny, nz, d]`, n not necessarily unit),
+/// one mesh per plane in order: the plane's polygon within all the others, clipped to the cube
+/// |p|∞ ≤ `clip` where they leave it open. A plane the others cut away entirely gives an empty
+/// mesh.
+pub fn polytope_faces(planes: &[[f64; 4]], clip: f64) -> Vec<Mesh> {
+    use nalgebra::{Matrix3, Vector3};
+    let unit: Vec<(Vector3<f64>, f64)> = planes
+        .iter()
+        .map(|p| {
+            let n = Vector3::new(p[0], p[1], p[2]);
+            let l = n.norm().max(f64::MIN_POSITIVE);
+            (n / l, p[3] / l)
+        })
+        .collect();
+    let mut all = unit.clone();
+    for k in 0..3 {
+        for s in [1.0, -1.0] {
+            let mut n = Vector3::zeros();
+            n[k] = s;
+            all.push((n, clip));
+        }
+    }
+    let inside = |p: &Vector3<f64>| all.iter().all(|(n, d)| n.dot(p) <= d + 1e-9);
+    (0..unit.len())
+        .map(|i| {
+            let mut corners: Vec<Vector3<f64>> = Vec::new();
+            for j in 0..all.len() {
+                for k in j + 1..all.len() {
+                    if j == i || k == i {
+                        continue;
+                    }
+                    let m = Matrix3::from_rows(&[all[i].0.transpose(), all[j].0.transpose(), all[k].0.transpose()]);
+                    let Some(inv) = m.try_inverse() else { continue };
+                    let p = inv * Vector3::new(all[i].1, all[j].1, all[k].1);
+                    if inside(&p) && !corners.iter().any(|c| (c - p).norm() < 1e-9) {
+                        corners.push(p);
+                    }
+                }
+            }
+            let n = unit[i].0;
+            if corners.len() < 3 {
+                return Mesh {
+                    vertices: Vec::new(),
+                    normals: Vec::new(),
+                    triangles: Vec::new(),
+                };
+            }
+            // Order the corners around their centroid in the plane, counter-clockwise about n.
+            let c = corners.iter().sum::<Vector3<f64>>() / corners.len() as f64;
+            let u = (corners[0] - c).normalize();
+            let v = n.cross(&u);
+            corners.sort_by(|a, b| {
+                let (a, b) = (a - c, b - c);
+                v.dot(&a).atan2(u.dot(&a)).total_cmp(&v.dot(&b).atan2(u.dot(&b)))
+            });
+            let mut vertices = vec![[c.x, c.y, c.z]];
+            vertices.extend(corners.iter().map(|p| [p.x, p.y, p.z]));
+            let m = corners.len() as u32;
+            Mesh {
+                normals: vec![[n.x, n.y, n.z]; vertices.len()],
+                vertices,
+                triangles: (0..m).map(|k| [0, 1 + k, 1 + (k + 1) % m]).collect(),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod polytope_tests {
+    use super::polytope_faces;
+
+    #[test]
+    fn a_box_of_six_planes_has_six_square_faces_on_their_planes() {
+        let planes = [
+            [1.0, 0.0, 0.0, 0.55],
+            [-2.0, 0.0, 0.0, -0.5],
+            [0.0, 1.0, 0.0, 0.2],
+            [0.0, -1.0, 0.0, 0.2],
+            [0.0, 0.0, 1.0, 0.65],
+            [0.0, 0.0, -1.0, -0.25],
+        ];
+        let faces = polytope_faces(&planes, 2.0);
+        assert_eq!(faces.len(), 6);
+        for (f, p) in faces.iter().zip(&planes) {
+            // The centre and four corners, two triangles... as a fan of four.
+            assert_eq!(f.vertices.len(), 5);
+            assert_eq!(f.triangles.len(), 4);
+            let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+            for v in &f.vertices {
+                assert!(((p[0] * v[0] + p[1] * v[1] + p[2] * v[2]) / l - p[3] / l).abs() < 1e-9);
+            }
+        }
+        // The x ≤ 0.55 face spans y ∈ [−0.2, 0.2], z ∈ [0.25, 0.65].
+        let ys: Vec<f64> = faces[0].vertices.iter().map(|v| v[1]).collect();
+        assert!((ys.iter().cloned().fold(f64::INFINITY, f64::min) + 0.2).abs() < 1e-9);
+        // One open plane alone: a square of the clip cube's size.
+        let open = polytope_faces(&[[0.0, 0.0, 1.0, 0.3]], 1.0);
+        assert_eq!(open[0].vertices.len(), 5);
+        // A plane the others cut away: nothing drawn.
+        let cut = polytope_faces(&[[0.0, 0.0, 1.0, 0.3], [0.0, 0.0, 1.0, 0.5]], 1.0);
+        assert!(cut[1].triangles.is_empty());
+    }
+}

@@ -1,8 +1,9 @@
 //! Constraint geometry as meshes: each row of a known constraint set (`cylinder-sector`,
-//! `box-cosine-floor`) drawn as its boundary surface, coloured by whether the row binds.
+//! `box-cosine-floor`, `halfspaces` on a point) drawn as its boundary surface, coloured by
+//! whether the row binds.
 
 use crate::{RecordError, rr};
-use invar_constraints::{BoxCosineFloor, CylinderSector, Mesh};
+use invar_constraints::{BoxCosineFloor, CylinderSector, Mesh, polytope_faces};
 use invar_host::Simulation;
 use rerun::RecordingStream;
 
@@ -17,10 +18,32 @@ pub(crate) struct Surfaces {
     shown: u64,
 }
 
-fn surfaces_of(plugin: &str, config: &toml::Table) -> Option<[Mesh; 6]> {
+/// Half the side of the cube that closes an open set of planes when drawn (m).
+const PLANES_DRAWN_WITHIN: f64 = 1.5;
+
+/// The `halfspaces` plugin's table, as far as drawing needs it.
+#[derive(serde::Deserialize)]
+struct Planes {
+    planes: Vec<[f64; 4]>,
+}
+
+fn surfaces_of(plugin: &str, config: &toml::Table) -> Option<Vec<Mesh>> {
     match plugin {
-        "cylinder-sector" => config.clone().try_into::<CylinderSector>().ok().map(|s| s.surfaces()),
-        "box-cosine-floor" => config.clone().try_into::<BoxCosineFloor>().ok().map(|s| s.surfaces()),
+        "cylinder-sector" => config
+            .clone()
+            .try_into::<CylinderSector>()
+            .ok()
+            .map(|s| s.surfaces().to_vec()),
+        "box-cosine-floor" => config
+            .clone()
+            .try_into::<BoxCosineFloor>()
+            .ok()
+            .map(|s| s.surfaces().to_vec()),
+        "halfspaces" => config
+            .clone()
+            .try_into::<Planes>()
+            .ok()
+            .map(|p| polytope_faces(&p.planes, PLANES_DRAWN_WITHIN)),
         _ => None,
     }
 }
@@ -44,6 +67,9 @@ impl Surfaces {
                 continue;
             };
             for (k, mesh) in meshes.iter().enumerate().take(set.row_count) {
+                if mesh.triangles.is_empty() {
+                    continue;
+                }
                 let row = set.first_row + k;
                 let path = format!("world/constraints/{}", sim.row_names()[row]);
                 rec.log_static(path.as_str(), &mesh3d(mesh)).map_err(rr)?;
