@@ -23,6 +23,20 @@ macro_rules! println {
 }
 
 mod new_cmd;
+
+/// Where the binary looks for plugins after any `--plugin-dir`: the host's default lookup
+/// (`INVAR_PLUGIN_PATH`, then next to the binary), then the directory where cargo's build of
+/// `plugins/c-pd` put the C example plugin (a build script's output directory).
+fn shipped_plugin_dirs() -> Vec<std::path::PathBuf> {
+    let mut dirs = invar_host::default_plugin_dirs();
+    if let Some(dir) = invar_plugin_c_pd::library()
+        .ok()
+        .and_then(|p| std::path::Path::new(p).parent().map(|d| d.to_path_buf()))
+    {
+        dirs.push(dir);
+    }
+    dirs
+}
 mod plugin_cmd;
 mod robot_cmd;
 mod run_cmd;

@@ -4,7 +4,7 @@
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
 use invar_host::{
-    Declaration, default_plugin_dirs, group_names, library_file_name, load_declaration, plugin_candidates,
+    Declaration, group_names, library_file_name, load_declaration, plugin_candidates,
 };
 use std::path::{Path, PathBuf};
 
@@ -32,7 +32,7 @@ pub enum PluginCommand {
 
 fn dirs(extra: &[PathBuf]) -> Vec<PathBuf> {
     let mut d = extra.to_vec();
-    d.extend(default_plugin_dirs());
+    d.extend(crate::shipped_plugin_dirs());
     d
 }
 

@@ -66,7 +66,7 @@ pub struct CheckArgs {
 
 fn options(plugin_dir: &[PathBuf], duration: Option<f64>, realtime: bool) -> RunOptions {
     let mut dirs = plugin_dir.to_vec();
-    dirs.extend(invar_host::default_plugin_dirs());
+    dirs.extend(crate::shipped_plugin_dirs());
     // Process-isolated plugins run in this same executable (`invar plugin-worker`).
     let plugin_worker = std::env::current_exe()
         .map(|exe| vec![exe.display().to_string(), "plugin-worker".into()])

@@ -11,7 +11,9 @@ fn plugins_lists_every_shipped_plugin_with_its_declaration() {
     for (library, kind, name) in [
         ("invar_plugin_admittance", "nominal", "admittance"),
         ("invar_plugin_box_cosine_floor", "constraint", "box-cosine-floor"),
+        ("invar_plugin_c_pd", "nominal", "c-pd"),
         ("invar_plugin_cbf_qp", "supervisor", "cbf-qp"),
+        ("invar_plugin_collision", "constraint", "collision"),
         ("invar_plugin_cylinder_sector", "constraint", "cylinder-sector"),
         ("invar_plugin_halfspaces", "constraint", "halfspaces"),
         ("invar_plugin_hand", "operator", "hand"),
