@@ -26,6 +26,9 @@ fn plugins_lists_every_shipped_plugin_with_its_declaration() {
         ("invar_plugin_spline", "reference", "spline"),
         ("invar_plugin_tool_cone", "constraint", "tool-cone"),
     ] {
+        if library == "invar_plugin_c_pd" && std::env::var_os("INVAR_SKIP_C").is_some() {
+            continue; // built only with a C compiler
+        }
         let line = out
             .lines()
             .find(|l| l.split_whitespace().next() == Some(library))
