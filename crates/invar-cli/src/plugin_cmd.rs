@@ -3,9 +3,7 @@
 
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
-use invar_host::{
-    Declaration, group_names, library_file_name, load_declaration, plugin_candidates,
-};
+use invar_host::{Declaration, group_names, library_file_name, load_declaration, plugin_candidates};
 use std::path::{Path, PathBuf};
 
 /// `invar plugins`.

@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use invar_host::{RunOptions, Scene, Simulation, check_scene};
+use invar_host::{RunOptions, Scene, Simulation, check_scene_with};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -45,6 +45,10 @@ pub struct RunArgs {
     /// No progress bar and no warnings (errors and the summary still print).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Override a scene value: `--set plugins.pd.config.kp=150`, `--set initial_q=[0.7,0.8,-1.7]`
+    /// (a plugin by its `name` or index; VALUE is TOML, else a string). Repeatable.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<invar_host::Override>,
     /// Exit with status 1 when any plugin faulted (for tests and CI).
     #[arg(long)]
     pub fail_on_fault: bool,
@@ -59,6 +63,9 @@ pub struct RunArgs {
 pub struct CheckArgs {
     /// The scene file.
     pub scene: PathBuf,
+    /// Override a scene value, as for `invar run`.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<invar_host::Override>,
     /// Also look for plugin libraries here.
     #[arg(long)]
     pub plugin_dir: Vec<PathBuf>,
@@ -90,7 +97,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             "--max-violation must be a non-negative length in metres, got {m}"
         );
     }
-    let scene = Scene::load(&args.scene)?;
+    let scene = Scene::load_with(&args.scene, &args.set)?;
     let opts = options(&args.plugin_dir, args.duration, args.realtime);
     let sim = Simulation::new(&scene, &opts)?;
     let mut recorder = recorder(&args, &sim)?;
@@ -182,7 +189,7 @@ fn which(name: &str) -> bool {
 
 /// Validates a scene and its wiring without running it.
 pub fn check(args: CheckArgs) -> Result<()> {
-    let plugins = check_scene(&args.scene, &options(&args.plugin_dir, None, false))?;
+    let plugins = check_scene_with(&args.scene, &args.set, &options(&args.plugin_dir, None, false))?;
     println!("{}: ok ({} plugins)", args.scene.display(), plugins.len());
     for p in plugins {
         println!("  {:<12} {:<16} {}", p.kind, p.name, p.path);

@@ -173,3 +173,110 @@ fn connect_to_no_viewer_still_reports_and_fails_clearly() {
     // Bounded by the recorder's wait for the viewer, not forever.
     assert!(start.elapsed() < invar_rerun::VIEWER_FLUSH_TIMEOUT * 3);
 }
+
+/// The report's JSON without what differs between two runs of one scene: wall-clock timings,
+/// the list of overrides and the scene's name (its file's).
+fn comparable(report: &std::path::Path) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
+    let o = v.as_object_mut().unwrap();
+    for key in [
+        "wall_time_s",
+        "realtime_factor",
+        "tick_us",
+        "supervisor_us",
+        "overrides",
+        "scene",
+    ] {
+        o.remove(key);
+    }
+    v
+}
+
+#[test]
+fn set_runs_bit_for_bit_as_the_edited_file() {
+    let dir = scratch_dir();
+    let text = std::fs::read_to_string(scene("trajectory_supervision.toml")).unwrap();
+    // The same changes by hand: a gain, an initial state, a new table, a plugin's mode.
+    let edited = text
+        .replace("kp = 200.0    ", "kp = 150.0    ")
+        .replace("initial_q = [0.7, 0.8, -1.8]", "initial_q = [0.7, 0.8, -1.7]")
+        .replace("mode = \"sampled\"", "mode = \"exact\"")
+        + "\n[sensors]\nencoder_counts_per_rev = 100000\n";
+    assert_ne!(edited, text);
+    let edited_path = dir.join("edited.toml");
+    std::fs::write(
+        &edited_path,
+        edited.replace("../robots", &format!("{}/../../robots", env!("CARGO_MANIFEST_DIR"))),
+    )
+    .unwrap();
+    let run = |scene: &str, extra: &[&str], report: &str| {
+        let report = dir.join(report);
+        // 3 s: the reference leaves the sector at 2 s, so the supervisor acts.
+        let mut args = vec![
+            "run",
+            scene,
+            "--headless",
+            "--quiet",
+            "--duration",
+            "3",
+            "--report",
+            report.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (ok, out, err) = invar(&args);
+        assert!(ok, "{out}{err}");
+        (out, report)
+    };
+    let (_, by_hand) = run(edited_path.to_str().unwrap(), &[], "by_hand.json");
+    let (out, by_set) = run(
+        &scene("trajectory_supervision.toml"),
+        &[
+            "--set",
+            "plugins.pd.config.kp=150.0",
+            "--set",
+            "initial_q=[0.7, 0.8, -1.7]",
+            "--set",
+            "plugins.supervisor.config.mode=exact",
+            "--set",
+            "sensors.encoder_counts_per_rev=100000",
+        ],
+        "by_set.json",
+    );
+    assert!(
+        out.contains("overrides: --set plugins.pd.config.kp=150.0, --set initial_q=[0.7, 0.8, -1.7]"),
+        "{out}"
+    );
+    assert_eq!(comparable(&by_hand), comparable(&by_set));
+    assert!(comparable(&by_set)["max_active_constraints"].as_u64() >= Some(1));
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&by_set).unwrap()).unwrap();
+    assert_eq!(json["overrides"].as_array().map(|a| a.len()), Some(4));
+}
+
+#[test]
+fn set_errors_name_the_set_and_the_place() {
+    let s = scene("trajectory_supervision.toml");
+    let check = |set: &str| {
+        let (ok, _, err) = invar(&["check", &s, "--set", set]);
+        assert!(!ok, "{set} should fail");
+        err
+    };
+    let e = check("plant.substeps=0");
+    assert!(
+        e.contains("(--set plant.substeps=0): plant.substeps = 0 is out of range"),
+        "{e}"
+    );
+    let e = check("plugins.pid.config.kp=1");
+    assert!(
+        e.contains("no plugins entry named or numbered `pid`; the names are: reference, pd, sector, supervisor"),
+        "{e}"
+    );
+    let e = check("plugins.pd.config.kp=fast");
+    assert!(
+        e.contains(":53:6 (--set plugins.pd.config.kp=\"fast\"): plugin 'pd': key 'kp': invalid type"),
+        "{e}"
+    );
+    let e = check("plantt.x=1");
+    assert!(e.contains("(--set plantt.x=1): unknown field `plantt`"), "{e}");
+    let (ok, _, err) = invar(&["check", &s, "--set", "novalue"]);
+    assert!(!ok && err.contains("expected PATH=VALUE"), "{err}");
+}

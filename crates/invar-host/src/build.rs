@@ -494,6 +494,7 @@ impl Simulation {
             call_budget: std::time::Duration::from_secs_f64(f.limits.call_budget_ms / 1e3),
             constraint_fault: f.faults.constraint,
             clearance,
+            overrides: scene.overrides(),
         })
     }
 }

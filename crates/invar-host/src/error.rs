@@ -12,6 +12,8 @@ pub struct Location {
     pub line: usize,
     /// 1-based column, 0 when unknown.
     pub column: usize,
+    /// The `--set` the value there came from, if it did (`--set plant.substeps=0`).
+    pub via: Option<String>,
 }
 
 impl Location {
@@ -24,6 +26,7 @@ impl Location {
             path: path.to_path_buf(),
             line,
             column,
+            via: None,
         }
     }
 
@@ -33,6 +36,7 @@ impl Location {
             path: path.to_path_buf(),
             line: 0,
             column: 0,
+            via: None,
         }
     }
 }
@@ -40,9 +44,13 @@ impl Location {
 impl fmt::Display for Location {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.line == 0 {
-            write!(f, "{}", self.path.display())
+            write!(f, "{}", self.path.display())?;
         } else {
-            write!(f, "{}:{}:{}", self.path.display(), self.line, self.column)
+            write!(f, "{}:{}:{}", self.path.display(), self.line, self.column)?;
+        }
+        match &self.via {
+            Some(via) => write!(f, " ({via})"),
+            None => Ok(()),
         }
     }
 }

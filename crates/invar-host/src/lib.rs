@@ -19,6 +19,7 @@ mod guard;
 mod isolation;
 mod limits;
 mod measure;
+mod overrides;
 mod paper;
 mod plugin;
 mod report;
@@ -33,6 +34,7 @@ pub use config_text::flat_toml;
 pub use error::{HostError, Location};
 pub use guard::group_names;
 pub use isolation::serve as serve_plugin_worker;
+pub use overrides::Override;
 pub use plugin::{Declaration, Instance, Isolated, load_declaration};
 pub use report::{
     ConstraintReport, CorrectiveWork, Fault, Fidelity, PaperComparison, Percentiles, PluginReport, RealtimeReport,
@@ -40,7 +42,7 @@ pub use report::{
 };
 pub use run::{
     BRAKE_TIME_CONSTANT, ConstraintSet, PLUGIN_PATH_VAR, RunOptions, Simulation, TIMING_SAMPLES, check_scene,
-    default_plugin_dirs, run_scene,
+    check_scene_with, default_plugin_dirs, run_scene,
 };
 pub use scene::{
     ChainSection, ConstraintFault, ControlSection, FaultsSection, Isolation, Kind, Limits, ModelSection, PaperSection,

@@ -129,6 +129,8 @@ pub struct RealtimeReport {
 /// The report of a run (the `--report` JSON; the schema is documented in the README).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
+    /// The `--set` overrides the scene ran with (`--set PATH=VALUE`), in order.
+    pub overrides: Vec<String>,
     /// Scene name.
     pub scene: String,
     /// Tick length (s).
@@ -230,6 +232,9 @@ impl Report {
             "tick p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs; supervisor p50 {:.2} µs, p99 {:.2} µs\n",
             self.tick_us.p50, self.tick_us.p99, self.tick_us.max, self.supervisor_us.p50, self.supervisor_us.p99
         );
+        if !self.overrides.is_empty() {
+            s += &format!("overrides: {}\n", self.overrides.join(", "));
+        }
         s += &format!("loop {}\n", self.fidelity.label());
         s += &format!("max violation {:.3e} m", self.max_violation_m);
         if let Some(b) = self.max_violation_between_samples_m {

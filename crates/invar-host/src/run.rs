@@ -192,6 +192,8 @@ pub struct Simulation {
     /// The robot's distance to the obstacles, measured after every plant step (scenes with
     /// `[[obstacles]]`).
     pub(crate) clearance: Option<crate::clearance::Clearance>,
+    /// The scene's `--set` overrides, for the report.
+    pub(crate) overrides: Vec<String>,
 }
 
 impl Simulation {
@@ -370,7 +372,16 @@ pub fn run_scene(path: impl AsRef<std::path::Path>, options: &RunOptions) -> Res
 
 /// Validates a scene and its wiring (loads and creates every plugin) without running it.
 pub fn check_scene(path: impl AsRef<std::path::Path>, options: &RunOptions) -> Result<Vec<PluginReport>, HostError> {
-    let scene = Scene::load(path)?;
+    check_scene_with(path, &[], options)
+}
+
+/// [`check_scene`] with `--set` overrides (not applied to the ghost scene).
+pub fn check_scene_with(
+    path: impl AsRef<std::path::Path>,
+    overrides: &[crate::Override],
+    options: &RunOptions,
+) -> Result<Vec<PluginReport>, HostError> {
+    let scene = Scene::load_with(path, overrides)?;
     let sim = Simulation::new(&scene, options)?;
     if let Some(ghost) = scene.ghost()? {
         // The ghost scene must build too.

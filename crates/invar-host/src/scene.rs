@@ -303,11 +303,20 @@ pub struct Scene {
     pub text: String,
     /// The parsed scene.
     pub file: SceneFile,
+    /// The file's own text and the `--set` edits that made `text` from it (none without).
+    pub(crate) patched: Option<crate::overrides::Patched>,
 }
 
 impl Scene {
     /// Reads and parses a scene file; errors carry file:line:column.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene, HostError> {
+        Scene::load_with(path, &[])
+    }
+
+    /// Reads a scene file and applies `--set` overrides to it before parsing (see
+    /// [`crate::Override`]): their values are checked as the file's own, errors in them name
+    /// the `--set`, and every other location stays the file's.
+    pub fn load_with(path: impl AsRef<Path>, overrides: &[crate::Override]) -> Result<Scene, HostError> {
         let path = path.as_ref().to_path_buf();
         let bytes = std::fs::read(&path).map_err(|e| HostError::Io {
             path: path.clone(),
@@ -322,32 +331,81 @@ impl Scene {
                 message: "the scene is not UTF-8 text (TOML files are UTF-8)".into(),
             }
         })?;
-        Scene::parse(path, text)
+        if overrides.is_empty() {
+            return Scene::parse(path, text);
+        }
+        let (patched_text, patched) =
+            crate::overrides::apply(&text, overrides).map_err(|message| HostError::Scene {
+                at: Location::file(&path),
+                message,
+            })?;
+        Scene::parse_patched(path, patched_text, Some(patched))
     }
 
     /// Parses scene text that came from `path`.
     pub fn parse(path: PathBuf, text: String) -> Result<Scene, HostError> {
+        Scene::parse_patched(path, text, None)
+    }
+
+    /// The `--set` overrides applied, as given (empty without).
+    pub fn overrides(&self) -> Vec<String> {
+        self.patched.as_ref().map_or_else(Vec::new, |p| p.given.clone())
+    }
+
+    fn parse_patched(
+        path: PathBuf,
+        text: String,
+        patched: Option<crate::overrides::Patched>,
+    ) -> Result<Scene, HostError> {
+        let locate = |offset: usize| match &patched {
+            None => Location::at(&path, &text, offset),
+            Some(p) => {
+                let (o, via) = p.original_offset(offset);
+                Location {
+                    via: via.map(|q| q.label.clone()),
+                    ..Location::at(&path, &p.original, o)
+                }
+            }
+        };
         let file: SceneFile = toml::from_str(&text).map_err(|e| {
             let at = e
                 .span()
-                .map(|s| Location::at(&path, &text, s.start))
+                .map(|s| locate(s.start))
                 .unwrap_or_else(|| Location::file(&path));
-            // Quote the offending line under the message.
-            let line = text.lines().nth(at.line.saturating_sub(1)).filter(|_| at.line > 0);
+            // Quote the offending line of the file under the message (not for a --set value).
+            let source = patched.as_ref().map_or(text.as_str(), |p| p.original.as_str());
+            let line = source
+                .lines()
+                .nth(at.line.saturating_sub(1))
+                .filter(|_| at.line > 0 && at.via.is_none());
             let quoted = line.map_or(String::new(), |l| format!("\n    | {l}"));
             HostError::Scene {
                 at,
                 message: format!("{}{quoted}", e.message()),
             }
         })?;
-        let scene = Scene { path, text, file };
+        let scene = Scene {
+            path,
+            text,
+            file,
+            patched,
+        };
         scene.check_values()?;
         Ok(scene)
     }
 
-    /// Location of a byte offset in the scene text.
+    /// Location of a byte offset in the scene text: in the file, or in the `--set` it came from.
     pub fn location(&self, offset: usize) -> Location {
-        Location::at(&self.path, &self.text, offset)
+        match &self.patched {
+            None => Location::at(&self.path, &self.text, offset),
+            Some(p) => {
+                let (o, via) = p.original_offset(offset);
+                Location {
+                    via: via.map(|q| q.label.clone()),
+                    ..Location::at(&self.path, &p.original, o)
+                }
+            }
+        }
     }
 
     /// The scene's display name.

@@ -160,6 +160,7 @@ impl Simulation {
         let max_violation_m = at_samples_m.max(between_m);
         let max_violation_rad = max_violation(RowUnit::Radian, |s| s.max_y.max(s.max_y_between));
         Report {
+            overrides: self.overrides.clone(),
             scene: self.name.clone(),
             dt_s: self.dt,
             ticks,
