@@ -40,6 +40,7 @@ fn shipped_plugin_dirs() -> Vec<std::path::PathBuf> {
 mod plugin_cmd;
 mod robot_cmd;
 mod run_cmd;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -70,6 +71,8 @@ enum Command {
     /// Inspect one plugin library.
     #[command(subcommand)]
     Plugin(plugin_cmd::PluginCommand),
+    /// Run many variants of a scene (a sweep file), in parallel; `sweep collect` merges shards.
+    Sweep(sweep::SweepArgs),
     /// Create a plugin of your own (Rust or C) with a scene and a test: `invar new plugin NAME --kind KIND`.
     #[command(subcommand)]
     New(new_cmd::NewCommand),
@@ -103,6 +106,7 @@ fn main() -> ExitCode {
         Command::Plugins(args) => plugin_cmd::list(args),
         Command::Plugin(cmd) => plugin_cmd::run(cmd),
         Command::New(cmd) => new_cmd::run(cmd),
+        Command::Sweep(args) => sweep::run(args),
         Command::PluginWorker => Ok(()), // served above, before logging
     };
     match result {

@@ -109,13 +109,14 @@ pub(crate) fn apply(text: &str, overrides: &[Override]) -> Result<(String, Patch
     };
     for o in overrides {
         let edit = locate(&current, o)?;
-        let (range, insert) = match edit {
-            Edit::Replace(r) => (r, o.value.clone()),
-            Edit::Insert(at, t) => (at..at, t),
+        let (range, insert, replaces) = match edit {
+            Edit::Replace(r) => (r, o.value.clone(), true),
+            Edit::Insert(at, t) => (at..at, t, false),
         };
-        // In the original's coordinates; a second override of one value is refused.
+        // In the original's coordinates; a second override of one value is refused (an
+        // insertion where another was inserted goes before it).
         let (start, inside) = patched.original_offset(range.start);
-        if inside.is_some() {
+        if replaces && inside.is_some() {
             return Err(format!("--set {o}: that value is already set by an earlier --set"));
         }
         let end = start + (range.end - range.start);
@@ -224,14 +225,22 @@ fn insert(text: &str, table: &DeTable<'_>, parts: &[&str], i: usize, value: &str
     if i == 0 {
         return Some(Edit::Insert(0, line));
     }
-    if let Some(last) = table.iter().map(|(_, v)| v.span().end).max() {
+    if let Some((last_key, last)) = table
+        .iter()
+        .map(|(k, v)| (k.span().start, v.span().end))
+        .max_by_key(|(_, end)| *end)
+    {
         let end = text[last..].find('\n').map_or(text.len(), |n| last + n + 1);
-        let prefix = if end == text.len() && !text.ends_with('\n') {
+        let newline = if end == text.len() && !text.ends_with('\n') {
             "\n"
         } else {
             ""
         };
-        return Some(Edit::Insert(end, format!("{prefix}{line}")));
+        // Written as that key is: under a `[table]` header by its own name, or, for a table of
+        // dotted keys (`model.mass_scale = 0.9`), with the same prefix.
+        let line_start = text[..last_key].rfind('\n').map_or(0, |n| n + 1);
+        let written = text[line_start..last_key].trim();
+        return Some(Edit::Insert(end, format!("{newline}{written}{line}")));
     }
     if plain {
         let header = parts[..i].join(".");
@@ -266,6 +275,8 @@ mod tests {
                 "plant.substeps=10",
                 "sensors.seed=3",
                 "plugins.sup.config.extra=[1, 2]",
+                "model.mass_scale=1.1",
+                "model.inertia_scale=0.9",
             ],
         )
         .unwrap();
@@ -273,6 +284,12 @@ mod tests {
         assert_eq!(v["plugins"][1]["config"]["mode"].as_str(), Some("exact"));
         assert_eq!(v["plant"]["substeps"].as_integer(), Some(10));
         assert_eq!(v["sensors"]["seed"].as_integer(), Some(3));
+        assert_eq!(v["model"]["mass_scale"].as_float(), Some(1.1));
+        assert_eq!(
+            v["model"]["inertia_scale"].as_float(),
+            Some(0.9),
+            "a second key of a table added by --set"
+        );
         assert_eq!(v["plugins"][1]["config"]["extra"].as_array().map(|a| a.len()), Some(2));
         // The rest of the file is as it was.
         assert_eq!(v["plugins"][0]["config"]["kp"].as_float(), Some(200.0));

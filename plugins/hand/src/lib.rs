@@ -8,6 +8,7 @@
 //! damping = 10.0        # N·s/m
 //! max_force = 40.0      # N
 //! waypoints = [[0.0, 0.35, 0.12, 0.40], [1.0, 0.35, 0.12, 0.27]]
+//! time_scale = 1.0      # multiplies the waypoints' times (default 1): < 1 presses faster
 //! ```
 
 use invar_sdk::spline::Path3;
@@ -33,6 +34,8 @@ pub struct Config {
     pub max_force: f64,
     /// The hand's path, [t, x, y, z].
     pub waypoints: Vec<[f64; 4]>,
+    /// Multiplies every waypoint's time (default 1): below 1 the same path, faster.
+    pub time_scale: Option<f64>,
 }
 
 impl Operator for Hand {
@@ -52,7 +55,12 @@ impl Operator for Hand {
                 return Err(format!("{name} = {v} must be finite and non-negative"));
             }
         }
-        let path = Path3::through(&c.waypoints).map_err(|e| format!("waypoints: {e}"))?;
+        let scale = c.time_scale.unwrap_or(1.0);
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(format!("key `time_scale`: {scale} must be positive"));
+        }
+        let waypoints: Vec<[f64; 4]> = c.waypoints.iter().map(|w| [w[0] * scale, w[1], w[2], w[3]]).collect();
+        let path = Path3::through(&waypoints).map_err(|e| format!("waypoints: {e}"))?;
         Ok(Hand {
             path,
             stiffness: c.stiffness,

@@ -7,6 +7,7 @@
 //!   [0.0, 0.30, 0.20, 0.50],
 //!   [2.0, 0.45, 0.05, 0.55],
 //! ]
+//! offset = [0.0, 0.0, 0.01]   # m, added to every waypoint (default none): a shifted reference
 //! ```
 
 use invar_sdk::spline::Path3;
@@ -23,6 +24,8 @@ pub struct Reference {
 pub struct Config {
     /// Waypoints [t, x, y, z].
     pub waypoints: Vec<[f64; 4]>,
+    /// Added to every waypoint's position (m).
+    pub offset: Option<[f64; 3]>,
 }
 
 impl ReferenceKind for Reference {
@@ -32,8 +35,17 @@ impl ReferenceKind for Reference {
     const NAME: &'static core::ffi::CStr = c"spline";
 
     fn create(c: Config, _: &Context) -> Result<Self, String> {
+        let [dx, dy, dz] = c.offset.unwrap_or([0.0; 3]);
+        if ![dx, dy, dz].iter().all(|v| v.is_finite()) {
+            return Err("key `offset`: must be finite (m)".into());
+        }
+        let waypoints: Vec<[f64; 4]> = c
+            .waypoints
+            .iter()
+            .map(|w| [w[0], w[1] + dx, w[2] + dy, w[3] + dz])
+            .collect();
         Ok(Reference {
-            path: Path3::through(&c.waypoints).map_err(|e| format!("waypoints: {e}"))?,
+            path: Path3::through(&waypoints).map_err(|e| format!("waypoints: {e}"))?,
         })
     }
 

@@ -1,0 +1,146 @@
+//! `invar sweep`: deterministic (the same sweep twice gives identical lines), shardable (the
+//! union of shards, collected, equals the unsharded run variant by variant), a failing
+//! variant is recorded and the sweep goes on, and a variant's rerun command reproduces it.
+
+mod common;
+
+use common::{invar, scratch_dir};
+use std::path::{Path, PathBuf};
+
+fn sweep_file(name: &str, vary: &str) -> PathBuf {
+    let scene = format!(
+        "{}/../../scenes/trajectory_supervision.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let path = scratch_dir().join(format!("{name}.toml"));
+    std::fs::write(
+        &path,
+        format!(
+            "scene = \"{scene}\"\nsamples = 2\nseed = 5\nduration = 0.2\nfigures = [{{ key = \"max_violation_m\" }}, {{ key = \"tracking_rmse_m\" }}]\n{vary}"
+        ),
+    )
+    .unwrap();
+    path
+}
+
+const VARY: &str = "[[vary]]\npath = \"model.mass_scale\"\nvalues = [0.9, 1.1]\n[[vary]]\npath = \"initial_q.0\"\nuniform = [0.65, 0.75]\n";
+
+fn sweep(file: &Path, out: &Path, extra: &[&str]) -> String {
+    let mut args = vec![
+        "sweep",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--jobs",
+        "2",
+    ];
+    args.extend_from_slice(extra);
+    let (ok, stdout, err) = invar(&args);
+    assert!(ok, "{stdout}{err}");
+    stdout
+}
+
+fn lines(dir: &Path) -> String {
+    std::fs::read_to_string(dir.join("variants.jsonl")).unwrap()
+}
+
+#[test]
+fn sweeps_repeat_bit_for_bit_and_shards_collect_to_the_whole() {
+    let file = sweep_file("determinism", VARY);
+    let d = scratch_dir();
+    let (a, b) = (d.join("a"), d.join("b"));
+    let out = sweep(&file, &a, &[]);
+    assert!(out.contains("4 of 4 variants ran; 0 failed"), "{out}");
+    sweep(&file, &b, &[]);
+    assert_eq!(lines(&a), lines(&b), "the same sweep twice");
+    assert_eq!(lines(&a).lines().count(), 4);
+    // The draws differ between variants, the grid values repeat per sample.
+    let parsed: Vec<serde_json::Value> = lines(&a).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let q: Vec<f64> = parsed
+        .iter()
+        .map(|l| l["values"]["initial_q.0"].as_f64().unwrap())
+        .collect();
+    assert!(
+        q.windows(2).all(|w| w[0] != w[1]) && q.iter().all(|x| (0.65..=0.75).contains(x)),
+        "{q:?}"
+    );
+    let m: Vec<f64> = parsed
+        .iter()
+        .map(|l| l["values"]["model.mass_scale"].as_f64().unwrap())
+        .collect();
+    assert_eq!(m, [0.9, 0.9, 1.1, 1.1]);
+
+    let (s0, s1, c) = (d.join("s0"), d.join("s1"), d.join("collected"));
+    sweep(&file, &s0, &["--shard", "0/2"]);
+    sweep(&file, &s1, &["--shard", "1/2"]);
+    assert_eq!(lines(&s0).lines().count() + lines(&s1).lines().count(), 4);
+    let (ok, out, err) = invar(&[
+        "sweep",
+        "collect",
+        s0.to_str().unwrap(),
+        s1.to_str().unwrap(),
+        "--out",
+        c.to_str().unwrap(),
+    ]);
+    assert!(ok, "{out}{err}");
+    assert_eq!(lines(&c), lines(&a), "the shards, collected");
+    let summary = |dir: &Path| std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    assert_eq!(summary(&c), summary(&a));
+    for f in ["max_violation_m.svg", "tracking_rmse_m.svg", "summary.txt"] {
+        assert!(c.join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn a_failing_variant_is_recorded_and_its_rerun_reproduces_a_good_one() {
+    let file = sweep_file("failures", "[[vary]]\npath = \"plant.substeps\"\nvalues = [1, 0]\n");
+    let d = scratch_dir().join("failures");
+    let out = sweep(&file, &d, &[]);
+    assert!(out.contains("4 of 4 variants ran; 2 failed"), "{out}");
+    let parsed: Vec<serde_json::Value> = lines(&d).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    for l in &parsed[2..] {
+        let e = l["error"].as_str().unwrap();
+        assert!(
+            e.contains("(--set plant.substeps=0): plant.substeps = 0 is out of range"),
+            "{e}"
+        );
+    }
+    // The rerun command of a good variant gives its figures exactly.
+    let good = &parsed[1];
+    let report = scratch_dir().join("rerun.json");
+    let cmd = good["rerun"]
+        .as_str()
+        .unwrap()
+        .replacen("invar", env!("CARGO_BIN_EXE_invar"), 1);
+    let status = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!("{cmd} --headless --quiet --report {}", report.display()))
+        .status()
+        .unwrap();
+    assert!(status.success(), "{cmd}");
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    for key in ["max_violation_m", "tracking_rmse_m", "ticks"] {
+        assert_eq!(r[key], good["report"][key], "{key}");
+    }
+}
+
+#[test]
+fn bad_sweep_files_say_what_is_wrong() {
+    let bad = sweep_file(
+        "bad",
+        "[[vary]]\npath = \"model.mass_scale\"\nvalues = [1.0]\nuniform = [0.0, 1.0]\n",
+    );
+    let (ok, _, err) = invar(&[
+        "sweep",
+        bad.to_str().unwrap(),
+        "--out",
+        scratch_dir().join("bad").to_str().unwrap(),
+    ]);
+    assert!(
+        !ok && err.contains("give exactly one of values, range (with steps), uniform, normal"),
+        "{err}"
+    );
+    let (ok, _, err) = invar(&["sweep", sweep_file("s", VARY).to_str().unwrap(), "--shard", "2/2"]);
+    assert!(!ok && err.contains("expected 0 ≤ I < N"), "{err}");
+}
