@@ -144,3 +144,36 @@ fn bad_sweep_files_say_what_is_wrong() {
     let (ok, _, err) = invar(&["sweep", sweep_file("s", VARY).to_str().unwrap(), "--shard", "2/2"]);
     assert!(!ok && err.contains("expected 0 ≤ I < N"), "{err}");
 }
+
+#[test]
+fn a_plugin_that_kills_its_process_fails_its_variant_only() {
+    let robot = format!("{}/../../robots/vishard3/vishard3.urdf", env!("CARGO_MANIFEST_DIR"));
+    let dir = scratch_dir().join("crash");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("crash.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "robot = \"{robot}\"\ndt = 0.0005\nduration = 0.05\ninitial_q = [0.7, 0.8, -1.8]\n\
+             [[plugins]]\nname = \"nominal\"\nkind = \"nominal\"\npath = \"invar_plugin_test_faulty_nominal\"\n\
+             [plugins.config]\nfault = \"none\"\nfrom_tick = 10\n\
+             [[plugins]]\nkind = \"supervisor\"\npath = \"invar_plugin_passthrough\"\n"
+        ),
+    )
+    .unwrap();
+    let file = dir.join("crash_sweep.toml");
+    std::fs::write(
+        &file,
+        "scene = \"crash.toml\"\nfigures = [{ key = \"ticks\" }]\n[[vary]]\npath = \"plugins.nominal.config.fault\"\nvalues = [\"none\", \"abort\", \"none\"]\n",
+    )
+    .unwrap();
+    let out = sweep(&file, &dir.join("out"), &[]);
+    assert!(out.contains("3 of 3 variants ran; 1 failed"), "{out}");
+    let parsed: Vec<serde_json::Value> = lines(&dir.join("out"))
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let e = parsed[1]["error"].as_str().unwrap();
+    assert!(e.contains("the variant's process died"), "{e}");
+    assert_eq!(parsed[2]["report"]["ticks"], 100);
+}

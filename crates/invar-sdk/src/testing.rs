@@ -22,6 +22,9 @@ pub enum FaultKind {
     Value,
     /// Sleep [`Faults::value`] ms inside `tick`, then behave: a hang that returns.
     Sleep,
+    /// End the whole process inside `tick` (`std::process::abort`): what no `catch_unwind`
+    /// catches, for testing process isolation.
+    Abort,
 }
 
 /// A fault and the tick from which it happens.
@@ -64,6 +67,7 @@ impl Faults {
                 std::thread::sleep(std::time::Duration::from_secs_f64(self.value.max(0.0) / 1e3));
                 Ok(None)
             }
+            FaultKind::Abort => std::process::abort(),
             _ => Ok(None),
         }
     }
