@@ -5,7 +5,7 @@ use crate::actuation::{Actuation, ReferenceState};
 use crate::error::{HostError, Location};
 use crate::guard::{FrameGuard, group_names};
 use crate::plugin::{Instance, Isolated, load_declaration};
-use crate::run::{RunOptions, RunState, Simulation, Slot, TIMING_SAMPLES, default_plugin_dirs};
+use crate::run::{RunOptions, RunState, Simulation, Slot, default_plugin_dirs};
 use crate::scene::{Isolation, Kind, Scene, Supervised, VelocitySensing, plugin_candidates};
 use crate::stats::RowStats;
 use invar_abi::{CreateInfo, Frame, MAX_DOF, MAX_INPUTS, MAX_ROWS, fields};
@@ -480,15 +480,11 @@ impl Simulation {
             encoder,
             row_names,
             has_reference,
-            tick_us: Vec::with_capacity((ticks_total as usize).min(TIMING_SAMPLES)),
-            supervisor_us: Vec::with_capacity((ticks_total as usize).min(TIMING_SAMPLES)),
+            tick_us: Default::default(),
+            supervisor_us: Default::default(),
             paper: f.paper.clone(),
             realtime: options.realtime,
-            lateness_us: Vec::with_capacity(if options.realtime {
-                (ticks_total as usize).min(TIMING_SAMPLES)
-            } else {
-                0
-            }),
+            lateness_us: Default::default(),
             deadline_misses: 0,
             limits: f.limits,
             call_budget: std::time::Duration::from_secs_f64(f.limits.call_budget_ms / 1e3),

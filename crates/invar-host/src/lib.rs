@@ -16,6 +16,7 @@ mod delay;
 mod error;
 mod fidelity;
 mod guard;
+mod histogram;
 mod isolation;
 mod limits;
 mod measure;
@@ -33,6 +34,7 @@ mod validate;
 pub use config_text::flat_toml;
 pub use error::{HostError, Location};
 pub use guard::group_names;
+pub use histogram::Histogram;
 pub use isolation::serve as serve_plugin_worker;
 pub use overrides::Override;
 pub use plugin::{Declaration, Instance, Isolated, load_declaration};
@@ -41,8 +43,8 @@ pub use report::{
     Report,
 };
 pub use run::{
-    BRAKE_TIME_CONSTANT, ConstraintSet, PLUGIN_PATH_VAR, RunOptions, Simulation, TIMING_SAMPLES, check_scene,
-    check_scene_with, default_plugin_dirs, run_scene,
+    BRAKE_TIME_CONSTANT, ConstraintSet, PLUGIN_PATH_VAR, RunOptions, Simulation, check_scene, check_scene_with,
+    default_plugin_dirs, run_scene,
 };
 pub use scene::{
     ChainSection, ConstraintFault, ControlSection, FaultsSection, Isolation, Kind, Limits, ModelSection, PaperSection,

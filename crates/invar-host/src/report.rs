@@ -14,6 +14,15 @@ pub struct Percentiles {
 }
 
 impl Percentiles {
+    /// From a histogram of the samples.
+    pub fn of_histogram(h: &crate::histogram::Histogram) -> Percentiles {
+        Percentiles {
+            p50: h.quantile(0.5),
+            p99: h.quantile(0.99),
+            max: h.max(),
+        }
+    }
+
     /// From raw samples (sorted in place).
     pub fn of(samples: &mut [f32]) -> Percentiles {
         if samples.is_empty() {

@@ -21,10 +21,6 @@ use nalgebra::Vector3;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// Ticks whose timings are kept for the report's percentiles (the buffers never grow in the
-/// tick loop): the first 4 million, about 33 minutes at 2 kHz.
-pub const TIMING_SAMPLES: usize = 4_000_000;
-
 /// Time constant of the host's safe braking (s): ẍ = −ẋ / τ.
 pub const BRAKE_TIME_CONSTANT: f64 = 0.1;
 
@@ -177,11 +173,13 @@ pub struct Simulation {
     pub(crate) encoder: Option<Encoder>,
     pub(crate) row_names: Vec<String>,
     pub(crate) has_reference: bool,
-    pub(crate) tick_us: Vec<f32>,
-    pub(crate) supervisor_us: Vec<f32>,
+    /// Whole-tick and supervisor-call durations (µs).
+    pub(crate) tick_us: crate::histogram::Histogram,
+    pub(crate) supervisor_us: crate::histogram::Histogram,
     pub(crate) paper: Option<PaperSection>,
     pub(crate) realtime: bool,
-    pub(crate) lateness_us: Vec<f32>,
+    /// Tick-start lateness under `--realtime` (µs).
+    pub(crate) lateness_us: crate::histogram::Histogram,
     pub(crate) deadline_misses: u64,
     /// Bounds on plugin outputs (`[limits]`).
     pub(crate) limits: Limits,
@@ -348,9 +346,7 @@ impl Simulation {
                 if late > dt {
                     self.deadline_misses += 1;
                 }
-                if self.lateness_us.len() < self.lateness_us.capacity() {
-                    self.lateness_us.push(late.as_secs_f32() * 1e6);
-                }
+                self.lateness_us.record(late.as_secs_f64() * 1e6);
             }
             self.step();
             observe(&self);

@@ -167,8 +167,8 @@ impl Simulation {
             sim_time_s: sim,
             wall_time_s,
             realtime_factor: if wall_time_s > 0.0 { sim / wall_time_s } else { 0.0 },
-            tick_us: Percentiles::of(&mut self.tick_us.clone()),
-            supervisor_us: Percentiles::of(&mut self.supervisor_us.clone()),
+            tick_us: Percentiles::of_histogram(&self.tick_us),
+            supervisor_us: Percentiles::of_histogram(&self.supervisor_us),
             plugins: self.plugin_reports(),
             constraints,
             max_violation_m,
@@ -203,7 +203,7 @@ impl Simulation {
             }),
             realtime: self.realtime.then(|| RealtimeReport {
                 deadline_misses: self.deadline_misses,
-                jitter_us: Percentiles::of(&mut self.lateness_us.clone()),
+                jitter_us: Percentiles::of_histogram(&self.lateness_us),
             }),
             clearance: self
                 .clearance

@@ -20,12 +20,10 @@ impl Simulation {
         let supervisor_time = self.control_phase();
         let measuring = self.plant_phase();
         self.run.last_supervisor_us = supervisor_time;
-        // Never beyond the preallocated capacity: no allocation in the loop.
-        if self.tick_us.len() < self.tick_us.capacity() {
-            let took = start.elapsed().saturating_sub(measuring);
-            self.tick_us.push(took.as_secs_f32() * 1e6);
-            self.supervisor_us.push(supervisor_time);
-        }
+        // Fixed histograms: no allocation, and no growth with the run's length.
+        let took = start.elapsed().saturating_sub(measuring);
+        self.tick_us.record(took.as_secs_f64() * 1e6);
+        self.supervisor_us.record(supervisor_time as f64);
     }
 
     /// The control part of a tick: sense, plugins by phase, actuation (torques and operator
