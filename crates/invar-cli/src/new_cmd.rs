@@ -4,6 +4,7 @@
 
 use anyhow::{Context, Result, bail, ensure};
 use clap::{Args, Subcommand, ValueEnum};
+use invar_abi::PluginKind;
 use std::path::{Path, PathBuf};
 
 /// What `invar new` creates.
@@ -20,29 +21,14 @@ pub struct PluginArgs {
     /// (the library is `lib<name with _>.so`).
     pub name: String,
     /// Its kind, which fixes its phase in the tick and the one output it writes.
-    #[arg(long, value_enum)]
-    pub kind: Kind,
+    #[arg(long, value_parser = kind_parser())]
+    pub kind: PluginKind,
     /// The directory to create (default: `./NAME`); it must not exist or be empty.
     #[arg(long)]
     pub path: Option<PathBuf>,
     /// The language.
     #[arg(long, value_enum, default_value_t = Lang::Rust)]
     pub lang: Lang,
-}
-
-/// A plugin kind, as scenes spell it.
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Kind {
-    /// Writes the reference x_d, ẋ_d, ẍ_d.
-    Reference,
-    /// Writes u_nominal.
-    Nominal,
-    /// Writes constraint rows.
-    Constraint,
-    /// Writes u_corrected.
-    Supervisor,
-    /// Writes the force on the world.
-    Operator,
 }
 
 /// The language of the plugin.
@@ -54,19 +40,14 @@ pub enum Lang {
     C,
 }
 
-impl Kind {
-    fn name(self) -> &'static str {
-        match self {
-            Kind::Reference => "reference",
-            Kind::Nominal => "nominal",
-            Kind::Constraint => "constraint",
-            Kind::Supervisor => "supervisor",
-            Kind::Operator => "operator",
-        }
-    }
+/// `--kind`: the ABI's own table of kinds (`PluginKind::name`), so that clap lists them.
+fn kind_parser() -> impl clap::builder::TypedValueParser<Value = PluginKind> {
+    use clap::builder::TypedValueParser as _;
+    clap::builder::PossibleValuesParser::new(PluginKind::ALL.map(PluginKind::name))
+        .map(|s: String| PluginKind::from_name(&s).expect("one of the possible values"))
 }
 
-/// The templates, compiled in.
+/// The templates, compiled in (each array in `PluginKind::ALL`'s order).
 mod templates {
     macro_rules! t {
         ($f:literal) => {
@@ -155,8 +136,8 @@ fn new_plugin(args: &PluginArgs) -> Result<()> {
     let invar = std::env::current_exe()
         .and_then(|p| p.canonicalize())
         .context("finding the running invar binary")?;
-    let index = Kind::ALL.iter().position(|k| *k == args.kind).unwrap_or(0);
-    let supervised_by_us = args.kind != Kind::Supervisor;
+    let index = args.kind.phase() as usize;
+    let supervised_by_us = args.kind != PluginKind::Supervisor;
     let (violation_flag, violation_doc) = if supervised_by_us {
         (
             format!(" --max-violation {MAX_VIOLATION_M}"),
@@ -212,10 +193,10 @@ fn new_plugin(args: &PluginArgs) -> Result<()> {
     // The scene: the shipped plugins, with the user's in its kind's place (a constraint set
     // and an operator come in addition).
     let mut plugins = String::new();
-    for (k, kind) in Kind::ALL.iter().enumerate() {
+    for (k, kind) in PluginKind::ALL.iter().enumerate() {
         let shipped = templates::SHIPPED.get(k).copied();
         if *kind == args.kind {
-            if *kind == Kind::Constraint {
+            if *kind == PluginKind::Constraint {
                 plugins.push_str(templates::SHIPPED[k]);
             }
             plugins.push_str(templates::MINE[k]);
@@ -283,17 +264,6 @@ fn new_plugin(args: &PluginArgs) -> Result<()> {
         }
     }
     Ok(())
-}
-
-impl Kind {
-    /// Every kind, in tick order (the order of the template arrays).
-    const ALL: [Kind; 5] = [
-        Kind::Reference,
-        Kind::Nominal,
-        Kind::Constraint,
-        Kind::Supervisor,
-        Kind::Operator,
-    ];
 }
 
 /// The Invar source tree this binary was built from: the generated crate depends on its SDK

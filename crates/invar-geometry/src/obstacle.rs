@@ -22,6 +22,10 @@ use nalgebra::{Isometry3, Unit, Vector3};
 use parry3d_f64::shape::SharedShape;
 use std::path::Path;
 
+/// The largest size or distance an obstacle may have (m), as for a robot's own lengths: beyond
+/// it a value is a typo, and its squares overflow the distance queries.
+const MAX_LENGTH: f64 = invar_robot::MAX_LENGTH;
+
 /// An `[[obstacles]]` entry as written.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -171,8 +175,11 @@ impl Obstacle {
                     .as_ref()
                     .ok_or_else(|| err("shape", "a mesh needs `file` (STL, OBJ or COLLADA)".into()))?;
                 let scale = Vector3::from(spec.scale.unwrap_or([1.0; 3]));
-                if !scale.iter().all(|v| v.is_finite() && *v > 0.0) {
-                    return Err(err("scale", format!("{scale:?}: must be positive and finite")));
+                if !scale.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= MAX_LENGTH) {
+                    return Err(err(
+                        "scale",
+                        format!("{scale:?}: must be positive and at most {MAX_LENGTH}"),
+                    ));
                 }
                 let g = invar_robot::Geometry::Mesh {
                     uri: file.clone(),

@@ -161,7 +161,7 @@ fn locate(text: &str, o: &Override) -> Result<Edit, String> {
             DeValue::Array(a) => {
                 plain = false;
                 let next = parts[i + 1];
-                let element = element(a, next, key).ok_or_else(|| {
+                let element = element(a, next).ok_or_else(|| {
                     let names: Vec<String> = a.iter().filter_map(name_of).collect();
                     if names.is_empty() {
                         format!("--set {o}: `{key}` has no element `{next}` (it has {})", a.len())
@@ -194,7 +194,7 @@ fn locate(text: &str, o: &Override) -> Result<Edit, String> {
 }
 
 /// Element `which` (an index, or the `name` of a table in it) of array `a`.
-fn element<'a>(a: &'a [Spanned<DeValue<'a>>], which: &str, _key: &str) -> Option<&'a Spanned<DeValue<'a>>> {
+fn element<'a>(a: &'a [Spanned<DeValue<'a>>], which: &str) -> Option<&'a Spanned<DeValue<'a>>> {
     if let Ok(i) = which.parse::<usize>() {
         return a.get(i);
     }

@@ -34,6 +34,9 @@ use invar_sdk::kinematics::{point_jacobian, point_jdot_qdot, prismatic_joints};
 use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, Supervised, fields};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
+/// The largest `d_safe` and `activation` (m): beyond a robot's reach by far.
+const MAX_DISTANCE: f64 = 100.0;
+
 /// One supervised pair.
 struct Pair {
     /// The link's body in the chain.
@@ -105,8 +108,10 @@ impl Constraint for Collision {
             return Err(format!("key `gamma`: {} must be negative (m/s²)", c.gamma));
         }
         let activation = c.activation.unwrap_or(0.2);
-        if !(activation.is_finite() && activation > 0.0) {
-            return Err(format!("key `activation`: {activation} must be positive (m)"));
+        if !(activation.is_finite() && activation > 0.0 && activation <= MAX_DISTANCE) {
+            return Err(format!(
+                "key `activation`: {activation} must be in (0, {MAX_DISTANCE}] m"
+            ));
         }
         let (text, path) = ctx
             .scene_text()

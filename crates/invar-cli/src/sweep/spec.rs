@@ -8,6 +8,9 @@ use invar_host::Override;
 use invar_plant::sensors::NoiseSource;
 use std::path::{Path, PathBuf};
 
+/// The most variants one sweep file may expand to (their indices are listed in memory).
+const MAX_VARIANTS: usize = 10_000_000;
+
 /// `sweeps/NAME.toml` as written.
 #[derive(Debug, Clone, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -118,7 +121,8 @@ impl Sweep {
                 );
             }
         }
-        let (mut grids, mut draws) = (Vec::new(), Vec::new());
+        let mut grids: Vec<(String, Vec<String>)> = Vec::new();
+        let mut draws = Vec::new();
         for (i, v) in file.vary.iter().enumerate() {
             let at = || format!("{}: vary[{i}] ({})", path.display(), v.path);
             let given = [
@@ -171,6 +175,15 @@ impl Sweep {
         if file.samples.is_some_and(|s| s == 0) {
             bail!("{}: samples = 0", path.display());
         }
+        let total = grids
+            .iter()
+            .try_fold(file.samples.unwrap_or(1), |n: usize, (_, g)| n.checked_mul(g.len()))
+            .filter(|&n| n <= MAX_VARIANTS);
+        ensure!(
+            total.is_some(),
+            "{}: more than {MAX_VARIANTS} variants (grid points × samples): split the sweep",
+            path.display()
+        );
         for s in &file.set {
             s.parse::<Override>()
                 .map_err(|e| anyhow::anyhow!("{}: set: {e}", path.display()))?;
