@@ -6,6 +6,7 @@ use invar_host::{Instance, RunOptions, Scene, Simulation, default_plugin_dirs, l
 use invar_sdk::abi::{CreateInfo, Frame, MAX_DOF, RowSlot};
 use invar_sdk::{Context, Plugin};
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
 unsafe extern "C" fn no_log(_: *mut std::ffi::c_void, _: u32, _: *const u8, _: usize) {}
 
@@ -45,6 +46,31 @@ fn bench(c: &mut Criterion) {
     )
     .unwrap();
     c.bench_function("host/tick trajectory_supervision (headless)", |b| b.iter(|| sim.step()));
+    // The two halves of the same tick, each timed alone while the other runs untimed.
+    c.bench_function("host/control phase trajectory_supervision", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                let t = Instant::now();
+                black_box(sim.control_phase());
+                total += t.elapsed();
+                sim.plant_phase();
+            }
+            total
+        })
+    });
+    c.bench_function("host/plant phase trajectory_supervision", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                sim.control_phase();
+                let t = Instant::now();
+                black_box(sim.plant_phase());
+                total += t.elapsed();
+            }
+            total
+        })
+    });
 
     let mut frame = Frame::new(3, 3, invar_sdk::Supervised::Tool, 0.0005);
     frame.reference_position[..3].copy_from_slice(&[0.3, 0.2, 0.4]);

@@ -486,6 +486,7 @@ impl Simulation {
             realtime: options.realtime,
             lateness_us: Default::default(),
             deadline_misses: 0,
+            granted: None,
             limits: f.limits,
             call_budget: std::time::Duration::from_secs_f64(f.limits.call_budget_ms / 1e3),
             constraint_fault: f.faults.constraint,

@@ -86,6 +86,23 @@ impl Histogram {
     pub fn max(&self) -> f64 {
         self.max
     }
+
+    /// Samples at most `us` (to within a bucket: a bucket counts when its middle is ≤ `us`).
+    pub fn count_at_most(&self, us: f64) -> u64 {
+        let mut total = 0;
+        for (k, &c) in self.counts.iter().enumerate() {
+            let mid = if k == 0 {
+                LOWEST_US
+            } else {
+                LOWEST_US * RATIO.powf(k as f64 - 0.5)
+            };
+            if mid > us {
+                break;
+            }
+            total += c;
+        }
+        total
+    }
 }
 
 #[cfg(test)]
@@ -113,6 +130,15 @@ mod tests {
         }
         assert_eq!(h.max(), *samples.last().unwrap());
         assert_eq!(h.len(), 100_000);
+        // Counts below a bound agree with the sorted samples to within a bucket's width.
+        for bound in [2.0, 50.0, 1000.0] {
+            let exact = samples.partition_point(|&s| s <= bound) as f64;
+            let near = samples.partition_point(|&s| s <= bound * 1.011) as f64
+                - samples.partition_point(|&s| s <= bound / 1.011) as f64;
+            let got = h.count_at_most(bound) as f64;
+            assert!((got - exact).abs() <= near, "≤ {bound}: {got} against {exact}");
+        }
+        assert_eq!(h.count_at_most(1e12), 100_000);
         // Out of range: counted, clamped.
         let mut h = Histogram::new();
         h.record(-1.0);

@@ -21,6 +21,7 @@ mod isolation;
 mod limits;
 mod measure;
 mod overrides;
+mod pacing;
 mod paper;
 mod plugin;
 mod report;
@@ -37,10 +38,11 @@ pub use guard::group_names;
 pub use histogram::Histogram;
 pub use isolation::serve as serve_plugin_worker;
 pub use overrides::Override;
+pub use pacing::Granted;
 pub use plugin::{Declaration, Instance, Isolated, load_declaration};
 pub use report::{
-    ConstraintReport, CorrectiveWork, Fault, Fidelity, PaperComparison, Percentiles, PluginReport, RealtimeReport,
-    Report,
+    ConstraintReport, CorrectiveWork, Fault, Fidelity, LatenessBin, PaperComparison, Percentiles, PluginReport,
+    RealtimeReport, Report,
 };
 pub use run::{
     BRAKE_TIME_CONSTANT, ConstraintSet, PLUGIN_PATH_VAR, RunOptions, Simulation, check_scene, check_scene_with,

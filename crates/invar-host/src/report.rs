@@ -133,6 +133,20 @@ pub struct RealtimeReport {
     pub deadline_misses: u64,
     /// Lateness of tick starts against the schedule (µs).
     pub jitter_us: Percentiles,
+    /// Tick starts by lateness: how many were at most `le_us` late, for bounds from 1 µs to
+    /// 10 ms (cumulative; the rest of `ticks` were later than 10 ms).
+    pub lateness_histogram: Vec<LatenessBin>,
+    /// What the system granted the loop (memory locking, CPU, priority, timer slack).
+    pub granted: crate::pacing::Granted,
+}
+
+/// One bound of [`RealtimeReport::lateness_histogram`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LatenessBin {
+    /// The bound (µs).
+    pub le_us: f64,
+    /// Tick starts at most this late.
+    pub count: u64,
 }
 
 /// The report of a run (the `--report` JSON; the schema is documented in the README).

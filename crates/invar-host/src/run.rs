@@ -181,6 +181,8 @@ pub struct Simulation {
     /// Tick-start lateness under `--realtime` (µs).
     pub(crate) lateness_us: crate::histogram::Histogram,
     pub(crate) deadline_misses: u64,
+    /// What the system granted the paced loop (`--realtime`).
+    pub(crate) granted: Option<crate::pacing::Granted>,
     /// Bounds on plugin outputs (`[limits]`).
     pub(crate) limits: Limits,
     /// The longest a plugin's tick may take (`[limits] call_budget_ms`).
@@ -334,19 +336,18 @@ impl Simulation {
     pub fn run_observed(mut self, mut progress: impl FnMut(u64, u64), mut observe: impl FnMut(&Simulation)) -> Report {
         let start = Instant::now();
         let dt = Duration::from_secs_f64(self.dt);
+        let mut pacer = self.realtime.then(|| crate::pacing::Pacer::start(dt));
+        if let Some(p) = &pacer {
+            self.granted = Some(p.granted().clone());
+        }
+        let dt_ns = dt.as_nanos() as u64;
         for k in 0..self.ticks_total {
-            if self.realtime {
-                // k · dt ≤ MAX_TICKS · MAX_DT: far inside what an Instant holds.
-                let due = start + dt.mul_f64(k as f64);
-                let now = Instant::now();
-                if now < due {
-                    std::thread::sleep(due - now);
-                }
-                let late = Instant::now().saturating_duration_since(due);
-                if late > dt {
+            if let Some(p) = &mut pacer {
+                let late_ns = p.wait(k);
+                if late_ns > dt_ns {
                     self.deadline_misses += 1;
                 }
-                self.lateness_us.record(late.as_secs_f64() * 1e6);
+                self.lateness_us.record(late_ns as f64 * 1e-3);
             }
             self.step();
             observe(&self);
@@ -355,6 +356,7 @@ impl Simulation {
             }
         }
         let wall = start.elapsed().as_secs_f64();
+        drop(pacer);
         self.report(wall)
     }
 }

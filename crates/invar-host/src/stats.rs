@@ -2,6 +2,9 @@
 
 use crate::report::{ConstraintReport, CorrectiveWork, Percentiles, RealtimeReport, Report};
 use crate::run::Simulation;
+
+/// The bounds of the report's lateness histogram (µs).
+const LATENESS_BOUNDS_US: [f64; 13] = [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1e3, 2e3, 5e3, 1e4];
 use crate::scene::Supervised;
 use invar_abi::AbiRow;
 
@@ -204,6 +207,14 @@ impl Simulation {
             realtime: self.realtime.then(|| RealtimeReport {
                 deadline_misses: self.deadline_misses,
                 jitter_us: Percentiles::of_histogram(&self.lateness_us),
+                lateness_histogram: LATENESS_BOUNDS_US
+                    .iter()
+                    .map(|&le_us| crate::report::LatenessBin {
+                        le_us,
+                        count: self.lateness_us.count_at_most(le_us),
+                    })
+                    .collect(),
+                granted: self.granted.clone().unwrap_or_default(),
             }),
             clearance: self
                 .clearance

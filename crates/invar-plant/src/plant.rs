@@ -51,6 +51,10 @@ pub struct PlantOptions {
     /// rapier's `num_solver_iterations` (substeps of the TGS solver). 1 is exact enough for a
     /// contact-free chain; see the crate README for the measured trade-off.
     pub solver_iterations: usize,
+    /// Step the multibody alone (`Multibody::step_unconstrained`, rapier's pipeline skipped)
+    /// wherever that is the pipeline's step bit for bit; `false` runs the whole pipeline every
+    /// step (for checking the two against each other).
+    pub direct_steps: bool,
 }
 
 impl Default for PlantOptions {
@@ -63,6 +67,7 @@ impl Default for PlantOptions {
             friction: None,
             joint_limits: true,
             solver_iterations: 1,
+            direct_steps: true,
         }
     }
 }
@@ -109,6 +114,17 @@ pub struct Plant {
     /// The deepest penetration between a link and an obstacle after the last step (m; 0
     /// when touching, `None` without contact).
     penetration: Option<f64>,
+    /// Joint k's hard stops (±∞ without).
+    stops: [(f64, f64); MAX_DOF],
+    /// Whether a step may be the multibody's own: the options allow it (one solver iteration,
+    /// no dry friction); obstacles and joints at their stops are checked per step.
+    direct: bool,
+    /// Steps taken by the multibody alone.
+    direct_count: u64,
+    /// The world was changed from outside a step (built, state set or restored, obstacles
+    /// added): the next step goes through the pipeline, which takes in such changes (world
+    /// mass properties among them) before the direct step can follow it exactly.
+    changed: bool,
 }
 
 fn per_joint(option: &'static str, v: &[f64], n: usize) -> Result<(), PlantError> {
@@ -276,6 +292,19 @@ impl Plant {
             joint_names: joints.iter().map(|j| j.name.clone()).collect(),
             obstacles: Vec::new(),
             penetration: None,
+            stops: {
+                let mut stops = [(f64::NEG_INFINITY, f64::INFINITY); MAX_DOF];
+                for (k, j) in joints.iter().enumerate() {
+                    if options.joint_limits && j.limits.lower.is_finite() && j.limits.upper.is_finite() {
+                        stops[k] = (j.limits.lower, j.limits.upper);
+                    }
+                }
+                stops
+            },
+            // Dry friction is a velocity constraint in rapier's solver at every step.
+            direct: options.direct_steps && options.solver_iterations == 1 && friction.iter().all(|&f| f == 0.0),
+            direct_count: 0,
+            changed: true,
         };
         {
             let (mb, _) = plant.world.multibody_joints.get_mut(joint).expect("present");
@@ -404,6 +433,7 @@ impl Plant {
         mb.update_rigid_bodies(&mut self.world.bodies, false);
         self.read_state();
         self.qdd = [0.0; MAX_DOF];
+        self.changed = true;
         Ok(())
     }
 
@@ -579,7 +609,20 @@ impl Plant {
         if !self.obstacles.is_empty() {
             self.place_obstacles(self.time + self.dt(), true);
         }
-        self.world.step();
+        if self.direct_step_is_exact() {
+            let gravity = self.world.gravity;
+            let dt = self.world.integration_parameters.dt;
+            let (mb, _) = self
+                .world
+                .multibody_joints
+                .get_mut_internal(self.joint)
+                .expect("present");
+            mb.step_unconstrained(&mut self.world.bodies, gravity, dt);
+            self.direct_count += 1;
+        } else {
+            self.world.step();
+            self.changed = false;
+        }
         self.read_state();
         self.penetration = self.deepest_contact();
         let dt = self.dt();
@@ -587,6 +630,24 @@ impl Plant {
             self.qdd[k] = (self.qd[k] - before[k]) / dt;
         }
         self.time += dt;
+    }
+
+    /// Whether this step, taken by the multibody alone, is the pipeline's bit for bit: the
+    /// options allow it, nothing else is in the world, the last change from outside has been
+    /// through a pipeline step, and every joint is inside its stops
+    /// (rapier's limit constraint acts only on a joint found beyond a stop at the step's start;
+    /// inside, its impulse is bounded to zero).
+    fn direct_step_is_exact(&self) -> bool {
+        self.direct
+            && !self.changed
+            && self.obstacles.is_empty()
+            && (0..self.n).all(|k| self.q[k] >= self.stops[k].0 && self.q[k] <= self.stops[k].1)
+    }
+
+    /// Steps taken by the multibody alone, rapier's pipeline skipped
+    /// ([`PlantOptions::direct_steps`]).
+    pub fn direct_steps(&self) -> u64 {
+        self.direct_count
     }
 
     /// rapier's inverse augmented mass matrix of the chain, (M + armature + dt·D)⁻¹ at the last
