@@ -4,15 +4,29 @@
 
 use invar_host::{RunOptions, Scene, Simulation};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 struct Counting;
 static HOST_ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
 
+thread_local! {
+    /// Whether this thread's allocations count: only the simulating test thread's do, so that
+    /// the test harness's own (its "running for over 60 seconds" notice on a loaded machine)
+    /// cannot be blamed on the tick.
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.with(Cell::get) {
+        HOST_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
 // SAFETY: forwards every call unchanged to the system allocator.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        HOST_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -21,7 +35,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        HOST_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -52,6 +66,7 @@ fn control_phase_does_not_allocate_after_warm_up() {
 /// Runs `ticks` of scene `name` and counts allocations per phase; rapier may allocate its own
 /// per step, and `contacts` more per step when the scene has colliders.
 fn check(name: &str, ticks: u64, substeps: u64, contacts: u64) {
+    COUNTED.with(|c| c.set(true));
     let path = format!("{}/../../scenes/{name}", env!("CARGO_MANIFEST_DIR"));
     let scene = Scene::load(&path).unwrap();
     let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
