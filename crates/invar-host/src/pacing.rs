@@ -7,8 +7,11 @@
 use serde::Serialize;
 use std::time::Duration;
 
-/// The shortest and longest early wake-up margin (ns): the margin adapts to the wake-ups seen.
+/// The narrowest early wake-up margin (ns). The margin adapts to the wake-ups seen, up to half
+/// a tick: a `SCHED_FIFO` thread that spins most of every tick is stopped by the kernel's
+/// realtime throttling (measured: 50 ms a second when it never sleeps).
 const MIN_MARGIN_NS: u64 = 20_000;
+/// The first early wake-up margin (ns).
 const START_MARGIN_NS: u64 = 100_000;
 
 /// What the system granted the paced loop (the report's `realtime.granted`).
