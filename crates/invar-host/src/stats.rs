@@ -2,11 +2,11 @@
 
 use crate::report::{ConstraintReport, CorrectiveWork, Percentiles, RealtimeReport, Report};
 use crate::run::Simulation;
+use crate::scene::Supervised;
+use invar_abi::AbiRow;
 
 /// The bounds of the report's lateness histogram (µs).
 const LATENESS_BOUNDS_US: [f64; 13] = [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1e3, 2e3, 5e3, 1e4];
-use crate::scene::Supervised;
-use invar_abi::AbiRow;
 
 /// Per-row statistics.
 #[derive(Clone, Copy)]
