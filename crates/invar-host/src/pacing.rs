@@ -1,6 +1,7 @@
 //! `--realtime` pacing: tick k starts at start + k·dt (absolute deadlines, no drift). The loop
 //! sleeps on the absolute clock until a margin before the deadline, then spins to it, so the
-//! wake-up's own lateness is hidden and the caches stay warm. While pacing, the loop thread asks
+//! wake-up's own lateness is hidden (the tick's caches are not: see the README's realtime
+//! figures). While pacing, the loop thread asks
 //! for its memory locked, one CPU, realtime priority and a 1 ns timer slack; what the system
 //! granted goes into the report, and everything is given back when the pacer is dropped.
 
@@ -69,12 +70,11 @@ impl Pacer {
             let woke = os::now_ns();
             // Woken after the deadline: the margin was too short; widen it at once. Woken well
             // within it: narrow it slowly (by 1/64), never below the floor.
+            let widest = self.dt_ns / 2;
             if woke > due {
-                self.margin_ns = (self.margin_ns * 2)
-                    .min(self.dt_ns / 2)
-                    .max(MIN_MARGIN_NS.min(self.dt_ns / 2));
+                self.margin_ns = (self.margin_ns * 2).clamp(MIN_MARGIN_NS.min(widest), widest);
             } else if due - woke > self.margin_ns / 2 {
-                self.margin_ns = (self.margin_ns - self.margin_ns / 64).max(MIN_MARGIN_NS.min(self.dt_ns / 2));
+                self.margin_ns = (self.margin_ns - self.margin_ns / 64).clamp(MIN_MARGIN_NS.min(widest), widest);
             }
         }
         let mut now = os::now_ns();

@@ -121,8 +121,7 @@ pub struct Plant {
     direct: bool,
     /// Steps taken by the multibody alone.
     direct_count: u64,
-    /// The world was changed from outside a step (built, state set or restored, obstacles
-    /// added): the next step goes through the pipeline, which takes in such changes (world
+    /// The world was changed from outside a step (built, state set or restored): the next step goes through the pipeline, which takes in such changes (world
     /// mass properties among them) before the direct step can follow it exactly.
     changed: bool,
 }
@@ -229,6 +228,7 @@ impl Plant {
         // frames are turned to put x on the URDF axis.
         let mut axes = [Vector3::x(); MAX_DOF];
         let mut prismatic = [false; MAX_DOF];
+        let mut stops = [(f64::NEG_INFINITY, f64::INFINITY); MAX_DOF];
         let mut handle = None;
         for (k, j) in joints.iter().enumerate() {
             let axis = j.axis.into_inner();
@@ -249,6 +249,7 @@ impl Plant {
                 .contacts_enabled(false);
             if options.joint_limits && j.limits.lower.is_finite() && j.limits.upper.is_finite() {
                 builder = builder.limits(dof_axis, [j.limits.lower, j.limits.upper]);
+                stops[k] = (j.limits.lower, j.limits.upper);
             }
             let h = world
                 .multibody_joints
@@ -292,15 +293,7 @@ impl Plant {
             joint_names: joints.iter().map(|j| j.name.clone()).collect(),
             obstacles: Vec::new(),
             penetration: None,
-            stops: {
-                let mut stops = [(f64::NEG_INFINITY, f64::INFINITY); MAX_DOF];
-                for (k, j) in joints.iter().enumerate() {
-                    if options.joint_limits && j.limits.lower.is_finite() && j.limits.upper.is_finite() {
-                        stops[k] = (j.limits.lower, j.limits.upper);
-                    }
-                }
-                stops
-            },
+            stops,
             // Dry friction is a velocity constraint in rapier's solver at every step.
             direct: options.direct_steps && options.solver_iterations == 1 && friction.iter().all(|&f| f == 0.0),
             direct_count: 0,
