@@ -124,6 +124,11 @@ pub struct Plant {
     /// The world was changed from outside a step (built, state set or restored): the next step goes through the pipeline, which takes in such changes (world
     /// mass properties among them) before the direct step can follow it exactly.
     changed: bool,
+    /// The last step was the multibody's own: the bodies' velocities are current for the next.
+    last_direct: bool,
+    /// rapier's constraint-only augmented mass was formed by the last step (always by a
+    /// pipeline step; by a direct one only where rapier's energy guard may use it).
+    constraint_mass_current: bool,
 }
 
 fn per_joint(option: &'static str, v: &[f64], n: usize) -> Result<(), PlantError> {
@@ -298,6 +303,8 @@ impl Plant {
             direct: options.direct_steps && options.solver_iterations == 1 && friction.iter().all(|&f| f == 0.0),
             direct_count: 0,
             changed: true,
+            last_direct: false,
+            constraint_mass_current: false,
         };
         {
             let (mb, _) = plant.world.multibody_joints.get_mut(joint).expect("present");
@@ -610,11 +617,14 @@ impl Plant {
                 .multibody_joints
                 .get_mut_internal(self.joint)
                 .expect("present");
-            mb.step_unconstrained(&mut self.world.bodies, gravity, dt);
+            self.constraint_mass_current = mb.step_unconstrained(&mut self.world.bodies, gravity, dt, self.last_direct);
             self.direct_count += 1;
+            self.last_direct = true;
         } else {
             self.world.step();
             self.changed = false;
+            self.last_direct = false;
+            self.constraint_mass_current = true;
         }
         self.read_state();
         self.penetration = self.deepest_contact();
@@ -643,9 +653,14 @@ impl Plant {
         self.direct_count
     }
 
-    /// rapier's inverse augmented mass matrix of the chain, (M + armature + dt·D)⁻¹ at the last
-    /// step, as a dense n × n row-major array (for checking a model against the plant).
-    pub fn inverse_augmented_mass(&self) -> Vec<f64> {
+    /// rapier's inverse augmented mass matrix of the chain, (M + armature + dt·D)⁻¹ at the start
+    /// of the last step, as a dense n × n row-major array (for checking a model against the
+    /// plant); `None` when that step was the multibody's own and did not form it (only rapier's
+    /// constraints and, at speed, its energy guard use it).
+    pub fn inverse_augmented_mass(&self) -> Option<Vec<f64>> {
+        if !self.constraint_mass_current {
+            return None;
+        }
         let (mb, _) = self.world.multibody_joints.get(self.joint).expect("present");
         let n = self.n;
         let mut out = vec![0.0; n * n];
@@ -659,7 +674,7 @@ impl Plant {
                 out[r * n + c] = e[ar];
             }
         }
-        out
+        Some(out)
     }
 
     /// World axis of joint k at the current state.

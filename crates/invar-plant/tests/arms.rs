@@ -115,7 +115,7 @@ fn plant_and_model_agree_on_every_arm() {
             worst_pose = worst_pose.max((plant.tool_position() - d.position).norm());
             plant.set_torques(&vec![0.0; n]);
             plant.step();
-            let m_rapier = DMatrix::from_row_slice(n, n, &plant.inverse_augmented_mass())
+            let m_rapier = DMatrix::from_row_slice(n, n, &plant.inverse_augmented_mass().expect("a pipeline step"))
                 .try_inverse()
                 .unwrap();
             let scale = d.mass_matrix.view((0, 0), (n, n)).amax();

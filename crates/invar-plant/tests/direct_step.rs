@@ -31,10 +31,19 @@ fn panda() -> (Robot, SerialChain) {
     (robot, chain)
 }
 
-/// Runs both plants side by side under a joint PD towards targets that swing past the stops,
-/// and checks every step's state and every body's pose bit for bit. Returns the direct plant's
-/// share of direct steps.
-fn compare(robot: &Robot, chain: &SerialChain, damping: f64, steps: usize) -> f64 {
+/// What [`compare`] saw of the direct plant.
+struct Shares {
+    /// Share of its steps taken directly.
+    direct: f64,
+    /// Direct steps fast enough for rapier's energy guard to run (`dt·max|q̇| ≥ 1e-3`), where
+    /// the direct step must form the constraint-only mass the guard may fall back to.
+    fast_direct: usize,
+}
+
+/// Runs both plants side by side from `q0` at rest under a joint PD of stiffness `gain` towards
+/// targets that swing past the stops (`gain` 0: a free swing), and checks every step's state,
+/// every body's pose and rapier's constraint-only mass bit for bit.
+fn compare(robot: &Robot, chain: &SerialChain, damping: f64, steps: usize, gain: f64, q0: &[f64]) -> Shares {
     let n = chain.dof();
     let options = |direct_steps| PlantOptions {
         friction: Some(vec![0.0; n]),
@@ -49,7 +58,12 @@ fn compare(robot: &Robot, chain: &SerialChain, damping: f64, steps: usize) -> f6
         .iter()
         .map(|&j| (robot.joints[j].limits.lower, robot.joints[j].limits.upper))
         .collect();
+    for plant in [&mut direct, &mut pipeline] {
+        plant.set_state(q0, &vec![0.0; n]).unwrap();
+    }
+    let (mut direct_before, mut fast_direct) = (0, 0);
     for step in 0..steps {
+        let fast = direct.qd().iter().any(|v| v.abs() * direct.dt() >= 1e-3);
         let t = step as f64 * direct.dt();
         // Joint 1's target swings over 1.2 × its range, so that it reaches its stops and rests
         // on them for a while each period; the others swing within 0.7 of theirs.
@@ -59,7 +73,7 @@ fn compare(robot: &Robot, chain: &SerialChain, damping: f64, steps: usize) -> f6
                 let (mid, half) = ((lo + hi) / 2.0, (hi - lo) / 2.0);
                 let amplitude = if k == 1 { 1.2 } else { 0.7 };
                 let target = mid + amplitude * half * (2.0 * t + k as f64).sin();
-                40.0 * (target - direct.q()[k]) - 2.0 * direct.qd()[k]
+                gain * (target - direct.q()[k]) - gain / 20.0 * direct.qd()[k]
             })
             .collect();
         let force = nalgebra::Vector3::new(0.0, 5.0 * (3.0 * t).sin(), 0.0);
@@ -85,21 +99,49 @@ fn compare(robot: &Robot, chain: &SerialChain, damping: f64, steps: usize) -> f6
             );
         }
         assert_eq!(direct.tool_position(), pipeline.tool_position(), "step {step}");
+        // The constraint-only mass: left out only by a slow direct step, the pipeline's else.
+        let stepped_directly = direct.direct_steps() > direct_before;
+        direct_before = direct.direct_steps();
+        fast_direct += usize::from(stepped_directly && fast);
+        match direct.inverse_augmented_mass() {
+            None => assert!(stepped_directly && !fast, "step {step}: no mass"),
+            Some(m) => assert_eq!(Some(m), pipeline.inverse_augmented_mass(), "step {step}"),
+        }
     }
     assert_eq!(pipeline.direct_steps(), 0);
-    eprintln!("direct steps: {} of {steps}", direct.direct_steps());
-    direct.direct_steps() as f64 / steps as f64
+    eprintln!(
+        "direct steps: {} of {steps}, {fast_direct} of them fast",
+        direct.direct_steps()
+    );
+    Shares {
+        direct: direct.direct_steps() as f64 / steps as f64,
+        fast_direct,
+    }
 }
 
 #[test]
 fn the_direct_step_is_the_pipeline_step_bit_for_bit() {
     let (robot, chain) = vishard3();
-    let share = compare(&robot, &chain, 0.05, 6000);
+    let s = compare(&robot, &chain, 0.05, 6000, 40.0, &[0.0; 3]);
     // Both paths taken: joints rest on their stops for part of each swing.
-    assert!(share > 0.3 && share < 0.95, "direct share {share}");
+    assert!(s.direct > 0.3 && s.direct < 0.95, "direct share {}", s.direct);
+    assert!(s.fast_direct > 100, "fast direct steps {}", s.fast_direct);
     let (robot, chain) = panda();
-    let share = compare(&robot, &chain, 0.0, 3000);
-    assert!(share > 0.1 && share < 0.95, "direct share {share}");
+    let s = compare(&robot, &chain, 0.0, 3000, 40.0, &[0.0; 7]);
+    assert!(s.direct > 0.1 && s.direct < 0.95, "direct share {}", s.direct);
+}
+
+/// The free swing of the plant's energy test (`tests/plant.rs`), undamped and fast (several
+/// rad/s), where rapier's energy guard re-solves some steps with the constraint-only mass.
+#[test]
+fn a_free_swing_is_the_pipeline_swing_bit_for_bit() {
+    let (robot, chain) = vishard3();
+    let s = compare(&robot, &chain, 0.0, 10_000, 0.0, &[0.3, 0.9, -0.4]);
+    // Both kinds of direct step: fast (the mass formed) and slow (left out). Measured 7633 and
+    // 622 of 10 000.
+    let slow_direct = (s.direct * 10_000.0).round() as usize - s.fast_direct;
+    assert!(s.fast_direct > 1000, "fast direct steps {}", s.fast_direct);
+    assert!(slow_direct > 200, "slow direct steps {slow_direct}");
 }
 
 #[test]

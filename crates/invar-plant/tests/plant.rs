@@ -83,7 +83,7 @@ fn mass_matrix_matches_rapier() {
         plant.set_state(&q, &qd).unwrap();
         plant.set_torques(&[0.0; 3]);
         plant.step();
-        let inv = DMatrix::from_row_slice(3, 3, &plant.inverse_augmented_mass());
+        let inv = DMatrix::from_row_slice(3, 3, &plant.inverse_augmented_mass().expect("a pipeline step"));
         // rapier's augmented mass is M + armature + dt·damping; damping is zero here.
         let m_rapier = inv.try_inverse().unwrap();
         let mut d = Dynamics::default();
