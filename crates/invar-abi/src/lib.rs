@@ -340,7 +340,13 @@ impl AbiRow {
         self.a = src.a;
         self.b = src.b;
         self.scale = src.scale;
-        self.hessian[..k].copy_from_slice(&src.hessian[..k]);
+        // Row by row under a condition, not `copy_from_slice` over `k` rows: that becomes a
+        // memcpy call, which costs more than these few rows (called for every row every tick).
+        for (i, (d, s)) in self.hessian.iter_mut().zip(&src.hessian).enumerate() {
+            if i < k {
+                *d = *s;
+            }
+        }
     }
 
     /// [`AbiRow::copy_used_from`] over slices of equal length.

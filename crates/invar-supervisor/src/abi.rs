@@ -1,5 +1,6 @@
 //! Conversions between [`Row`]/[`Report`] and the plugin ABI's frame (feature `abi`).
 
+use crate::prefix::copy_prefix;
 use crate::{DoubleIntegratorTerms, MAX_INPUTS, Report, Row};
 use invar_abi::{AbiRow, Frame, SupervisorStatus};
 
@@ -32,9 +33,9 @@ fn set_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; invar_abi::MAX_INPUT
     row.b = r.b;
     if let Some(di) = &mut row.double_integrator {
         let k = inputs.min(m);
-        di.velocity[..k].copy_from_slice(&velocity[..k]);
+        copy_prefix(&mut di.velocity, velocity, k);
         for i in 0..k {
-            di.hessian[i][..k].copy_from_slice(&r.hessian[i][..k]);
+            copy_prefix(&mut di.hessian[i], &r.hessian[i], k);
         }
     }
 }
@@ -63,8 +64,11 @@ pub fn row_into_abi(r: &Row, out: &mut AbiRow, inputs: usize) {
     match &r.double_integrator {
         Some(di) => {
             out.has_hessian = 1;
-            for i in 0..k {
-                out.hessian[i][..m].copy_from_slice(&di.hessian[i][..m]);
+            for i in 0..m {
+                // Under a condition, so that the k rows do not become one memcpy call.
+                if i < k {
+                    out.hessian[i][..m].copy_from_slice(&di.hessian[i][..m]);
+                }
             }
         }
         None => out.has_hessian = 0,

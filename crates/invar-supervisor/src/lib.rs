@@ -28,6 +28,7 @@
 pub mod abi;
 mod error;
 pub mod phi;
+mod prefix;
 pub mod qp;
 mod row;
 mod sampled;

@@ -1,6 +1,7 @@
 //! One constraint row as the supervisor sees it.
 
 use crate::MAX_INPUTS;
+use crate::prefix::copy_prefix;
 
 /// A constraint hᵢ(x) ≤ 0 at the current state: y and its derivatives below the relative degree
 /// r, the design parameter γ, and y⁽ʳ⁾ = b + aᵀu.
@@ -112,7 +113,7 @@ impl Row {
         for i in 0..m {
             let vi = velocity[i];
             di.velocity[i] = vi;
-            di.hessian[i][..m].copy_from_slice(&hessian[i][..m]);
+            copy_prefix(&mut di.hessian[i], &hessian[i], m);
             yd += gradient[i] * vi;
             b += (0..m).map(|j| vi * hessian[i][j] * velocity[j]).sum::<f64>();
         }
@@ -120,7 +121,7 @@ impl Row {
         self.degree = 2;
         self.gamma = gamma;
         self.a = [0.0; MAX_INPUTS];
-        self.a[..m].copy_from_slice(&gradient[..m]);
+        copy_prefix(&mut self.a, gradient, m);
         self.b = b;
     }
 
