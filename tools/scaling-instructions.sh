@@ -18,7 +18,7 @@ bin=$(cargo bench -p invar-host --bench scaling --no-run 2>&1 | sed -nE 's/.*Exe
 [[ -x "$bin" ]] || { echo "scaling benchmark not built" >&2; exit 1; }
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
-printf '%-8s %-4s %-5s %7s %12s %12s %12s\n' supervised dof rows ticks "instr/tick" supervisor plant
+printf '%-10s %-4s %-5s %7s %12s %12s %12s\n' supervised dof rows ticks "instr/tick" supervisor plant
 for mode in tool joints; do
   for case in "3 6" "6 6" "7 6" "7 16" "7 32" "7 64"; do
     set -- $case
@@ -33,6 +33,11 @@ for mode in tool joints; do
     incl() { callgrind_annotate --threshold=100 --inclusive=yes "$f" 2>/dev/null | grep -E "$1" | head -1 | awk '{gsub(",","",$1); print $1}'; }
     sup=$(incl "Supervisor>::supervise \[")
     plant=$(incl "Plant::step \[")
+    if [[ -z "$ticks" || -z "$cost" || -z "$sup" || -z "$plant" ]]; then
+      echo "$mode $1 dof $2 rows: no counts found in callgrind's output; its last lines:" >&2
+      tail -5 "$f.err" >&2
+      exit 1
+    fi
     printf '%-10s %-4s %-5s %7s %12s %12s %12s\n' "$mode" "$1" "$2" "$ticks" \
       $((cost / ticks)) $((sup / ticks)) $((plant / ticks))
   done

@@ -71,10 +71,11 @@ impl Pacer {
             // Woken after the deadline: the margin was too short; widen it at once. Woken well
             // within it: narrow it slowly (by 1/64), never below the floor.
             let widest = self.dt_ns / 2;
+            let narrowest = MIN_MARGIN_NS.min(widest);
             if woke > due {
-                self.margin_ns = (self.margin_ns * 2).clamp(MIN_MARGIN_NS.min(widest), widest);
+                self.margin_ns = (self.margin_ns * 2).clamp(narrowest, widest);
             } else if due - woke > self.margin_ns / 2 {
-                self.margin_ns = (self.margin_ns - self.margin_ns / 64).clamp(MIN_MARGIN_NS.min(widest), widest);
+                self.margin_ns = (self.margin_ns - self.margin_ns / 64).clamp(narrowest, widest);
             }
         }
         let mut now = os::now_ns();
