@@ -418,9 +418,11 @@ typedef struct InvarSupervisorStatus {
    */
   uint32_t iterations;
   /**
-   * Padding.
+   * 1 if the answer is knowingly short of the rows: a sampled supervisor whose last
+   * refinement pass still predicts some Φᵢ(x⁺) > 0 beyond rounding (the host counts these
+   * ticks as `unsettled_ticks`). 0 otherwise, and from supervisors that do not say.
    */
-  uint32_t _reserved;
+  uint32_t unsettled;
   /**
    * max Φᵢ.
    */

@@ -385,8 +385,10 @@ pub struct SupervisorStatus {
     pub proposition1: u32,
     /// QP iterations.
     pub iterations: u32,
-    /// Padding.
-    pub _reserved: u32,
+    /// 1 if the answer is knowingly short of the rows: a sampled supervisor whose last
+    /// refinement pass still predicts some Φᵢ(x⁺) > 0 beyond rounding (the host counts these
+    /// ticks as `unsettled_ticks`). 0 otherwise, and from supervisors that do not say.
+    pub unsettled: u32,
     /// max Φᵢ.
     pub phi_max: f64,
 }
@@ -507,7 +509,7 @@ impl Frame {
                 feasible: 1,
                 proposition1: 1,
                 iterations: 0,
-                _reserved: 0,
+                unsettled: 0,
                 phi_max: 0.0,
             },
             operator_force: [0.0; 3],

@@ -52,10 +52,15 @@ pub struct RunArgs {
     /// Exit with status 1 when any plugin faulted (for tests and CI).
     #[arg(long)]
     pub fail_on_fault: bool,
-    /// Exit with status 1 when the report's `max_violation_m` (on the true state) exceeds this
-    /// many metres (for tests and CI).
+    /// Exit with status 1 when the report's `max_violation_m` exceeds this many metres: the
+    /// metre rows, the obstacle penetration and prismatic joints past their URDF limits, on
+    /// the true state (for tests and CI).
     #[arg(long, value_name = "METRES")]
     pub max_violation: Option<f64>,
+    /// Exit with status 1 when the report's `max_violation_rad` exceeds this many radians: the
+    /// radian rows (joint limits, cones) and revolute joints past their URDF limits.
+    #[arg(long, value_name = "RADIANS")]
+    pub max_violation_rad: Option<f64>,
 }
 
 /// Options of `invar check`.
@@ -91,11 +96,16 @@ pub fn run(args: RunArgs) -> Result<()> {
     if let Some(d) = args.duration {
         anyhow::ensure!(d.is_finite() && d > 0.0, "--duration must be positive, got {d}");
     }
-    if let Some(m) = args.max_violation {
-        anyhow::ensure!(
-            m.is_finite() && m >= 0.0,
-            "--max-violation must be a non-negative length in metres, got {m}"
-        );
+    for (flag, v, unit) in [
+        ("--max-violation", args.max_violation, "length in metres"),
+        ("--max-violation-rad", args.max_violation_rad, "angle in radians"),
+    ] {
+        if let Some(m) = v {
+            anyhow::ensure!(
+                m.is_finite() && m >= 0.0,
+                "{flag} must be a non-negative {unit}, got {m}"
+            );
+        }
     }
     let scene = Scene::load_with(&args.scene, &args.set)?;
     let opts = options(&args.plugin_dir, args.duration, args.realtime);
@@ -149,6 +159,23 @@ pub fn run(args: RunArgs) -> Result<()> {
             report.max_violation_m <= m,
             "--max-violation: the run's max violation {:.3e} m exceeds {m:.3e} m",
             report.max_violation_m
+        );
+    }
+    if let Some(r) = args.max_violation_rad {
+        anyhow::ensure!(
+            report.max_violation_rad <= r,
+            "--max-violation-rad: the run's max violation {:.3e} rad exceeds {r:.3e} rad",
+            report.max_violation_rad
+        );
+    }
+    // A gate on a figure that was not measured everywhere would pass what it did not see.
+    if (args.max_violation.is_some() || args.max_violation_rad.is_some()) && !report.unmeasured.is_empty() {
+        let u = &report.unmeasured[0];
+        anyhow::bail!(
+            "--max-violation: the rows of {} are unmeasured since tick {} ({})",
+            u.set,
+            u.since_tick,
+            u.reason
         );
     }
     Ok(())

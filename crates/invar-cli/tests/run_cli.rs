@@ -280,3 +280,79 @@ fn set_errors_name_the_set_and_the_place() {
     let (ok, _, err) = invar(&["check", &s, "--set", "novalue"]);
     assert!(!ok && err.contains("expected PATH=VALUE"), "{err}");
 }
+
+/// A ceiling at 0.40 m that the reference crosses by 5 cm, unsupervised (passthrough), its row
+/// declared in radians (`unit = 2`): a radian violation of 0.05.
+fn radian_ceiling() -> std::path::PathBuf {
+    let urdf = format!("{}/../../robots/vishard3/vishard3.urdf", env!("CARGO_MANIFEST_DIR"));
+    let path = scratch_dir().join("radian-ceiling.toml");
+    let text = format!(
+        r#"robot = "{urdf}"
+dt = 0.0005
+duration = 1.0
+initial_q = [0.7, 0.8, -1.8]
+[plant]
+friction = [0.0, 0.0, 0.0]
+[[plugins]]
+kind = "reference"
+path = "invar_plugin_spline"
+[plugins.config]
+waypoints = [[0.0, 0.288, 0.242, 0.374], [0.3, 0.288, 0.242, 0.45]]
+[[plugins]]
+kind = "nominal"
+path = "invar_plugin_pd"
+[plugins.config]
+kp = 200.0
+[[plugins]]
+kind = "constraint"
+path = "invar_plugin_test_faulty_constraint"
+[plugins.config]
+height = 0.40
+unit = 2
+[[plugins]]
+kind = "supervisor"
+path = "invar_plugin_passthrough"
+"#
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn gates_cover_radians_and_faults_and_name_what_failed() {
+    let scene = radian_ceiling();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["run", scene.to_str().unwrap(), "--headless", "--quiet"];
+        args.extend_from_slice(extra);
+        invar(&args)
+    };
+    let (ok, out, err) = run(&["--max-violation-rad", "1e-3"]);
+    assert!(
+        !ok && err.contains("--max-violation-rad: the run's max violation"),
+        "{out}{err}"
+    );
+    // The metre gate does not see a radian row; a generous radian gate passes.
+    let (ok, out, err) = run(&["--max-violation", "1e-6", "--max-violation-rad", "0.1"]);
+    assert!(ok, "{out}{err}");
+    let (ok, _, err) = run(&["--max-violation-rad=-1"]);
+    assert!(!ok && err.contains("non-negative angle in radians"), "{err}");
+    // A set that faults (its evaluate errors once measured between substeps) fails
+    // --fail-on-fault, and a gate fails on its unmeasured rows.
+    let (ok, out, err) = run(&[
+        "--set",
+        "plant.substeps=2",
+        "--set",
+        "plugins.2.config.evaluate_fault=error",
+        "--max-violation-rad",
+        "1",
+    ]);
+    assert!(!ok && err.contains("unmeasured since tick 0"), "{out}{err}");
+    let (ok, _, err) = run(&[
+        "--set",
+        "plant.substeps=2",
+        "--set",
+        "plugins.2.config.evaluate_fault=\"nan\"",
+        "--fail-on-fault",
+    ]);
+    assert!(!ok && err.contains("--fail-on-fault: 1 fault(s)"), "{err}");
+}

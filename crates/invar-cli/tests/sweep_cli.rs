@@ -90,6 +90,39 @@ fn sweeps_repeat_bit_for_bit_and_shards_collect_to_the_whole() {
     for f in ["max_violation_m.svg", "tracking_rmse_m.svg", "summary.txt"] {
         assert!(c.join(f).is_file(), "{f}");
     }
+
+    // Numbers whose shortest form a fast float parser reads one bit off (measured in
+    // sweeps/haptic_operators: 2.519519076704668e-08 came out of a merge as
+    // 2.5195190767046682e-08) keep every digit through `collect`.
+    let (t0, t1, tc) = (d.join("t0"), d.join("t1"), d.join("tc"));
+    for (from, to) in [(&s0, &t0), (&s1, &t1)] {
+        std::fs::create_dir_all(to).unwrap();
+        std::fs::copy(from.join("sweep.json"), to.join("sweep.json")).unwrap();
+        let edited: String = lines(from)
+            .lines()
+            .map(|l| {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                v["report"]["max_violation_m"] = serde_json::json!(2.519519076704668e-08);
+                v["report"]["tracking_rmse_m"] = serde_json::json!(0.1 + 0.2);
+                format!("{}\n", serde_json::to_string(&v).unwrap())
+            })
+            .collect();
+        std::fs::write(to.join("variants.jsonl"), edited).unwrap();
+    }
+    let (ok, out, err) = invar(&[
+        "sweep",
+        "collect",
+        t0.to_str().unwrap(),
+        t1.to_str().unwrap(),
+        "--out",
+        tc.to_str().unwrap(),
+    ]);
+    assert!(ok, "{out}{err}");
+    let shards = format!("{}{}", lines(&t0), lines(&t1));
+    for l in lines(&tc).lines() {
+        assert!(shards.lines().any(|s| s == l), "collect changed a line: {l}");
+    }
+    assert!(lines(&tc).contains("2.519519076704668e-8"), "{}", lines(&tc));
 }
 
 #[test]

@@ -421,8 +421,9 @@ impl Simulation {
             if measures_truth && !s.instance.has_evaluate() {
                 tracing::warn!(
                     plugin = %s.name,
-                    "its rows cannot be evaluated on the plant's true state (no evaluate, or \
-                     process-isolated): their figures are on the sensed state, at the samples only"
+                    "its rows cannot be evaluated on the plant's true state (it offers no \
+                     evaluate): their figures are on the sensed state, at the samples only \
+                     (marked `sensed` in the report)"
                 );
             }
         }
@@ -451,13 +452,20 @@ impl Simulation {
                 tracking_n: 0,
                 last_supervisor_us: 0.0,
                 infeasible_ticks: 0,
+                unsettled_ticks: 0,
                 saturated_ticks: 0,
                 singular_ticks: 0,
                 max_active: 0,
                 faults: Vec::new(),
                 unattributed_reported: false,
                 braking: false,
+                row_measured,
+                measuring: measures_truth,
+                unmeasured: vec![None; slots.len()],
+                joints: crate::measure::joints::EMPTY,
             },
+            joint_meter: crate::measure::joints::JointLimitMeter::new(&joints),
+            joint_names: joints.iter().map(|j| j.name.clone()).collect(),
             robot,
             name: scene.name(),
             dt: f.dt,
@@ -470,7 +478,6 @@ impl Simulation {
             truth: Dynamics::default(),
             substeps,
             measures_truth,
-            row_measured,
             predict_delay: f.control.predict_delay && delay_ticks > 0,
             fidelity,
             slots,

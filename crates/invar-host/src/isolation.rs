@@ -6,13 +6,15 @@
 //!
 //! The protocol, one message at a time, each `tag: u8, len: u32 (LE), payload`:
 //! host → worker `C` (create: library path, entry name, config, `CreateInfo`, row offset),
-//! `T` (tick: the frame's head and its rows up to `row_count`), `D` (destroy); worker → host
+//! `T` (tick: the frame's head and its rows up to `row_count`), `E` (a constraint set's pure
+//! `evaluate` on such a frame, for the host's measurement on the true state), `D` (destroy);
+//! worker → host
 //! `L` (a log line: level u32 and text) any number of times, then `R` (status code i32, error
 //! text, and the create result or the frame prefix). The host waits for each reply at most the
 //! call budget (`[limits] call_budget_ms`; `create`: `create_budget_ms`), polling the pipe, and kills
 //! the worker when it is over. Not isolated: the host loads the library too, to read its
-//! declaration (code that runs at load time runs in the host), and snapshots and `evaluate` are
-//! not offered across the boundary yet.
+//! declaration (code that runs at load time runs in the host), and snapshots are not offered
+//! across the boundary yet.
 
 use crate::plugin::{Declaration, blank_result, create_error, load_declaration};
 use invar_abi::{AbiRow, CreateInfo, CreateResult, Frame, LogLevel, MAX_ROWS, RowSlot};
@@ -162,17 +164,27 @@ impl Remote {
 
     /// One tick of the remote plugin on `frame` (its head and rows in use go there and back).
     pub(crate) fn tick(&mut self, frame: &mut Frame) -> Result<(), String> {
+        self.call(b'T', "tick", frame)
+    }
+
+    /// The remote constraint set's pure `evaluate` on `frame` (as [`Remote::tick`]).
+    pub(crate) fn evaluate(&mut self, frame: &mut Frame) -> Result<(), String> {
+        self.call(b'E', "evaluate", frame)
+    }
+
+    /// Sends `frame` with `tag` and puts the reply's frame in its place.
+    fn call(&mut self, tag: u8, doing: &str, frame: &mut Frame) -> Result<(), String> {
         if self.dead {
             return Err("its worker process has ended".into());
         }
         let n = frame_bytes(frame.row_count);
-        if let Err(e) = write_message(&mut self.to, &mut self.out, b'T', &[as_bytes(frame, n)]) {
-            return Err(self.died(&format!("the tick could not be sent ({e})")));
+        if let Err(e) = write_message(&mut self.to, &mut self.out, tag, &[as_bytes(frame, n)]) {
+            return Err(self.died(&format!("the {doing} could not be sent ({e})")));
         }
-        let (a, b) = self.reply(self.budget, "tick")?;
+        let (a, b) = self.reply(self.budget, doing)?;
         let payload = &self.buf[a..b];
         if payload.len() != n {
-            return Err(self.died("the tick's reply has the wrong size"));
+            return Err(self.died(&format!("the {doing}'s reply has the wrong size")));
         }
         // SAFETY: `n` ≤ size_of::<Frame>() bytes of plain data (every bit pattern is a valid
         // value of the head's fields and of rows) into the exclusively borrowed frame.
@@ -379,22 +391,30 @@ pub fn serve() -> i32 {
     let mut frame = Box::new(Frame::new(1, 1, invar_abi::Supervised::Tool, info.dt));
     loop {
         match read_message(&mut input) {
-            Some((b'T', body)) => {
+            Some((tag @ (b'T' | b'E'), body)) => {
                 let Some([bytes]) = parts::<1>(&body) else {
                     return 2;
                 };
                 let n = bytes.len().min(std::mem::size_of::<Frame>());
                 // SAFETY: at most a frame's bytes of plain data into the worker's own frame.
                 unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), &mut *frame as *mut Frame as *mut u8, n) };
-                // SAFETY: the instance came from create and is alive; the frame is ours.
-                let status = unsafe { (decl.raw_tick())(result.instance, &mut *frame, slot) };
+                let (status, doing) = if tag == b'T' {
+                    // SAFETY: the instance came from create and is alive; the frame is ours.
+                    (unsafe { (decl.raw_tick())(result.instance, &mut *frame, slot) }, "tick")
+                } else if let Some(evaluate) = decl.raw_evaluate() {
+                    // SAFETY: as for the tick; `evaluate` does not advance the instance.
+                    (unsafe { evaluate(result.instance, &mut *frame, slot) }, "evaluate")
+                } else {
+                    reply(1, "the plugin offers no evaluate", &[]);
+                    continue;
+                };
                 let code = if status.is_ok() { 0 } else { status.code.max(1) };
                 let error = if status.is_ok() {
                     String::new()
                 } else {
                     let last = LAST_ERROR.with(|e| e.borrow().clone());
                     if last.is_empty() {
-                        format!("tick returned error code {}", status.code)
+                        format!("{doing} returned error code {}", status.code)
                     } else {
                         last
                     }

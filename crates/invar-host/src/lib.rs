@@ -41,8 +41,8 @@ pub use overrides::Override;
 pub use pacing::Granted;
 pub use plugin::{Declaration, Instance, Isolated, load_declaration};
 pub use report::{
-    ConstraintReport, CorrectiveWork, Fault, Fidelity, LatenessBin, PaperComparison, Percentiles, PluginReport,
-    RealtimeReport, Report,
+    ClearanceReport, ConstraintReport, CorrectiveWork, Fault, Fidelity, JointLimitReport, LatenessBin, PaperComparison,
+    Percentiles, PluginReport, RealtimeReport, Report, Unmeasured,
 };
 pub use run::{
     BRAKE_TIME_CONSTANT, ConstraintSet, PLUGIN_PATH_VAR, RunOptions, Simulation, check_scene, check_scene_with,

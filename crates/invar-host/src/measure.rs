@@ -1,12 +1,21 @@
 //! Violations measured on the plant's true state after every plant step, when the rows the
-//! supervisor sees are not already that: encoders, an estimated velocity, a predicted state
-//! or plant substeps (`Simulation::measures_truth`). The constraint sets are evaluated with
-//! their pure `evaluate` (no state advances) on a scratch frame holding the true state; the
-//! controller never sees it.
+//! supervisor sees are not already that (encoders, an estimated velocity, a predicted state
+//! or plant substeps: `Simulation::measures_truth`), and for every constraint set that has
+//! faulted (its rows in the frame are frozen; the plant goes on). The sets are evaluated with
+//! their pure `evaluate` (no state advances; over the worker protocol for a process-isolated
+//! set) on a scratch frame holding the true state; the controller never sees it. An
+//! `evaluate` that fails or gives a non-finite y is a fault of its set, whose rows are then
+//! "unmeasured" from that tick on (in the report and the summary's headline).
+//!
+//! Leaf modules: `scale` (a declared scale against the host's own distance), `joints` (the
+//! URDF's joint limits, measured without any plugin).
+
+pub(crate) mod joints;
+pub(crate) mod scale;
 
 use crate::run::Simulation;
 use crate::scene::{Kind, Supervised};
-use crate::stats::report_y;
+use crate::stats::RowStats;
 use crate::tick::write_robot;
 use invar_abi::{MAX_DOF, MAX_INPUTS};
 
@@ -68,7 +77,7 @@ impl Simulation {
                 };
                 sc.state_position[..3].copy_from_slice(&x);
                 sc.state_velocity[..3].copy_from_slice(&v);
-                self.evaluate_rows(Stat::Reference);
+                self.evaluate_rows(Stat::Reference, true);
                 let sc = &mut *self.scratch;
                 let (p, w) = (sc.tool_position, sc.tool_velocity);
                 sc.state_position = [0.0; MAX_INPUTS];
@@ -77,30 +86,59 @@ impl Simulation {
                 sc.state_velocity[..3].copy_from_slice(&w);
             }
         }
-        self.evaluate_rows(into);
+        self.evaluate_rows(into, true);
     }
 
-    /// Every healthy constraint set's rows on the scratch frame, into the statistic `into`.
-    pub(crate) fn evaluate_rows(&mut self, into: Stat) {
-        let sc = &mut *self.scratch;
-        for slot in self
-            .slots
-            .iter_mut()
-            .filter(|s| s.kind == Kind::Constraint && !s.faulted)
-        {
-            if let Some(Ok(())) = slot.instance.evaluate(sc) {
-                let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
-                for i in o..o + c {
-                    let y = report_y(&sc.rows[i]);
-                    let st = &mut self.run.rows[i];
-                    let stat = match into {
-                        Stat::Sample => &mut st.max_y,
-                        Stat::Between => &mut st.max_y_between,
-                        Stat::Reference => &mut st.max_y_reference,
-                    };
-                    *stat = stat.max(y);
-                }
+    /// The rows of the constraint sets whose figures come from the measurement (`measured`:
+    /// `row_measured`; else the healthy sets whose figures are the tick's, for the Fig. 6 real
+    /// coordinates) on the scratch frame, into the statistic `into`. A failed `evaluate` or a
+    /// non-finite y ends the set's measurement and faults it. Allocation-free but for that.
+    pub(crate) fn evaluate_rows(&mut self, into: Stat, measured: bool) {
+        let cartesian = self.supervised != Supervised::Joints;
+        for s in 0..self.slots.len() {
+            let slot = &mut self.slots[s];
+            let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
+            if slot.kind != Kind::Constraint
+                || c == 0
+                || self.run.unmeasured[s].is_some()
+                || self.run.row_measured[o] != measured
+                || (!measured && slot.faulted)
+            {
+                continue;
             }
+            let failure = match slot.instance.evaluate(&mut self.scratch) {
+                None => continue,
+                Some(Err(e)) => Some(format!("its evaluate on the plant's true state failed: {e}")),
+                Some(Ok(())) => (o..o + c).find(|&i| !self.scratch.rows[i].y[0].is_finite()).map(|i| {
+                    format!(
+                        "its evaluate on the plant's true state gave y = {} for row {}",
+                        self.scratch.rows[i].y[0],
+                        i - o
+                    )
+                }),
+            };
+            if let Some(message) = failure {
+                self.measurement_failed(s, message);
+                continue;
+            }
+            for i in o..o + c {
+                let r = &self.scratch.rows[i];
+                let pick: fn(&mut RowStats) -> &mut f64 = match into {
+                    Stat::Sample => |s| &mut s.max_y,
+                    Stat::Between => |s| &mut s.max_y_between,
+                    Stat::Reference => |s| &mut s.max_y_reference,
+                };
+                self.run.rows[i].count(r, r.y[0], cartesian, pick);
+            }
+        }
+    }
+
+    /// Set `s` could not be measured: its rows are unmeasured from this tick on, and the set
+    /// is faulted (the fault policy's decision, `Simulation::fault`) unless it already was.
+    fn measurement_failed(&mut self, s: usize, message: String) {
+        self.run.unmeasured[s] = Some((self.frame.tick, message.clone()));
+        if !self.slots[s].faulted {
+            self.fault(s, message);
         }
     }
 }

@@ -225,9 +225,17 @@ fn insert(text: &str, table: &DeTable<'_>, parts: &[&str], i: usize, value: &str
     if i == 0 {
         return Some(Edit::Insert(0, line));
     }
+    // The table's last `key = value` line; a sub-table written under its own `[header]`
+    // (a plugin entry's `[plugins.config]`) is not one: a key added after it would land in
+    // that header's table, or inside the header itself.
+    let under_header = |key_start: usize| {
+        let line_start = text[..key_start].rfind('\n').map_or(0, |n| n + 1);
+        text[line_start..key_start].trim_start().starts_with('[')
+    };
     if let Some((last_key, last)) = table
         .iter()
         .map(|(k, v)| (k.span().start, v.span().end))
+        .filter(|&(key, _)| !under_header(key))
         .max_by_key(|(_, end)| *end)
     {
         let end = text[last..].find('\n').map_or(text.len(), |n| last + n + 1);
@@ -292,6 +300,25 @@ mod tests {
         );
         assert_eq!(v["plugins"][1]["config"]["extra"].as_array().map(|a| a.len()), Some(2));
         // The rest of the file is as it was.
+        assert_eq!(v["plugins"][0]["config"]["kp"].as_float(), Some(200.0));
+    }
+
+    #[test]
+    fn a_key_is_added_to_a_plugin_entry_with_a_sub_table() {
+        // The entry's `[plugins.config]` comes after its keys: the new key goes before it, by
+        // name and by index.
+        for path in ["plugins.sup.isolation=process", "plugins.1.isolation=process"] {
+            let t = set(SCENE, &[path]).unwrap();
+            let v: toml::Table = toml::from_str(&t).unwrap_or_else(|e| panic!("{path}: {e}\n{t}"));
+            assert_eq!(v["plugins"][1]["isolation"].as_str(), Some("process"), "{path}");
+            assert!(v["plugins"][1]["config"].get("isolation").is_none(), "{path}");
+            assert_eq!(v["plugins"][1]["config"]["mode"].as_str(), Some("sampled"), "{path}");
+        }
+        // Two keys, one into the entry and one into its sub-table.
+        let t = set(SCENE, &["plugins.pd.isolation=process", "plugins.pd.config.kd=3.0"]).unwrap();
+        let v: toml::Table = toml::from_str(&t).unwrap();
+        assert_eq!(v["plugins"][0]["isolation"].as_str(), Some("process"));
+        assert_eq!(v["plugins"][0]["config"]["kd"].as_float(), Some(3.0));
         assert_eq!(v["plugins"][0]["config"]["kp"].as_float(), Some(200.0));
     }
 

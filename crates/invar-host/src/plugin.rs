@@ -40,6 +40,11 @@ impl Declaration {
         self.destroy
     }
 
+    /// The optional `evaluate` entry point.
+    pub(crate) fn raw_evaluate(&self) -> Option<EvaluateFn> {
+        self.raw.evaluate
+    }
+
     /// The plugin's own name.
     pub fn name(&self) -> String {
         self.name.to_string()
@@ -413,18 +418,19 @@ impl Instance {
         Err(self.last_error(status, "tick"))
     }
 
-    /// Whether [`Instance::evaluate`] is offered (the plugin has `evaluate` and runs in process).
+    /// Whether [`Instance::evaluate`] is offered (the plugin has `evaluate`; a process-isolated
+    /// one is called in its worker).
     pub fn has_evaluate(&self) -> bool {
-        self.remote.is_none() && self.decl.raw.evaluate.is_some()
+        self.decl.raw.evaluate.is_some()
     }
 
     /// A constraint set's rows for `frame`'s state, into its slot, without advancing the
     /// instance (the ABI's `evaluate`); `None` if the plugin has no `evaluate`.
-    pub fn evaluate(&self, frame: &mut Frame) -> Option<Result<(), String>> {
-        if self.remote.is_some() {
-            return None;
-        }
+    pub fn evaluate(&mut self, frame: &mut Frame) -> Option<Result<(), String>> {
         let evaluate: EvaluateFn = self.decl.raw.evaluate?;
+        if let Some(remote) = &mut self.remote {
+            return Some(remote.evaluate(frame));
+        }
         // SAFETY: `instance` came from this declaration's `create` and is alive; `frame` is
         // exclusively borrowed for the call; no tick runs meanwhile (the host is single-threaded
         // per simulation and calls it between plugin ticks).

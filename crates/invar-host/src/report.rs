@@ -61,6 +61,16 @@ pub struct ConstraintReport {
     pub max_y_between_samples: Option<f64>,
     /// max yᵢ on the reference coordinates, when the supervised system is a reference.
     pub max_y_reference: Option<f64>,
+    /// What its y measures: `m`, `rad` or `other` (the figure it counts in).
+    pub unit: String,
+    /// Where its figure comes from: `true state` (the tick's rows where sensing is exact and
+    /// the plant steps once, else the set's `evaluate` after every plant step), `sensed` (the
+    /// set offers no `evaluate`: the tick's own rows) or `unmeasured` (see
+    /// [`Report::unmeasured`]).
+    pub measured_on: String,
+    /// The set's declared scale ÷ the host's first-order 1/‖∇h‖ (`measure/scale.rs`), when they
+    /// disagreed beyond a factor of 10 at a violation: the figure is then the host's distance.
+    pub scale_disagreement: Option<f64>,
     /// Ticks in which the row bound the supervisor's solution.
     pub active_ticks: u64,
     /// Number of separate spans of binding.
@@ -92,6 +102,37 @@ impl Fidelity {
             format!("realistic: {}", self.modelled.join(", "))
         }
     }
+}
+
+/// A constraint set whose rows are not measured from some tick on: its figures end there.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Unmeasured {
+    /// Scene entry name.
+    pub set: String,
+    /// The first tick not measured.
+    pub since_tick: u64,
+    /// Why (an `evaluate` that failed or gave a non-finite value, or a faulted set without
+    /// `evaluate`).
+    pub reason: String,
+}
+
+/// One joint against its URDF limits, measured by the host on the plant's true state after
+/// every plant step (no plugin involved).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct JointLimitReport {
+    /// The URDF joint.
+    pub joint: String,
+    /// `rad` (revolute, continuous) or `m` (prismatic).
+    pub unit: String,
+    /// The largest excess beyond [lower, upper] over the run (negative: the smallest margin
+    /// left); absent for a joint without position limits (continuous).
+    pub max_position_excess: Option<f64>,
+    /// When it was reached (s).
+    pub position_at_s: f64,
+    /// The largest |q̇| ÷ the URDF speed limit (0 where the URDF gives none).
+    pub max_speed_fraction: f64,
+    /// When it was reached (s).
+    pub speed_at_s: f64,
 }
 
 /// A plugin fault.
@@ -174,21 +215,50 @@ pub struct Report {
     pub plugins: Vec<PluginReport>,
     /// Every constraint row.
     pub constraints: Vec<ConstraintReport>,
-    /// max(0, max over position rows of max_y), metres: on the plant's true state, at every
-    /// plant step.
+    /// The run's violation in metres, on the plant's true state at every plant step: the
+    /// largest of the metre rows' `max_y`, the obstacle penetration ([`Report::min_clearance_m`]
+    /// below 0) and a prismatic joint's excess beyond its URDF limits (0 if none).
     pub max_violation_m: f64,
+    /// The metre rows' part of it (max(0, their `max_y`)).
+    pub max_violation_rows_m: f64,
     /// The same at the sampling instants only.
     pub max_violation_at_samples_m: f64,
     /// The same between samples only (`[plant] substeps` > 1; else absent).
     pub max_violation_between_samples_m: Option<f64>,
-    /// max(0, every angle row's `max_y`) (rad): joint positions, axes against cones.
+    /// The run's violation in radians: the largest of the radian rows' `max_y` (joint
+    /// positions, axes against cones) and a revolute joint's excess beyond its URDF limits
+    /// (0 if none).
     pub max_violation_rad: f64,
+    /// The radian rows' part of it.
+    pub max_violation_rows_rad: f64,
+    /// max(0, the `max_y` of rows in other units: velocity limits, rows that declare no
+    /// distance), each in its own unit: never dropped, never mixed into the two above.
+    pub max_violation_other: f64,
+    /// Sets whose rows were not measured from some tick on (their figures stop there).
+    pub unmeasured: Vec<Unmeasured>,
+    /// Rows counted on the sensed state, not the true state (their set has no `evaluate`
+    /// while the loop senses through encoders, estimates, prediction or substeps).
+    pub sensed_rows: Vec<String>,
+    /// Every chain joint against its URDF limits, measured by the host.
+    pub joint_limits: Vec<JointLimitReport>,
+    /// The largest revolute joint's excess beyond its URDF position limits (rad, ≥ 0).
+    pub max_joint_excess_rad: f64,
+    /// The largest prismatic joint's excess (m, ≥ 0).
+    pub max_joint_excess_m: f64,
+    /// The largest |q̇| ÷ URDF speed limit of any joint.
+    pub max_joint_speed_fraction: f64,
+    /// With `[[obstacles]]`: the smallest body–obstacle distance over the run (negative:
+    /// penetration), on the plant's true poses (`clearance`).
+    pub min_clearance_m: Option<f64>,
     /// What the loop idealises (or models): the label of every figure in this report.
     pub fidelity: Fidelity,
     /// RMS distance of the tool from the reference (when a reference plugin runs).
     pub tracking_rmse_m: Option<f64>,
     /// Ticks in which the supervisor's problem was infeasible.
     pub infeasible_ticks: u64,
+    /// Ticks whose supervisor said its answer was knowingly short of the rows (a sampled
+    /// supervisor's refinement passes ran out with some predicted Φ(x⁺) > 0).
+    pub unsettled_ticks: u64,
     /// Ticks in which resolved acceleration control saturated a joint.
     pub saturated_ticks: u64,
     /// Ticks near a kinematic singularity (damped least squares used).
@@ -240,6 +310,74 @@ impl Report {
         serde_json::to_string_pretty(self).expect("reports serialise")
     }
 
+    /// The safety figures, every one the host measured, on one or two lines: violations in
+    /// metres (rows, obstacle penetration, prismatic joints) and radians (rows, revolute
+    /// joints), rows in other units, the URDF joint limits, the obstacle clearance, what is
+    /// sensed or unmeasured, the faults.
+    pub fn headline(&self) -> String {
+        let mut s = format!(
+            "max violation {:.3e} m and {:.3e} rad",
+            self.max_violation_m, self.max_violation_rad
+        );
+        let sensed = !self.sensed_rows.is_empty() || !self.unmeasured.is_empty();
+        s += if sensed {
+            " (true state, except as marked"
+        } else {
+            " (true state"
+        };
+        match self.max_violation_between_samples_m {
+            Some(b) => {
+                s += &format!(
+                    "; rows at samples {:.3e} m, between {b:.3e} m)",
+                    self.max_violation_at_samples_m
+                )
+            }
+            None => s += ")",
+        }
+        if self.max_violation_other > 0.0 {
+            s += &format!(", rows in other units {:.3e}", self.max_violation_other);
+        }
+        s += &format!("; URDF joint limits exceeded by {:.3e} rad", self.max_joint_excess_rad);
+        if self.joint_limits.iter().any(|j| j.unit == "m") {
+            s += &format!(" and {:.3e} m", self.max_joint_excess_m);
+        }
+        s += &format!(", speed up to {:.2} of its limit", self.max_joint_speed_fraction);
+        if let Some(c) = self.min_clearance_m {
+            s += &format!(
+                "; obstacle clearance {c:.3e} m{}",
+                if c < 0.0 { " (penetrating)" } else { "" }
+            );
+        }
+        s += "\n";
+        let mut marks = Vec::new();
+        if !self.sensed_rows.is_empty() {
+            marks.push(format!(
+                "on the sensed state (no evaluate): {}",
+                self.sensed_rows.join(", ")
+            ));
+        }
+        for u in &self.unmeasured {
+            marks.push(format!(
+                "{} unmeasured since tick {} ({})",
+                u.set, u.since_tick, u.reason
+            ));
+        }
+        for c in self.constraints.iter().filter(|c| c.scale_disagreement.is_some()) {
+            marks.push(format!(
+                "{}: declared scale {:.1e} × the host's first-order distance; the host's is counted",
+                c.name,
+                c.scale_disagreement.unwrap_or(1.0)
+            ));
+        }
+        if !self.faults.is_empty() {
+            marks.push(format!("{} fault(s), listed below", self.faults.len()));
+        }
+        if !marks.is_empty() {
+            s += &format!("  marked: {}\n", marks.join("; "));
+        }
+        s
+    }
+
     /// A one-screen summary.
     pub fn summary(&self) -> String {
         let mut s = format!(
@@ -259,33 +397,28 @@ impl Report {
             s += &format!("overrides: {}\n", self.overrides.join(", "));
         }
         s += &format!("loop {}\n", self.fidelity.label());
-        s += &format!("max violation {:.3e} m", self.max_violation_m);
-        if let Some(b) = self.max_violation_between_samples_m {
-            s += &format!(
-                " (true state; at samples {:.3e} m, between {b:.3e} m)",
-                self.max_violation_at_samples_m
-            );
-        }
-        if self.max_violation_rad > 0.0 {
-            s += &format!(" and {:.3e} rad", self.max_violation_rad);
-        }
+        s += &self.headline();
         if let Some(t) = self.tracking_rmse_m {
-            s += &format!(", tracking RMSE {t:.3e} m");
+            s += &format!("tracking RMSE {t:.3e} m, ");
         }
         s += &format!(
-            ", up to {} constraints active, {} infeasible, {} saturated, {} singular ticks\n",
-            self.max_active_constraints, self.infeasible_ticks, self.saturated_ticks, self.singular_ticks
+            "up to {} constraints active, {} infeasible, {} unsettled, {} saturated, {} singular ticks\n",
+            self.max_active_constraints,
+            self.infeasible_ticks,
+            self.unsettled_ticks,
+            self.saturated_ticks,
+            self.singular_ticks
         );
         if !self.constraints.is_empty() {
             s += &format!(
-                "  {:<32} {:>12} {:>12} {:>9} {:>6}\n",
-                "constraint", "max_y", "max_y_ref", "active", "spans"
+                "  {:<32} {:>12} {:>12} {:>5} {:>9} {:>6}\n",
+                "constraint", "max_y", "max_y_ref", "unit", "active", "spans"
             );
             for c in &self.constraints {
                 let r = c.max_y_reference.map_or("-".to_string(), |v| format!("{v:.3e}"));
                 s += &format!(
-                    "  {:<32} {:>12.3e} {:>12} {:>9} {:>6}\n",
-                    c.name, c.max_y, r, c.active_ticks, c.activations
+                    "  {:<32} {:>12.3e} {:>12} {:>5} {:>9} {:>6}\n",
+                    c.name, c.max_y, r, c.unit, c.active_ticks, c.activations
                 );
             }
         }

@@ -128,6 +128,8 @@ pub(crate) struct RunState {
     pub(crate) tracking_n: u64,
     pub(crate) last_supervisor_us: f32,
     pub(crate) infeasible_ticks: u64,
+    /// Ticks whose supervisor status said `unsettled` (a predicted row left above 0).
+    pub(crate) unsettled_ticks: u64,
     pub(crate) saturated_ticks: u64,
     pub(crate) singular_ticks: u64,
     pub(crate) max_active: u32,
@@ -136,6 +138,15 @@ pub(crate) struct RunState {
     pub(crate) unattributed_reported: bool,
     /// The host brakes the arm (a constraint set failed under [`ConstraintFault::Brake`]).
     pub(crate) braking: bool,
+    /// Per row: its values come from the true-state measurement (`measure.rs`): every row of a
+    /// set with `evaluate` when the tick's rows are not on the true state, and a faulted set's.
+    pub(crate) row_measured: [bool; MAX_ROWS],
+    /// Whether the rows are measured after every plant step (some `row_measured`).
+    pub(crate) measuring: bool,
+    /// Per slot: the tick from which a constraint set is not measured, and why.
+    pub(crate) unmeasured: Vec<Option<(u64, String)>>,
+    /// The URDF joint limits measured so far (`measure/joints.rs`).
+    pub(crate) joints: crate::measure::joints::JointLimitStats,
 }
 
 /// A scene, built and ready to tick.
@@ -160,8 +171,10 @@ pub struct Simulation {
     /// Whether the rows are measured on the true state after every plant step, because the
     /// tick's own rows are not on it (encoders, estimated velocity, prediction, substeps).
     pub(crate) measures_truth: bool,
-    /// Per row: its values come from the true-state measurement (its set can be evaluated).
-    pub(crate) row_measured: [bool; MAX_ROWS],
+    /// The chain's URDF joint limits, measured by the host after every plant step.
+    pub(crate) joint_meter: crate::measure::joints::JointLimitMeter,
+    /// The chain's joint names, for the report.
+    pub(crate) joint_names: Vec<String>,
     /// The supervised state handed to the plugins is predicted over the actuation delay.
     pub(crate) predict_delay: bool,
     /// What the loop idealises (the report's label).

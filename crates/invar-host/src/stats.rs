@@ -18,6 +18,9 @@ pub(crate) struct RowStats {
     pub(crate) max_y_reference: f64,
     pub(crate) active_ticks: u64,
     pub(crate) activations: u64,
+    /// The declared scale ÷ the host's own, furthest from 1, where they disagreed
+    /// (`measure/scale.rs`).
+    pub(crate) scale_disagreement: Option<f64>,
 }
 
 impl RowStats {
@@ -28,7 +31,21 @@ impl RowStats {
         max_y_reference: f64::NEG_INFINITY,
         active_ticks: 0,
         activations: 0,
+        scale_disagreement: None,
     };
+
+    /// Counts `y` of row `r` (its scale checked, `cartesian`: the supervised state is a
+    /// point) into the statistic `into` picks.
+    pub(crate) fn count(&mut self, r: &AbiRow, y: f64, cartesian: bool, into: fn(&mut RowStats) -> &mut f64) {
+        let c = crate::measure::scale::checked(r, y, cartesian);
+        if let Some(d) = c.disagreement
+            && self.scale_disagreement.is_none_or(|w| d.ln().abs() > w.ln().abs())
+        {
+            self.scale_disagreement = Some(d);
+        }
+        let stat = into(self);
+        *stat = stat.max(c.value);
+    }
 }
 
 /// A row's value `v` (its y, or Φ) in reporting units (m or rad, [`AbiRow::unit`]): v times
@@ -71,12 +88,59 @@ impl RowUnit {
     }
 }
 
-/// y of a row in reporting units ([`in_metres`]).
-pub(crate) fn report_y(r: &AbiRow) -> f64 {
-    in_metres(r, r.y[0])
+impl RowUnit {
+    /// As the report names it.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            RowUnit::Metre => "m",
+            RowUnit::Radian => "rad",
+            RowUnit::Other => "other",
+        }
+    }
 }
 
+/// [`ConstraintReport::measured_on`]'s values.
+const TRUE_STATE: &str = "true state";
+const SENSED: &str = "sensed";
+const UNMEASURED: &str = "unmeasured";
+
 impl Simulation {
+    /// Per row, where its figure comes from ([`ConstraintReport::measured_on`]).
+    fn rows_measured_on(&self) -> [&'static str; invar_abi::MAX_ROWS] {
+        let mut on = [TRUE_STATE; invar_abi::MAX_ROWS];
+        for (s, slot) in self.slots.iter().enumerate() {
+            let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
+            if slot.kind != crate::scene::Kind::Constraint || c == 0 {
+                continue;
+            }
+            for (i, v) in on.iter_mut().enumerate().skip(o).take(c) {
+                *v = if self.run.unmeasured[s].is_some() {
+                    UNMEASURED
+                } else if self.measures_truth && !self.run.row_measured[i] {
+                    SENSED
+                } else {
+                    TRUE_STATE
+                };
+            }
+        }
+        on
+    }
+
+    /// The sets not measured from some tick on.
+    fn unmeasured_report(&self) -> Vec<crate::report::Unmeasured> {
+        self.slots
+            .iter()
+            .zip(&self.run.unmeasured)
+            .filter_map(|(slot, u)| {
+                u.as_ref().map(|(tick, reason)| crate::report::Unmeasured {
+                    set: slot.name.clone(),
+                    since_tick: *tick,
+                    reason: reason.clone(),
+                })
+            })
+            .collect()
+    }
+
     /// Statistics on the rows the supervisor saw this tick: which bind, and, where they are
     /// on the true state (exact sensing, one plant step per tick) or a set cannot be
     /// evaluated, their values (in Fig. 6 scenes also the same rows on the robot's real
@@ -86,18 +150,19 @@ impl Simulation {
         let count = fr.row_count as usize;
         let binding = fr.supervisor.binding;
         self.run.infeasible_ticks += (fr.supervisor.feasible == 0) as u64;
+        self.run.unsettled_ticks += (fr.supervisor.unsettled != 0) as u64;
         self.run.max_active = self.run.max_active.max(binding.count_ones());
         let reference_mode = self.supervised == Supervised::Reference;
+        let cartesian = self.supervised != Supervised::Joints;
         for i in 0..count {
             let r = &fr.rows[i];
             self.run.row_unit[i] = RowUnit::of(r);
-            let y = report_y(r);
             let st = &mut self.run.rows[i];
-            if !self.row_measured[i] {
+            if !self.run.row_measured[i] {
                 if reference_mode {
-                    st.max_y_reference = st.max_y_reference.max(y);
+                    st.count(r, r.y[0], cartesian, |s| &mut s.max_y_reference);
                 } else {
-                    st.max_y = st.max_y.max(y);
+                    st.count(r, r.y[0], cartesian, |s| &mut s.max_y);
                 }
             }
             let bit = 1u64 << i;
@@ -124,7 +189,7 @@ impl Simulation {
         sc.clone_from_head(fr);
         sc.state_position[..3].copy_from_slice(&fr.tool_position);
         sc.state_velocity[..3].copy_from_slice(&fr.tool_velocity);
-        self.evaluate_rows(crate::measure::Stat::Sample);
+        self.evaluate_rows(crate::measure::Stat::Sample, false);
     }
 
     /// The report of the ticks run so far.
@@ -133,6 +198,7 @@ impl Simulation {
         let sim = ticks as f64 * self.dt;
         let reference_mode = self.supervised == Supervised::Reference;
         let between = self.substeps > 1;
+        let on = self.rows_measured_on();
         let constraints: Vec<ConstraintReport> = self
             .row_names
             .iter()
@@ -142,9 +208,16 @@ impl Simulation {
                 max_y: self.run.rows[i].max_y.max(self.run.rows[i].max_y_between),
                 max_y_between_samples: between.then_some(self.run.rows[i].max_y_between),
                 max_y_reference: reference_mode.then_some(self.run.rows[i].max_y_reference),
+                unit: self.run.row_unit[i].name().into(),
+                measured_on: on[i].into(),
+                scale_disagreement: self.run.rows[i].scale_disagreement,
                 active_ticks: self.run.rows[i].active_ticks,
                 activations: self.run.rows[i].activations,
             })
+            .collect();
+        let sensed_rows = (0..self.row_names.len())
+            .filter(|&i| on[i] == SENSED)
+            .map(|i| self.row_names[i].clone())
             .collect();
         let inner_loop_rmse_m =
             (reference_mode && ticks > 0).then(|| (self.run.reference.inner_sq / ticks as f64).sqrt());
@@ -160,8 +233,18 @@ impl Simulation {
         };
         let at_samples_m = max_violation(RowUnit::Metre, |s| s.max_y);
         let between_m = max_violation(RowUnit::Metre, |s| s.max_y_between);
-        let max_violation_m = at_samples_m.max(between_m);
-        let max_violation_rad = max_violation(RowUnit::Radian, |s| s.max_y.max(s.max_y_between));
+        let rows_m = at_samples_m.max(between_m);
+        let rows_rad = max_violation(RowUnit::Radian, |s| s.max_y.max(s.max_y_between));
+        let other = max_violation(RowUnit::Other, |s| s.max_y.max(s.max_y_between));
+        let min_clearance_m = self
+            .clearance
+            .is_some()
+            .then(|| self.run.clearance.min.iter().map(|m| m.0).fold(f64::INFINITY, f64::min));
+        let penetration = min_clearance_m.map_or(0.0, |d| (-d).max(0.0));
+        let joint_rad = self.joint_meter.worst_excess(&self.run.joints, false);
+        let joint_m = self.joint_meter.worst_excess(&self.run.joints, true);
+        let max_violation_m = rows_m.max(penetration).max(joint_m);
+        let max_violation_rad = rows_rad.max(joint_rad);
         Report {
             overrides: self.overrides.clone(),
             scene: self.name.clone(),
@@ -175,13 +258,24 @@ impl Simulation {
             plugins: self.plugin_reports(),
             constraints,
             max_violation_m,
+            max_violation_rows_m: rows_m,
             max_violation_at_samples_m: at_samples_m,
             max_violation_between_samples_m: between.then_some(between_m),
             max_violation_rad,
+            max_violation_rows_rad: rows_rad,
+            max_violation_other: other,
+            unmeasured: self.unmeasured_report(),
+            sensed_rows,
+            joint_limits: self.joint_meter.report(&self.joint_names, &self.run.joints),
+            max_joint_excess_rad: joint_rad,
+            max_joint_excess_m: joint_m,
+            max_joint_speed_fraction: self.run.joints.iter().map(|w| w.speed_fraction).fold(0.0, f64::max),
+            min_clearance_m,
             fidelity: self.fidelity.clone(),
             tracking_rmse_m: (self.run.tracking_n > 0)
                 .then(|| (self.run.tracking_sq / self.run.tracking_n as f64).sqrt()),
             infeasible_ticks: self.run.infeasible_ticks,
+            unsettled_ticks: self.run.unsettled_ticks,
             saturated_ticks: self.run.saturated_ticks,
             singular_ticks: self.run.singular_ticks,
             max_active_constraints: self.run.max_active,

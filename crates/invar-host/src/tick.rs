@@ -37,9 +37,10 @@ impl Simulation {
     }
 
     /// The plant part of a tick: `[plant] substeps` rapier steps under the torques and force
-    /// set by [`Simulation::control_phase`] (held: zero-order hold), the true state measured
-    /// after each when the scene needs it ([`Simulation::measure`]). Returns the time the
-    /// measurement took.
+    /// set by [`Simulation::control_phase`] (held: zero-order hold); after each, the host's own
+    /// figures on the true state: the obstacle clearance, the URDF joint limits, and the rows
+    /// when the tick's are not on the true state or a set has faulted
+    /// ([`Simulation::measure`]). Returns the time the measurement took.
     pub fn plant_phase(&mut self) -> Duration {
         let k = self.substeps;
         let mut measuring = Duration::ZERO;
@@ -50,11 +51,13 @@ impl Simulation {
                 c.measure(&self.plant, &mut self.run.clearance);
                 measuring += t.elapsed();
             }
-            if self.measures_truth {
-                let t = Instant::now();
+            let t = Instant::now();
+            let p = &self.plant;
+            self.joint_meter.measure(p.q(), p.qd(), p.time(), &mut self.run.joints);
+            if self.run.measuring {
                 self.measure(j, k);
-                measuring += t.elapsed();
             }
+            measuring += t.elapsed();
         }
         self.frame.tick += 1;
         measuring
@@ -241,9 +244,24 @@ impl Simulation {
         self.plant.set_tool_force(Vector3::from(fr.operator_force));
     }
 
+    /// Plugin `s` failed with `message`: isolated for the rest of the run (its safe output
+    /// from now on), the fault in the report. A failed constraint set is measured on the true
+    /// state from now on (its rows in the frame are frozen), or unmeasured if it cannot be.
     pub(crate) fn fault(&mut self, s: usize, message: String) {
         let slot = &mut self.slots[s];
         slot.faulted = true;
+        if slot.kind == Kind::Constraint {
+            let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
+            if slot.instance.has_evaluate() {
+                self.run.row_measured[o..o + c].fill(true);
+                self.run.measuring = true;
+            } else if self.run.unmeasured[s].is_none() {
+                self.run.unmeasured[s] = Some((
+                    self.frame.tick,
+                    "faulted, and it offers no evaluate: its rows after the fault are not measured".into(),
+                ));
+            }
+        }
         let brakes = slot.kind == Kind::Constraint && self.constraint_fault == ConstraintFault::Brake;
         self.run.braking |= brakes;
         let action = match slot.kind {

@@ -90,8 +90,17 @@ discretization = "semi_implicit_euler"
         let name = format!("/q{joint}_upper");
         let upper = r.constraints.iter().find(|c| c.name.ends_with(&name)).unwrap();
         assert!(upper.active_ticks > 100, "{urdf}: {} never bound", upper.name);
-        // Measured: 1.6e-13 rad (Panda) and below; the bound is 1e-6.
-        assert!(r.max_violation_rad <= 1e-9, "{urdf}: {} rad", r.max_violation_rad);
+        // Measured: 1.6e-13 rad (Panda) and below; within 3×.
+        assert!(
+            r.max_violation_rows_rad <= 5e-13,
+            "{urdf}: {} rad",
+            r.max_violation_rows_rad
+        );
+        // The host's own measurement against the URDF (no plugin involved) agrees: the pulled
+        // joint stops the row's margin (0.05 rad) short of its limit, and no joint passes one.
+        let ex = r.joint_limits[joint].max_position_excess.unwrap();
+        assert!((ex + 0.05).abs() < 1e-9, "{urdf}: joint {joint} margin {ex}");
+        assert_eq!(r.max_joint_excess_rad, 0.0, "{urdf}: {:?}", r.joint_limits);
     }
 }
 

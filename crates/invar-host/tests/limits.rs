@@ -141,6 +141,8 @@ fn a_failed_set_brakes_by_default_and_holds_its_rows_when_the_scene_says_so() {
     assert!(speed < 1e-3, "braked: tool speed {speed} m/s");
     // Measured 0.72 mm past the ceiling while braking (see the module's note).
     assert!(top > CEILING && top <= CEILING + 2.2e-3, "braking overshoot {top}");
+    // The failed set is still measured on the true state: its overshoot is in the headline.
+    assert_true_overshoot(&braked, top);
     let (held, held_top, _) = run(
         "set-hold",
         &format!(
@@ -156,7 +158,92 @@ fn a_failed_set_brakes_by_default_and_holds_its_rows_when_the_scene_says_so() {
     // Held rows describe tick 99's state and protect nothing once the arm moves on: it follows
     // the reference through the ceiling (towards 0.45 m). This is why braking is the default.
     assert!(held_top > CEILING + 0.02, "held: the arm goes on to {held_top} m");
+    assert_true_overshoot(&held, held_top);
     eprintln!("failed set: braked, top {top:.6} m; held, top {held_top:.6} m");
+}
+
+/// The report's metre figure is the true overshoot `top` − [`CEILING`] (the host's model at
+/// the plant's q against the plant's own tool pose: equal to rounding), the row measured on
+/// the true state.
+fn assert_true_overshoot(r: &Report, top: f64) {
+    let over = top - CEILING;
+    assert!(
+        (r.max_violation_m - over).abs() < 1e-9,
+        "report {:.6e} m, true overshoot {over:.6e} m",
+        r.max_violation_m
+    );
+    assert_eq!(r.constraints[0].measured_on, "true state");
+    assert!(
+        r.headline()
+            .contains(&format!("max violation {:.3e} m", r.max_violation_m))
+    );
+}
+
+/// The passthrough supervisor (u_cor = u_nom): the reference takes the tool 5 cm through the
+/// ceiling whatever the set says.
+fn unsupervised(set: &str) -> String {
+    standard(
+        &pd(),
+        &ceiling(set),
+        &plugin("supervisor", "invar_plugin_passthrough", ""),
+    )
+}
+
+#[test]
+fn a_set_that_declares_another_unit_or_a_tiny_scale_cannot_hide_a_violation() {
+    // Declared `OTHER`: its own figure, never dropped.
+    let (r, top, _) = run("unit-other", &unsupervised("unit = 3"));
+    assert!(top > CEILING + 0.04, "the tool did not leave the set: {top}");
+    assert_eq!(r.constraints[0].unit, "other");
+    assert!(
+        (r.max_violation_other - (top - CEILING)).abs() < 1e-9,
+        "{}",
+        r.max_violation_other
+    );
+    assert!(r.headline().contains("rows in other units"), "{}", r.headline());
+    // A scale of 1e-12 shrinks y to nothing; the host's own distance (y/‖∇h‖) counts instead.
+    let (r, top, _) = run("tiny-scale", &unsupervised("scale = 1e-12"));
+    assert!(
+        (r.max_violation_m - (top - CEILING)).abs() < 1e-9,
+        "{}",
+        r.max_violation_m
+    );
+    let d = r.constraints[0].scale_disagreement.expect("the scale is flagged");
+    assert!((d - 1e-12).abs() < 1e-24, "{d}");
+    assert!(r.headline().contains("declared scale 1.0e-12"), "{}", r.headline());
+    // A scale within the factor stands as declared (here half the distance).
+    let (r, top, _) = run("half-scale", &unsupervised("scale = 0.5"));
+    assert!((r.max_violation_m - 0.5 * (top - CEILING)).abs() < 1e-9);
+    assert_eq!(r.constraints[0].scale_disagreement, None);
+}
+
+#[test]
+fn an_evaluate_that_fails_or_gives_nan_is_its_sets_fault_and_unmeasured() {
+    // Two plant steps per tick: the rows are measured with `evaluate` after each.
+    for (fault, what) in [
+        (
+            "error",
+            "its evaluate on the plant's true state failed: injected error in evaluate",
+        ),
+        ("nan", "its evaluate on the plant's true state gave y = NaN for row 0"),
+    ] {
+        // The body goes on under the header's `[plant]`.
+        let body = format!(
+            "substeps = 2\n{}",
+            unsupervised(&format!("evaluate_fault = \"{fault}\"\nfrom_tick = 200"))
+        );
+        let (r, _, speed) = run(&format!("evaluate-{fault}"), &body);
+        blamed(&r, "test-faulty-constraint", what);
+        assert_eq!(r.faults[0].tick, 200, "{:?}", r.faults);
+        assert_eq!(r.unmeasured.len(), 1, "{:?}", r.unmeasured);
+        assert_eq!(
+            (r.unmeasured[0].since_tick, r.constraints[0].measured_on.as_str()),
+            (200, "unmeasured")
+        );
+        assert!(r.headline().contains("unmeasured since tick 200"), "{}", r.headline());
+        // The fault policy holds: the set failed, the host brakes.
+        assert!(speed < 1e-3, "{fault}: tool speed {speed} m/s");
+    }
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Whole-arm collision avoidance on the Panda (`scenes/panda_obstacles.toml`): the distance
 //! between every supervised link and every obstacle, measured by the host on the plant's true
 //! poses after every plant step (independently of the plugin's rows, which are on the model),
-//! stays at or above d_safe − 1e-4 m, against a fixed box and a ball moving at 0.5 m/s; the
+//! stays at or above d_safe − 6e-7 m (documented: 2.0e-7 m below), against a fixed box and a ball moving at 0.5 m/s; the
 //! unsupervised companion drives into the box (rapier's contacts). The rows' ẏ and ÿ agree
 //! with finite differences of their y along the run. Bad obstacle configs are located errors.
 
@@ -41,7 +41,8 @@ fn every_supervised_pair_keeps_its_distance_on_the_true_poses_and_the_passthroug
         .iter()
         .min_by(|a, b| a.min_distance_m.total_cmp(&b.min_distance_m))
         .unwrap();
-    assert!(closest.min_distance_m >= D_SAFE - 1e-4, "{closest:?}");
+    // Documented: 2.0e-7 m below d_safe at the closest; within 3×.
+    assert!(closest.min_distance_m >= D_SAFE - 6e-7, "{closest:?}");
     // The rows bound: both the box and the moving ball come within 1 mm of d_safe.
     for obstacle in ["box", "ball"] {
         let m = supervised
@@ -67,6 +68,16 @@ fn every_supervised_pair_keeps_its_distance_on_the_true_poses_and_the_passthroug
         .map(|c| c.min_distance_m)
         .fold(f64::INFINITY, f64::min);
     assert!(worst < 0.0, "the unsupervised hand does not reach the box: {worst}");
+    // The penetration is in the headline figure (documented: 0.93 mm deep), not only in the
+    // clearance table.
+    assert_eq!(p.min_clearance_m, Some(worst));
+    assert_eq!(p.max_violation_m, -worst, "rows: {}", p.max_violation_rows_m);
+    assert!(
+        p.max_violation_m > 0.93e-3 / 3.0 && p.max_violation_m < 0.93e-3 * 3.0,
+        "{}",
+        p.max_violation_m
+    );
+    assert!(p.headline().contains("(penetrating)"), "{}", p.headline());
 }
 
 #[test]

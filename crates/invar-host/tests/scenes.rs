@@ -201,8 +201,40 @@ fn realistic_trajectory_scene_meets_its_target_on_the_true_state() {
     let between = r
         .max_violation_between_samples_m
         .expect("substeps measure between samples");
-    assert!(between > 0.0 && r.max_violation_m == r.max_violation_at_samples_m.max(between));
+    assert!(between > 0.0, "{between}");
     assert!(r.max_active_constraints >= 2);
+    assert!(r.sensed_rows.is_empty() && r.unmeasured.is_empty(), "{}", r.headline());
+}
+
+#[test]
+fn an_isolated_set_is_measured_on_the_true_state_as_in_process() {
+    // The sector in a worker process: its `evaluate` goes over the worker protocol, so its
+    // rows are measured on the plant's true state after every plant step, as in process
+    // (before, the isolated figure was the tick's sensed rows: 4.692e-5 m against 3.206e-5 m).
+    let run = |set: &[&str]| {
+        let overrides: Vec<invar_host::Override> = set.iter().map(|s| s.parse().unwrap()).collect();
+        let scene = invar_host::Scene::load_with(scene("trajectory_realistic.toml"), &overrides).unwrap();
+        let opts = RunOptions {
+            duration: Some(5.0),
+            ..Default::default()
+        };
+        invar_host::Simulation::new(&scene, &opts).unwrap().run(|_, _| {})
+    };
+    let local = run(&[]);
+    let isolated = run(&["plugins.sector.isolation=process"]);
+    assert!(isolated.faults.is_empty(), "{:?}", isolated.faults);
+    assert!(
+        local.max_violation_m > 1e-6,
+        "IC1 is inside the first 5 s: {}",
+        local.max_violation_m
+    );
+    assert!(isolated.sensed_rows.is_empty(), "{:?}", isolated.sensed_rows);
+    for (a, b) in local.constraints.iter().zip(&isolated.constraints) {
+        assert_eq!(b.measured_on, "true state", "{}", b.name);
+        // The same computation on the same state: equal, not only within 10 %.
+        assert_eq!(a.max_y, b.max_y, "{}", a.name);
+    }
+    assert_eq!(local.max_violation_m, isolated.max_violation_m);
 }
 
 #[test]

@@ -108,7 +108,7 @@ pub fn status(report: &Report) -> SupervisorStatus {
         feasible: report.feasible as u32,
         proposition1: report.proposition1 as u32,
         iterations: report.iterations,
-        _reserved: 0,
+        unsettled: report.unsettled_phi.is_some() as u32,
         phi_max: report.phi_max,
     }
 }

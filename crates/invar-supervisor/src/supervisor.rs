@@ -87,9 +87,16 @@ pub struct Report {
     pub solves: u32,
     /// max Φᵢ over all rows at the current state (−∞ without rows).
     pub phi_max: f64,
+    /// Sampled mode: the largest Φᵢ(x⁺) under the exact one-step prediction still above 0
+    /// (beyond rounding) at the input returned, when the refinement passes ran out; `None` when
+    /// every predicted row is met.
+    pub unsettled_phi: Option<f64>,
     /// Whether u differs from u_nom.
     pub corrected: bool,
 }
+
+/// Re-solves after the first in sampled mode, each on the tangents at the previous answer.
+pub const REFINEMENT_PASSES: usize = 3;
 
 /// The invariance supervisor: configuration plus the warm start carried between ticks.
 #[derive(Debug, Clone)]
@@ -263,6 +270,21 @@ impl Supervisor {
         violated
     }
 
+    /// After the last refinement pass: the largest Φᵢ(x⁺) of the QP's curved rows at the
+    /// solution, if above 0 beyond rounding (the tolerance [`Supervisor::relinearise`] uses).
+    fn unsettled(&self, rows: &[Row], curved: u64, s: &Sampling) -> Option<f64> {
+        let m = self.config.inputs;
+        let at = &self.solution.u[..m];
+        (0..self.problem.k)
+            .map(|q| self.origin[q])
+            .filter(|&i| i != usize::MAX && curved & (1 << i) != 0)
+            .filter_map(|i| {
+                let t = linearise(&rows[i], self.norms[i].hessian, at, s)?;
+                (t.value > 1e-11 * (1.0 + rows[i].y[0].abs())).then_some(t.value)
+            })
+            .reduce(f64::max)
+    }
+
     /// Checks the dimensions and u_nom; rows are checked one by one by [`check_row`].
     fn validate(&self, u_nom: &[f64], rows: &[Row], u: &[f64]) -> Result<(), SupervisorError> {
         let m = self.config.inputs;
@@ -393,12 +415,17 @@ impl Supervisor {
             self.solve(u_nom, &mut report);
             // Refine until every row meets Φ(x⁺) ≤ 0 under the exact one-step prediction.
             if let Some(s) = &refine {
-                for _pass in 0..3 {
+                let mut settled = false;
+                for _pass in 0..REFINEMENT_PASSES {
                     let current = self.solution.u;
                     if !self.relinearise(rows, curved, &current[..m], s, true) {
+                        settled = true;
                         break;
                     }
                     self.solve(u_nom, &mut report);
+                }
+                if !settled {
+                    report.unsettled_phi = self.unsettled(rows, curved, s);
                 }
             }
             u[..m].copy_from_slice(&self.solution.u[..m]);

@@ -326,6 +326,65 @@ mod bound {
         }
     }
 
+    prop_compose! {
+        /// One to four curved rows on one 3-input double integrator (a shared velocity).
+        fn curved_rows()(
+            k in 1usize..=4,
+            h in prop::array::uniform4(-0.02f64..0.01),
+            grad in prop::array::uniform4(prop::array::uniform3(-2.0f64..2.0)),
+            hess in prop::array::uniform4(prop::array::uniform3(prop::array::uniform3(-40.0f64..40.0))),
+            v in prop::array::uniform3(-1.0f64..1.0),
+            gamma in -40.0f64..-1.0,
+        ) -> Vec<Row> {
+            (0..k)
+                .map(|r| {
+                    let mut hm = [[0.0; MAX_INPUTS]; MAX_INPUTS];
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            hm[i][j] = 0.5 * (hess[r][i][j] + hess[r][j][i]);
+                        }
+                    }
+                    hm[0][0] += 1e-3;
+                    Row::position(h[r], &grad[r], &hm, &v, gamma)
+                })
+                .collect()
+        }
+    }
+
+    proptest! {
+        #![proptest_config(Config { cases: 2000, rng_seed: RngSeed::Fixed(0x5E77), ..Config::default() })]
+
+        /// The sampled mode's last answer is checked: where it reports every row met
+        /// (`feasible`, nothing `unsettled_phi`), the exact one-step prediction of every row is
+        /// at most 0 to rounding; where it reports a remainder, that is the largest prediction.
+        #[test]
+        fn a_settled_sampled_answer_meets_every_predicted_row(
+            rows in curved_rows(),
+            u_nom in prop::array::uniform3(-200.0f64..200.0),
+        ) {
+            let (dt, d) = (0.0005, Discretization::SemiImplicitEuler);
+            let mut s = Supervisor::new(SupervisorConfig {
+                inputs: 3,
+                mode: Mode::Sampled { dt, discretization: d },
+                input_bounds: None,
+            })
+            .unwrap();
+            let mut u = [0.0; 3];
+            let r = s.step(&u_nom, &rows, &mut u).unwrap();
+            let worst = rows.iter().map(|row| next_phi(row, &u, dt, d).unwrap()).fold(f64::NEG_INFINITY, f64::max);
+            match r.unsettled_phi {
+                None if r.feasible => {
+                    let tol = 1e-9 * (1.0 + rows.iter().map(|row| row.y[0].abs()).fold(0.0, f64::max));
+                    prop_assert!(worst <= tol, "settled, but Φ(x⁺) = {worst:e} (solves {})", r.solves);
+                }
+                None => {}
+                Some(v) => {
+                    prop_assert!(v > 0.0 && (v - worst).abs() <= 1e-12 * (1.0 + worst.abs()), "{v} against {worst}");
+                }
+            }
+        }
+    }
+
     proptest! {
         #![proptest_config(Config { cases: 4000, rng_seed: RngSeed::Fixed(0x1_4A7A), ..Config::default() })]
 

@@ -1,5 +1,7 @@
 //! Test plugin: one plane x₃ ≤ height (relative degree 2, γ = −10) with injectable faults: NaN
-//! or a value in y, a wrong degree or γ, NaN in another set's row.
+//! or a value in y, a wrong degree or γ, NaN in another set's row; and lies for the report: a
+//! declared unit or scale, an `evaluate` (the host's measurement on the true state) that fails
+//! or gives NaN.
 
 use invar_sdk::testing::Faults;
 use invar_sdk::{AbiRow, Context, Frame, Plugin, PluginKind, RowSlot, fields};
@@ -11,6 +13,9 @@ pub struct Faulty {
     degree: Option<u32>,
     gamma: Option<f64>,
     spoil_row: Option<usize>,
+    unit: u32,
+    scale: f64,
+    evaluate_fault: Option<String>,
 }
 
 /// Config: the plane's height and the faults.
@@ -28,6 +33,22 @@ pub struct Config {
     pub gamma: Option<f64>,
     /// A frame row (another set's) to write NaN into (from the faults' tick on).
     pub spoil_row: Option<usize>,
+    /// The unit to declare (an `invar_abi::units` value; default metres).
+    #[serde(default = "metre")]
+    pub unit: u32,
+    /// The scale to declare (default 1: y is the distance).
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// `evaluate` misbehaves from the faults' tick on: `"error"` or `"nan"`.
+    pub evaluate_fault: Option<String>,
+}
+
+fn metre() -> u32 {
+    invar_sdk::abi::units::METRE
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl Plugin for Faulty {
@@ -37,14 +58,22 @@ impl Plugin for Faulty {
     const READS: u64 = fields::STATE;
     const WRITES: u64 = fields::ROWS;
 
+    const EVALUATES: bool = true;
+
     fn create(c: Config, _: &Context) -> Result<Self, String> {
         c.faults.at_create()?;
+        if let Some(f) = c.evaluate_fault.as_deref().filter(|f| !["error", "nan"].contains(f)) {
+            return Err(format!("evaluate_fault: `{f}` is not one of error, nan"));
+        }
         Ok(Faulty {
             faults: c.faults,
             height: c.height,
             degree: c.degree,
             gamma: c.gamma,
             spoil_row: c.spoil_row,
+            unit: c.unit,
+            scale: c.scale,
+            evaluate_fault: c.evaluate_fault,
         })
     }
 
@@ -55,14 +84,7 @@ impl Plugin for Faulty {
     fn tick(&mut self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
         let value = self.faults.at_tick(f.tick)?;
         let now = f.tick >= self.faults.from_tick;
-        let mut row = AbiRow {
-            y: [f.state_position[2] - self.height, f.state_velocity[2], 0.0],
-            degree: 2,
-            has_hessian: 1,
-            gamma: -10.0,
-            ..AbiRow::EMPTY
-        };
-        row.a[2] = 1.0;
+        let mut row = self.row(f);
         if let Some(x) = value {
             row.y[0] = x;
         }
@@ -75,6 +97,36 @@ impl Plugin for Faulty {
         }
         f.rows[slot.offset as usize] = row;
         Ok(())
+    }
+
+    fn evaluate(&self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
+        let mut row = self.row(f);
+        if f.tick >= self.faults.from_tick {
+            match self.evaluate_fault.as_deref() {
+                Some("error") => return Err("injected error in evaluate".into()),
+                Some(_) => row.y[0] = f64::NAN,
+                None => {}
+            }
+        }
+        f.rows[slot.offset as usize] = row;
+        Ok(())
+    }
+}
+
+impl Faulty {
+    /// The plane's honest row at `f`'s state, with the declared unit and scale.
+    fn row(&self, f: &Frame) -> AbiRow {
+        let mut row = AbiRow {
+            y: [f.state_position[2] - self.height, f.state_velocity[2], 0.0],
+            degree: 2,
+            has_hessian: 1,
+            gamma: -10.0,
+            unit: self.unit,
+            scale: self.scale,
+            ..AbiRow::EMPTY
+        };
+        row.a[2] = 1.0;
+        row
     }
 }
 
