@@ -202,13 +202,26 @@ impl Simulation {
             });
         }
         let urdf_friction: Vec<f64> = joints.iter().map(|j| j.friction).collect();
-        let fidelity = crate::fidelity::fidelity(f, velocity_sensing, &urdf_friction);
-        let force_sensor = if f.sensors.force_noise_std.is_some() || f.sensors.force_bias.is_some() {
-            Some(ForceSensor::new(
-                Vector3::from(f.sensors.force_bias.unwrap_or([0.0; 3])),
-                f.sensors.force_noise_std.unwrap_or(0.0),
-                f.sensors.seed.unwrap_or(1),
-            ))
+        let fidelity = crate::fidelity::fidelity(
+            f,
+            velocity_sensing,
+            &urdf_friction,
+            f.plugins.iter().any(|p| p.kind.get_ref().0 == Kind::Operator),
+        );
+        let sn = &f.sensors;
+        let force_sensor = if sn.force_noise_std.is_some()
+            || sn.force_bias.is_some()
+            || sn.force_cutoff_hz.is_some()
+            || sn.force_handle_mass.is_some()
+        {
+            Some(
+                ForceSensor::new(
+                    Vector3::from(sn.force_bias.unwrap_or([0.0; 3])),
+                    sn.force_noise_std.unwrap_or(0.0),
+                    sn.seed.unwrap_or(1),
+                )
+                .with_dynamics(sn.force_handle_mass.unwrap_or(0.0), sn.force_cutoff_hz),
+            )
         } else {
             None
         };
@@ -409,6 +422,7 @@ impl Simulation {
         let mut dynamics = Dynamics::default();
         model.evaluate(&q0, &qd0, &mut dynamics);
         let has_reference = slots.iter().any(|s| s.kind == Kind::Reference);
+        let has_operator = slots.iter().any(|s| s.kind == Kind::Operator);
         let mut frame = Box::new(Frame::new(n as u32, inputs as u32, supervised.abi(), f.dt));
         frame.row_count = row_offset;
         let scratch = frame.clone();
@@ -487,6 +501,7 @@ impl Simulation {
             encoder,
             row_names,
             has_reference,
+            has_operator,
             tick_us: Default::default(),
             supervisor_us: Default::default(),
             paper: f.paper.clone(),

@@ -4,8 +4,9 @@
 use crate::report::Fidelity;
 use crate::scene::{SceneFile, VelocitySensing};
 
-/// The loop of scene `f`, built with `velocity` sensing.
-pub(crate) fn fidelity(f: &SceneFile, velocity: VelocitySensing, urdf_friction: &[f64]) -> Fidelity {
+/// The loop of scene `f`, built with `velocity` sensing; `operator`: an operator plugin acts
+/// on the arm.
+pub(crate) fn fidelity(f: &SceneFile, velocity: VelocitySensing, urdf_friction: &[f64], operator: bool) -> Fidelity {
     let mut idealisations = Vec::new();
     let mut modelled = Vec::new();
     let m = &f.model;
@@ -60,8 +61,22 @@ pub(crate) fn fidelity(f: &SceneFile, velocity: VelocitySensing, urdf_friction: 
         ),
         k => modelled.push(format!("{k} plant steps per tick, measured at each")),
     }
+    if operator {
+        modelled.push("operator force on the true state at every plant step".into());
+    }
     if f.sensors.force_noise_std.is_some() || f.sensors.force_bias.is_some() {
         modelled.push("F/T noise and bias".into());
+    }
+    // The F/T sensor's own dynamics matter where its reading is used or an operator pushes.
+    if operator || f.control.force_compensation {
+        match f.sensors.force_cutoff_hz {
+            Some(fc) => modelled.push(format!("F/T bandwidth {fc} Hz")),
+            None => idealisations.push("F/T sensor of unlimited bandwidth".into()),
+        }
+        match f.sensors.force_handle_mass.filter(|m| *m > 0.0) {
+            Some(m) => modelled.push(format!("a {m} kg handle beyond the F/T sensor")),
+            None => idealisations.push("no handle mass beyond the F/T sensor".into()),
+        }
     }
     Fidelity {
         idealised: !idealisations.is_empty(),

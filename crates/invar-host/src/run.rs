@@ -186,6 +186,8 @@ pub struct Simulation {
     pub(crate) encoder: Option<Encoder>,
     pub(crate) row_names: Vec<String>,
     pub(crate) has_reference: bool,
+    /// Some plugin is an operator (called before every plant step, `tick.rs`).
+    pub(crate) has_operator: bool,
     /// Whole-tick and supervisor-call durations (µs).
     pub(crate) tick_us: crate::histogram::Histogram,
     pub(crate) supervisor_us: crate::histogram::Histogram,

@@ -157,6 +157,11 @@ pub struct SensorSection {
     pub force_noise_std: Option<f64>,
     /// F/T sensor bias (N).
     pub force_bias: Option<[f64; 3]>,
+    /// F/T sensor bandwidth: a first-order low-pass at this cut-off (Hz); none: unlimited.
+    pub force_cutoff_hz: Option<f64>,
+    /// Mass of the handle between the F/T sensor and the operator's hand (kg, default 0): the
+    /// sensor sees the hand's force minus the handle's inertial force.
+    pub force_handle_mass: Option<f64>,
     /// Seed of the noise.
     pub seed: Option<u64>,
     /// The joint velocity the controller sees: `"exact"` (the plant's own; the default without

@@ -1,5 +1,6 @@
-//! One tick, top to bottom: sense, the plugins in phase order (each call checked, faulty
-//! plugins isolated), statistics, actuation, then the plant step. Nothing here allocates.
+//! One tick, top to bottom: sense, the controller's plugins in phase order (each call checked,
+//! faulty plugins isolated), statistics, actuation, then the plant steps, each after the
+//! operators' force on the true state (they act on the world). Nothing here allocates.
 
 use crate::actuation::Command;
 use crate::guard::{FrameGuard, group_names};
@@ -26,8 +27,8 @@ impl Simulation {
         self.supervisor_us.record(supervisor_time as f64);
     }
 
-    /// The control part of a tick: sense, plugins by phase, actuation (torques and operator
-    /// force set on the plant). Returns the supervisor call's time (µs).
+    /// The control part of a tick: sense, the controller's plugins by phase, actuation (torques
+    /// set on the plant). Returns the supervisor call's time (µs).
     pub fn control_phase(&mut self) -> f32 {
         let qd = self.sense();
         let supervisor_time = self.plugins();
@@ -37,7 +38,8 @@ impl Simulation {
     }
 
     /// The plant part of a tick: `[plant] substeps` rapier steps under the torques and force
-    /// set by [`Simulation::control_phase`] (held: zero-order hold); after each, the host's own
+    /// set by [`Simulation::control_phase`] (held: zero-order hold), the operators' force on the
+    /// plant's true state before each ([`Simulation::operators_on_truth`]); after each, the host's own
     /// figures on the true state: the obstacle clearance, the URDF joint limits, and the rows
     /// when the tick's are not on the true state or a set has faulted
     /// ([`Simulation::measure`]). Returns the time the measurement took.
@@ -45,6 +47,9 @@ impl Simulation {
         let k = self.substeps;
         let mut measuring = Duration::ZERO;
         for j in 1..=k {
+            if self.has_operator {
+                self.operators_on_truth(j == 1);
+            }
             self.plant.step();
             if let Some(c) = &self.clearance {
                 let t = Instant::now();
@@ -61,6 +66,52 @@ impl Simulation {
         }
         self.frame.tick += 1;
         measuring
+    }
+
+    /// The operators act on the world, not on the controller's view of it: before every plant
+    /// step, each operator plugin is called on a frame holding the plant's true state (the
+    /// model at the plant's q, q̇, at the plant's time), its output checked as in the control
+    /// phase, and its force applied and held over that step. The first step's force is the
+    /// tick's `operator_force` in the frame (for observers).
+    fn operators_on_truth(&mut self, first: bool) {
+        let n = self.model.dof();
+        let mut q = [0.0; MAX_DOF];
+        let mut qd = [0.0; MAX_DOF];
+        q[..n].copy_from_slice(self.plant.q());
+        qd[..n].copy_from_slice(self.plant.qd());
+        self.model.evaluate(&q[..n], &qd[..n], &mut self.truth);
+        let sc = &mut *self.scratch;
+        sc.clone_from_head(&self.frame);
+        sc.time = self.plant.time();
+        write_robot(sc, &self.truth, &q, &qd, n);
+        sc.operator_force = [0.0; 3];
+        for s in 0..self.slots.len() {
+            let slot = &mut self.slots[s];
+            if slot.kind != Kind::Operator || slot.faulted {
+                continue;
+            }
+            let start = Instant::now();
+            let result = slot.instance.tick(&mut self.scratch);
+            let took = start.elapsed();
+            let failure = match result {
+                Err(e) => Some(e),
+                Ok(()) if took > self.call_budget => Some(format!(
+                    "its tick took {:.1} ms, beyond the budget of {} ms ([limits] call_budget_ms); its output is discarded",
+                    took.as_secs_f64() * 1e3,
+                    self.call_budget.as_millis()
+                )),
+                Ok(()) => crate::limits::output_fault(&self.scratch, slot.kind, slot.instance.slot, &self.limits),
+            };
+            if let Some(message) = failure {
+                self.fault(s, message);
+                self.scratch.operator_force = [0.0; 3];
+            }
+        }
+        let force = self.scratch.operator_force;
+        self.plant.set_tool_force(Vector3::from(force));
+        if first {
+            self.frame.operator_force = force;
+        }
     }
 
     /// Plant → frame: q (through the encoder model), q̇ (the plant's, or estimated from the
@@ -87,7 +138,7 @@ impl Simulation {
         write_robot(fr, &self.run.dynamics, &q, &qd, n);
         let true_force = self.plant.tool_force();
         let measured = match &mut self.run.force_sensor {
-            Some(s) => s.measure(&true_force),
+            Some(s) => s.read(&true_force, &self.plant.tool_position(), self.dt),
             None => true_force,
         };
         fr.measured_force = measured.into();
@@ -138,6 +189,10 @@ impl Simulation {
         let mut last = Instant::now();
         for s in 0..self.slots.len() {
             let slot = &mut self.slots[s];
+            // Operators act on the world, in the plant phase.
+            if slot.kind == Kind::Operator {
+                continue;
+            }
             if slot.faulted {
                 Simulation::safe_output(&mut self.frame, slot, &self.run.guard);
                 self.run.guard.accept(&self.frame, slot.kind, slot.instance.slot);
@@ -206,7 +261,7 @@ impl Simulation {
         supervisor_time
     }
 
-    /// u_cor → torques (the scene's [`crate::actuation::Actuation`]), and the operator force.
+    /// u_cor → torques (the scene's [`crate::actuation::Actuation`]).
     fn actuate(&mut self, qd: &[f64; MAX_DOF]) {
         let n = self.model.dof();
         let m = self.frame.inputs as usize;
@@ -241,7 +296,6 @@ impl Simulation {
         }
         let applied = self.run.delay.pass(&self.run.rac_out.tau);
         self.plant.set_torques(&applied[..n]);
-        self.plant.set_tool_force(Vector3::from(fr.operator_force));
     }
 
     /// Plugin `s` failed with `message`: isolated for the rest of the run (its safe output

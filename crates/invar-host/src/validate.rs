@@ -226,6 +226,22 @@ impl Scene {
         if let Some(v) = &s.force_bias {
             c.values(&["sensors", "force_bias"], v, within(-1e6, 1e6), "a bias within ±1e6 N")?;
         }
+        if let Some(v) = s.force_cutoff_hz {
+            c.value(
+                &["sensors", "force_cutoff_hz"],
+                v,
+                |x| x > 0.0 && x <= 1e9,
+                "a cut-off in (0, 1e9] Hz",
+            )?;
+        }
+        if let Some(v) = s.force_handle_mass {
+            c.value(
+                &["sensors", "force_handle_mass"],
+                v,
+                within(0.0, 1e3),
+                "a mass in [0, 1000] kg",
+            )?;
+        }
         if let Some(v) = s.velocity_cutoff_hz {
             c.value(
                 &["sensors", "velocity_cutoff_hz"],

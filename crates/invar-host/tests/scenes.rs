@@ -243,23 +243,28 @@ fn realistic_haptic_scene_meets_its_targets_on_the_true_state() {
     eprintln!("{}", r.summary());
     assert!(r.faults.is_empty(), "{:?}", r.faults);
     assert!(!r.fidelity.idealised, "{}", r.fidelity.label());
-    // Target: y₆ on x_d ≤ 2.5e-5 m (the paper's chattering); documented 2.1e-7 m (between
-    // samples: x_d at the samples stays within 1e-10 m), within 3×.
+    // Target: y₆ on x_d ≤ 2.5e-5 m (the paper's chattering); documented 1.0e-7 m (between
+    // samples: x_d at the samples stays within 1e-10 m), within 3×. The hand pushes on the
+    // true state at every plant step and the F/T sensor lags (500 Hz) and sees a 0.2 kg
+    // handle: before that, 2.1e-7 m.
     let floor = r.constraints.iter().find(|c| c.name.ends_with("cosine_floor")).unwrap();
     let on_xd = floor.max_y_reference.unwrap();
     assert!(
-        on_xd <= 6.3e-7 && on_xd > 2.1e-7 / 3.0,
+        on_xd <= 3.0e-7 && on_xd > 1.0e-7 / 3.0,
         "y6 on x_d {on_xd} (target 2.5e-5)"
     );
-    // The heavier arm sags into the floor: documented 3.6e-3 m on the tool, within 3×.
+    // The heavier arm sags into the floor: documented 3.8e-3 m on the tool, within 3×.
     assert!(
-        floor.max_y > 3.6e-3 / 3.0 && floor.max_y < 3.6e-3 * 3.0,
+        floor.max_y > 3.8e-3 / 3.0 && floor.max_y < 3.8e-3 * 3.0,
         "y6 on the tool {}",
         floor.max_y
     );
-    // Net dissipative: documented net −5.2e-2 J, positive part 1.7e-7 J; within 3×.
+    // The inner loop's error: documented 3.5e-3 m RMS (the paper's hardware: ≈ 2e-3 m); within 3×.
+    let inner = r.inner_loop_rmse_m.unwrap();
+    assert!(inner > 3.5e-3 / 3.0 && inner < 3.5e-3 * 3.0, "inner loop {inner}");
+    // Net dissipative: documented net −5.0e-2 J, positive part 1.4e-7 J; within 3×.
     let w = r.corrective_work.unwrap();
-    assert!(w.net_j < -1.7e-2 && w.positive_j < 5.1e-7, "corrective work {w:?}");
+    assert!(w.net_j < -1.7e-2 && w.positive_j < 4.3e-7, "corrective work {w:?}");
     assert_eq!(r.max_active_constraints, 3);
 }
 

@@ -139,27 +139,73 @@ impl NoiseSource {
     }
 }
 
-/// A force sensor at the tool: reading = true force + bias + N(0, σ²) per axis.
+/// A force sensor between the tool and its handle, read once per tick: the force the handle
+/// passes on is the operator's force minus the handle's inertial force (a handle of
+/// `handle_mass` beyond the sensor, accelerating with the tool), seen through a first-order
+/// low-pass of `cutoff_hz` (the sensor's bandwidth; none: unlimited), plus bias and
+/// N(0, σ²) noise per axis.
 #[derive(Debug, Clone)]
 pub struct ForceSensor {
     /// Constant offset per axis (N).
     pub bias: Vector3<f64>,
     /// Standard deviation of the noise per axis (N).
     pub noise_std: f64,
+    /// Mass between the sensor and the operator's hand (kg).
+    pub handle_mass: f64,
+    /// Bandwidth of the first-order low-pass (Hz); `None`: unlimited.
+    pub cutoff_hz: Option<f64>,
     noise: NoiseSource,
+    /// The low-pass's state (N).
+    filtered: Option<Vector3<f64>>,
+    /// The tool's true position at the last two readings (for its acceleration).
+    positions: [Option<Vector3<f64>>; 2],
 }
 
 impl ForceSensor {
-    /// A sensor with the given bias, noise level and seed.
+    /// A sensor with the given bias, noise level and seed (no handle mass, unlimited
+    /// bandwidth: [`ForceSensor::with_dynamics`] adds them).
     pub fn new(bias: Vector3<f64>, noise_std: f64, seed: u64) -> Self {
         ForceSensor {
             bias,
             noise_std,
+            handle_mass: 0.0,
+            cutoff_hz: None,
             noise: NoiseSource::new(seed),
+            filtered: None,
+            positions: [None, None],
         }
     }
 
-    /// The reading for the true force `f`.
+    /// The same sensor with a handle of `handle_mass` (kg) beyond it and a bandwidth of
+    /// `cutoff_hz`.
+    pub fn with_dynamics(mut self, handle_mass: f64, cutoff_hz: Option<f64>) -> Self {
+        self.handle_mass = handle_mass;
+        self.cutoff_hz = cutoff_hz;
+        self
+    }
+
+    /// The reading for the operator's true force `f` on the handle, with the tool's true
+    /// position `p` now, one reading every `dt` seconds. The handle's acceleration is the
+    /// second difference of the last three positions (zero until there are three).
+    pub fn read(&mut self, f: &Vector3<f64>, p: &Vector3<f64>, dt: f64) -> Vector3<f64> {
+        let accel = match self.positions {
+            [Some(p1), Some(p2)] => (p - 2.0 * p1 + p2) / (dt * dt),
+            _ => Vector3::zeros(),
+        };
+        self.positions = [Some(*p), self.positions[0]];
+        let passed = f - self.handle_mass * accel;
+        let seen = match (self.cutoff_hz, self.filtered) {
+            (Some(fc), Some(y)) => {
+                let alpha = dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * fc));
+                y + alpha * (passed - y)
+            }
+            _ => passed,
+        };
+        self.filtered = Some(seen);
+        self.measure(&seen)
+    }
+
+    /// Bias and noise on `f` (no dynamics).
     pub fn measure(&mut self, f: &Vector3<f64>) -> Vector3<f64> {
         let mut out = f + self.bias;
         if self.noise_std > 0.0 {
@@ -174,6 +220,36 @@ impl ForceSensor {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_force_sensor_lags_and_sees_the_handles_inertia() {
+        // A constant 10 N through a 100 Hz sensor at 2 kHz: the first-order step response.
+        let dt = 0.0005;
+        let mut s = ForceSensor::new(Vector3::zeros(), 0.0, 1).with_dynamics(0.0, Some(100.0));
+        let f = Vector3::new(10.0, 0.0, 0.0);
+        let p = Vector3::zeros();
+        let mut first = None;
+        let zero = Vector3::zeros();
+        for k in 0..200 {
+            let r = s.read(if k == 0 { &zero } else { &f }, &p, dt);
+            if k == 1 {
+                first = Some(r.x);
+            }
+        }
+        let alpha = dt / (dt + 1.0 / (2.0 * std::f64::consts::PI * 100.0));
+        assert!((first.unwrap() - 10.0 * alpha).abs() < 1e-12, "{first:?}");
+        // 200 samples = 0.1 s = 63 time constants: settled.
+        assert!((s.read(&f, &p, dt).x - 10.0).abs() < 1e-9);
+        // A 0.2 kg handle accelerating at 3 m/s² along z (p = 1.5 t²): the sensor sees
+        // f − m a from the third reading on.
+        let mut s = ForceSensor::new(Vector3::zeros(), 0.0, 1).with_dynamics(0.2, None);
+        let mut r = Vector3::zeros();
+        for k in 0..5 {
+            let t = k as f64 * dt;
+            r = s.read(&f, &Vector3::new(0.0, 0.0, 1.5 * t * t), dt);
+        }
+        assert!((r.z + 0.2 * 3.0).abs() < 1e-9 && (r.x - 10.0).abs() < 1e-12, "{r:?}");
+    }
 
     #[test]
     fn encoder_rounds_to_counts() {
