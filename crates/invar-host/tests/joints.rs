@@ -14,10 +14,8 @@ fn shipped() -> String {
 fn joint_space_supervision_keeps_workspace_and_joint_limit_rows() {
     let report = run_scene(
         shipped(),
-        &RunOptions {
-            duration: Some(6.0),
-            ..Default::default()
-        },
+        // The whole 15 s run, as documented.
+        &RunOptions::default(),
     )
     .unwrap();
     assert!(!report.faulted, "{:?}", report.faults);

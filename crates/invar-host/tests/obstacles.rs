@@ -54,6 +54,21 @@ fn every_supervised_pair_keeps_its_distance_on_the_true_poses_and_the_passthroug
     }
     assert_eq!(r.contact_steps, 0, "the supervised arm touched something");
 
+    // The CBF-QP baseline: documented 4.2e-5 m below d_safe at the closest; within 3×.
+    let c = run_scene(shipped("panda_obstacles_cbf"), &RunOptions::default()).unwrap();
+    let closest = c
+        .clearance
+        .iter()
+        .filter(|p| LINKS.contains(&p.link.as_str()))
+        .map(|p| p.min_distance_m)
+        .fold(f64::INFINITY, f64::min);
+    let below = D_SAFE - closest;
+    assert!(
+        below > 4.2e-5 / 3.0 && below < 4.2e-5 * 3.0,
+        "CBF: {below} m below d_safe"
+    );
+    assert_eq!(c.contact_steps, 0);
+
     let p = run_scene(shipped("panda_obstacles_passthrough"), &RunOptions::default()).unwrap();
     assert!(p.contact_steps > 100, "{}", p.contact_steps);
     assert!(

@@ -204,6 +204,29 @@ fn realistic_trajectory_scene_meets_its_target_on_the_true_state() {
     assert!(between > 0.0, "{between}");
     assert!(r.max_active_constraints >= 2);
     assert!(r.sensed_rows.is_empty() && r.unmeasured.is_empty(), "{}", r.headline());
+    // Documented: 1650 saturated ticks (the 8.5 N·m limits); within 3×.
+    assert!(
+        r.saturated_ticks > 1650 / 3 && r.saturated_ticks < 1650 * 3,
+        "{} saturated ticks",
+        r.saturated_ticks
+    );
+}
+
+#[test]
+fn without_the_delay_prediction_the_realistic_scene_overshoots_more() {
+    // Documented: 6.3e-5 m without `predict_delay` (3.2e-5 m with it); within 3×.
+    let path = variant(
+        "trajectory_realistic.toml",
+        &[("predict_delay = true", "predict_delay = false")],
+        "",
+    );
+    let r = run_scene(&path, &RunOptions::default()).unwrap();
+    assert!(r.faults.is_empty(), "{:?}", r.faults);
+    assert!(
+        r.max_violation_m > 6.3e-5 / 3.0 && r.max_violation_m < 6.3e-5 * 3.0,
+        "{}",
+        r.max_violation_m
+    );
 }
 
 #[test]
