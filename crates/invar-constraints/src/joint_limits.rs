@@ -61,12 +61,30 @@ impl JointLimits {
             .collect()
     }
 
+    /// Which rows of the 4-per-joint layout of [`JointLimits::rows`] exist for these limits:
+    /// a position row only where its limit is finite (a continuous joint has none), a velocity
+    /// row where the speed limit is finite. Indices into that layout, in order.
+    pub fn kept(lower: &[f64], upper: &[f64], vmax: &[f64]) -> Vec<usize> {
+        (0..lower.len())
+            .flat_map(|i| {
+                [
+                    (4 * i, upper[i].is_finite()),
+                    (4 * i + 1, lower[i].is_finite()),
+                    (4 * i + 2, vmax[i].is_finite()),
+                    (4 * i + 3, vmax[i].is_finite()),
+                ]
+            })
+            .filter_map(|(k, exists)| exists.then_some(k))
+            .collect()
+    }
+
     /// Writes 4 rows per joint into `out`, for joint accelerations q̈ᵢ = gainᵢᵀu + driftᵢ under
     /// the supervised input u: on a Cartesian double integrator through resolved acceleration
     /// control gainᵢ is row i of J⁻¹ and drift = −J⁻¹J̇q̇; on the joints (q̈ = u) gainᵢ = eᵢ and
     /// drift = 0, and the position rows then carry their (zero) Hessian, so that sampled mode
-    /// predicts them exactly. `lower`, `upper`, `vmax` are the URDF limits. Joints with infinite
-    /// position limits (continuous) get rows that never bind.
+    /// predicts them exactly. `lower`, `upper`, `vmax` are the URDF limits. A row whose limit
+    /// is infinite (a continuous joint's position rows) is left as it is in `out`: not a row,
+    /// and no stand-in value ([`JointLimits::kept`] says which rows are).
     #[allow(clippy::too_many_arguments)]
     pub fn rows(
         &self,
@@ -85,22 +103,28 @@ impl JointLimits {
             let a = gain[i];
             let neg = a.map(|v| -v);
             let b = drift[i];
-            let finite = |x: f64| if x.is_finite() { x } else { f64::MAX.sqrt() };
-            let (hi, lo) = (
-                q[i] - finite(upper[i] - self.margin),
-                finite(lower[i] + self.margin) - q[i],
-            );
-            if on_joints {
-                // y = ±qᵢ + c: ẏ = ±q̇ᵢ and ÿ = ±uᵢ follow from the gradient ±eᵢ and the state's velocity.
-                out[4 * i] = Row::position(hi, &a[..q.len()], &zero, qd, self.gamma);
-                out[4 * i + 1] = Row::position(lo, &neg[..q.len()], &zero, qd, self.gamma);
-            } else {
-                out[4 * i] = Row::new2(hi, qd[i], self.gamma, &a, b);
-                out[4 * i + 1] = Row::new2(lo, -qd[i], self.gamma, &neg, -b);
+            let (hi, lo) = (q[i] - (upper[i] - self.margin), (lower[i] + self.margin) - q[i]);
+            // y = ±qᵢ + c: on the joints ẏ = ±q̇ᵢ and ÿ = ±uᵢ follow from the gradient ±eᵢ and
+            // the state's velocity.
+            if upper[i].is_finite() {
+                out[4 * i] = if on_joints {
+                    Row::position(hi, &a[..q.len()], &zero, qd, self.gamma)
+                } else {
+                    Row::new2(hi, qd[i], self.gamma, &a, b)
+                };
             }
-            let v = finite(vmax[i] * self.velocity_scale);
-            out[4 * i + 2] = Row::new1(qd[i] - v, &a, b);
-            out[4 * i + 3] = Row::new1(-qd[i] - v, &neg, -b);
+            if lower[i].is_finite() {
+                out[4 * i + 1] = if on_joints {
+                    Row::position(lo, &neg[..q.len()], &zero, qd, self.gamma)
+                } else {
+                    Row::new2(lo, -qd[i], self.gamma, &neg, -b)
+                };
+            }
+            if vmax[i].is_finite() {
+                let v = vmax[i] * self.velocity_scale;
+                out[4 * i + 2] = Row::new1(qd[i] - v, &a, b);
+                out[4 * i + 3] = Row::new1(-qd[i] - v, &neg, -b);
+            }
         }
     }
 }

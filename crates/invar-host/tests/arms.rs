@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::scratch_dir;
+use common::{arm_urdf, scratch_dir};
 use invar_host::{RunOptions, run_scene};
 
 /// URDF, tool link, tool offset, initial q, the joint pulled past its upper limit, its target.
@@ -251,4 +251,69 @@ discretization = "semi_implicit_euler"
     for c in report.constraints.iter() {
         assert_eq!(c.active_ticks, 0, "{} bound", c.name);
     }
+}
+
+#[test]
+fn a_continuous_joint_has_no_position_rows_and_the_finite_rows_hold() {
+    // The 3-joint test arm with its base joint continuous; a PD pulls that joint to 4 rad (past
+    // where a ±2.8 rad limit would be) and the elbow past its 2.8 rad limit.
+    let text = std::fs::read_to_string(arm_urdf(3)).unwrap().replacen(
+        "name=\"j0\" type=\"revolute\"",
+        "name=\"j0\" type=\"continuous\"",
+        1,
+    );
+    let urdf = scratch_dir().join("arm3-continuous.urdf");
+    std::fs::write(&urdf, text).unwrap();
+    let scene = format!(
+        r#"robot = "{}"
+dt = 0.0005
+duration = 3.0
+initial_q = [0.0, 0.3, 0.5]
+[plant]
+friction = [0.0, 0.0, 0.0]
+[control]
+supervised = "joints"
+[[plugins]]
+kind = "nominal"
+path = "invar_plugin_joint_pd"
+[plugins.config]
+kp = 25.0
+target = [4.0, 0.3, 3.5]
+[[plugins]]
+kind = "constraint"
+path = "invar_plugin_joint_limits"
+[plugins.config]
+gamma = -20.0
+margin = 0.05
+[[plugins]]
+kind = "supervisor"
+path = "invar_plugin_invariance"
+[plugins.config]
+mode = "sampled"
+discretization = "semi_implicit_euler"
+"#,
+        urdf.display()
+    );
+    let path = scratch_dir().join("continuous.toml");
+    std::fs::write(&path, scene).unwrap();
+    let r = run_scene(&path, &RunOptions::default()).unwrap();
+    assert!(r.faults.is_empty(), "{:?}", r.faults);
+    // Two velocity rows for the continuous joint, four for each other.
+    let names: Vec<&str> = r.constraints.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names.len(), 2 + 4 + 4, "{names:?}");
+    assert!(
+        !names
+            .iter()
+            .any(|n| n.ends_with("/q0_upper") || n.ends_with("/q0_lower")),
+        "{names:?}"
+    );
+    // The continuous joint went on past 2.8 rad; the host reports no position limit for it.
+    assert_eq!(r.joint_limits[0].max_position_excess, None);
+    // Every finite row holds: the elbow's upper row binds.
+    let elbow = r.constraints.iter().find(|c| c.name.ends_with("/q2_upper")).unwrap();
+    assert!(elbow.active_ticks > 100, "{elbow:?}");
+    // Measured 1.4e-9 rad (the elbow's row while the joints also run at their speed limit);
+    // within 3×.
+    assert!(r.max_violation_rows_rad <= 4.3e-9, "{}", r.headline());
+    assert_eq!(r.max_joint_excess_rad, 0.0, "{:?}", r.joint_limits);
 }

@@ -1,5 +1,6 @@
 //! `joint-limits`: the URDF joint position limits (relative degree 2) and velocity limits
-//! (relative degree 1) as rows, four per joint, for any number of joints.
+//! (relative degree 1) as rows, four per joint, for any number of joints; a continuous joint
+//! (no position limits) has its two velocity rows only.
 //!
 //! - `supervised = "joints"` (q̈ = u): the rows are direct, with exact sampled prediction.
 //! - `supervised = "tool"` (ẍ = u under resolved acceleration control): through
@@ -22,6 +23,8 @@ pub struct Limits {
     lower: [f64; MAX_DOF],
     upper: [f64; MAX_DOF],
     velocity: [f64; MAX_DOF],
+    /// The rows that exist, as indices into the 4-per-joint layout ([`JointLimits::kept`]).
+    kept: Vec<usize>,
     /// The rows before conversion, kept so that no tick initialises them afresh.
     scratch: RefCell<[Row; 4 * MAX_DOF]>,
 }
@@ -72,9 +75,16 @@ impl Constraint for Limits {
             }
         };
         let names = (0..dof).map(|k| format!("q{k}")).collect::<Vec<_>>();
+        let kept = JointLimits::kept(
+            &info.joint_lower[..dof],
+            &info.joint_upper[..dof],
+            &info.joint_velocity[..dof],
+        );
+        let all = JointLimits::names(&names);
         Ok(Limits {
             set,
-            names: JointLimits::names(&names),
+            names: kept.iter().map(|&k| all[k].clone()).collect(),
+            kept,
             dof,
             on_joints,
             prismatic: invar_sdk::kinematics::prismatic_joints(info),
@@ -116,8 +126,8 @@ impl Constraint for Limits {
             self.on_joints,
             &mut rows[..],
         );
-        for (k, (o, r)) in out.iter_mut().zip(rows.iter()).enumerate() {
-            invar_supervisor::abi::row_into_abi(r, o, f.inputs as usize);
+        for (o, &k) in out.iter_mut().zip(&self.kept) {
+            invar_supervisor::abi::row_into_abi(&rows[k], o, f.inputs as usize);
             // Rows 4i, 4i + 1 bound joint i's position (rad, or m for a prismatic joint), the
             // other two its velocity.
             o.unit = match (k % 4 < 2, self.prismatic[k / 4]) {
