@@ -31,9 +31,10 @@ pub(crate) enum Stat {
 }
 
 impl Simulation {
-    /// Measures the true state after plant step `j` of `k` in this tick (`j == k`: the next
-    /// sampling instant). Allocation-free.
-    pub(crate) fn measure(&mut self, j: u32, k: u32) {
+    /// The scratch frame on the plant's true state now: the frame's head (everything but the
+    /// rows, so that no field can be forgotten), then the model at the plant's q, q̇ in its
+    /// robot fields and the plant's time. Returns the true q, q̇. Allocation-free.
+    pub(crate) fn truth_frame(&mut self) -> ([f64; MAX_DOF], [f64; MAX_DOF]) {
         let n = self.model.dof();
         let mut q = [0.0; MAX_DOF];
         let mut qd = [0.0; MAX_DOF];
@@ -41,10 +42,18 @@ impl Simulation {
         qd[..n].copy_from_slice(self.plant.qd());
         self.model.evaluate(&q[..n], &qd[..n], &mut self.truth);
         let sc = &mut *self.scratch;
-        // Everything but the rows, so that no field can be forgotten; then the true state.
         sc.clone_from_head(&self.frame);
         sc.time = self.plant.time();
         write_robot(sc, &self.truth, &q, &qd, n);
+        (q, qd)
+    }
+
+    /// Measures the true state after plant step `j` of `k` in this tick (`j == k`: the next
+    /// sampling instant). Allocation-free.
+    pub(crate) fn measure(&mut self, j: u32, k: u32) {
+        let n = self.model.dof();
+        let (q, qd) = self.truth_frame();
+        let sc = &mut *self.scratch;
         let into = if j == k { Stat::Sample } else { Stat::Between };
         match self.supervised {
             Supervised::Tool => {

@@ -74,17 +74,8 @@ impl Simulation {
     /// phase, and its force applied and held over that step. The first step's force is the
     /// tick's `operator_force` in the frame (for observers).
     fn operators_on_truth(&mut self, first: bool) {
-        let n = self.model.dof();
-        let mut q = [0.0; MAX_DOF];
-        let mut qd = [0.0; MAX_DOF];
-        q[..n].copy_from_slice(self.plant.q());
-        qd[..n].copy_from_slice(self.plant.qd());
-        self.model.evaluate(&q[..n], &qd[..n], &mut self.truth);
-        let sc = &mut *self.scratch;
-        sc.clone_from_head(&self.frame);
-        sc.time = self.plant.time();
-        write_robot(sc, &self.truth, &q, &qd, n);
-        sc.operator_force = [0.0; 3];
+        self.truth_frame();
+        self.scratch.operator_force = [0.0; 3];
         for s in 0..self.slots.len() {
             let slot = &mut self.slots[s];
             if slot.kind != Kind::Operator || slot.faulted {
