@@ -292,6 +292,44 @@ fn realistic_haptic_scene_meets_its_targets_on_the_true_state() {
 }
 
 #[test]
+fn the_hand_pushes_on_the_true_state_at_every_plant_step() {
+    // With 10 plant steps per tick the hand's force is recomputed before each (on the plant's
+    // true state), so the force the plant holds at the end of a tick (the last step's) differs
+    // from the tick's first one (the frame's `operator_force`) while the hand and the arm move;
+    // a force computed once per tick on the sensed state would be the same all tick.
+    let scene = invar_host::Scene::load(scene("haptic_realistic.toml")).unwrap();
+    let opts = RunOptions {
+        duration: Some(0.5),
+        ..Default::default()
+    };
+    let mut sim = invar_host::Simulation::new(&scene, &opts).unwrap();
+    let mut differing = 0;
+    let mut largest: f64 = 0.0;
+    for _ in 0..sim.total_ticks() {
+        sim.step();
+        let first = sim.frame().operator_force;
+        let last = sim.plant().tool_force();
+        let d = (0..3).map(|k| (last[k] - first[k]).abs()).fold(0.0, f64::max);
+        differing += (d > 0.0) as u32;
+        largest = largest.max(d);
+    }
+    let r = sim.report(0.0);
+    assert!(r.faults.is_empty(), "{:?}", r.faults);
+    assert!(
+        differing > 100 && largest > 1e-6,
+        "{differing} ticks differ, by up to {largest} N"
+    );
+    assert!(
+        r.fidelity
+            .modelled
+            .iter()
+            .any(|m| m == "operator force on the true state at every plant step"),
+        "{}",
+        r.fidelity.label()
+    );
+}
+
+#[test]
 fn substeps_show_the_continuous_time_rule_overshooting_between_samples() {
     // The exact (continuous-time) rule, the plant stepped 10 times per tick: the worst violation
     // lies between two samples. Documented (README): 5.9e-5 m; within 3×.
