@@ -104,6 +104,11 @@ impl Simulation {
     /// non-finite y ends the set's measurement and faults it. Allocation-free but for that.
     pub(crate) fn evaluate_rows(&mut self, into: Stat, measured: bool) {
         let cartesian = self.supervised != Supervised::Joints;
+        let pick: fn(&mut RowStats) -> &mut f64 = match into {
+            Stat::Sample => |s| &mut s.max_y,
+            Stat::Between => |s| &mut s.max_y_between,
+            Stat::Reference => |s| &mut s.max_y_reference,
+        };
         for s in 0..self.slots.len() {
             let slot = &mut self.slots[s];
             let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
@@ -132,11 +137,6 @@ impl Simulation {
             }
             for i in o..o + c {
                 let r = &self.scratch.rows[i];
-                let pick: fn(&mut RowStats) -> &mut f64 = match into {
-                    Stat::Sample => |s| &mut s.max_y,
-                    Stat::Between => |s| &mut s.max_y_between,
-                    Stat::Reference => |s| &mut s.max_y_reference,
-                };
                 self.run.rows[i].count(r, r.y[0], cartesian, pick);
             }
         }

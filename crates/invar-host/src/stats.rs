@@ -86,9 +86,7 @@ impl RowUnit {
             _ => RowUnit::Other,
         }
     }
-}
 
-impl RowUnit {
     /// As the report names it.
     pub(crate) fn name(self) -> &'static str {
         match self {
