@@ -443,6 +443,10 @@ impl Simulation {
         }
         let kinds: Vec<_> = slots.iter().map(|s| (s.kind, s.instance.reads)).collect();
         let guard = FrameGuard::new(&frame, &kinds);
+        let fallback = crate::fault::Fallback::new(inputs, f.dt, substeps).map_err(|e| HostError::Scene {
+            at: Location::file(&scene.path),
+            message: format!("the host's built-in supervisor: {e}"),
+        })?;
         Ok(Simulation {
             run: RunState {
                 clearance: clearance_stats,
@@ -477,6 +481,8 @@ impl Simulation {
                 measuring: measures_truth,
                 unmeasured: vec![None; slots.len()],
                 joints: crate::measure::joints::EMPTY,
+                rows_state: [[0.0; MAX_INPUTS]; 2],
+                fallback,
             },
             joint_meter: crate::measure::joints::JointLimitMeter::new(&joints),
             joint_names: joints.iter().map(|j| j.name.clone()).collect(),

@@ -14,6 +14,7 @@ mod clearance;
 mod config_text;
 mod delay;
 mod error;
+mod fault;
 mod fidelity;
 mod guard;
 mod histogram;

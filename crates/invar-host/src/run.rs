@@ -147,6 +147,11 @@ pub(crate) struct RunState {
     pub(crate) unmeasured: Vec<Option<(u64, String)>>,
     /// The URDF joint limits measured so far (`measure/joints.rs`).
     pub(crate) joints: crate::measure::joints::JointLimitStats,
+    /// The supervised state the guard's rows (every set's last accepted) hold at: the last
+    /// tick's, from which a faulted set's rows are carried (`fault/held.rs`).
+    pub(crate) rows_state: crate::fault::State,
+    /// The built-in supervisor that replaces a faulted one (`fault/fallback.rs`).
+    pub(crate) fallback: crate::fault::Fallback,
 }
 
 /// A scene, built and ready to tick.

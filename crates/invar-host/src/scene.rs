@@ -79,12 +79,12 @@ pub struct FaultsSection {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ConstraintFault {
-    /// Brake the arm to rest (the supervisor's input is replaced by −ṡ/0.1 s), as for a
-    /// failed supervisor: rows frozen at the set's last valid tick protect nothing once the
-    /// arm moves on.
+    /// Brake the arm to rest within the rows: the supervisor gets the braking nominal
+    /// −ṡ/0.1 s, on every set's rows, the failed set's last valid ones carried along the state.
     #[default]
     Brake,
-    /// Keep the set's last valid rows and go on (the run is marked faulted).
+    /// Carry the set's last valid rows along the state and go on under the nominal (the run is
+    /// marked faulted).
     Hold,
 }
 

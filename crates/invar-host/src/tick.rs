@@ -3,9 +3,9 @@
 //! operators' force on the true state (they act on the world). Nothing here allocates.
 
 use crate::actuation::Command;
-use crate::guard::{FrameGuard, group_names};
-use crate::run::{BRAKE_TIME_CONSTANT, Simulation, Slot};
-use crate::scene::{ConstraintFault, Kind, Supervised};
+use crate::guard::group_names;
+use crate::run::Simulation;
+use crate::scene::{Kind, Supervised};
 use invar_abi::{Frame, MAX_DOF, MAX_INPUTS};
 use invar_model::Dynamics;
 use invar_model::rac::ForwardDynamics;
@@ -185,11 +185,19 @@ impl Simulation {
                 continue;
             }
             if slot.faulted {
-                Simulation::safe_output(&mut self.frame, slot, &self.run.guard);
+                self.safe_output(s);
+                let slot = &self.slots[s];
                 self.run.guard.accept(&self.frame, slot.kind, slot.instance.slot);
                 continue;
             }
             if slot.kind == Kind::Supervisor {
+                // A constraint set failed earlier and the scene brakes on that: the supervisor
+                // gets the braking nominal, so that the arm comes to rest within the rows.
+                if self.run.braking {
+                    let fr = &mut *self.frame;
+                    fr.u_nominal = crate::fault::brake(&fr.state_velocity, fr.inputs as usize);
+                    self.run.guard.accept(fr, Kind::Nominal, slot.instance.slot);
+                }
                 last = Instant::now();
             }
             let result = slot.instance.tick(&mut self.frame);
@@ -213,18 +221,11 @@ impl Simulation {
             match failure {
                 Some(message) => {
                     self.fault(s, message);
-                    let slot = &self.slots[s];
-                    Simulation::safe_output(&mut self.frame, slot, &self.run.guard);
+                    self.safe_output(s);
                 }
                 None if slot.kind == Kind::Reference => {
                     let fr = &*self.frame;
                     slot.backup_reference = [fr.reference_position, fr.reference_velocity, fr.reference_acceleration];
-                }
-                // A constraint set failed earlier (and the scene brakes on that): the healthy
-                // supervisor's status stands, its input does not.
-                None if slot.kind == Kind::Supervisor && self.run.braking => {
-                    let fr = &mut *self.frame;
-                    fr.u_corrected = brake(&fr.state_velocity, fr.inputs as usize);
                 }
                 None => {}
             }
@@ -249,6 +250,9 @@ impl Simulation {
                 message,
             });
         }
+        // The state this tick's rows hold at, from which a set that fails next tick carries
+        // them (`fault/held.rs`).
+        self.run.rows_state = [self.frame.state_position, self.frame.state_velocity];
         supervisor_time
     }
 
@@ -288,71 +292,6 @@ impl Simulation {
         let applied = self.run.delay.pass(&self.run.rac_out.tau);
         self.plant.set_torques(&applied[..n]);
     }
-
-    /// Plugin `s` failed with `message`: isolated for the rest of the run (its safe output
-    /// from now on), the fault in the report. A failed constraint set is measured on the true
-    /// state from now on (its rows in the frame are frozen), or unmeasured if it cannot be.
-    pub(crate) fn fault(&mut self, s: usize, message: String) {
-        let slot = &mut self.slots[s];
-        slot.faulted = true;
-        if slot.kind == Kind::Constraint {
-            let (o, c) = (slot.instance.slot.offset as usize, slot.instance.slot.count as usize);
-            if slot.instance.has_evaluate() {
-                self.run.row_measured[o..o + c].fill(true);
-                self.run.measuring = true;
-            } else if self.run.unmeasured[s].is_none() {
-                self.run.unmeasured[s] = Some((
-                    self.frame.tick,
-                    "faulted, and it offers no evaluate: its rows after the fault are not measured".into(),
-                ));
-            }
-        }
-        let brakes = slot.kind == Kind::Constraint && self.constraint_fault == ConstraintFault::Brake;
-        self.run.braking |= brakes;
-        let action = match slot.kind {
-            Kind::Reference => "holding its last reference",
-            Kind::Nominal => "nominal input replaced by braking",
-            Kind::Constraint if brakes => "keeping its last valid rows; the host brakes the arm to rest",
-            Kind::Constraint => "keeping its last valid rows ([faults] constraint = \"hold\"); run marked faulted",
-            Kind::Supervisor => "the host brakes the arm to rest",
-            Kind::Operator => "operator force set to zero",
-        };
-        tracing::error!(plugin = %slot.name, tick = self.frame.tick, "{message}; {action}");
-        self.run.faults.push(crate::report::Fault {
-            tick: self.frame.tick,
-            plugin: slot.name.clone(),
-            message: format!("{message}; {action}"),
-        });
-    }
-
-    /// The safe output of a faulted plugin of `kind`.
-    fn safe_output(frame: &mut Frame, slot: &Slot, guard: &FrameGuard) {
-        let m = frame.inputs as usize;
-        match slot.kind {
-            Kind::Reference => {
-                frame.reference_position = slot.backup_reference[0];
-                frame.reference_velocity = [0.0; MAX_INPUTS];
-                frame.reference_acceleration = [0.0; MAX_INPUTS];
-            }
-            Kind::Nominal => frame.u_nominal = brake(&frame.state_velocity, m),
-            Kind::Constraint => guard.restore_rows(frame, slot.instance.slot),
-            Kind::Supervisor => {
-                frame.u_corrected = brake(&frame.state_velocity, m);
-                frame.supervisor.feasible = 0;
-            }
-            Kind::Operator => frame.operator_force = [0.0; 3],
-        }
-    }
-}
-
-/// The host's braking input on a supervised state of velocity `v` (`inputs` entries):
-/// u = −v / [`BRAKE_TIME_CONSTANT`].
-fn brake(v: &[f64; MAX_INPUTS], inputs: usize) -> [f64; MAX_INPUTS] {
-    let mut out = [0.0; MAX_INPUTS];
-    for i in 0..inputs.min(MAX_INPUTS) {
-        out[i] = -v[i] / BRAKE_TIME_CONSTANT;
-    }
-    out
 }
 
 /// The robot's fields of a frame from the model evaluated at (`q`, `q̇`): joints, the tool's

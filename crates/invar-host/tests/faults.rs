@@ -68,8 +68,12 @@ fn failing_constraint_set_keeps_its_last_rows_and_the_host_brakes() {
         "{:?}",
         r.faults
     );
-    assert!(r.faults[0].message.contains("last valid rows; the host brakes"));
-    // The run completes (braked; tests/limits.rs measures the arm at rest).
+    assert!(
+        r.faults[0]
+            .message
+            .contains("last valid rows carried along the state; the host brakes")
+    );
+    // The run completes (braked within the rows; tests/limits.rs measures the arm at rest).
     assert_eq!(r.ticks, 1000);
 }
 

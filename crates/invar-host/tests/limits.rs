@@ -1,8 +1,10 @@
 //! Finite but absurd plugin outputs (issue #13, class 1 and 6): each is a fault of the plugin
 //! that wrote it, named in the report, and the arm stays safe on the plant's true state: the
 //! ceiling (x₃ ≤ 0.40 m, crossed by the reference) holds, or the host brakes the arm to rest.
-//! Braking is not constraint-aware: from a fault at tick 100 (the arm rising at the ceiling)
-//! the tool overshoots the ceiling by 0.72 mm while it comes to rest.
+//! Braking stays within the rows: a failed set's last rows are carried along the state and a
+//! failed supervisor is replaced by the host's built-in one, so that from a fault at tick 100
+//! (the arm rising at the ceiling) the tool stays within rounding of the ceiling while it
+//! comes to rest (braking blind, it overshot by 0.72 mm).
 
 mod common;
 
@@ -67,10 +69,14 @@ fn a_huge_corrected_input_makes_the_host_brake_to_rest() {
         "invar_plugin_test_faulty_supervisor",
         "fault = \"value\"\nvalue = 1e300\nfrom_tick = 100",
     );
-    let (r, _, speed) = run("huge-supervisor", &standard(&pd(), &ceiling(""), &sup));
+    let (r, top, speed) = run("huge-supervisor", &standard(&pd(), &ceiling(""), &sup));
     blamed(&r, "test-faulty-supervisor", "u_corrected[0] = 1e300");
-    assert!(r.faults[0].message.contains("brakes"));
+    assert!(r.faults[0].message.contains("the host's built-in supervisor brakes"));
     assert!(speed < 1e-3, "tool speed {speed} m/s after braking");
+    // Before the fault (tick 100) the plugin supervises; after it the built-in supervisor
+    // keeps the ceiling while braking: measured 9.2e-12 m past it (blind braking: 0.72 mm).
+    assert!(top - CEILING <= 3e-11, "{} m past the ceiling", top - CEILING);
+    assert_true_overshoot(&r, top);
 }
 
 #[test]
@@ -91,7 +97,8 @@ fn a_row_beyond_the_row_limit_is_its_sets_fault_and_the_host_brakes() {
     );
     assert!(r.faults[0].message.contains("the host brakes the arm to rest"));
     assert!(speed < 1e-3, "tool speed {speed} m/s");
-    assert!(top <= CEILING + 2.2e-3, "braking overshoot {top}");
+    // Braked within the set's carried rows: measured 9.2e-12 m past the ceiling.
+    assert!(top - CEILING <= 3e-11, "braking overshoot {} m", top - CEILING);
 }
 
 #[test]
@@ -134,16 +141,16 @@ fn nan_in_another_sets_row_blames_the_writer() {
 }
 
 #[test]
-fn a_failed_set_brakes_by_default_and_holds_its_rows_when_the_scene_says_so() {
+fn a_failed_set_brakes_within_its_carried_rows_and_holds_them_when_the_scene_says_so() {
     let failing = ceiling("fault = \"error_tick\"\nfrom_tick = 100");
     let (braked, top, speed) = run("set-brake", &standard(&pd(), &failing, &invariance()));
-    blamed(&braked, "test-faulty-constraint", "the host brakes the arm to rest");
+    blamed(
+        &braked,
+        "test-faulty-constraint",
+        "the host brakes the arm to rest within the rows",
+    );
     assert!(speed < 1e-3, "braked: tool speed {speed} m/s");
-    // Measured 0.72 mm past the ceiling while braking (see the module's note).
-    assert!(top > CEILING && top <= CEILING + 2.2e-3, "braking overshoot {top}");
-    // The failed set is still measured on the true state: its overshoot is in the headline.
-    assert_true_overshoot(&braked, top);
-    let (held, held_top, _) = run(
+    let (held, held_top, held_speed) = run(
         "set-hold",
         &format!(
             "[faults]\nconstraint = \"hold\"\n{}",
@@ -153,13 +160,27 @@ fn a_failed_set_brakes_by_default_and_holds_its_rows_when_the_scene_says_so() {
     blamed(
         &held,
         "test-faulty-constraint",
-        "keeping its last valid rows ([faults] constraint = \"hold\")",
+        "its last valid rows carried along the state ([faults] constraint = \"hold\")",
     );
-    // Held rows describe tick 99's state and protect nothing once the arm moves on: it follows
-    // the reference through the ceiling (towards 0.45 m). This is why braking is the default.
-    assert!(held_top > CEILING + 0.02, "held: the arm goes on to {held_top} m");
+    eprintln!(
+        "failed set: braked, {:.3e} m past the ceiling; held, {:.3e} m",
+        top - CEILING,
+        held_top - CEILING
+    );
+    // Measured 9.2e-12 m braked and 1.8e-11 m held (blind braking gave 0.72 mm, frozen rows
+    // 5 cm): the carried plane is the set's own row at every state.
+    assert!(top - CEILING <= 3e-11, "braked: {} m past the ceiling", top - CEILING);
+    assert_true_overshoot(&braked, top);
+    assert!(
+        held_top - CEILING <= 6e-11,
+        "held: {} m past the ceiling",
+        held_top - CEILING
+    );
     assert_true_overshoot(&held, held_top);
-    eprintln!("failed set: braked, top {top:.6} m; held, top {held_top:.6} m");
+    // Held, the nominal still drives towards 0.45 m: the carried row binds and the arm rests
+    // against it.
+    assert!(held.constraints[0].active_ticks > 1500, "{:?}", held.constraints[0]);
+    assert!(held_speed < 1e-3, "held: tool speed {held_speed} m/s");
 }
 
 /// The report's metre figure is the true overshoot `top` − [`CEILING`] (the host's model at

@@ -1,0 +1,50 @@
+//! The host's own supervisor, standing in for a faulted supervisor plugin: the library's exact
+//! sampled-mode QP (`invar-supervisor`, linked into the host) on the frame's rows, with the
+//! braking nominal. The arm then comes to rest inside the rows instead of braking blind
+//! through them. Built at start-up; a step allocates nothing.
+
+use invar_abi::{Frame, MAX_INPUTS, SupervisorStatus};
+use invar_supervisor::{Discretization, MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig};
+
+/// The built-in supervisor and its row buffer.
+#[derive(Clone)]
+pub(crate) struct Fallback {
+    supervisor: Supervisor,
+    rows: Box<[Row; MAX_ROWS]>,
+}
+
+impl Fallback {
+    /// The built-in supervisor for `inputs` inputs at tick `dt`. The prediction integrates as
+    /// the plant does: semi-implicit Euler with one plant step per tick, the zero-order hold
+    /// (its limit) with several.
+    pub fn new(inputs: usize, dt: f64, substeps: u32) -> Result<Fallback, invar_supervisor::SupervisorError> {
+        let discretization = if substeps == 1 {
+            Discretization::SemiImplicitEuler
+        } else {
+            Discretization::ZeroOrderHold
+        };
+        let config = SupervisorConfig {
+            inputs,
+            mode: Mode::Sampled { dt, discretization },
+            input_bounds: None,
+        };
+        Ok(Fallback {
+            supervisor: Supervisor::new(config)?,
+            rows: Box::new([Row::new1(-1.0, &[0.0], 0.0); MAX_ROWS]),
+        })
+    }
+
+    /// u_corrected from `u_nominal` (the braking input) on the frame's rows, and the step's
+    /// status; `None` (and `u_corrected` untouched) when the rows are malformed.
+    pub fn supervise(&mut self, frame: &mut Frame, u_nominal: &[f64; MAX_INPUTS]) -> Option<SupervisorStatus> {
+        let n = invar_supervisor::abi::rows_from_frame(frame, &mut self.rows);
+        let m = (frame.inputs as usize).min(MAX_INPUTS);
+        let mut u = [0.0; MAX_INPUTS];
+        let report = self
+            .supervisor
+            .step(&u_nominal[..m], &self.rows[..n], &mut u[..m])
+            .ok()?;
+        frame.u_corrected = u;
+        Some(invar_supervisor::abi::status(&report))
+    }
+}
