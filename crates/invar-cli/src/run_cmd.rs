@@ -2,9 +2,13 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use invar_host::{RunOptions, Scene, Simulation, check_scene_with};
+use invar_host::{Hang, Report, RunOptions, Scene, Simulation, Watchdog, check_scene_with};
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+/// Ticks between the report checkpoints a watchdog writes out if a plugin call hangs.
+const CHECKPOINT_TICKS: u64 = 1000;
 
 /// Options of `invar run`.
 #[derive(Args)]
@@ -76,6 +80,26 @@ pub struct CheckArgs {
     pub plugin_dir: Vec<PathBuf>,
 }
 
+/// A watchdog that ends the process when an in-process plugin call hangs: the error on stderr
+/// and, once the scene is built, the last checkpoint's report with the hang as a fault (to
+/// `report`, if given, and as the summary), exit status 1.
+fn watchdog(report: Option<PathBuf>, checkpoint: Arc<Mutex<Option<Report>>>) -> Result<Watchdog> {
+    let on_hang = move |hang: Hang| {
+        eprintln!("error: plugin '{}': {}", hang.plugin, hang.message());
+        let last = checkpoint.lock().unwrap_or_else(|e| e.into_inner()).take();
+        if let Some(r) = last.map(|r| r.ended_by_watchdog(&hang)) {
+            if let Some(path) = &report
+                && let Err(e) = std::fs::write(path, r.to_json())
+            {
+                eprintln!("error: writing the report to {}: {e}", path.display());
+            }
+            print!("{}", r.summary());
+        }
+        std::process::exit(1);
+    };
+    Watchdog::start(on_hang).context("starting the watchdog thread")
+}
+
 fn options(plugin_dir: &[PathBuf], duration: Option<f64>, realtime: bool) -> RunOptions {
     let mut dirs = plugin_dir.to_vec();
     dirs.extend(crate::shipped_plugin_dirs());
@@ -88,6 +112,7 @@ fn options(plugin_dir: &[PathBuf], duration: Option<f64>, realtime: bool) -> Run
         plugin_dirs: dirs,
         realtime,
         plugin_worker,
+        watchdog: None,
     }
 }
 
@@ -108,8 +133,15 @@ pub fn run(args: RunArgs) -> Result<()> {
         }
     }
     let scene = Scene::load_with(&args.scene, &args.set)?;
-    let opts = options(&args.plugin_dir, args.duration, args.realtime);
+    let mut opts = options(&args.plugin_dir, args.duration, args.realtime);
+    let checkpoint = Arc::new(Mutex::new(None));
+    opts.watchdog = Some(watchdog(args.report.clone(), Arc::clone(&checkpoint))?);
     let sim = Simulation::new(&scene, &opts)?;
+    let started = std::time::Instant::now();
+    let save = |sim: &Simulation| {
+        let report = sim.report(started.elapsed().as_secs_f64());
+        *checkpoint.lock().unwrap_or_else(|e| e.into_inner()) = Some(report);
+    };
     let mut recorder = recorder(&args, &sim)?;
     if let Some(r) = recorder.as_mut()
         && let Some(ghost) = scene.ghost()?
@@ -119,6 +151,8 @@ pub fn run(args: RunArgs) -> Result<()> {
             .with_context(|| format!("running the ghost scene {}", ghost.display()))?;
         r.set_ghost(samples)?;
     }
+    // From here a hang writes this run's report (a hang in the ghost scene only its error).
+    save(&sim);
     let show = !args.quiet && std::io::stderr().is_terminal();
     let bar = if show {
         indicatif::ProgressBar::new(sim.total_ticks())
@@ -134,6 +168,10 @@ pub fn run(args: RunArgs) -> Result<()> {
             {
                 tracing::warn!("recording stopped: {e}");
                 recorder = None;
+            }
+            // Between ticks, outside the control phase (it allocates).
+            if sim.frame().tick % CHECKPOINT_TICKS == 0 {
+                save(sim);
             }
         },
     );
@@ -216,7 +254,9 @@ fn which(name: &str) -> bool {
 
 /// Validates a scene and its wiring without running it.
 pub fn check(args: CheckArgs) -> Result<()> {
-    let plugins = check_scene_with(&args.scene, &args.set, &options(&args.plugin_dir, None, false))?;
+    let mut opts = options(&args.plugin_dir, None, false);
+    opts.watchdog = Some(watchdog(None, Arc::new(Mutex::new(None)))?);
+    let plugins = check_scene_with(&args.scene, &args.set, &opts)?;
     println!("{}: ok ({} plugins)", args.scene.display(), plugins.len());
     for p in plugins {
         println!("  {:<12} {:<16} {}", p.kind, p.name, p.path);

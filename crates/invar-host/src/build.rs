@@ -338,7 +338,26 @@ impl Simulation {
                 .as_ref()
                 .map_or(at.clone(), |c| scene.location(c.span().start));
             let created = match entry.isolation {
-                Isolation::InProcess => Instance::create(decl, &name, &config, info, row_offset),
+                Isolation::InProcess => {
+                    let watch = options.watchdog.as_ref().map(|w| (w, w.register(&name)));
+                    if let Some((w, id)) = watch {
+                        let budget = std::time::Duration::from_secs_f64(f.limits.create_budget_ms / 1e3);
+                        w.enter(id, crate::watchdog::Call::Create, 0, budget);
+                    }
+                    let created = Instance::create(decl, &name, &config, info, row_offset);
+                    match (watch, created) {
+                        (Some((w, id)), Ok(mut instance)) => {
+                            w.leave();
+                            instance.watch(w, id, std::time::Duration::from_secs_f64(f.limits.call_budget_ms / 1e3));
+                            Ok(instance)
+                        }
+                        (Some((w, _)), Err(e)) => {
+                            w.leave();
+                            Err(e)
+                        }
+                        (None, created) => created,
+                    }
+                }
                 Isolation::Process => {
                     let worker = plugin_worker(options, &dirs).map_err(&err)?;
                     let budget = std::time::Duration::from_secs_f64(f.limits.call_budget_ms / 1e3);

@@ -32,6 +32,7 @@ mod snapshot;
 mod stats;
 mod tick;
 mod validate;
+mod watchdog;
 
 pub use config_text::flat_toml;
 pub use error::{HostError, Location};
@@ -57,3 +58,4 @@ pub use scene::{
 pub use snapshot::Snapshot;
 pub use stats::in_metres;
 pub use validate::{MAX_DELAY_TICKS, MAX_DT, MAX_LIMIT, MAX_SOLVER_ITERATIONS, MAX_SUBSTEPS, MAX_TICKS};
+pub use watchdog::{Call, Hang, Watchdog};

@@ -23,12 +23,13 @@ pub struct Limits {
     /// bound's arithmetic far from overflow.
     pub row: f64,
     /// The longest a plugin's tick may take (ms) before it is a fault of that plugin. In
-    /// process the host can only judge a call once it returns; a call that never returns needs
-    /// process isolation. Generous by default, so that a loaded machine's scheduling stalls are
+    /// process the host judges a call once it returns; one that never returns is caught by
+    /// a [`crate::Watchdog`] (`invar run`, `invar check`), which ends the run: to go on
+    /// without the plugin, isolate it in a process. Generous by default, so that a loaded machine's scheduling stalls are
     /// not blamed on a plugin; set it near `dt` for real-time work.
     pub call_budget_ms: f64,
     /// The longest a process-isolated plugin's `create` may take (ms) before its worker is
-    /// killed and the scene refused. (In process, `create` cannot be cut off.)
+    /// killed and the scene refused; in process, the [`crate::Watchdog`] ends the process.
     pub create_budget_ms: f64,
 }
 

@@ -267,6 +267,8 @@ pub struct Instance {
     log: Box<LogContext>,
     /// Set when the instance lives in a worker process (`instance` is then null).
     remote: Option<crate::isolation::Remote>,
+    /// The watchdog its in-process calls are marked in, its id there and its call budget.
+    watch: Option<(crate::Watchdog, u32, std::time::Duration)>,
 }
 
 /// A `CreateResult` for `create` to fill, with the declaration's `reads` as the default.
@@ -396,6 +398,7 @@ impl Instance {
             reads: out.reads,
             log,
             remote,
+            watch: None,
         })
     }
 
@@ -409,9 +412,11 @@ impl Instance {
         if let Some(remote) = &mut self.remote {
             return remote.tick(frame);
         }
+        self.enter(crate::watchdog::Call::Tick, frame.tick);
         // SAFETY: `instance` came from this declaration's `create` and is alive; `frame` is
         // exclusively borrowed for the call.
         let status = unsafe { (self.decl.tick)(self.instance, frame, self.slot) };
+        self.leave();
         if status.is_ok() {
             return Ok(());
         }
@@ -431,10 +436,12 @@ impl Instance {
         if let Some(remote) = &mut self.remote {
             return Some(remote.evaluate(frame));
         }
+        self.enter(crate::watchdog::Call::Evaluate, frame.tick);
         // SAFETY: `instance` came from this declaration's `create` and is alive; `frame` is
         // exclusively borrowed for the call; no tick runs meanwhile (the host is single-threaded
         // per simulation and calls it between plugin ticks).
         let status = unsafe { evaluate(self.instance, frame, self.slot) };
+        self.leave();
         Some(if status.is_ok() {
             Ok(())
         } else {
@@ -444,6 +451,27 @@ impl Instance {
 }
 
 impl Instance {
+    /// Marks its in-process calls in `watchdog` (as plugin `id`, each within `budget`).
+    pub(crate) fn watch(&mut self, watchdog: &crate::Watchdog, id: u32, budget: std::time::Duration) {
+        if self.remote.is_none() {
+            self.watch = Some((watchdog.clone(), id, budget));
+        }
+    }
+
+    #[inline]
+    fn enter(&self, call: crate::watchdog::Call, tick: u64) {
+        if let Some((w, id, budget)) = &self.watch {
+            w.enter(*id, call, tick, *budget);
+        }
+    }
+
+    #[inline]
+    fn leave(&self) {
+        if let Some((w, ..)) = &self.watch {
+            w.leave();
+        }
+    }
+
     fn last_error(&self, status: Status, doing: &str) -> String {
         let msg = self.log.last_error.borrow().clone();
         if status == Status::NO_SNAPSHOT {

@@ -305,6 +305,39 @@ pub struct ClearanceReport {
 }
 
 impl Report {
+    /// The report of a run the watchdog ended (`hang`), from `self`, a report of the same run
+    /// made after its last completed checkpoint: the figures are those up to that tick
+    /// (`ticks`), the hang is a fault, and every constraint set is unmeasured from then on, so
+    /// that no gate passes on figures that stop before the run did.
+    pub fn ended_by_watchdog(mut self, hang: &crate::watchdog::Hang) -> Report {
+        let from = self.ticks;
+        let reason = format!(
+            "the watchdog ended the run at tick {}: {}'s {} did not return; figures cover ticks before {from}",
+            hang.tick,
+            hang.plugin,
+            hang.call.name()
+        );
+        for p in self.plugins.iter().filter(|p| p.kind == "constraint") {
+            if !self.unmeasured.iter().any(|u| u.set == p.name) {
+                self.unmeasured.push(Unmeasured {
+                    set: p.name.clone(),
+                    since_tick: from,
+                    reason: reason.clone(),
+                });
+            }
+        }
+        for c in &mut self.constraints {
+            c.measured_on = crate::stats::UNMEASURED.into();
+        }
+        self.faults.push(Fault {
+            tick: hang.tick,
+            plugin: hang.plugin.clone(),
+            message: format!("{}; the run ended", hang.message()),
+        });
+        self.faulted = true;
+        self
+    }
+
     /// The report as pretty JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("reports serialise")

@@ -41,6 +41,10 @@ pub struct RunOptions {
     /// The program and arguments that run a process-isolated plugin (empty: find
     /// `invar-plugin-worker` in the plugin directories; the `invar` binary passes itself).
     pub plugin_worker: Vec<String>,
+    /// Watches every in-process plugin call (`create`, `tick`, `evaluate`) against its budget:
+    /// a call that never returns is handed to the watchdog's handler instead of hanging the
+    /// run. `None`: no watchdog (a hanging call hangs the caller).
+    pub watchdog: Option<crate::Watchdog>,
 }
 
 /// The environment variable naming more plugin directories, separated as `PATH` is (`:` on

@@ -100,7 +100,7 @@ impl RowUnit {
 /// [`ConstraintReport::measured_on`]'s values.
 const TRUE_STATE: &str = "true state";
 const SENSED: &str = "sensed";
-const UNMEASURED: &str = "unmeasured";
+pub(crate) const UNMEASURED: &str = "unmeasured";
 
 impl Simulation {
     /// Per row, where its figure comes from ([`ConstraintReport::measured_on`]).
@@ -191,7 +191,7 @@ impl Simulation {
     }
 
     /// The report of the ticks run so far.
-    pub fn report(&mut self, wall_time_s: f64) -> Report {
+    pub fn report(&self, wall_time_s: f64) -> Report {
         let ticks = self.frame.tick;
         let sim = ticks as f64 * self.dt;
         let reference_mode = self.supervised == Supervised::Reference;

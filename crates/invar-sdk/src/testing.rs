@@ -20,8 +20,13 @@ pub enum FaultKind {
     Nan,
     /// Write [`Faults::value`] (finite, e.g. 1e300) into the outputs.
     Value,
-    /// Sleep [`Faults::value`] ms inside `tick`, then behave: a hang that returns.
+    /// Sleep [`Faults::value`] ms inside `tick`, then behave: a hang that returns (or, with a
+    /// large value, one that does not).
     Sleep,
+    /// Spin inside `tick` and never return (a busy loop, not a sleep).
+    Spin,
+    /// Sleep [`Faults::value`] ms inside `create`, then behave.
+    SleepCreate,
     /// End the whole process inside `tick` (`std::process::abort`): what no `catch_unwind`
     /// catches, for testing process isolation.
     Abort,
@@ -48,6 +53,10 @@ impl Faults {
         match self.fault {
             FaultKind::PanicCreate => panic!("injected panic in create"),
             FaultKind::ErrorCreate => Err("injected error in create".into()),
+            FaultKind::SleepCreate => {
+                std::thread::sleep(std::time::Duration::from_secs_f64(self.value.max(0.0) / 1e3));
+                Ok(())
+            }
             _ => Ok(()),
         }
     }
@@ -67,6 +76,9 @@ impl Faults {
                 std::thread::sleep(std::time::Duration::from_secs_f64(self.value.max(0.0) / 1e3));
                 Ok(None)
             }
+            FaultKind::Spin => loop {
+                std::hint::spin_loop();
+            },
             FaultKind::Abort => std::process::abort(),
             _ => Ok(None),
         }
