@@ -11,6 +11,7 @@ const DT: f64 = 0.0005;
 const SAMPLED: Mode = Mode::Sampled {
     dt: DT,
     discretization: Discretization::ZeroOrderHold,
+    horizon: 1,
 };
 
 /// The sector x1, x2 ≥ 0.05, 0.2 ≤ x3 ≤ 0.6, 0.25 ≤ r ≤ 0.55 at position x, velocity v.

@@ -18,7 +18,7 @@
 //! use invar_supervisor::{Mode, Row, Supervisor, SupervisorConfig};
 //! // A wall y = x − 1 ≤ 0 on a 1-D double integrator at x = 0.95, moving out at 1 m/s.
 //! let row = Row::new2(-0.05, 1.0, -10.0, &[1.0], 0.0); // Φ = 0: on the boundary of G
-//! let mut sup = Supervisor::new(SupervisorConfig { inputs: 1, mode: Mode::Sampled { dt: 0.0005, discretization: Default::default() }, ..Default::default() }).unwrap();
+//! let mut sup = Supervisor::new(SupervisorConfig { inputs: 1, mode: Mode::Sampled { dt: 0.0005, discretization: Default::default(), horizon: 1 }, ..Default::default() }).unwrap();
 //! let mut u = [0.0];
 //! let report = sup.step(&[5.0], &[row], &mut u).unwrap();
 //! assert!(u[0] < 0.0 && report.feasible); // brakes instead of accelerating outwards
@@ -38,7 +38,7 @@ mod warm_start;
 pub use error::SupervisorError;
 pub use row::{DoubleIntegratorTerms, Row};
 pub use sampled::{Linearisation, linearise_next_phi, next_phi, next_phi_bound, predict, sampled_bound};
-pub use supervisor::{Discretization, Mode, Report, Supervisor, SupervisorConfig, cbf_bound};
+pub use supervisor::{Discretization, MAX_HORIZON, Mode, Report, Supervisor, SupervisorConfig, cbf_bound};
 pub use warm_start::WarmStart;
 
 /// Largest number of inputs u (the QP's dimension).

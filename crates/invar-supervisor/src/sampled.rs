@@ -7,8 +7,9 @@ use crate::Mode;
 use crate::phi::phi;
 use crate::{Discretization, MAX_INPUTS, Row};
 
-/// One tick's sampling constants: dt, its inverse, and κ, the weight of u in the position step
-/// δ = dt v + κ dt² u (½ for zero-order hold, 1 for semi-implicit Euler).
+/// The prediction's sampling constants: its step T (one tick, or the horizon of N ticks with u
+/// held), its inverse, and κ, the weight of u in the position step δ = T v + κ T² u (½ for
+/// zero-order hold; for semi-implicit Euler (N + 1)/(2N): 1 for one tick, towards ½ over many).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Sampling {
     dt: f64,
@@ -18,15 +19,18 @@ pub(crate) struct Sampling {
 }
 
 impl Sampling {
+    /// The constants of a prediction over `horizon` ≥ 1 ticks of `dt` (0 counts as 1).
     #[inline]
-    pub(crate) fn new(dt: f64, discretization: Discretization) -> Sampling {
+    pub(crate) fn new(dt: f64, discretization: Discretization, horizon: u32) -> Sampling {
+        let n = horizon.max(1) as f64;
         let kappa = match discretization {
             Discretization::ZeroOrderHold => 0.5,
-            Discretization::SemiImplicitEuler => 1.0,
+            Discretization::SemiImplicitEuler => (n + 1.0) / (2.0 * n),
         };
+        let t = dt * n;
         Sampling {
-            dt,
-            inv_dt: 1.0 / dt,
+            dt: t,
+            inv_dt: 1.0 / t,
             kappa,
             discretization,
         }
@@ -260,7 +264,7 @@ pub(crate) fn linearise(row: &Row, hessian: f64, u0: &[f64], s: &Sampling) -> Op
 /// imposes), or `None` for rows it does not predict (no Hessian, or r ≠ 2: their held model is
 /// exact or not a double integrator's).
 pub fn linearise_next_phi(row: &Row, u0: &[f64], dt: f64, d: Discretization) -> Option<Linearisation> {
-    let s = Sampling::new(dt, d);
+    let s = Sampling::new(dt, d, 1);
     let norms = RowNorms::of_curved(row, u0.len(), &s)?;
     linearise(row, norms.hessian, u0, &s)
 }
@@ -276,7 +280,7 @@ pub fn next_phi(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64>
 /// ½ dt² vᵀHv + κ dt³ vᵀHu + ½κ² dt⁴ uᵀHu and dt vᵀHv + (1 + κ) dt² vᵀHu + κ dt³ uᵀHu, bounded
 /// through ‖H‖_F, |v| and |u|; and max(0, a)² ≤ (max(0, b) + |a − b|)².
 pub fn next_phi_bound(row: &Row, u: &[f64], dt: f64, d: Discretization) -> Option<f64> {
-    let s = Sampling::new(dt, d);
+    let s = Sampling::new(dt, d, 1);
     let m = u.len();
     // A linear h gets the same bound with ‖H‖ = 0 (its linear prediction is exact).
     let norms = RowNorms::of_row(row, m, &s)?;
@@ -325,5 +329,5 @@ pub fn predict(row: &Row, e: f64, dt: f64, d: Discretization) -> [f64; 3] {
 /// The largest y⁽ʳ⁾ = e with Φ(x⁺(e)) ≤ 0 (Φ(x⁺) is non-decreasing in e): closed form for r = 1
 /// and 2, bisection for r = 3.
 pub fn sampled_bound(row: &Row, dt: f64, d: Discretization) -> f64 {
-    Sampling::new(dt, d).bound(row)
+    Sampling::new(dt, d, 1).bound(row)
 }

@@ -38,6 +38,13 @@ pub enum Mode {
         dt: f64,
         /// How the prediction integrates.
         discretization: Discretization,
+        /// Ticks N over which the prediction holds u (1: one-step-ahead invariance). With
+        /// N > 1 every row must satisfy Φ(x(t + N dt)) ≤ 0 under u held that long: the
+        /// correction's gain on an apparent violation drops from about 1/(κ dt²) to 1/(κ N²dt²)
+        /// in y and from 1/(κ dt) to 1/(κ N dt) in ẏ, so that sensing noise is not amplified
+        /// into inputs beyond what the arm delivers; an approach is braked about N dt earlier,
+        /// a recovery from outside takes about N ticks. See `docs/robustness.md`.
+        horizon: u32,
     },
     /// The paper literally: active set (10)–(11), closed form (14).
     Paper,
@@ -98,6 +105,9 @@ pub struct Report {
 /// Re-solves after the first in sampled mode, each on the tangents at the previous answer.
 pub const REFINEMENT_PASSES: usize = 3;
 
+/// The longest sampled-mode horizon, in ticks.
+pub const MAX_HORIZON: u32 = 10_000;
+
 /// The invariance supervisor: configuration plus the warm start carried between ticks.
 #[derive(Debug, Clone)]
 pub struct Supervisor {
@@ -140,6 +150,11 @@ impl Supervisor {
         match config.mode {
             Mode::Sampled { dt, .. } if !(dt.is_finite() && dt > 0.0) => {
                 return Err(SupervisorError::Config("sampled mode needs a positive finite dt"));
+            }
+            Mode::Sampled { horizon, .. } if !(1..=MAX_HORIZON).contains(&horizon) => {
+                return Err(SupervisorError::Config(
+                    "sampled mode's horizon must be 1 to MAX_HORIZON ticks",
+                ));
             }
             Mode::CbfQp { alpha } if alpha.iter().any(|a| !(a.is_finite() && *a > 0.0)) => {
                 return Err(SupervisorError::Config("CBF gains must be positive and finite"));
@@ -338,8 +353,17 @@ impl Supervisor {
         // sampled branch must never do arithmetic on stale bits, which may be subnormal and
         // cost a microcode assist per operation.
         let sampling = match self.config.mode {
-            Mode::Sampled { dt, discretization } => Sampling::new(dt, discretization),
-            _ => Sampling::new(1.0, Discretization::ZeroOrderHold),
+            Mode::Sampled { dt, discretization, .. } => Sampling::new(dt, discretization, 1),
+            _ => Sampling::new(1.0, Discretization::ZeroOrderHold, 1),
+        };
+        // The prediction over the horizon, when it is longer than a tick.
+        let horizon = match self.config.mode {
+            Mode::Sampled {
+                dt,
+                discretization,
+                horizon,
+            } if horizon > 1 => Some(Sampling::new(dt, discretization, horizon)),
+            _ => None,
         };
         // Rows whose held model is not exact (set in sampled mode only): double-integrator rows
         // with a curved h.
@@ -362,11 +386,18 @@ impl Supervisor {
                     keep.then_some(r.gamma)
                 }
                 Mode::Sampled { .. } => {
-                    if let Some(norms) = RowNorms::of_curved(r, m, &sampling) {
-                        self.norms[i] = norms;
-                        curved |= 1 << i;
+                    let step = sampling.bound(r);
+                    let held = horizon.as_ref().and_then(|h| horizon_bound(r, phi_i, step, h));
+                    match held {
+                        Some(e) => Some(e),
+                        None => {
+                            if let Some(norms) = RowNorms::of_curved(r, m, &sampling) {
+                                self.norms[i] = norms;
+                                curved |= 1 << i;
+                            }
+                            Some(step)
+                        }
                     }
-                    Some(sampling.bound(r))
                 }
                 Mode::CbfQp { alpha } => Some(cbf_bound(r, &alpha)),
             };
@@ -465,6 +496,34 @@ impl Supervisor {
         report.corrected = u[..m] != u_nom[..m];
         self.carry.record(&qp::prefix(u, m), m);
         Ok(report)
+    }
+}
+
+/// Sampled mode with a horizon: the bound on y⁽ʳ⁾ of a row of relative degree 1 or 2 when it
+/// differs from the one-step bound `step`, or `None` when `step` stands. With e_T the horizon's
+/// own bound (Φ(x(t + T)) ≤ 0 with u held over T):
+///
+/// - inside the set (Φ ≤ 0): min(step, e_T). The one-step bound keeps the next sample inside;
+///   e_T, tighter near the boundary, has the low gain on noise.
+/// - outside (Φ > 0, e.g. an apparent violation of one encoder count): max(step, r), with
+///   r = min(γ, e_T) while ẏ > 0 and r = e_T otherwise: never harder than the one-step
+///   recovery needs, never softer than braking at γ while the row still rises (so the overshoot
+///   stays below the current Φ), and then back over the horizon. The deadbeat gain 1/(κ dt²)
+///   on y is thereby cut off at the braking γ.
+///
+/// Relative degree 3 keeps the one-step bound.
+#[inline(always)]
+fn horizon_bound(r: &Row, phi: f64, step: f64, horizon: &Sampling) -> Option<f64> {
+    if r.degree > 2 {
+        return None;
+    }
+    let e_t = horizon.bound(r);
+    if phi <= 0.0 {
+        (e_t < step).then_some(e_t)
+    } else {
+        let rising = r.degree == 2 && r.y[1] > 0.0;
+        let recovery = if rising { e_t.min(r.gamma) } else { e_t };
+        (recovery > step).then_some(recovery)
     }
 }
 

@@ -143,6 +143,7 @@ fn sampled_mode_keeps_the_sampled_system_in_the_set() {
     let mode = Mode::Sampled {
         dt: 0.0005,
         discretization: Discretization::ZeroOrderHold,
+        horizon: 1,
     };
     let o = run(mode, 0.0005, 100_000, 0x5EED);
     eprintln!(
@@ -196,5 +197,103 @@ fn exact_mode_violation_is_small_and_first_order() {
     assert!(
         f > 0.0 && f < c,
         "exact-mode overshoot should be positive and shrink with dt"
+    );
+}
+
+/// What a run on a noisy measurement gave: the largest true violation and input.
+struct Noisy {
+    violation: f64,
+    u_max: f64,
+}
+
+/// [`run`] with the rows evaluated on a measured state: x and v plus uniform noise of at most
+/// `dx` (m) and `dv` (m/s) per axis, new every tick (an encoder's quantisation and the velocity
+/// estimate's error, without their correlation).
+fn run_noisy(mode: Mode, dt: f64, steps: usize, dx: f64, dv: f64) -> Noisy {
+    let mut sup = Supervisor::new(SupervisorConfig {
+        inputs: 3,
+        mode,
+        input_bounds: None,
+    })
+    .unwrap();
+    let mut rng = Rng(0xC0FFEE);
+    let (mut x, mut v) = ([0.3, 0.25, 0.4], [0.0; 3]);
+    let mut target = x;
+    let (kp, kd) = (200.0, 2.0 * 200f64.sqrt());
+    let hold = (0.3 / dt) as usize;
+    let mut out = Noisy {
+        violation: f64::NEG_INFINITY,
+        u_max: 0.0,
+    };
+    let mut u = [0.0; 3];
+    for k in 0..steps {
+        if k % hold == 0 {
+            target = [
+                rng.uniform(-0.15, 0.7),
+                rng.uniform(-0.15, 0.7),
+                rng.uniform(0.05, 0.75),
+            ];
+        }
+        let mut xm = x;
+        let mut vm = v;
+        for i in 0..3 {
+            xm[i] += rng.uniform(-dx, dx);
+            vm[i] += rng.uniform(-dv, dv);
+        }
+        let u_nom: Vec<f64> = (0..3)
+            .map(|i| (kp * (target[i] - xm[i]) - kd * vm[i]).clamp(-U_MAX, U_MAX))
+            .collect();
+        sup.step(&u_nom, &rows(xm, vm), &mut u).unwrap();
+        out.u_max = u.iter().fold(out.u_max, |m, e| m.max(e.abs()));
+        for i in 0..3 {
+            x[i] += dt * v[i] + 0.5 * dt * dt * u[i];
+            v[i] += dt * u[i];
+        }
+        let (p, r) = violations(x);
+        out.violation = p.iter().chain(&r).fold(out.violation, |m, e| m.max(*e));
+    }
+    out
+}
+
+#[test]
+fn a_horizon_keeps_the_set_and_does_not_amplify_sensing_noise() {
+    let mode = |horizon| Mode::Sampled {
+        dt: 0.0005,
+        discretization: Discretization::ZeroOrderHold,
+        horizon,
+    };
+    // Exact sensing: inside, the one-step bound still applies where it is the tighter, so the
+    // planes hold to rounding. A curved row whose horizon bound is the tighter is predicted
+    // with its model held over the tick (no exact-prediction refinement, which would bring the
+    // one-step gain back): measured 1.39e-6 m on the radii, against ≤ 1e-10 with one step.
+    let o = run(mode(10), 0.0005, 100_000, 0x5EED);
+    eprintln!(
+        "horizon 10, exact sensing: planes {:.3e} m, radii {:.3e} m",
+        o.plane, o.radius
+    );
+    assert!(o.plane <= 1e-12, "planes violated by {} m", o.plane);
+    assert!(o.radius <= 4e-6, "radii violated by {} m", o.radius);
+    // Noise of a 12-bit encoder at the tool of a 0.5 m arm (about 4e-4 m) and 0.05 m/s.
+    let (dx, dv) = (4e-4, 0.05);
+    let one = run_noisy(mode(1), 0.0005, 40_000, dx, dv);
+    let ten = run_noisy(mode(10), 0.0005, 40_000, dx, dv);
+    eprintln!(
+        "noisy: horizon 1 |u| ≤ {:.3e}, violation {:.3e} m; horizon 10 |u| ≤ {:.3e}, violation {:.3e} m",
+        one.u_max, one.violation, ten.u_max, ten.violation
+    );
+    // Measured: one step asks for up to 2.9e3 m/s² (the deadbeat gain on the noise), ten ticks
+    // for 76 m/s² (the nominal is bounded by 20 per axis); the true state stays within the
+    // noise's own amplitude (1.7e-4 m against 4e-4 m).
+    assert!(ten.u_max <= 230.0, "horizon 10 asked for {} m/s²", ten.u_max);
+    assert!(
+        one.u_max >= 10.0 * ten.u_max,
+        "the gain was not cut: {} vs {}",
+        one.u_max,
+        ten.u_max
+    );
+    assert!(
+        ten.violation <= dx,
+        "true violation {} m beyond the noise {dx} m",
+        ten.violation
     );
 }

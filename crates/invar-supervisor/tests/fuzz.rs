@@ -84,14 +84,20 @@ fn mode() -> impl Strategy<Value = Mode> {
     prop_oneof![
         Just(Mode::Exact),
         Just(Mode::Paper),
-        (prop::sample::select(vec![5e-4, 1e-3, 1e-2]), any::<bool>()).prop_map(|(dt, euler)| Mode::Sampled {
-            dt,
-            discretization: if euler {
-                Discretization::SemiImplicitEuler
-            } else {
-                Discretization::ZeroOrderHold
-            },
-        }),
+        (
+            prop::sample::select(vec![5e-4, 1e-3, 1e-2]),
+            any::<bool>(),
+            prop::sample::select(vec![1u32, 2, 20])
+        )
+            .prop_map(|(dt, euler, horizon)| Mode::Sampled {
+                dt,
+                discretization: if euler {
+                    Discretization::SemiImplicitEuler
+                } else {
+                    Discretization::ZeroOrderHold
+                },
+                horizon,
+            }),
         Just(Mode::CbfQp {
             alpha: [20.0, 20.0, 20.0]
         }),

@@ -15,6 +15,7 @@ fn sup(mode: Mode, inputs: usize) -> Supervisor {
 const SAMPLED: Mode = Mode::Sampled {
     dt: 0.0005,
     discretization: Discretization::ZeroOrderHold,
+    horizon: 1,
 };
 
 #[test]
@@ -77,7 +78,8 @@ fn non_finite_and_malformed_inputs_are_errors() {
         Supervisor::new(SupervisorConfig {
             mode: Mode::Sampled {
                 dt: 0.0,
-                discretization: Discretization::ZeroOrderHold
+                discretization: Discretization::ZeroOrderHold,
+                horizon: 1,
             },
             ..Default::default()
         })
@@ -365,7 +367,11 @@ mod bound {
             let (dt, d) = (0.0005, Discretization::SemiImplicitEuler);
             let mut s = Supervisor::new(SupervisorConfig {
                 inputs: 3,
-                mode: Mode::Sampled { dt, discretization: d },
+                mode: Mode::Sampled {
+                    dt,
+                    discretization: d,
+                    horizon: 1,
+                },
                 input_bounds: None,
             })
             .unwrap();
@@ -437,6 +443,7 @@ fn conflicting_rows_with_huge_gains_get_a_finite_least_violation_input() {
     let mode = Mode::Sampled {
         dt: 0.0005,
         discretization: Discretization::ZeroOrderHold,
+        horizon: 1,
     };
     // u₂: the second row alone, feasible, binding.
     let mut alone = Supervisor::new(SupervisorConfig {

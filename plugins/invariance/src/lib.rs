@@ -4,6 +4,7 @@
 //! [plugins.config]
 //! mode = "sampled"          # "exact" | "sampled" | "paper"
 //! discretization = "zoh"    # sampled mode: "zoh" (exact double integrator) | "semi_implicit_euler"
+//! horizon_ticks = 1         # sampled mode: u held over this many ticks in the prediction (1: one step)
 //! input_bounds = [-50.0, 50.0]   # optional, the same for every input (m/s² on the tool or a reference, rad/s² on the joints)
 //! ```
 
@@ -48,6 +49,9 @@ pub struct Config {
     /// Sampled-mode prediction.
     #[serde(default)]
     pub discretization: DiscretizationName,
+    /// Sampled mode: the ticks over which the prediction holds u (default 1, one-step
+    /// invariance). More ticks lower the correction's gain on sensing noise (coarse encoders).
+    pub horizon_ticks: Option<u32>,
     /// Bounds [lower, upper] on every input of u (m/s² on the tool or a reference, rad/s² on
     /// the joints), optional.
     pub input_bounds: Option<[f64; 2]>,
@@ -61,7 +65,11 @@ pub fn build(config: &Config, dt: f64, inputs: usize) -> Result<Supervisor, Stri
     };
     let mode = match config.mode.unwrap_or(ModeName::Sampled) {
         ModeName::Exact => Mode::Exact,
-        ModeName::Sampled => Mode::Sampled { dt, discretization },
+        ModeName::Sampled => Mode::Sampled {
+            dt,
+            discretization,
+            horizon: config.horizon_ticks.unwrap_or(1),
+        },
         ModeName::Paper => Mode::Paper,
     };
     let input_bounds = config.input_bounds.map(|[lo, hi]| ([lo; MAX_INPUTS], [hi; MAX_INPUTS]));
@@ -70,7 +78,7 @@ pub fn build(config: &Config, dt: f64, inputs: usize) -> Result<Supervisor, Stri
         mode,
         input_bounds,
     })
-    .map_err(|e| format!("input_bounds or mode: {e}"))
+    .map_err(|e| format!("input_bounds, mode or horizon_ticks: {e}"))
 }
 
 impl SupervisorKind for Invariance {

@@ -32,6 +32,7 @@ impl Plugin for Faulty {
         let mode = Mode::Sampled {
             dt: ctx.info().dt,
             discretization: Discretization::SemiImplicitEuler,
+            horizon: 1,
         };
         let supervisor = Supervisor::new(SupervisorConfig {
             inputs: ctx.inputs(),

@@ -25,7 +25,11 @@ impl Fallback {
         };
         let config = SupervisorConfig {
             inputs,
-            mode: Mode::Sampled { dt, discretization },
+            mode: Mode::Sampled {
+                dt,
+                discretization,
+                horizon: 1,
+            },
             input_bounds: None,
         };
         Ok(Fallback {
