@@ -210,3 +210,33 @@ fn a_plugin_that_kills_its_process_fails_its_variant_only() {
     assert!(e.contains("the variant's process died"), "{e}");
     assert_eq!(parsed[2]["report"]["ticks"], 100);
 }
+
+#[test]
+fn a_sweep_over_scenes_runs_each_variant_on_its_own_scene() {
+    let scenes = format!("{}/../../scenes", env!("CARGO_MANIFEST_DIR"));
+    let vary = format!(
+        "[[vary]]\npath = \"scene\"\nvalues = [\"{scenes}/trajectory_supervision.toml\", \"{scenes}/trajectory_passthrough.toml\"]\n"
+    );
+    let file = sweep_file("scenes", &vary);
+    let out = scratch_dir().join("scenes-out");
+    let printed = sweep(&file, &out, &[]);
+    assert!(printed.contains("4 of 4 variants ran; 0 failed"), "{printed}");
+    let parsed: Vec<serde_json::Value> = lines(&out).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    // Variant by variant the report is its scene's, and its rerun names that scene.
+    for v in &parsed {
+        let scene = v["values"]["scene"].as_str().unwrap();
+        let name = if scene.ends_with("trajectory_supervision.toml") {
+            "trajectory_supervision"
+        } else {
+            "trajectory_passthrough"
+        };
+        assert_eq!(v["report"]["scene"], name, "{v}");
+        assert!(v["rerun"].as_str().unwrap().contains(scene), "{v}");
+    }
+    // A scene that is not a file, or not a string, is refused at load.
+    for (bad, what) in [("[\"no-such.toml\"]", "not found"), ("[3]", "is not a file name")] {
+        let file = sweep_file("bad-scene", &format!("[[vary]]\npath = \"scene\"\nvalues = {bad}\n"));
+        let (ok, _, err) = invar(&["sweep", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert!(!ok && err.contains(what), "{err}");
+    }
+}

@@ -105,9 +105,9 @@ impl Simulation {
             }
             Kind::Supervisor => {
                 let u_nom = brake(&frame.state_velocity, m);
-                match self.run.fallback.supervise(frame, &u_nom) {
+                match self.run.fallback.supervise(frame, &u_nom, self.limits.acceleration) {
                     Some(status) => frame.supervisor = status,
-                    // Rows the library refuses: brake blind.
+                    // Rows the library refuses, or an answer beyond the limits: brake blind.
                     None => {
                         frame.u_corrected = u_nom;
                         frame.supervisor.feasible = 0;

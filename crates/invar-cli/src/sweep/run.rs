@@ -41,7 +41,7 @@ impl Runner<'_> {
     fn args(&self, sweep: &Sweep, v: &Variant, report: &Path) -> Vec<String> {
         let mut a = vec![
             "run".into(),
-            sweep.scene.display().to_string(),
+            v.scene.display().to_string(),
             "--headless".into(),
             "--quiet".into(),
         ];
@@ -63,7 +63,7 @@ impl Runner<'_> {
         let mut a = vec![
             "invar".to_string(),
             "run".into(),
-            shell_word(&sweep.scene.display().to_string()),
+            shell_word(&v.scene.display().to_string()),
         ];
         if let Some(d) = sweep.file.duration {
             a.extend(["--duration".into(), d.to_string()]);

@@ -11,11 +11,16 @@ use std::path::{Path, PathBuf};
 /// The most variants one sweep file may expand to (their indices are listed in memory).
 const MAX_VARIANTS: usize = 10_000_000;
 
+/// The reserved vary path whose values are scene files (relative to the sweep file): a sweep
+/// over several scenes, e.g. the same sensing on three arms.
+pub const SCENE_PATH: &str = "scene";
+
 /// `sweeps/NAME.toml` as written.
 #[derive(Debug, Clone, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepFile {
-    /// The base scene, relative to the sweep file.
+    /// The base scene, relative to the sweep file (a `[[vary]]` of path `scene` replaces it
+    /// per variant).
     pub scene: String,
     /// Random draws per grid point (default 1).
     pub samples: Option<usize>,
@@ -71,6 +76,8 @@ pub struct Sweep {
     pub file: SweepFile,
     grids: Vec<(String, Vec<String>)>,
     draws: Vec<(String, Draw)>,
+    /// The files of a varied `scene`, in its grid's order (empty if the scene is not varied).
+    scenes: Vec<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -79,11 +86,13 @@ enum Draw {
     Normal(f64, f64),
 }
 
-/// One variant: its index and its overrides (fixed ones first).
+/// One variant: its index, its scene and its overrides (fixed ones first).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Variant {
     /// Its index in the sweep (0-based).
     pub index: usize,
+    /// Its scene file (the sweep's, unless `scene` is varied).
+    pub scene: PathBuf,
     /// Its overrides.
     pub sets: Vec<Override>,
     /// The varied paths' values, for the summary and the plots (numbers where they are).
@@ -123,6 +132,7 @@ impl Sweep {
         }
         let mut grids: Vec<(String, Vec<String>)> = Vec::new();
         let mut draws = Vec::new();
+        let mut scenes = Vec::new();
         for (i, v) in file.vary.iter().enumerate() {
             let at = || format!("{}: vary[{i}] ({})", path.display(), v.path);
             let given = [
@@ -141,7 +151,30 @@ impl Sweep {
                 "{}: `steps` goes with `range`",
                 at()
             );
-            if let Some(values) = &v.values {
+            if v.path == SCENE_PATH {
+                let values = v
+                    .values
+                    .as_ref()
+                    .with_context(|| format!("{}: the scene is varied by `values`, a list of files", at()))?;
+                let mut files = Vec::new();
+                for x in values {
+                    let name = x
+                        .as_str()
+                        .with_context(|| format!("{}: {x} is not a file name (a string)", at()))?;
+                    let file = dir.join(name);
+                    ensure!(file.is_file(), "{}: scene {} not found", at(), file.display());
+                    files.push(file);
+                }
+                ensure!(!files.is_empty(), "{}: `values` is empty", at());
+                grids.push((
+                    v.path.clone(),
+                    files
+                        .iter()
+                        .map(|f| toml::Value::String(f.display().to_string()).to_string())
+                        .collect(),
+                ));
+                scenes = files;
+            } else if let Some(values) = &v.values {
                 ensure!(!values.is_empty(), "{}: `values` is empty", at());
                 grids.push((v.path.clone(), values.iter().map(|x| x.to_string()).collect()));
             } else if let Some([lo, hi]) = v.range {
@@ -193,6 +226,7 @@ impl Sweep {
             file,
             grids,
             draws,
+            scenes,
         })
     }
 
@@ -206,8 +240,13 @@ impl Sweep {
         let samples = self.file.samples.unwrap_or(1);
         let mut rest = index / samples;
         let mut values = Vec::new();
+        let mut scene = self.scene.clone();
         for (path, grid) in self.grids.iter().rev() {
-            values.push((path.clone(), grid[rest % grid.len()].clone()));
+            let k = rest % grid.len();
+            if path == SCENE_PATH {
+                scene = self.scenes[k].clone();
+            }
+            values.push((path.clone(), grid[k].clone()));
             rest /= grid.len();
         }
         values.reverse();
@@ -227,10 +266,15 @@ impl Sweep {
             .iter()
             .map(|s| s.parse().expect("checked at load"))
             .collect();
-        sets.extend(values.iter().map(|(p, v)| Override {
+        sets.extend(values.iter().filter(|(p, _)| p != SCENE_PATH).map(|(p, v)| Override {
             path: p.clone(),
             value: v.clone(),
         }));
-        Variant { index, sets, values }
+        Variant {
+            index,
+            scene,
+            sets,
+            values,
+        }
     }
 }

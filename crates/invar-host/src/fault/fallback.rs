@@ -1,10 +1,16 @@
 //! The host's own supervisor, standing in for a faulted supervisor plugin: the library's exact
 //! sampled-mode QP (`invar-supervisor`, linked into the host) on the frame's rows, with the
 //! braking nominal. The arm then comes to rest inside the rows instead of braking blind
-//! through them. Built at start-up; a step allocates nothing.
+//! through them. Its prediction holds u over [`HORIZON`] ticks, so that on coarse sensing
+//! (the usual reason a supervisor plugin fails) it does not amplify the noise; an answer
+//! beyond `[limits] acceleration` is replaced by blind braking for that tick. Built at
+//! start-up; a step allocates nothing.
 
 use invar_abi::{Frame, MAX_INPUTS, SupervisorStatus};
 use invar_supervisor::{Discretization, MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig};
+
+/// Ticks over which the built-in supervisor's prediction holds u (`docs/robustness.md`).
+pub(crate) const HORIZON: u32 = 10;
 
 /// The built-in supervisor and its row buffer.
 #[derive(Clone)]
@@ -28,7 +34,7 @@ impl Fallback {
             mode: Mode::Sampled {
                 dt,
                 discretization,
-                horizon: 1,
+                horizon: HORIZON,
             },
             input_bounds: None,
         };
@@ -39,8 +45,14 @@ impl Fallback {
     }
 
     /// u_corrected from `u_nominal` (the braking input) on the frame's rows, and the step's
-    /// status; `None` (and `u_corrected` untouched) when the rows are malformed.
-    pub fn supervise(&mut self, frame: &mut Frame, u_nominal: &[f64; MAX_INPUTS]) -> Option<SupervisorStatus> {
+    /// status; `None` (and `u_corrected` untouched) when the rows are malformed or the answer
+    /// exceeds `limit` (the scene's `[limits] acceleration`) in some entry.
+    pub fn supervise(
+        &mut self,
+        frame: &mut Frame,
+        u_nominal: &[f64; MAX_INPUTS],
+        limit: f64,
+    ) -> Option<SupervisorStatus> {
         let n = invar_supervisor::abi::rows_from_frame(frame, &mut self.rows);
         let m = (frame.inputs as usize).min(MAX_INPUTS);
         let mut u = [0.0; MAX_INPUTS];
@@ -48,6 +60,9 @@ impl Fallback {
             .supervisor
             .step(&u_nominal[..m], &self.rows[..n], &mut u[..m])
             .ok()?;
+        if u[..m].iter().any(|v| v.is_nan() || v.abs() > limit) {
+            return None;
+        }
         frame.u_corrected = u;
         Some(invar_supervisor::abi::status(&report))
     }
