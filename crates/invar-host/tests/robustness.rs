@@ -2,6 +2,8 @@
 //! filtered velocity estimate, a controller model 10 % light and friction it does not know
 //! (the worst 4096-count variant of `sweeps/trajectory_robustness.toml`).
 
+mod common;
+
 use invar_host::{Override, Report, RunOptions, Scene, Simulation};
 
 /// The trajectory scene with the sweep's variant 12 and the supervisor's horizon.
@@ -48,4 +50,100 @@ fn on_a_12_bit_encoder_a_ten_tick_horizon_holds_the_sector_where_one_step_faults
         "the noise no longer shows: {} m",
         ten.max_violation_m
     );
+}
+
+/// The SO-101 workspace scene on its own 12-bit encoders, 10 plant steps per tick and one tick
+/// of actuation delay, for `duration` s, with the supervisor's horizon.
+fn so101(horizon: u32, duration: f64) -> Report {
+    let path = format!("{}/../../scenes/so101_workspace.toml", env!("CARGO_MANIFEST_DIR"));
+    let sets: Vec<Override> = [
+        format!("plugins.supervisor.config.horizon_ticks={horizon}"),
+        "sensors.encoder_counts_per_rev=4096".into(),
+        "plant.substeps=10".into(),
+        "control.delay_ticks=1".into(),
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    let scene = Scene::load_with(&path, &sets).unwrap();
+    let options = RunOptions {
+        duration: Some(duration),
+        ..Default::default()
+    };
+    Simulation::new(&scene, &options).unwrap().run(|_, _| {})
+}
+
+#[test]
+fn the_so101_on_its_own_encoders_holds_its_rows_with_a_horizon() {
+    // One step faults at 1.43 s (`[limits] acceleration`); measured with N = 10 over the
+    // whole 10 s scene: 0 m and 0 rad (`sweeps/arms_realistic.toml`). Here the first 3 s.
+    let one = so101(1, 3.0);
+    assert!(one.faults.iter().any(|f| f.plugin == "supervisor"), "{:?}", one.faults);
+    let ten = so101(10, 3.0);
+    eprintln!("{}", ten.headline());
+    assert!(ten.faults.is_empty(), "{:?}", ten.faults);
+    assert!(
+        ten.max_violation_m <= 1e-3 && ten.max_violation_rad <= 1e-2,
+        "{}",
+        ten.headline()
+    );
+    assert!(
+        ten.unmeasured.is_empty() && ten.sensed_rows.is_empty(),
+        "{}",
+        ten.headline()
+    );
+}
+
+/// The ViSHaRD3 with its tool starting 5 mm above a ceiling at 0.369 m (outside the set), the
+/// reference rising through it, under the invariance supervisor with `horizon` ticks. Returns
+/// the report, the first tick at which the true tool is back under the ceiling, and the
+/// largest |u_corrected| entry.
+fn from_outside(horizon: u32) -> (Report, Option<u64>, f64) {
+    let supervisor = common::plugin(
+        "supervisor",
+        "invar_plugin_invariance",
+        &format!("mode = \"sampled\"\ndiscretization = \"semi_implicit_euler\"\nhorizon_ticks = {horizon}"),
+    );
+    let ceiling = common::plugin("constraint", "invar_plugin_test_faulty_constraint", "height = 0.369");
+    let path = common::scene(
+        &format!("outside-{horizon}"),
+        &common::standard(&common::pd(), &ceiling, &supervisor),
+    );
+    let scene = Scene::load(&path).unwrap();
+    let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
+    let start = sim.plant().tool_position().z;
+    assert!(start > 0.3735, "the tool starts outside: {start}");
+    let (mut back, mut u_max) = (None, 0.0f64);
+    for k in 0..sim.total_ticks() {
+        sim.step();
+        u_max = sim.frame().u_corrected[..3].iter().fold(u_max, |m, v| m.max(v.abs()));
+        if back.is_none() && sim.plant().tool_position().z <= 0.369 {
+            back = Some(k + 1);
+        }
+    }
+    (sim.report(0.0), back, u_max)
+}
+
+#[test]
+fn starting_outside_the_set_returns_inside_with_a_bounded_input() {
+    // One step asks for the deadbeat return in one tick (2.1e4 m/s²) and faults at tick 0.
+    let (one, _, _) = from_outside(1);
+    assert!(
+        one.faults
+            .iter()
+            .any(|f| f.tick == 0 && f.message.contains("[limits] acceleration")),
+        "{:?}",
+        one.faults
+    );
+    // Ten ticks: measured back inside after 31 ticks (15.5 ms) with |u| ≤ 389 m/s², the
+    // violation never beyond the start's 5.35 mm.
+    let (ten, back, u_max) = from_outside(10);
+    eprintln!(
+        "ten ticks: back after {back:?} ticks, |u| ≤ {u_max:.3e}\n{}",
+        ten.headline()
+    );
+    assert!(ten.faults.is_empty(), "{:?}", ten.faults);
+    assert!(back.is_some_and(|k| k <= 93), "back inside after {back:?} ticks");
+    assert!(u_max <= 1200.0, "|u| up to {u_max} m/s²");
+    assert!(ten.max_violation_m <= 5.36e-3, "{}", ten.headline());
 }
