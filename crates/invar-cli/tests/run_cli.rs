@@ -284,21 +284,10 @@ fn set_errors_name_the_set_and_the_place() {
 /// A ceiling at 0.40 m that the reference crosses by 5 cm, unsupervised (passthrough), its row
 /// declared in radians (`unit = 2`): a radian violation of 0.05.
 fn radian_ceiling() -> std::path::PathBuf {
-    let urdf = format!("{}/../../robots/vishard3/vishard3.urdf", env!("CARGO_MANIFEST_DIR"));
-    let path = scratch_dir().join("radian-ceiling.toml");
-    let text = format!(
-        r#"robot = "{urdf}"
-dt = 0.0005
-duration = 1.0
-initial_q = [0.7, 0.8, -1.8]
-[plant]
-friction = [0.0, 0.0, 0.0]
-[[plugins]]
-kind = "reference"
-path = "invar_plugin_spline"
-[plugins.config]
-waypoints = [[0.0, 0.288, 0.242, 0.374], [0.3, 0.288, 0.242, 0.45]]
-[[plugins]]
+    common::vishard3_scene(
+        "radian-ceiling",
+        "duration = 1.0\n[plant]\nfriction = [0.0, 0.0, 0.0]",
+        r#"[[plugins]]
 kind = "nominal"
 path = "invar_plugin_pd"
 [plugins.config]
@@ -312,10 +301,8 @@ unit = 2
 [[plugins]]
 kind = "supervisor"
 path = "invar_plugin_passthrough"
-"#
-    );
-    std::fs::write(&path, text).unwrap();
-    path
+"#,
+    )
 }
 
 #[test]

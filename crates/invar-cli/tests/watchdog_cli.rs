@@ -13,22 +13,11 @@ const CREATE_BUDGET_MS: f64 = 300.0;
 
 /// The ViSHaRD3 under a ceiling, its nominal the fault-injecting test plugin with `faults`.
 fn scene(name: &str, faults: &str) -> std::path::PathBuf {
-    let urdf = format!("{}/../../robots/vishard3/vishard3.urdf", env!("CARGO_MANIFEST_DIR"));
-    let path = scratch_dir().join(format!("{name}.toml"));
-    let text = format!(
-        r#"robot = "{urdf}"
-dt = 0.0005
-duration = 2.0
-initial_q = [0.7, 0.8, -1.8]
-[limits]
-call_budget_ms = {CALL_BUDGET_MS}
-create_budget_ms = {CREATE_BUDGET_MS}
-[[plugins]]
-kind = "reference"
-path = "invar_plugin_spline"
-[plugins.config]
-waypoints = [[0.0, 0.288, 0.242, 0.374], [0.3, 0.288, 0.242, 0.45]]
-[[plugins]]
+    common::vishard3_scene(
+        name,
+        &format!("duration = 2.0\n[limits]\ncall_budget_ms = {CALL_BUDGET_MS}\ncreate_budget_ms = {CREATE_BUDGET_MS}"),
+        &format!(
+            r#"[[plugins]]
 name = "nominal"
 kind = "nominal"
 path = "invar_plugin_test_faulty_nominal"
@@ -44,9 +33,8 @@ gamma = -20.0
 kind = "supervisor"
 path = "invar_plugin_invariance"
 "#
-    );
-    std::fs::write(&path, text).unwrap();
-    path
+        ),
+    )
 }
 
 /// How long the watchdog saw the call open, from its message ("open N ms").

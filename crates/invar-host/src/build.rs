@@ -502,6 +502,7 @@ impl Simulation {
                 joints: crate::measure::joints::EMPTY,
                 rows_state: [[0.0; MAX_INPUTS]; 2],
                 fallback,
+                command: Default::default(),
             },
             joint_meter: crate::measure::joints::JointLimitMeter::new(&joints),
             joint_names: joints.iter().map(|j| j.name.clone()).collect(),

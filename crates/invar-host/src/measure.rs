@@ -1,15 +1,17 @@
 //! Violations measured on the plant's true state after every plant step, when the rows the
 //! supervisor sees are not already that (encoders, an estimated velocity, a predicted state
 //! or plant substeps: `Simulation::measures_truth`), and for every constraint set that has
-//! faulted (its rows in the frame are frozen; the plant goes on). The sets are evaluated with
+//! faulted (its rows in the frame are carried by the fault policy; the plant goes on). The sets are evaluated with
 //! their pure `evaluate` (no state advances; over the worker protocol for a process-isolated
 //! set) on a scratch frame holding the true state; the controller never sees it. An
 //! `evaluate` that fails or gives a non-finite y is a fault of its set, whose rows are then
 //! "unmeasured" from that tick on (in the report and the summary's headline).
 //!
 //! Leaf modules: `scale` (a declared scale against the host's own distance), `joints` (the
-//! URDF's joint limits, measured without any plugin).
+//! URDF's joint limits, measured without any plugin), `command` (how fast the command changes,
+//! against what a real arm's interface accepts).
 
+pub(crate) mod command;
 pub(crate) mod joints;
 pub(crate) mod scale;
 

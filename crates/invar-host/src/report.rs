@@ -261,6 +261,12 @@ pub struct Report {
     pub unsettled_ticks: u64,
     /// Ticks in which resolved acceleration control saturated a joint.
     pub saturated_ticks: u64,
+    /// The corrected input's largest change per second, max over ticks and entries of
+    /// |Δu_corrected|/dt (m/s³ or rad/s³: a jerk): what a real arm's interface limits.
+    pub max_input_rate: f64,
+    /// The applied torques' largest change per second, max over ticks and joints of |Δτ|/dt
+    /// (N·m/s; N/s for a prismatic joint).
+    pub max_torque_rate: f64,
     /// Ticks near a kinematic singularity (damped least squares used).
     pub singular_ticks: u64,
     /// Largest number of rows binding at once.

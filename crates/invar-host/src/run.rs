@@ -156,6 +156,8 @@ pub(crate) struct RunState {
     pub(crate) rows_state: crate::fault::State,
     /// The built-in supervisor that replaces a faulted one (`fault/fallback.rs`).
     pub(crate) fallback: crate::fault::Fallback,
+    /// How fast the command changes (`measure/command.rs`).
+    pub(crate) command: crate::measure::command::CommandStats,
 }
 
 /// A scene, built and ready to tick.

@@ -275,6 +275,8 @@ impl Simulation {
             infeasible_ticks: self.run.infeasible_ticks,
             unsettled_ticks: self.run.unsettled_ticks,
             saturated_ticks: self.run.saturated_ticks,
+            max_input_rate: self.run.command.input_rate,
+            max_torque_rate: self.run.command.torque_rate,
             singular_ticks: self.run.singular_ticks,
             max_active_constraints: self.run.max_active,
             faulted: !self.run.faults.is_empty(),

@@ -290,6 +290,7 @@ impl Simulation {
             self.run.tracking_n += 1;
         }
         let applied = self.run.delay.pass(&self.run.rac_out.tau);
+        self.run.command.record(&fr.u_corrected[..m], &applied[..n], self.dt);
         self.plant.set_torques(&applied[..n]);
     }
 }

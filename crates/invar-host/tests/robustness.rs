@@ -147,3 +147,44 @@ fn starting_outside_the_set_returns_inside_with_a_bounded_input() {
     assert!(u_max <= 1200.0, "|u| up to {u_max} m/s²");
     assert!(ten.max_violation_m <= 5.36e-3, "{}", ten.headline());
 }
+
+#[test]
+fn a_jerk_limit_in_the_supervisor_bounds_the_commands_rate_and_the_panda_keeps_its_rows() {
+    let path = format!("{}/../../scenes/panda_workspace.toml", env!("CARGO_MANIFEST_DIR"));
+    let run = |jerk: Option<f64>| {
+        let sets: Vec<Override> = jerk
+            .map(|j| format!("plugins.supervisor.config.jerk_limit={j}").parse().unwrap())
+            .into_iter()
+            .collect();
+        let scene = Scene::load_with(&path, &sets).unwrap();
+        let options = RunOptions {
+            duration: Some(2.0),
+            ..Default::default()
+        };
+        Simulation::new(&scene, &options).unwrap().run(|_, _| {})
+    };
+    let free = run(None);
+    let limited = run(Some(5000.0));
+    eprintln!(
+        "jerk {:.3e} → {:.3e} rad/s³, torque rate {:.3e} → {:.3e} N·m/s\n{}",
+        free.max_input_rate,
+        limited.max_input_rate,
+        free.max_torque_rate,
+        limited.max_torque_rate,
+        limited.headline()
+    );
+    // Over the whole 10 s scene: 2.1e4 rad/s³ without the limit, 5000 with it, every row held
+    // (1.0e-10 m, 2.7e-10 rad) at the cost of 25 infeasible ticks.
+    assert!(free.max_input_rate > 1e4, "{}", free.max_input_rate);
+    assert!(
+        limited.max_input_rate <= 5000.0 * (1.0 + 1e-9),
+        "{}",
+        limited.max_input_rate
+    );
+    assert!(limited.faults.is_empty(), "{:?}", limited.faults);
+    assert!(
+        limited.max_violation_m <= 3e-10 && limited.max_violation_rad <= 9e-10,
+        "{}",
+        limited.headline()
+    );
+}

@@ -38,6 +38,7 @@ fn supervisor(mode: Mode) -> Supervisor {
         inputs: 3,
         mode,
         input_bounds: None,
+        input_step: None,
     })
     .unwrap()
 }

@@ -28,6 +28,9 @@ pub struct Problem {
     pub a: [[f64; MAX_INPUTS]; QP_ROWS],
     /// Bounds cᵢ.
     pub c: [f64; QP_ROWS],
+    /// Rows that take precedence in [`least_violation`] (bit i = row i), e.g. what the
+    /// actuators can deliver: their violations cost [`HARD_WEIGHT`] times more than others'.
+    pub hard: u128,
 }
 
 impl Default for Problem {
@@ -37,6 +40,7 @@ impl Default for Problem {
             k: 0,
             a: [[0.0; MAX_INPUTS]; QP_ROWS],
             c: [0.0; QP_ROWS],
+            hard: 0,
         }
     }
 }
@@ -46,6 +50,7 @@ impl Problem {
     pub fn clear(&mut self, m: usize) {
         self.m = m;
         self.k = 0;
+        self.hard = 0;
     }
 
     /// Appends the row aᵀu ≤ c; returns false (and does nothing) when full.
@@ -431,6 +436,10 @@ fn solve_in<const M: usize>(p: &Problem, u0: &[f64], warm: u128, out: &mut Solut
 /// Elastic weight ρ of [`least_violation`]: violations cost ρ times more than distance.
 pub const ELASTIC_WEIGHT: f64 = 1e6;
 
+/// How much more a [`Problem::hard`] row's violation costs in [`least_violation`] than another
+/// row's (its regularisation 1/(ρ·this) stays above rounding for normalised rows).
+pub const HARD_WEIGHT: f64 = 1e6;
+
 /// Rows whose gain ‖a‖ is below this are taken not to depend on u by [`least_violation`] and
 /// [`closed_form`] (no physical row is that weak; dividing by it overflows).
 pub const NEGLIGIBLE_GAIN: f64 = 1e-100;
@@ -445,8 +454,8 @@ fn norm(a: &[f64]) -> f64 {
 }
 
 /// For an infeasible problem: the minimiser of ½‖u − u₀‖² + ½ρ Σ max(0, (aᵢᵀu − cᵢ)/‖aᵢ‖)², i.e.
-/// the least squared violation (each row's as a distance to its halfspace) with ties broken by
-/// distance to u₀. Solved exactly through its dual,
+/// the least squared violation (each row's as a distance to its halfspace, a [`Problem::hard`]
+/// row's weighted [`HARD_WEIGHT`] times more) with ties broken by distance to u₀. Solved exactly through its dual,
 /// min_{λ ≥ 0} ½λᵀ(AAᵀ + I/ρ)λ − λᵀ(Au₀ − c), by a primal active-set method on the (strictly
 /// convex) dual; u = u₀ − Aᵀλ. Sets `feasible = false` and the multipliers.
 pub fn least_violation(p: &Problem, u0: &[f64], out: &mut Solution) {
@@ -482,7 +491,12 @@ pub fn least_violation(p: &Problem, u0: &[f64], out: &mut Solution) {
             h[i][j] = v;
             h[j][i] = v;
         }
-        h[i][i] += 1.0 / ELASTIC_WEIGHT;
+        let weight = if p.hard & (1u128 << i) != 0 {
+            ELASTIC_WEIGHT * HARD_WEIGHT
+        } else {
+            ELASTIC_WEIGHT
+        };
+        h[i][i] += 1.0 / weight;
         g[i] = dot(&a[i][..m], &u0[..m]) - p.c[i] / norm[i];
     }
     let mut free = [false; QP_ROWS];

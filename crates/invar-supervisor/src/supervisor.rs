@@ -65,6 +65,9 @@ pub struct SupervisorConfig {
     pub mode: Mode,
     /// Optional box bounds on u, (lower, upper), added to the QP as rows.
     pub input_bounds: Option<([f64; MAX_INPUTS], [f64; MAX_INPUTS])>,
+    /// Optional bounds on the change of u from the last step's output, |uᵢ − uᵢ,prev| ≤ this
+    /// (a jerk bound J on acceleration inputs is J·dt); with `input_bounds`, one box.
+    pub input_step: Option<[f64; MAX_INPUTS]>,
 }
 
 impl Default for SupervisorConfig {
@@ -73,6 +76,7 @@ impl Default for SupervisorConfig {
             inputs: 3,
             mode: Mode::Exact,
             input_bounds: None,
+            input_step: None,
         }
     }
 }
@@ -167,6 +171,11 @@ impl Supervisor {
                 return Err(SupervisorError::Config("input bounds must satisfy lower ≤ upper"));
             }
         }
+        if let Some(step) = config.input_step
+            && step[..config.inputs].iter().any(|v| v.is_nan() || *v <= 0.0)
+        {
+            return Err(SupervisorError::Config("input step bounds must be positive"));
+        }
         Ok(Supervisor {
             config,
             carry: WarmStart::default(),
@@ -201,6 +210,33 @@ impl Supervisor {
         (0..self.problem.k)
             .find(|&q| self.origin[q] == i)
             .map_or(0.0, |q| self.solution.lambda[q])
+    }
+
+    /// The box u must lie in this step (`m` inputs): `input_bounds`, narrowed to within
+    /// `input_step` of the last output; `None` without either. The narrowed box always holds
+    /// a point of the bounds (an output beyond them, e.g. restored from elsewhere, is pulled in
+    /// by at most a step).
+    fn input_box(&self, m: usize) -> Option<([f64; MAX_INPUTS], [f64; MAX_INPUTS])> {
+        let (mut lo, mut hi) = self
+            .config
+            .input_bounds
+            .unwrap_or(([f64::NEG_INFINITY; MAX_INPUTS], [f64::INFINITY; MAX_INPUTS]));
+        let (step, last) = match (self.config.input_step, self.carry.last()) {
+            (Some(s), Some(l)) => (s, l),
+            _ => return self.config.input_bounds,
+        };
+        for d in 0..m {
+            let (a, b) = (lo[d].max(last[d] - step[d]), hi[d].min(last[d] + step[d]));
+            // Disjoint (the last output outside the bounds): the bound nearest to it.
+            (lo[d], hi[d]) = if a <= b {
+                (a, b)
+            } else if last[d] < lo[d] {
+                (lo[d], lo[d])
+            } else {
+                (hi[d], hi[d])
+            };
+        }
+        Some((lo, hi))
     }
 
     /// One warm-started QP solve, counted in the report.
@@ -407,16 +443,21 @@ impl Supervisor {
                 report.considered |= 1 << i;
             }
         }
-        if let Some((lo, hi)) = self.config.input_bounds {
+        // What the actuators can deliver this step: the box, narrowed around the last output
+        // by the step bound. Hard rows: an infeasible step violates the constraint rows first.
+        let boxed = self.input_box(m);
+        if let Some((lo, hi)) = &boxed {
             for d in 0..m {
                 let mut e = [0.0; MAX_INPUTS];
                 e[d] = 1.0;
                 if hi[d].is_finite() {
+                    self.problem.hard |= 1u128 << self.problem.k;
                     self.origin[self.problem.k] = usize::MAX;
                     self.problem.push(&e, hi[d]);
                 }
                 e[d] = -1.0;
                 if lo[d].is_finite() {
+                    self.problem.hard |= 1u128 << self.problem.k;
                     self.origin[self.problem.k] = usize::MAX;
                     self.problem.push(&e, -lo[d]);
                 }
@@ -461,6 +502,12 @@ impl Supervisor {
             }
             u[..m].copy_from_slice(&self.solution.u[..m]);
             report.feasible = self.solution.feasible;
+            // The least-violation input within what the actuators deliver, exactly.
+            if let (false, Some((lo, hi))) = (report.feasible, &boxed) {
+                for d in 0..m {
+                    u[d] = u[d].clamp(lo[d], hi[d]);
+                }
+            }
             for q in 0..self.problem.k {
                 if self.solution.lambda[q] > 0.0 && self.origin[q] != usize::MAX {
                     report.binding |= 1 << self.origin[q];

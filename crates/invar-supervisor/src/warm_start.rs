@@ -57,6 +57,12 @@ impl WarmStart {
         })
     }
 
+    /// The last step's output, if there was one.
+    #[inline]
+    pub(crate) fn last(&self) -> Option<[f64; MAX_INPUTS]> {
+        (self.known > 0).then_some(self.history[0])
+    }
+
     /// The predicted input for this step, if there is a history.
     #[inline]
     pub(crate) fn predicted(&self) -> Option<[f64; MAX_INPUTS]> {

@@ -78,18 +78,32 @@ struct Outcome {
     radius: f64,
     outside_reference_ticks: usize,
     corner_ticks: usize,
+    /// The largest |uᵢ| the supervisor answered.
+    u_max: f64,
 }
 
 /// Runs `steps` ticks of length dt; returns the largest violations (may be negative = inside).
 fn run(mode: Mode, dt: f64, steps: usize, seed: u64) -> Outcome {
-    run_with(mode, dt, steps, seed, rows)
+    run_with(mode, dt, steps, seed, rows, [0.0; 2])
 }
 
-fn run_with(mode: Mode, dt: f64, steps: usize, seed: u64, rows: fn([f64; 3], [f64; 3]) -> [Row; 6]) -> Outcome {
+/// [`run`] with the rows `rows` makes, evaluated on a measured state: x and v plus uniform
+/// noise of at most `noise` = [m, m/s] per axis, new every tick (an encoder's quantisation and
+/// the velocity estimate's error, without their correlation). Without noise every step must be
+/// feasible.
+fn run_with(
+    mode: Mode,
+    dt: f64,
+    steps: usize,
+    seed: u64,
+    rows: fn([f64; 3], [f64; 3]) -> [Row; 6],
+    noise: [f64; 2],
+) -> Outcome {
     let mut sup = Supervisor::new(SupervisorConfig {
         inputs: 3,
         mode,
         input_bounds: None,
+        input_step: None,
     })
     .unwrap();
     let mut rng = Rng(seed);
@@ -102,6 +116,7 @@ fn run_with(mode: Mode, dt: f64, steps: usize, seed: u64, rows: fn([f64; 3], [f6
         radius: f64::NEG_INFINITY,
         outside_reference_ticks: 0,
         corner_ticks: 0,
+        u_max: 0.0,
     };
     let mut u = [0.0; 3];
     for k in 0..steps {
@@ -117,13 +132,25 @@ fn run_with(mode: Mode, dt: f64, steps: usize, seed: u64, rows: fn([f64; 3], [f6
         if tp.iter().chain(&tr).any(|&e| e > 0.0) {
             out.outside_reference_ticks += 1;
         }
+        // What the controller sees (the true state without noise).
+        let (mut xm, mut vm) = (x, v);
+        if noise != [0.0; 2] {
+            for i in 0..3 {
+                xm[i] += rng.uniform(-noise[0], noise[0]);
+                vm[i] += rng.uniform(-noise[1], noise[1]);
+            }
+        }
         // Bounded nominal input: PD towards the reference, saturated per axis.
         let u_nom: Vec<f64> = (0..3)
-            .map(|i| (kp * (target[i] - x[i]) - kd * v[i]).clamp(-U_MAX, U_MAX))
+            .map(|i| (kp * (target[i] - xm[i]) - kd * vm[i]).clamp(-U_MAX, U_MAX))
             .collect();
-        let rs = rows(x, v);
+        let rs = rows(xm, vm);
         let report = sup.step(&u_nom, &rs, &mut u).unwrap();
-        assert!(report.feasible, "infeasible at tick {k}, x = {x:?}");
+        assert!(
+            noise != [0.0; 2] || report.feasible,
+            "infeasible at tick {k}, x = {x:?}"
+        );
+        out.u_max = u.iter().fold(out.u_max, |m, e| m.max(e.abs()));
         if report.binding.count_ones() >= 2 {
             out.corner_ticks += 1;
         }
@@ -157,7 +184,7 @@ fn sampled_mode_keeps_the_sampled_system_in_the_set() {
     // Curved rows: the row model (a, b) is held over the tick, leaving a third-order residual.
     assert!(o.radius <= 1e-10, "radius rows violated by {} m", o.radius);
     // Holding the row model over the tick instead leaves a third-order residual on the radii.
-    let held = run_with(mode, 0.0005, 100_000, 0x5EED, held_rows);
+    let held = run_with(mode, 0.0005, 100_000, 0x5EED, held_rows, [0.0; 2]);
     eprintln!(
         "sampled with held row model: planes {:.3e} m, radii {:.3e} m",
         held.plane, held.radius
@@ -200,61 +227,6 @@ fn exact_mode_violation_is_small_and_first_order() {
     );
 }
 
-/// What a run on a noisy measurement gave: the largest true violation and input.
-struct Noisy {
-    violation: f64,
-    u_max: f64,
-}
-
-/// [`run`] with the rows evaluated on a measured state: x and v plus uniform noise of at most
-/// `dx` (m) and `dv` (m/s) per axis, new every tick (an encoder's quantisation and the velocity
-/// estimate's error, without their correlation).
-fn run_noisy(mode: Mode, dt: f64, steps: usize, dx: f64, dv: f64) -> Noisy {
-    let mut sup = Supervisor::new(SupervisorConfig {
-        inputs: 3,
-        mode,
-        input_bounds: None,
-    })
-    .unwrap();
-    let mut rng = Rng(0xC0FFEE);
-    let (mut x, mut v) = ([0.3, 0.25, 0.4], [0.0; 3]);
-    let mut target = x;
-    let (kp, kd) = (200.0, 2.0 * 200f64.sqrt());
-    let hold = (0.3 / dt) as usize;
-    let mut out = Noisy {
-        violation: f64::NEG_INFINITY,
-        u_max: 0.0,
-    };
-    let mut u = [0.0; 3];
-    for k in 0..steps {
-        if k % hold == 0 {
-            target = [
-                rng.uniform(-0.15, 0.7),
-                rng.uniform(-0.15, 0.7),
-                rng.uniform(0.05, 0.75),
-            ];
-        }
-        let mut xm = x;
-        let mut vm = v;
-        for i in 0..3 {
-            xm[i] += rng.uniform(-dx, dx);
-            vm[i] += rng.uniform(-dv, dv);
-        }
-        let u_nom: Vec<f64> = (0..3)
-            .map(|i| (kp * (target[i] - xm[i]) - kd * vm[i]).clamp(-U_MAX, U_MAX))
-            .collect();
-        sup.step(&u_nom, &rows(xm, vm), &mut u).unwrap();
-        out.u_max = u.iter().fold(out.u_max, |m, e| m.max(e.abs()));
-        for i in 0..3 {
-            x[i] += dt * v[i] + 0.5 * dt * dt * u[i];
-            v[i] += dt * u[i];
-        }
-        let (p, r) = violations(x);
-        out.violation = p.iter().chain(&r).fold(out.violation, |m, e| m.max(*e));
-    }
-    out
-}
-
 #[test]
 fn a_horizon_keeps_the_set_and_does_not_amplify_sensing_noise() {
     let mode = |horizon| Mode::Sampled {
@@ -274,12 +246,16 @@ fn a_horizon_keeps_the_set_and_does_not_amplify_sensing_noise() {
     assert!(o.plane <= 1e-12, "planes violated by {} m", o.plane);
     assert!(o.radius <= 4e-6, "radii violated by {} m", o.radius);
     // Noise of a 12-bit encoder at the tool of a 0.5 m arm (about 4e-4 m) and 0.05 m/s.
-    let (dx, dv) = (4e-4, 0.05);
-    let one = run_noisy(mode(1), 0.0005, 40_000, dx, dv);
-    let ten = run_noisy(mode(10), 0.0005, 40_000, dx, dv);
+    let noise = [4e-4, 0.05];
+    let one = run_with(mode(1), 0.0005, 40_000, 0xC0FFEE, rows, noise);
+    let ten = run_with(mode(10), 0.0005, 40_000, 0xC0FFEE, rows, noise);
+    let worst = |o: &Outcome| o.plane.max(o.radius);
     eprintln!(
         "noisy: horizon 1 |u| ≤ {:.3e}, violation {:.3e} m; horizon 10 |u| ≤ {:.3e}, violation {:.3e} m",
-        one.u_max, one.violation, ten.u_max, ten.violation
+        one.u_max,
+        worst(&one),
+        ten.u_max,
+        worst(&ten)
     );
     // Measured: one step asks for up to 2.9e3 m/s² (the deadbeat gain on the noise), ten ticks
     // for 76 m/s² (the nominal is bounded by 20 per axis); the true state stays within the
@@ -292,8 +268,8 @@ fn a_horizon_keeps_the_set_and_does_not_amplify_sensing_noise() {
         ten.u_max
     );
     assert!(
-        ten.violation <= dx,
-        "true violation {} m beyond the noise {dx} m",
-        ten.violation
+        worst(&ten) <= noise[0],
+        "true violation {} m beyond the noise",
+        worst(&ten)
     );
 }

@@ -144,6 +144,7 @@ fn no_panic_and_a_finite_output_for_what_the_host_lets_through() {
                 inputs: m,
                 mode,
                 input_bounds: None,
+                input_step: None,
             })
             .unwrap();
             let mut u = vec![0.0; m];

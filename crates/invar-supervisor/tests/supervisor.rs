@@ -8,6 +8,7 @@ fn sup(mode: Mode, inputs: usize) -> Supervisor {
         inputs,
         mode,
         input_bounds: None,
+        input_step: None,
     })
     .unwrap()
 }
@@ -238,15 +239,63 @@ fn input_bounds_make_braking_infeasible() {
         inputs: 1,
         mode: SAMPLED,
         input_bounds: Some(([-1.0; MAX_INPUTS], [1.0; MAX_INPUTS])),
+        input_step: None,
     })
     .unwrap();
     let mut u = [0.0];
     let r = s.step(&[0.0], &[row], &mut u).unwrap();
-    assert!(!r.feasible && u[0].is_finite() && u[0] < -0.9);
+    // The bounds come first: the least-violation input within them is their end.
+    assert!(!r.feasible && u[0] == -1.0, "{u:?}");
     // Within bounds when the demand is mild.
     let row = Row::new2(-0.5, 0.1, -10.0, &[1.0], 0.0);
     let r = s.step(&[5.0], &[row], &mut u).unwrap();
     assert!(r.feasible && u[0] == 1.0);
+}
+
+#[test]
+fn a_step_bound_limits_the_change_of_u_and_the_rows_give_way_to_it() {
+    // Two inputs; a wall on u₀ + u₁ that the nominal drives into, approached at speed, with
+    // |Δuᵢ| ≤ 0.5 per step (a jerk of 1000 at dt = 0.5 ms) and |uᵢ| ≤ 20.
+    let mut s = Supervisor::new(SupervisorConfig {
+        inputs: 2,
+        mode: SAMPLED,
+        input_bounds: Some(([-20.0; MAX_INPUTS], [20.0; MAX_INPUTS])),
+        input_step: Some([0.5; MAX_INPUTS]),
+    })
+    .unwrap();
+    let (dt, a) = (0.0005, [1.0, 1.0]);
+    let (mut x, mut v) = ([0.0; 2], [0.0; 2]);
+    let mut last: Option<[f64; 2]> = None;
+    let (mut infeasible, mut top) = (0, f64::NEG_INFINITY);
+    for _ in 0..4000 {
+        let y = x[0] + x[1] - 0.05;
+        let row = Row::new2(y, v[0] + v[1], -10.0, &a, 0.0);
+        let mut u = [0.0; 2];
+        let r = s.step(&[15.0, 15.0], &[row], &mut u).unwrap();
+        if let Some(l) = last {
+            for i in 0..2 {
+                assert!((u[i] - l[i]).abs() <= 0.5 + 1e-12, "step {} from {}", u[i], l[i]);
+            }
+        }
+        assert!(u.iter().all(|e| e.abs() <= 20.0));
+        infeasible += usize::from(!r.feasible);
+        for i in 0..2 {
+            x[i] += dt * v[i] + 0.5 * dt * dt * u[i];
+            v[i] += dt * u[i];
+        }
+        top = top.max(x[0] + x[1] - 0.05);
+        last = Some(u);
+    }
+    eprintln!("step-bounded: {infeasible} infeasible steps, top {top:.3e}");
+    // The ramp to braking takes 0.5 per step: the rows cannot all hold, and the overshoot is
+    // the cost (stated, not hidden: the steps report infeasible).
+    assert!(infeasible > 0);
+    // Measured 1.0e-2 m past the wall over 1754 infeasible steps: the bound on y⁽²⁾ assumes
+    // braking at once, which a jerk bound does not allow.
+    assert!(
+        infeasible > 100 && top <= 3e-2,
+        "{infeasible} infeasible, {top} m past the wall"
+    );
 }
 
 #[test]
@@ -373,6 +422,7 @@ mod bound {
                     horizon: 1,
                 },
                 input_bounds: None,
+                input_step: None,
             })
             .unwrap();
             let mut u = [0.0; 3];
@@ -450,6 +500,7 @@ fn conflicting_rows_with_huge_gains_get_a_finite_least_violation_input() {
         inputs: 1,
         mode,
         input_bounds: None,
+        input_step: None,
     })
     .unwrap();
     let mut u2 = [0.0];
@@ -459,6 +510,7 @@ fn conflicting_rows_with_huge_gains_get_a_finite_least_violation_input() {
         inputs: 1,
         mode,
         input_bounds: None,
+        input_step: None,
     })
     .unwrap();
     let mut u = [0.0];

@@ -33,6 +33,7 @@ impl SupervisorKind for CbfQp {
             inputs: ctx.inputs(),
             mode: Mode::CbfQp { alpha: config.alpha },
             input_bounds: None,
+            input_step: None,
         })
         .map_err(|e| format!("alpha: {e}"))?;
         Ok(CbfQp {

@@ -6,6 +6,7 @@
 //! discretization = "zoh"    # sampled mode: "zoh" (exact double integrator) | "semi_implicit_euler"
 //! horizon_ticks = 1         # sampled mode: u held over this many ticks in the prediction (1: one step)
 //! input_bounds = [-50.0, 50.0]   # optional, the same for every input (m/s² on the tool or a reference, rad/s² on the joints)
+//! jerk_limit = 5000.0       # optional: |Δu|/dt per input (m/s³ or rad/s³; libfranka: 5000 rad/s³ on the joints)
 //! ```
 
 use invar_sdk::{Context, Frame, Supervisor as SupervisorKind, SupervisorPlugin, fields};
@@ -55,6 +56,10 @@ pub struct Config {
     /// Bounds [lower, upper] on every input of u (m/s² on the tool or a reference, rad/s² on
     /// the joints), optional.
     pub input_bounds: Option<[f64; 2]>,
+    /// The largest change of every input per second (m/s³ or rad/s³), optional: the output
+    /// then moves by at most `jerk_limit · dt` per tick, before the rows (an infeasible tick
+    /// is reported, not a fault).
+    pub jerk_limit: Option<f64>,
 }
 
 /// Builds the supervisor for a plugin from its mode and options (shared with tests).
@@ -77,8 +82,9 @@ pub fn build(config: &Config, dt: f64, inputs: usize) -> Result<Supervisor, Stri
         inputs,
         mode,
         input_bounds,
+        input_step: config.jerk_limit.map(|j| [j * dt; MAX_INPUTS]),
     })
-    .map_err(|e| format!("input_bounds, mode or horizon_ticks: {e}"))
+    .map_err(|e| format!("input_bounds, jerk_limit, mode or horizon_ticks: {e}"))
 }
 
 impl SupervisorKind for Invariance {

@@ -38,6 +38,7 @@ impl Plugin for Faulty {
             inputs: ctx.inputs(),
             mode,
             input_bounds: None,
+            input_step: None,
         })
         .map_err(|e| e.to_string())?;
         Ok(Faulty {

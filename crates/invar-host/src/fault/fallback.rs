@@ -37,6 +37,7 @@ impl Fallback {
                 horizon: HORIZON,
             },
             input_bounds: None,
+            input_step: None,
         };
         Ok(Fallback {
             supervisor: Supervisor::new(config)?,
