@@ -11,7 +11,7 @@ use crate::stats::RowStats;
 use invar_abi::{CreateInfo, Frame, MAX_DOF, MAX_INPUTS, MAX_ROWS, fields};
 use invar_model::rac::{RacOptions, RacOutput};
 use invar_model::{Dynamics, Model, ModelError, ModelOptions};
-use invar_plant::sensors::{Encoder, ForceSensor, VelocityEstimator};
+use invar_plant::sensors::{Encoder, ForceSensor, JointVelocity, VelocityEstimator, VelocityObserver};
 use invar_plant::{Plant, PlantError, PlantOptions};
 use invar_robot::Robot;
 use nalgebra::Vector3;
@@ -174,13 +174,36 @@ impl Simulation {
             let read: Vec<f64> = q0.iter().map(|q| encoder.map_or(*q, |e| e.quantize(*q))).collect();
             match velocity_sensing {
                 VelocitySensing::Exact => None,
-                VelocitySensing::Difference => Some(VelocityEstimator::new(f.dt, None, &read, &qd0)),
-                VelocitySensing::Filtered => Some(VelocityEstimator::new(
+                VelocitySensing::Difference => Some(JointVelocity::Difference(VelocityEstimator::new(
+                    f.dt, None, &read, &qd0,
+                ))),
+                VelocitySensing::Filtered => Some(JointVelocity::Difference(VelocityEstimator::new(
                     f.dt,
                     Some(f.sensors.velocity_cutoff_hz.unwrap_or(crate::run::VELOCITY_CUTOFF_HZ)),
                     &read,
                     &qd0,
-                )),
+                ))),
+                VelocitySensing::Observer => {
+                    let Some(e) = encoder else {
+                        return Err(HostError::Scene {
+                            at: scene.locate(&["sensors", "velocity"]),
+                            message: "velocity = \"observer\" needs [sensors] encoder_counts_per_rev (its gains \
+                                      come from the encoder's resolution)"
+                                .into(),
+                        });
+                    };
+                    let error = f
+                        .sensors
+                        .observer_accel_error
+                        .unwrap_or(crate::run::OBSERVER_ACCEL_ERROR);
+                    Some(JointVelocity::Observer(VelocityObserver::new(
+                        f.dt,
+                        e.resolution(),
+                        error,
+                        &read,
+                        &qd0,
+                    )))
+                }
             }
         };
         let delay_ticks = f.control.delay_ticks.unwrap_or(0);

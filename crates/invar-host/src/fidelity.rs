@@ -42,6 +42,12 @@ pub(crate) fn fidelity(f: &SceneFile, velocity: VelocitySensing, urdf_friction: 
     match velocity {
         VelocitySensing::Exact => idealisations.push("true joint velocity".into()),
         VelocitySensing::Difference => modelled.push("velocity by difference".into()),
+        VelocitySensing::Observer => modelled.push(format!(
+            "velocity by observer (model acceleration error {} rad/s² assumed)",
+            f.sensors
+                .observer_accel_error
+                .unwrap_or(crate::run::OBSERVER_ACCEL_ERROR)
+        )),
         VelocitySensing::Filtered => modelled.push(format!(
             "velocity filtered at {} Hz",
             f.sensors.velocity_cutoff_hz.unwrap_or(crate::run::VELOCITY_CUTOFF_HZ)

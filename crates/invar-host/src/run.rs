@@ -15,7 +15,7 @@ use invar_abi::{AbiRow, Frame, MAX_ROWS};
 use invar_model::rac::{RacOptions, RacOutput};
 use invar_model::{Dynamics, Model};
 use invar_plant::Plant;
-use invar_plant::sensors::{Encoder, ForceSensor, VelocityEstimator};
+use invar_plant::sensors::{Encoder, ForceSensor, JointVelocity};
 use invar_robot::Robot;
 use nalgebra::Vector3;
 use std::path::PathBuf;
@@ -26,6 +26,10 @@ pub const BRAKE_TIME_CONSTANT: f64 = 0.1;
 
 /// Default cut-off of the filtered joint-velocity estimate (`[sensors] velocity_cutoff_hz`).
 pub const VELOCITY_CUTOFF_HZ: f64 = 200.0;
+
+/// Default model-acceleration error the velocity observer assumes (`[sensors]
+/// observer_accel_error`, rad/s²).
+pub const OBSERVER_ACCEL_ERROR: f64 = 1.0;
 
 /// How to run a scene.
 #[derive(Debug, Clone, Default)]
@@ -121,7 +125,7 @@ pub(crate) struct RunState {
     pub(crate) reference: ReferenceState,
     pub(crate) force_sensor: Option<ForceSensor>,
     /// The joint-velocity estimator, when the controller does not see the plant's q̇.
-    pub(crate) velocity: Option<VelocityEstimator>,
+    pub(crate) velocity: Option<JointVelocity>,
     /// Torques (and their inputs) in flight under an actuation delay.
     pub(crate) delay: Delay,
     pub(crate) guard: FrameGuard,

@@ -165,11 +165,15 @@ pub struct SensorSection {
     /// Seed of the noise.
     pub seed: Option<u64>,
     /// The joint velocity the controller sees: `"exact"` (the plant's own; the default without
-    /// encoders), `"difference"` or `"filtered"` (estimated from the encoder readings; with
-    /// encoders the default is `"filtered"`).
+    /// encoders), `"difference"`, `"filtered"` (estimated from the encoder readings; with
+    /// encoders the default is `"filtered"`) or `"observer"` (the readings and the
+    /// acceleration the applied torques give through the controller's model; needs encoders).
     pub velocity: Option<VelocitySensing>,
     /// Cut-off of the `"filtered"` estimate's first-order low-pass (Hz, default 200).
     pub velocity_cutoff_hz: Option<f64>,
+    /// The `"observer"`'s assumed error of the model's joint acceleration, a standard deviation
+    /// (rad/s², default 1): larger trusts the readings more.
+    pub observer_accel_error: Option<f64>,
 }
 
 /// How the controller's joint velocity is obtained (`[sensors] velocity`).
@@ -182,6 +186,9 @@ pub enum VelocitySensing {
     Difference,
     /// The difference through a first-order low-pass at `velocity_cutoff_hz`.
     Filtered,
+    /// A per-joint steady-state Kalman filter whose prediction carries the acceleration the
+    /// applied torques give through the controller's model (`invar_plant::sensors::VelocityObserver`).
+    Observer,
 }
 
 /// Which double integrator the supervisor acts on (`[control] supervised`).

@@ -291,6 +291,14 @@ impl Simulation {
         }
         let applied = self.run.delay.pass(&self.run.rac_out.tau);
         self.run.command.record(&fr.u_corrected[..m], &applied[..n], self.dt);
+        // The velocity observer's prediction: the acceleration these torques give through the
+        // controller's model at the sensed state (its own friction and damping included).
+        if let Some(observer) = self.run.velocity.as_mut().and_then(|v| v.observer()) {
+            let forward = ForwardDynamics::new(&self.model, &self.run.dynamics, &qd[..n], &self.rac);
+            if let Some(a) = forward.as_ref().and_then(|f| f.acceleration(&applied[..n])) {
+                observer.expect(&a.as_slice()[..n]);
+            }
+        }
         self.plant.set_torques(&applied[..n]);
     }
 }

@@ -250,6 +250,14 @@ impl Scene {
                 &format!("a cut-off in (0, {}] Hz (half the tick rate)", 0.5 / f.dt),
             )?;
         }
+        if let Some(v) = s.observer_accel_error {
+            c.value(
+                &["sensors", "observer_accel_error"],
+                v,
+                above(0.0, 1e6),
+                "a standard deviation in (0, 1e6] rad/s²",
+            )?;
+        }
         let k = &f.control;
         if let Some(d) = k.delay_ticks {
             c.integer(&["control", "delay_ticks"], d.into(), 0, MAX_DELAY_TICKS.into())?;

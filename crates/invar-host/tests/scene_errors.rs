@@ -264,6 +264,20 @@ fn out_of_range_values_are_refused_at_their_value() {
         (
             "",
             "",
+            "[sensors]\nvelocity = \"observer\"\n",
+            "velocity = \"observer\" needs [sensors] encoder_counts_per_rev",
+            "8:12",
+        ),
+        (
+            "",
+            "",
+            "[sensors]\nobserver_accel_error = 0.0\n",
+            "a standard deviation in (0, 1e6] rad/s²",
+            "8:24",
+        ),
+        (
+            "",
+            "",
             "[control]\nsupervised = \"reference\"\ndelay_ticks = 1\npredict_delay = true\n",
             "predict_delay works on supervised = \"tool\" only",
             "10:17",

@@ -1,8 +1,13 @@
-//! Sensor models: encoder quantization, joint velocity estimated from encoder readings, and a
+//! Sensor models: encoder quantization, joint velocity estimated from encoder readings (a
+//! filtered difference, or an observer that uses the expected acceleration: `observer`), and a
 //! force/torque sensor with bias and Gaussian noise.
 //!
 //! All are deterministic (the noise comes from a seeded generator), allocation-free, and
 //! optional: a scene that configures none reads the plant's exact state.
+
+mod observer;
+
+pub use observer::VelocityObserver;
 
 use invar_robot::MAX_DOF;
 use nalgebra::Vector3;
@@ -80,6 +85,35 @@ impl VelocityEstimator {
         }
         self.last[..self.n].copy_from_slice(&q[..self.n]);
         &self.estimate[..self.n]
+    }
+}
+
+/// The controller's joint-velocity estimate from encoder readings: a (filtered) difference or
+/// the observer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JointVelocity {
+    /// [`VelocityEstimator`].
+    Difference(VelocityEstimator),
+    /// [`VelocityObserver`].
+    Observer(VelocityObserver),
+}
+
+impl JointVelocity {
+    /// Takes the readings `q` of this sample and returns the velocity estimate.
+    pub fn update(&mut self, q: &[f64]) -> &[f64] {
+        match self {
+            JointVelocity::Difference(e) => e.update(q),
+            JointVelocity::Observer(o) => o.update(q),
+        }
+    }
+
+    /// The observer, which wants the acceleration expected over each tick
+    /// ([`VelocityObserver::expect`]); `None` for a difference.
+    pub fn observer(&mut self) -> Option<&mut VelocityObserver> {
+        match self {
+            JointVelocity::Observer(o) => Some(o),
+            JointVelocity::Difference(_) => None,
+        }
     }
 }
 
