@@ -188,3 +188,53 @@ fn a_jerk_limit_in_the_supervisor_bounds_the_commands_rate_and_the_panda_keeps_i
         limited.headline()
     );
 }
+
+#[test]
+fn at_every_sample_the_true_row_is_within_the_sensing_bound_of_the_measured_one() {
+    // The ceiling z ≤ 0.40 m on the ViSHaRD3 read through 12-bit encoders (the velocity exact,
+    // so that ē_v is the Jacobian's own error only), N = 10. docs/robustness.md: while the
+    // measured state is inside, y(x_{k+1}) ≤ ē_y + dt·ē_v + κ dt² ā_err, with
+    // ē_y = ½ δq Σᵢ |J₃ᵢ| to first order in δq.
+    let supervisor = common::plugin(
+        "supervisor",
+        "invar_plugin_invariance",
+        "mode = \"sampled\"\ndiscretization = \"semi_implicit_euler\"\nhorizon_ticks = 10",
+    );
+    let ceiling = common::plugin("constraint", "invar_plugin_test_faulty_constraint", "height = 0.40");
+    let path = common::scene(
+        "inequality",
+        &format!(
+            "[sensors]\nencoder_counts_per_rev = 4096.0\nvelocity = \"exact\"\n{}",
+            common::standard(&common::pd(), &ceiling, &supervisor)
+        ),
+    );
+    let scene = Scene::load(&path).unwrap();
+    let options = RunOptions {
+        duration: Some(2.0),
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(&scene, &options).unwrap();
+    let dq = std::f64::consts::TAU / 4096.0;
+    // Inside: the largest y(x_{k+1}) / ē_y; outside: the same, which the derivation leaves open.
+    let (mut inside, mut ratio_in, mut ratio_out) = (0, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for _ in 0..sim.total_ticks() {
+        sim.step();
+        let f = sim.frame();
+        let row = f.rows[0];
+        let phi = row.y[0] + row.y[1].max(0.0).powi(2) / (2.0 * -row.gamma);
+        let e_y = 0.5 * dq * (0..3).map(|i| f.jacobian[2][i].abs()).sum::<f64>();
+        let y_next = sim.plant().tool_position().z - 0.40;
+        if phi <= 0.0 {
+            inside += 1;
+            ratio_in = ratio_in.max(y_next / e_y);
+        } else {
+            ratio_out = ratio_out.max(y_next / e_y);
+        }
+    }
+    eprintln!("{inside} of 4000 samples inside; max y(x_k+1)/ē_y: {ratio_in:.3} inside, {ratio_out:.3} outside");
+    // Measured 0.38 inside (the bound holds with room: the joints' errors partly cancel) and
+    // 0.39 outside, over 4000 ticks of which 1482 measured inside.
+    assert!(inside > 500, "{inside} samples inside");
+    assert!(ratio_in <= 1.0, "the inequality fails inside: {ratio_in}");
+    assert!(ratio_out <= 1.2, "outside, the row went to {ratio_out} ē_y");
+}
