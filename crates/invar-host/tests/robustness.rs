@@ -189,20 +189,27 @@ fn a_jerk_limit_in_the_supervisor_bounds_the_commands_rate_and_the_panda_keeps_i
     );
 }
 
-#[test]
-fn at_every_sample_the_true_row_is_within_the_sensing_bound_of_the_measured_one() {
-    // The ceiling z ≤ 0.40 m on the ViSHaRD3 read through 12-bit encoders (the velocity exact,
-    // so that ē_v is the Jacobian's own error only), N = 10. docs/robustness.md: while the
-    // measured state is inside, y(x_{k+1}) ≤ ē_y + dt·ē_v + κ dt² ā_err, with
-    // ē_y = ½ δq Σᵢ |J₃ᵢ| to first order in δq.
+/// What [`ceiling_on_encoders`] measured: samples measured inside, the largest true row at the
+/// next sample over ē_y for those inside and those outside, and the largest true row (m).
+struct Bound {
+    inside: usize,
+    ratio_in: f64,
+    ratio_out: f64,
+    top: f64,
+}
+
+/// The ceiling z ≤ 0.40 m on the ViSHaRD3 read through 12-bit encoders (the velocity exact, so
+/// that ē_v is the Jacobian's own error only), N = 10, 2 s; `margin` is the invariance plugin's
+/// extra config (the sensing margin).
+fn ceiling_on_encoders(name: &str, margin: &str) -> Bound {
     let supervisor = common::plugin(
         "supervisor",
         "invar_plugin_invariance",
-        "mode = \"sampled\"\ndiscretization = \"semi_implicit_euler\"\nhorizon_ticks = 10",
+        &format!("mode = \"sampled\"\ndiscretization = \"semi_implicit_euler\"\nhorizon_ticks = 10\n{margin}"),
     );
     let ceiling = common::plugin("constraint", "invar_plugin_test_faulty_constraint", "height = 0.40");
     let path = common::scene(
-        "inequality",
+        name,
         &format!(
             "[sensors]\nencoder_counts_per_rev = 4096.0\nvelocity = \"exact\"\n{}",
             common::standard(&common::pd(), &ceiling, &supervisor)
@@ -215,8 +222,12 @@ fn at_every_sample_the_true_row_is_within_the_sensing_bound_of_the_measured_one(
     };
     let mut sim = Simulation::new(&scene, &options).unwrap();
     let dq = std::f64::consts::TAU / 4096.0;
-    // Inside: the largest y(x_{k+1}) / ē_y; outside: the same, which the derivation leaves open.
-    let (mut inside, mut ratio_in, mut ratio_out) = (0, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let mut b = Bound {
+        inside: 0,
+        ratio_in: f64::NEG_INFINITY,
+        ratio_out: f64::NEG_INFINITY,
+        top: f64::NEG_INFINITY,
+    };
     for _ in 0..sim.total_ticks() {
         sim.step();
         let f = sim.frame();
@@ -224,17 +235,37 @@ fn at_every_sample_the_true_row_is_within_the_sensing_bound_of_the_measured_one(
         let phi = row.y[0] + row.y[1].max(0.0).powi(2) / (2.0 * -row.gamma);
         let e_y = 0.5 * dq * (0..3).map(|i| f.jacobian[2][i].abs()).sum::<f64>();
         let y_next = sim.plant().tool_position().z - 0.40;
+        b.top = b.top.max(y_next);
         if phi <= 0.0 {
-            inside += 1;
-            ratio_in = ratio_in.max(y_next / e_y);
+            b.inside += 1;
+            b.ratio_in = b.ratio_in.max(y_next / e_y);
         } else {
-            ratio_out = ratio_out.max(y_next / e_y);
+            b.ratio_out = b.ratio_out.max(y_next / e_y);
         }
     }
-    eprintln!("{inside} of 4000 samples inside; max y(x_k+1)/ē_y: {ratio_in:.3} inside, {ratio_out:.3} outside");
+    b
+}
+
+#[test]
+fn at_every_sample_the_true_row_is_within_the_sensing_bound_of_the_measured_one() {
+    // docs/robustness.md: while the measured state is inside, y(x_{k+1}) ≤ ē_y + dt·ē_v +
+    // κ dt² ā_err, with ē_y = ½ δq Σᵢ |J₃ᵢ| to first order in δq.
+    let b = ceiling_on_encoders("inequality", "");
+    eprintln!(
+        "{} of 4000 samples inside; max y(x_k+1)/ē_y: {:.3} inside, {:.3} outside; top {:.3e} m",
+        b.inside, b.ratio_in, b.ratio_out, b.top
+    );
     // Measured 0.38 inside (the bound holds with room: the joints' errors partly cancel) and
     // 0.39 outside, over 4000 ticks of which 1482 measured inside.
-    assert!(inside > 500, "{inside} samples inside");
-    assert!(ratio_in <= 1.0, "the inequality fails inside: {ratio_in}");
-    assert!(ratio_out <= 1.2, "outside, the row went to {ratio_out} ē_y");
+    assert!(b.inside > 500, "{} samples inside", b.inside);
+    assert!(b.ratio_in <= 1.0, "the inequality fails inside: {}", b.ratio_in);
+    assert!(b.ratio_out <= 1.2, "outside, the row went to {} ē_y", b.ratio_out);
+    // Without a margin the true tool went 1.7e-4 m through; with m = ½ δq Σ|aᵀJ| in the
+    // supervisor it stays below the ceiling on the true state, measured 2.65e-4 m below at its
+    // closest: the workspace the margin gives up.
+    assert!(b.top > 0.0, "without a margin the noise shows: {}", b.top);
+    let held = ceiling_on_encoders("margin", "position_uncertainty = 7.67e-4");
+    eprintln!("with the margin: top {:.3e} m", held.top);
+    assert!(held.top <= 0.0, "with the margin the true row reached {} m", held.top);
+    assert!(held.top >= -8e-4, "the margin gave up {} m", -held.top);
 }

@@ -7,15 +7,51 @@
 //! horizon_ticks = 1         # sampled mode: u held over this many ticks in the prediction (1: one step)
 //! input_bounds = [-50.0, 50.0]   # optional, the same for every input (m/s² on the tool or a reference, rad/s² on the joints)
 //! jerk_limit = 5000.0       # optional: |Δu|/dt per input (m/s³ or rad/s³; libfranka: 5000 rad/s³ on the joints)
+//! position_uncertainty = 7.7e-4   # optional: rad per joint the sensed angles may be off (half an encoder count)
+//! velocity_uncertainty = 0.05     # optional: rad/s per joint the sensed joint velocity may be off
 //! ```
+//!
+//! With the uncertainties every row of relative degree 2 is tightened by the margin
+//! m = (δq + dt δq̇) Σⱼ |gⱼ|, g the row's gradient in joint space (aᵀJ on the tool, a on the
+//! joints): while the sensed state is inside, the true row stays ≤ 0 at the next sample to
+//! first order (`docs/robustness.md`). The margin is the workspace given up.
 
-use invar_sdk::{Context, Frame, Supervisor as SupervisorKind, SupervisorPlugin, fields};
+use invar_sdk::{Context, Frame, Supervised, Supervisor as SupervisorKind, SupervisorPlugin, fields};
 use invar_supervisor::{Discretization, MAX_INPUTS, MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig};
 
-/// The supervisor and its row buffer.
+/// The supervisor, its row buffer and the sensing margin.
 pub struct Invariance {
     supervisor: Supervisor,
     rows: Box<[Row; MAX_ROWS]>,
+    margin: Option<Margin>,
+}
+
+/// What the rows are tightened by: joint-angle and joint-velocity uncertainty, the tick, and
+/// whether the supervised system is the joints (else the tool, through the Jacobian).
+#[derive(Clone, Copy)]
+struct Margin {
+    position: f64,
+    velocity: f64,
+    dt: f64,
+    on_joints: bool,
+}
+
+impl Margin {
+    /// Tightens the rows of relative degree 2 by (δq + dt δq̇) Σⱼ |gⱼ|.
+    fn tighten(&self, f: &Frame, rows: &mut [Row], m: usize) {
+        let n = (f.dof as usize).min(invar_sdk::MAX_DOF);
+        let per_gradient = self.position + self.dt * self.velocity;
+        for r in rows.iter_mut().filter(|r| r.degree == 2) {
+            let sum: f64 = if self.on_joints {
+                r.a[..m.min(n)].iter().map(|g| g.abs()).sum()
+            } else {
+                (0..n)
+                    .map(|j| (0..m.min(3)).map(|k| r.a[k] * f.jacobian[k][j]).sum::<f64>().abs())
+                    .sum()
+            };
+            r.y[0] += per_gradient * sum;
+        }
+    }
 }
 
 /// Which rule the supervisor applies.
@@ -60,6 +96,12 @@ pub struct Config {
     /// then moves by at most `jerk_limit · dt` per tick, before the rows (an infeasible tick
     /// is reported, not a fault).
     pub jerk_limit: Option<f64>,
+    /// The largest error of each sensed joint angle (rad), e.g. half an encoder count: rows are
+    /// tightened by it through their gradient. Optional (none: no margin).
+    pub position_uncertainty: Option<f64>,
+    /// The largest error of each sensed joint velocity (rad/s), used with
+    /// `position_uncertainty` (default 0).
+    pub velocity_uncertainty: Option<f64>,
 }
 
 /// Builds the supervisor for a plugin from its mode and options (shared with tests).
@@ -90,18 +132,52 @@ pub fn build(config: &Config, dt: f64, inputs: usize) -> Result<Supervisor, Stri
 impl SupervisorKind for Invariance {
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"invariance";
-    const READS: u64 = fields::TIME | fields::STATE | fields::U_NOMINAL | fields::ROWS;
+    const READS: u64 = fields::TIME | fields::ROBOT | fields::STATE | fields::U_NOMINAL | fields::ROWS;
 
     fn create(config: Config, ctx: &Context) -> Result<Self, String> {
+        let margin = match (config.position_uncertainty, config.velocity_uncertainty) {
+            (None, None) => None,
+            (position, velocity) => {
+                let (p, v) = (position.unwrap_or(0.0), velocity.unwrap_or(0.0));
+                if !(p.is_finite() && v.is_finite() && p >= 0.0 && v >= 0.0) {
+                    return Err("position_uncertainty and velocity_uncertainty must be finite and ≥ 0".into());
+                }
+                if ctx.supervised() == Supervised::Reference {
+                    return Err(
+                        "position_uncertainty and velocity_uncertainty apply to a sensed state; a supervised \
+                         reference is the host's own, exact"
+                            .into(),
+                    );
+                }
+                Some(Margin {
+                    position: p,
+                    velocity: v,
+                    dt: ctx.info().dt,
+                    on_joints: ctx.supervised() == Supervised::Joints,
+                })
+            }
+        };
         Ok(Invariance {
             supervisor: build(&config, ctx.info().dt, ctx.inputs())?,
             rows: Box::new([Row::new1(0.0, &[0.0], 0.0); MAX_ROWS]),
+            margin,
         })
+    }
+
+    fn reads(&self) -> u64 {
+        // The Jacobian only for a margin on the tool.
+        match self.margin {
+            Some(m) if !m.on_joints => Self::READS,
+            _ => Self::READS & !fields::ROBOT,
+        }
     }
 
     fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<invar_sdk::abi::SupervisorStatus, String> {
         let n = invar_supervisor::abi::rows_from_frame(f, &mut self.rows);
         let m = u.len();
+        if let Some(margin) = &self.margin {
+            margin.tighten(f, &mut self.rows[..n], m);
+        }
         let report = self
             .supervisor
             .step(&f.u_nominal[..m], &self.rows[..n], u)
