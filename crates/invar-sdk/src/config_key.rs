@@ -58,9 +58,11 @@ fn in_value(value: &Spanned<DeValue<'_>>, offset: usize, path: &mut String) {
 }
 
 /// The message for a config that does not parse: `key `PATH`: MESSAGE` where the error's span
-/// lies within a key, else the message alone.
+/// lies within a key, else the message alone. An error about the whole config (a missing
+/// field: toml gives it an empty span at the start) names no key: the key it starts with is
+/// not at fault.
 pub fn config_error(text: &str, e: &toml::de::Error) -> String {
-    match e.span().and_then(|s| key_at(text, s.start)) {
+    match e.span().filter(|s| !s.is_empty()).and_then(|s| key_at(text, s.start)) {
         Some(key) => format!("key `{key}`: {}", e.message()),
         None => e.message().to_string(),
     }
@@ -100,5 +102,11 @@ mod tests {
         assert!(e.starts_with("key `gains.kd`: invalid type"), "{e}");
         let e = err("kp = 1.0\nwaypoints = []\nkpp = 2.0\n");
         assert!(e.starts_with("key `kpp`: unknown field `kpp`"), "{e}");
+        // A missing field is the config's, not its first key's.
+        let e = err("kp = 1.0\n");
+        assert!(e.starts_with("missing field `waypoints`"), "{e}");
+        // Inside a table, the table's.
+        let e = err("kp = 1.0\nwaypoints = []\n[gains]\n");
+        assert!(!e.contains("key `kp`"), "{e}");
     }
 }
