@@ -362,23 +362,24 @@ impl Simulation {
                 .map_or(at.clone(), |c| scene.location(c.span().start));
             let created = match entry.isolation {
                 Isolation::InProcess => {
+                    // `create` is watched against its own budget, every later call against the
+                    // call budget.
                     let watch = options.watchdog.as_ref().map(|w| (w, w.register(&name)));
                     if let Some((w, id)) = watch {
                         let budget = std::time::Duration::from_secs_f64(f.limits.create_budget_ms / 1e3);
                         w.enter(id, crate::watchdog::Call::Create, 0, budget);
                     }
                     let created = Instance::create(decl, &name, &config, info, row_offset);
-                    match (watch, created) {
-                        (Some((w, id)), Ok(mut instance)) => {
+                    match watch {
+                        Some((w, id)) => {
                             w.leave();
-                            instance.watch(w, id, std::time::Duration::from_secs_f64(f.limits.call_budget_ms / 1e3));
-                            Ok(instance)
+                            let budget = std::time::Duration::from_secs_f64(f.limits.call_budget_ms / 1e3);
+                            created.map(|mut instance| {
+                                instance.watch(w, id, budget);
+                                instance
+                            })
                         }
-                        (Some((w, _)), Err(e)) => {
-                            w.leave();
-                            Err(e)
-                        }
-                        (None, created) => created,
+                        None => created,
                     }
                 }
                 Isolation::Process => {

@@ -173,8 +173,8 @@ fn a_jerk_limit_in_the_supervisor_bounds_the_commands_rate_and_the_panda_keeps_i
         limited.max_torque_rate,
         limited.headline()
     );
-    // Over the whole 10 s scene: 2.1e4 rad/s³ without the limit, 5000 with it, every row held
-    // (1.0e-10 m, 2.7e-10 rad) at the cost of 25 infeasible ticks.
+    // Over these 2 s: 2.1e4 rad/s³ without the limit, 5000 with it, every row held (2.8e-11 m,
+    // 5.4e-11 rad); over the whole 10 s scene 1.0e-10 m and 2.7e-10 rad, 25 infeasible ticks.
     assert!(free.max_input_rate > 1e4, "{}", free.max_input_rate);
     assert!(
         limited.max_input_rate <= 5000.0 * (1.0 + 1e-9),

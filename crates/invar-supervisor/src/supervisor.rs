@@ -214,17 +214,17 @@ impl Supervisor {
 
     /// The box u must lie in this step (`m` inputs): `input_bounds`, narrowed to within
     /// `input_step` of the last output; `None` without either. The narrowed box always holds
-    /// a point of the bounds (an output beyond them, e.g. restored from elsewhere, is pulled in
-    /// by at most a step).
+    /// a point of the bounds: where the last output lies beyond them by more than a step (e.g.
+    /// a state restored from elsewhere), it is the bound nearest to that output.
     fn input_box(&self, m: usize) -> Option<([f64; MAX_INPUTS], [f64; MAX_INPUTS])> {
-        let (mut lo, mut hi) = self
-            .config
-            .input_bounds
-            .unwrap_or(([f64::NEG_INFINITY; MAX_INPUTS], [f64::INFINITY; MAX_INPUTS]));
         let (step, last) = match (self.config.input_step, self.carry.last()) {
             (Some(s), Some(l)) => (s, l),
             _ => return self.config.input_bounds,
         };
+        let (mut lo, mut hi) = self
+            .config
+            .input_bounds
+            .unwrap_or(([f64::NEG_INFINITY; MAX_INPUTS], [f64::INFINITY; MAX_INPUTS]));
         for d in 0..m {
             let (a, b) = (lo[d].max(last[d] - step[d]), hi[d].min(last[d] + step[d]));
             // Disjoint (the last output outside the bounds): the bound nearest to it.
@@ -423,8 +423,8 @@ impl Supervisor {
                 }
                 Mode::Sampled { .. } => {
                     let step = sampling.bound(r);
-                    let held = horizon.as_ref().and_then(|h| horizon_bound(r, phi_i, step, h));
-                    match held {
+                    let over_horizon = horizon.as_ref().and_then(|h| horizon_bound(r, phi_i, step, h));
+                    match over_horizon {
                         Some(e) => Some(e),
                         None => {
                             if let Some(norms) = RowNorms::of_curved(r, m, &sampling) {

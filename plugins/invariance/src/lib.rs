@@ -26,6 +26,9 @@ pub struct Invariance {
     margin: Option<Margin>,
 }
 
+/// The largest `velocity_uncertainty` accepted (rad/s).
+const MAX_VELOCITY_UNCERTAINTY: f64 = 1e4;
+
 /// What the rows are tightened by: joint-angle and joint-velocity uncertainty, the tick, and
 /// whether the supervised system is the joints (else the tool, through the Jacobian).
 #[derive(Clone, Copy)]
@@ -96,10 +99,10 @@ pub struct Config {
     /// then moves by at most `jerk_limit · dt` per tick, before the rows (an infeasible tick
     /// is reported, not a fault).
     pub jerk_limit: Option<f64>,
-    /// The largest error of each sensed joint angle (rad), e.g. half an encoder count: rows are
-    /// tightened by it through their gradient. Optional (none: no margin).
+    /// The largest error of each sensed joint angle (rad, at most π), e.g. half an encoder
+    /// count: rows are tightened by it through their gradient. Optional (none: no margin).
     pub position_uncertainty: Option<f64>,
-    /// The largest error of each sensed joint velocity (rad/s), used with
+    /// The largest error of each sensed joint velocity (rad/s, at most 1e4), used with
     /// `position_uncertainty` (default 0).
     pub velocity_uncertainty: Option<f64>,
 }
@@ -139,8 +142,12 @@ impl SupervisorKind for Invariance {
             (None, None) => None,
             (position, velocity) => {
                 let (p, v) = (position.unwrap_or(0.0), velocity.unwrap_or(0.0));
-                if !(p.is_finite() && v.is_finite() && p >= 0.0 && v >= 0.0) {
-                    return Err("position_uncertainty and velocity_uncertainty must be finite and ≥ 0".into());
+                // Beyond half a turn an angle error means nothing, and the margin would swamp
+                // every row's bound.
+                if !((0.0..=std::f64::consts::PI).contains(&p) && (0.0..=MAX_VELOCITY_UNCERTAINTY).contains(&v)) {
+                    return Err(format!(
+                        "position_uncertainty must be in [0, π] rad and velocity_uncertainty in [0, {MAX_VELOCITY_UNCERTAINTY}] rad/s, got {p} and {v}"
+                    ));
                 }
                 if ctx.supervised() == Supervised::Reference {
                     return Err(
