@@ -65,7 +65,7 @@ extern "C" {
 /**
  * The ABI version; bumped on every change to a type in this crate.
  */
-#define INVAR_ABI_VERSION 3
+#define INVAR_ABI_VERSION 4
 
 /**
  * Joint capacity of the frame.
@@ -144,9 +144,15 @@ extern "C" {
 #define INVAR_FIELD_OPERATOR_FORCE (1 << 8)
 
 /**
+ * `input_limit_count`, `input_limits`: what the actuators deliver this tick, as bounds on
+ * the supervised input (host, written only when a plugin reads it).
+ */
+#define INVAR_FIELD_ACTUATION (1 << 9)
+
+/**
  * What the host itself writes before any plugin runs.
  */
-#define INVAR_FIELD_HOST (((INVAR_FIELD_TIME | INVAR_FIELD_ROBOT) | INVAR_FIELD_FORCE) | INVAR_FIELD_STATE)
+#define INVAR_FIELD_HOST ((((INVAR_FIELD_TIME | INVAR_FIELD_ROBOT) | INVAR_FIELD_FORCE) | INVAR_FIELD_STATE) | INVAR_FIELD_ACTUATION)
 
 /**
  * Not said: a row with a Hessian counts as a distance in metres (ABI v1's reading), any
@@ -394,6 +400,34 @@ typedef struct InvarCreateResult {
 } InvarCreateResult;
 
 /**
+ * One bound of what the actuators deliver, on the supervised input u:
+ * `lower ≤ gᵀu ≤ upper` (`inputs` entries of `g` used). The host writes one per joint with a
+ * finite torque limit or torque-rate limit: g is that joint's row of the affine map
+ * τ = G u + c its actuation applies at the sensed state, and the bounds are the joint's
+ * torque limits (and its last torque ± the rate limit · dt) less cᵢ. Any u within every
+ * bound is delivered unsaturated.
+ */
+typedef struct InvarInputLimit {
+  /**
+   * The bound's normal on u.
+   */
+  double g[INVAR_MAX_INPUTS];
+  /**
+   * Lower bound on gᵀu (may be −∞).
+   */
+  double lower;
+  /**
+   * Upper bound on gᵀu (may be +∞).
+   */
+  double upper;
+  /**
+   * The most gᵀu may change from one tick to the next (the joint's rate limit · dt;
+   * +∞ for none): a supervisor that plans braking needs it for the ticks ahead.
+   */
+  double step;
+} InvarInputLimit;
+
+/**
  * What the supervisor reports each tick.
  */
 typedef struct InvarSupervisorStatus {
@@ -590,6 +624,19 @@ typedef struct InvarFrame {
    * Supervised double integrator: velocity.
    */
   double state_velocity[INVAR_MAX_INPUTS];
+  /**
+   * Bounds in use in `input_limits` (0 when no plugin reads `Invarfields.ACTUATION`, or when
+   * the actuators are unbounded).
+   */
+  uint32_t input_limit_count;
+  /**
+   * Padding.
+   */
+  uint32_t _reserved;
+  /**
+   * What the actuators deliver this tick (`input_limit_count` used), one per bounded joint.
+   */
+  struct InvarInputLimit input_limits[INVAR_MAX_DOF];
   /**
    * Reference position from a reference plugin (its own dimension, e.g. 3 for a tool path).
    */

@@ -24,7 +24,7 @@
 use core::ffi::{c_char, c_void};
 
 /// The ABI version; bumped on every change to a type in this crate.
-pub const ABI_VERSION: u32 = 3;
+pub const ABI_VERSION: u32 = 4;
 /// Name of the symbol every plugin library exports (NUL-terminated for `dlsym`).
 pub const DECLARATION_SYMBOL: &[u8] = b"invar_plugin_declaration\0";
 /// Joint capacity of the frame.
@@ -40,7 +40,6 @@ pub const NAME_BYTES: usize = 48;
 /// Bytes of an error message from `create`, NUL included.
 pub const ERROR_BYTES: usize = 512;
 
-/// Bits of [`PluginDeclaration::reads`] and [`PluginDeclaration::writes`]: frame field groups.
 /// Bits of [`PluginDeclaration::reads`] and [`PluginDeclaration::writes`]: frame field groups.
 pub mod fields {
     /// `tick`, `time`, `dt`: written by the host.
@@ -62,14 +61,18 @@ pub mod fields {
     pub const U_CORRECTED: u64 = 1 << 7;
     /// `operator_force`: operator (world) plugins.
     pub const OPERATOR_FORCE: u64 = 1 << 8;
+    /// `input_limit_count`, `input_limits`: what the actuators deliver this tick, as bounds on
+    /// the supervised input (host, written only when a plugin reads it).
+    pub const ACTUATION: u64 = 1 << 9;
     /// What the host itself writes before any plugin runs.
-    pub const HOST: u64 = TIME | ROBOT | FORCE | STATE;
+    pub const HOST: u64 = TIME | ROBOT | FORCE | STATE | ACTUATION;
     /// Every group with its name, in frame order.
-    pub const NAMES: [(u64, &str); 9] = [
+    pub const NAMES: [(u64, &str); 10] = [
         (TIME, "time"),
         (ROBOT, "robot"),
         (FORCE, "force"),
         (STATE, "state"),
+        (ACTUATION, "actuation"),
         (REFERENCE, "reference"),
         (U_NOMINAL, "u_nominal"),
         (ROWS, "rows"),
@@ -371,6 +374,36 @@ impl AbiRow {
     };
 }
 
+/// One bound of what the actuators deliver, on the supervised input u:
+/// `lower ≤ gᵀu ≤ upper` (`inputs` entries of `g` used). The host writes one per joint with a
+/// finite torque limit or torque-rate limit: g is that joint's row of the affine map
+/// τ = G u + c its actuation applies at the sensed state, and the bounds are the joint's
+/// torque limits (and its last torque ± the rate limit · dt) less cᵢ. Any u within every
+/// bound is delivered unsaturated.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputLimit {
+    /// The bound's normal on u.
+    pub g: [f64; MAX_INPUTS],
+    /// Lower bound on gᵀu (may be −∞).
+    pub lower: f64,
+    /// Upper bound on gᵀu (may be +∞).
+    pub upper: f64,
+    /// The most gᵀu may change from one tick to the next (the joint's rate limit · dt;
+    /// +∞ for none): a supervisor that plans braking needs it for the ticks ahead.
+    pub step: f64,
+}
+
+impl InputLimit {
+    /// No bound: zero normal, infinite bounds.
+    pub const NONE: InputLimit = InputLimit {
+        g: [0.0; MAX_INPUTS],
+        lower: f64::NEG_INFINITY,
+        upper: f64::INFINITY,
+        step: f64::INFINITY,
+    };
+}
+
 /// What the supervisor reports each tick.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -452,6 +485,13 @@ pub struct Frame {
     pub state_position: [f64; MAX_INPUTS],
     /// Supervised double integrator: velocity.
     pub state_velocity: [f64; MAX_INPUTS],
+    /// Bounds in use in `input_limits` (0 when no plugin reads [`fields::ACTUATION`], or when
+    /// the actuators are unbounded).
+    pub input_limit_count: u32,
+    /// Padding.
+    pub _reserved: u32,
+    /// What the actuators deliver this tick (`input_limit_count` used), one per bounded joint.
+    pub input_limits: [InputLimit; MAX_DOF],
     /// Reference position from a reference plugin (its own dimension, e.g. 3 for a tool path).
     pub reference_position: [f64; MAX_INPUTS],
     /// Reference velocity.
@@ -498,6 +538,9 @@ impl Frame {
             measured_force: [0.0; 3],
             state_position: [0.0; MAX_INPUTS],
             state_velocity: [0.0; MAX_INPUTS],
+            input_limit_count: 0,
+            _reserved: 0,
+            input_limits: [InputLimit::NONE; MAX_DOF],
             reference_position: [0.0; MAX_INPUTS],
             reference_velocity: [0.0; MAX_INPUTS],
             reference_acceleration: [0.0; MAX_INPUTS],
@@ -542,7 +585,11 @@ impl Frame {
             fields::TIME => (offset_of!(Frame, tick), offset_of!(Frame, q)),
             fields::ROBOT => (offset_of!(Frame, q), offset_of!(Frame, measured_force)),
             fields::FORCE => (offset_of!(Frame, measured_force), offset_of!(Frame, state_position)),
-            fields::STATE => (offset_of!(Frame, state_position), offset_of!(Frame, reference_position)),
+            fields::STATE => (offset_of!(Frame, state_position), offset_of!(Frame, input_limit_count)),
+            fields::ACTUATION => (
+                offset_of!(Frame, input_limit_count),
+                offset_of!(Frame, reference_position),
+            ),
             fields::REFERENCE => (offset_of!(Frame, reference_position), offset_of!(Frame, u_nominal)),
             fields::U_NOMINAL => (offset_of!(Frame, u_nominal), offset_of!(Frame, u_corrected)),
             fields::U_CORRECTED => (offset_of!(Frame, u_corrected), offset_of!(Frame, operator_force)),

@@ -47,8 +47,9 @@ fn inspect_says_why_a_library_is_refused() {
         "{err}\n{out}"
     );
     let (ok, _, err) = invar(&["plugin", "inspect", "invar_plugin_test_bad_version"]);
+    let (theirs, ours) = (invar_abi::ABI_VERSION + 41, invar_abi::ABI_VERSION);
     assert!(
-        !ok && err.contains("ABI version 44, but this host speaks version 3"),
+        !ok && err.contains(&format!("ABI version {theirs}, but this host speaks version {ours}")),
         "{err}"
     );
     let (ok, _, err) = invar(&["plugin", "inspect", "invar_plugin_nope"]);

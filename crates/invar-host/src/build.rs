@@ -100,6 +100,20 @@ impl Simulation {
             }
             None => joints.iter().map(|j| j.limits.effort).collect(),
         };
+        if let Some(t) = &f.torque_rate_limits
+            && t.get_ref().len() != n
+        {
+            return Err(HostError::Scene {
+                at: scene.location(t.span().start),
+                message: format!("torque_rate_limits needs {n} positive values (N·m/s)"),
+            });
+        }
+        let actuator_limits = crate::actuation::ActuatorLimits::new(
+            &torque_limits,
+            f.torque_rate_limits.as_ref().map(|t| t.get_ref().as_slice()),
+            f.dt,
+            n,
+        );
         let substeps = f.plant.substeps.unwrap_or(1);
         let plant_options = PlantOptions {
             dt: f.dt / f64::from(substeps),
@@ -490,6 +504,8 @@ impl Simulation {
             at: Location::file(&scene.path),
             message: format!("the host's built-in supervisor: {e}"),
         })?;
+        // The actuation bounds cost a torque map per tick: only for a plugin that reads them.
+        let writes_actuation = slots.iter().any(|s| s.instance.reads & fields::ACTUATION != 0);
         Ok(Simulation {
             run: RunState {
                 clearance: clearance_stats,
@@ -548,6 +564,8 @@ impl Simulation {
             supervised,
             actuation,
             force_compensation: f.control.force_compensation,
+            writes_actuation,
+            actuator_limits,
             encoder,
             row_names,
             has_reference,

@@ -198,6 +198,11 @@ pub struct Simulation {
     pub(crate) supervised: Supervised,
     pub(crate) actuation: Actuation,
     pub(crate) force_compensation: bool,
+    /// Some plugin reads [`invar_abi::fields::ACTUATION`]: the sense phase writes the
+    /// actuators' bounds on u.
+    pub(crate) writes_actuation: bool,
+    /// Torque and torque-rate limits (`actuation/limits.rs`).
+    pub(crate) actuator_limits: crate::actuation::ActuatorLimits,
     pub(crate) encoder: Option<Encoder>,
     pub(crate) row_names: Vec<String>,
     pub(crate) has_reference: bool,

@@ -30,6 +30,9 @@ pub struct SceneFile {
     pub initial_qd: Option<Vec<f64>>,
     /// Per-joint torque saturation (default: the URDF efforts).
     pub torque_limits: Option<Spanned<Vec<f64>>>,
+    /// Per-joint torque-rate limits (N·m/s; default none): from the second tick on, each
+    /// commanded torque moves by at most this · dt from the last (libfranka: 1000).
+    pub torque_rate_limits: Option<Spanned<Vec<f64>>>,
     /// Plant options.
     #[serde(default)]
     pub plant: PlantSection,

@@ -148,6 +148,24 @@ impl Simulation {
                 fr.state_velocity[..n].copy_from_slice(&qd[..n]);
             }
         }
+        if self.writes_actuation {
+            // What the actuators deliver, through the map the actuation applies at this state.
+            let m = fr.inputs as usize;
+            let comp = Vector3::from(fr.measured_force);
+            let probe = Command {
+                u: &fr.u_corrected[..m],
+                u_nominal: &fr.u_nominal[..m],
+                qd: &qd[..n],
+                force: self.force_compensation.then_some(&comp),
+                dt: self.dt,
+            };
+            let d = &self.run.dynamics;
+            let map = self
+                .actuation
+                .torque_map(&self.model, d, &probe, &self.rac, &self.run.reference);
+            let last = (fr.tick > 0).then_some(&self.run.rac_out.tau);
+            self.actuator_limits.sensed(&map, last, m, fr);
+        }
         if self.predict_delay {
             // The tool's acceleration under each torque in flight, by the model at the sensed
             // state (saturation included: the torques are the applied ones); M factorised once.
@@ -269,6 +287,8 @@ impl Simulation {
             force: self.force_compensation.then_some(&comp),
             dt: self.dt,
         };
+        // The last tick's commanded torques, for the rate limit (none before the first).
+        let last = (fr.tick > 0).then_some(self.run.rac_out.tau);
         self.actuation.actuate(
             &self.model,
             &self.run.dynamics,
@@ -277,6 +297,8 @@ impl Simulation {
             &mut self.run.reference,
             &mut self.run.rac_out,
         );
+        let held = self.actuator_limits.commanded(&mut self.run.rac_out.tau, last.as_ref());
+        self.run.rac_out.saturated |= held;
         self.run.saturated_ticks += self.run.rac_out.saturated as u64;
         self.run.singular_ticks += self.run.rac_out.singular as u64;
         if self.has_reference {

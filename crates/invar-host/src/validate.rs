@@ -148,6 +148,14 @@ impl Scene {
                 "positive, finite torques (N·m)",
             )?;
         }
+        if let Some(t) = &f.torque_rate_limits {
+            c.values(
+                &["torque_rate_limits"],
+                t.get_ref(),
+                above(0.0, f64::MAX),
+                "positive, finite torque rates (N·m/s)",
+            )?;
+        }
         let ch = &f.chain;
         for (key, v) in [("tool_offset", ch.tool_offset), ("mount_xyz", ch.mount_xyz)] {
             if let Some(v) = v {

@@ -138,7 +138,11 @@ fn load_error(name: &str, supervisor_path: &str) -> String {
 #[test]
 fn wrong_abi_version_is_refused() {
     let e = load_error("bad-version", "invar_plugin_test_bad_version");
-    assert!(e.contains("ABI version 44") && e.contains("speaks version 3"), "{e}");
+    let (theirs, ours) = (invar_abi::ABI_VERSION + 41, invar_abi::ABI_VERSION);
+    assert!(
+        e.contains(&format!("ABI version {theirs}")) && e.contains(&format!("speaks version {ours}")),
+        "{e}"
+    );
 }
 
 #[test]

@@ -62,8 +62,9 @@ fn posture(n: usize, offset: &[f64]) -> String {
     format!("posture = [{}]", p.join(", "))
 }
 
-#[test]
-fn workspace_joint_limit_and_orientation_rows_hold_together_on_a_6_dof_arm() {
+/// The 6-joint arm with the workspace sector, every joint-limit row and the tool cone, its
+/// nominal commanding outside on purpose; `extra` goes into the scene's top level.
+fn arm6_rows(extra: &str) -> String {
     let n = 6;
     let (p0, z0) = initial_tool(n);
     let r0 = p0[0].hypot(p0[1]);
@@ -71,7 +72,7 @@ fn workspace_joint_limit_and_orientation_rows_hold_together_on_a_6_dof_arm() {
     let out = [p0[0] * 1.25, p0[1] * 1.25, p0[2] - 0.05];
     let text = format!(
         "{}{}{}{}{}{}{}",
-        header(n, 5.0),
+        header(n, 5.0).replacen("[control]", &format!("{extra}[control]"), 1),
         spline(&[(0.0, p0), (1.5, up), (3.0, p0), (4.0, out), (5.0, p0)]),
         // The posture twists the wrist out of the cone and rolls the last joint past its
         // limit: the null-space term pushes on both.
@@ -112,7 +113,13 @@ fn workspace_joint_limit_and_orientation_rows_hold_together_on_a_6_dof_arm() {
             "mode = \"sampled\"\ndiscretization = \"semi_implicit_euler\""
         )
     );
-    let sim = build("arm6-rows", &text);
+    text
+}
+
+#[test]
+fn workspace_joint_limit_and_orientation_rows_hold_together_on_a_6_dof_arm() {
+    let n = 6;
+    let sim = build("arm6-rows", &arm6_rows(""));
     let report = sim.run(|_, _| {});
     assert!(!report.faulted, "{:?}", report.faults);
     assert_eq!(report.constraints.len(), 6 + 4 * n + 1);
@@ -148,8 +155,8 @@ fn workspace_joint_limit_and_orientation_rows_hold_together_on_a_6_dof_arm() {
         active("joint-limits/q5_upper")
     );
     assert_eq!(report.infeasible_ticks, 0);
-    // The figure assumes q̈ = u holds: computed torque never saturates here (with 80 N·m it
-    // did, 25 ticks, and the outer radius then reached 1.9e-6 m, the cone 9.8e-5 rad).
+    // The figure assumes q̈ = u holds: computed torque never saturates here (with 80 N·m see
+    // the next test).
     assert_eq!(report.saturated_ticks, 0);
     eprintln!(
         "arm6: max violation {:.3e} m, {:.3e} rad; sector {} ticks, cone {} ticks active, saturated {}",
@@ -158,6 +165,38 @@ fn workspace_joint_limit_and_orientation_rows_hold_together_on_a_6_dof_arm() {
         active("cylinder-sector/"),
         active("tool-cone/"),
         report.saturated_ticks
+    );
+}
+
+/// With efforts of 80 N·m the computed torque would saturate (25 ticks, and then the outer
+/// radius reached 1.9e-6 m, the cone 9.8e-5 rad, with a supervisor that ignores the limits):
+/// the supervisor keeps u within the torque limits instead, so nothing saturates and the rows
+/// stay at the idealised figures.
+#[test]
+fn with_torque_limits_inside_the_supervisor_nothing_saturates_and_the_rows_hold() {
+    let sim = build(
+        "arm6-rows-80",
+        &arm6_rows("torque_limits = [80.0, 80.0, 80.0, 80.0, 80.0, 80.0]\n"),
+    );
+    let report = sim.run(|_, _| {});
+    assert!(!report.faulted, "{:?}", report.faults);
+    assert_eq!(report.saturated_ticks, 0);
+    eprintln!(
+        "arm6 at 80 N·m: {:.3e} m, {:.3e} rad, {} infeasible ticks",
+        report.max_violation_m, report.max_violation_rad, report.infeasible_ticks
+    );
+    assert!(report.max_violation_m <= 1e-9, "{:e} m", report.max_violation_m);
+    assert!(report.max_violation_rad <= 6e-9, "{:e} rad", report.max_violation_rad);
+    // The same with a supervisor that ignores them: the actuation saturates.
+    let text = arm6_rows("torque_limits = [80.0, 80.0, 80.0, 80.0, 80.0, 80.0]\n").replace(
+        "discretization = \"semi_implicit_euler\"",
+        "discretization = \"semi_implicit_euler\"\nactuator_limits = false",
+    );
+    let ignoring = build("arm6-rows-80-ignoring", &text).run(|_, _| {});
+    assert!(
+        ignoring.saturated_ticks > 5,
+        "{} saturated ticks",
+        ignoring.saturated_ticks
     );
 }
 

@@ -6,8 +6,13 @@ mod common;
 
 use invar_host::{Override, Report, RunOptions, Scene, Simulation};
 
-/// The trajectory scene with the sweep's variant 12 and the supervisor's horizon.
-fn run(horizon: u32) -> Report {
+/// The supervisor's setting that ignores the torque limits: the deadbeat one-step correction
+/// then asks for more than `[limits] acceleration` and faults, which is what the horizon cures.
+const IGNORING_LIMITS: &str = "plugins.supervisor.config.actuator_limits=false";
+
+/// The trajectory scene with the sweep's variant 12 and the supervisor's horizon (and, for
+/// `ignoring_limits`, a supervisor that does not keep within the torque limits).
+fn run(horizon: u32, ignoring_limits: bool) -> Report {
     let path = format!(
         "{}/../../scenes/trajectory_supervision.toml",
         env!("CARGO_MANIFEST_DIR")
@@ -22,6 +27,7 @@ fn run(horizon: u32) -> Report {
         "initial_q.1=0.8092001878240629".into(),
     ]
     .iter()
+    .chain(ignoring_limits.then(|| IGNORING_LIMITS.to_string()).iter())
     .map(|s| s.parse().unwrap())
     .collect();
     let scene = Scene::load_with(&path, &sets).unwrap();
@@ -30,10 +36,21 @@ fn run(horizon: u32) -> Report {
 
 #[test]
 fn on_a_12_bit_encoder_a_ten_tick_horizon_holds_the_sector_where_one_step_faults() {
-    let one = run(1);
-    let ten = run(10);
-    eprintln!("one step:\n{}\nten ticks:\n{}", one.headline(), ten.headline());
-    // One step: the correction's gain on quantisation trips `[limits] acceleration`.
+    let one = run(1, true);
+    let within = run(1, false);
+    let ten = run(10, false);
+    eprintln!(
+        "one step:\n{}\none step within the torque limits:\n{}\nten ticks:\n{}",
+        one.headline(),
+        within.headline(),
+        ten.headline()
+    );
+    // One step within the torque limits does not fault (the correction is bounded by what the
+    // motors give) but chatters between them: measured 1.1e-3 m over 2347 infeasible ticks.
+    assert!(within.faults.is_empty(), "{:?}", within.faults);
+    assert!(within.max_violation_m > 3e-4, "{}", within.headline());
+    // One step ignoring them: the correction's gain on quantisation trips `[limits]
+    // acceleration`.
     assert!(
         one.faults
             .iter()
@@ -41,8 +58,8 @@ fn on_a_12_bit_encoder_a_ten_tick_horizon_holds_the_sector_where_one_step_faults
         "{:?}",
         one.faults
     );
-    // Ten ticks: no fault, and the true state within the target of 1e-3 m (measured 7.2e-4 m,
-    // the worst of the sweep's 72 variants at 4096 counts).
+    // Ten ticks: no fault, and the true state within the target of 1e-3 m (measured 4.5e-4 m;
+    // the worst of the sweep's 72 variants at 4096 counts is 7.2e-4 m).
     assert!(ten.faults.is_empty(), "{:?}", ten.faults);
     assert!(ten.max_violation_m <= 1e-3, "max violation {} m", ten.max_violation_m);
     assert!(
@@ -54,7 +71,7 @@ fn on_a_12_bit_encoder_a_ten_tick_horizon_holds_the_sector_where_one_step_faults
 
 /// The SO-101 workspace scene on its own 12-bit encoders, 10 plant steps per tick and one tick
 /// of actuation delay, for `duration` s, with the supervisor's horizon.
-fn so101(horizon: u32, duration: f64) -> Report {
+fn so101(horizon: u32, duration: f64, ignoring_limits: bool) -> Report {
     let path = format!("{}/../../scenes/so101_workspace.toml", env!("CARGO_MANIFEST_DIR"));
     let sets: Vec<Override> = [
         format!("plugins.supervisor.config.horizon_ticks={horizon}"),
@@ -63,6 +80,7 @@ fn so101(horizon: u32, duration: f64) -> Report {
         "control.delay_ticks=1".into(),
     ]
     .iter()
+    .chain(ignoring_limits.then(|| IGNORING_LIMITS.to_string()).iter())
     .map(|s| s.parse().unwrap())
     .collect();
     let scene = Scene::load_with(&path, &sets).unwrap();
@@ -75,11 +93,12 @@ fn so101(horizon: u32, duration: f64) -> Report {
 
 #[test]
 fn the_so101_on_its_own_encoders_holds_its_rows_with_a_horizon() {
-    // One step faults at 1.43 s (`[limits] acceleration`); measured with N = 10 over the
-    // whole 10 s scene: 0 m and 0 rad (`sweeps/arms_realistic.toml`). Here the first 3 s.
-    let one = so101(1, 3.0);
+    // One step ignoring the torque limits faults at 1.43 s (`[limits] acceleration`); measured
+    // with N = 10 over the whole 10 s scene: 0 m and 0 rad (`sweeps/arms_realistic.toml`).
+    // Here the first 3 s.
+    let one = so101(1, 3.0, true);
     assert!(one.faults.iter().any(|f| f.plugin == "supervisor"), "{:?}", one.faults);
-    let ten = so101(10, 3.0);
+    let ten = so101(10, 3.0, false);
     eprintln!("{}", ten.headline());
     assert!(ten.faults.is_empty(), "{:?}", ten.faults);
     assert!(
@@ -98,15 +117,18 @@ fn the_so101_on_its_own_encoders_holds_its_rows_with_a_horizon() {
 /// reference rising through it, under the invariance supervisor with `horizon` ticks. Returns
 /// the report, the first tick at which the true tool is back under the ceiling, and the
 /// largest |u_corrected| entry.
-fn from_outside(horizon: u32) -> (Report, Option<u64>, f64) {
+fn from_outside(horizon: u32, ignoring_limits: bool) -> (Report, Option<u64>, f64) {
     let supervisor = common::plugin(
         "supervisor",
         "invar_plugin_invariance",
-        &format!("mode = \"sampled\"\ndiscretization = \"semi_implicit_euler\"\nhorizon_ticks = {horizon}"),
+        &format!(
+            "mode = \"sampled\"\ndiscretization = \"semi_implicit_euler\"\nhorizon_ticks = {horizon}\nactuator_limits = {}",
+            !ignoring_limits
+        ),
     );
     let ceiling = common::plugin("constraint", "invar_plugin_test_faulty_constraint", "height = 0.369");
     let path = common::scene(
-        &format!("outside-{horizon}"),
+        &format!("outside-{horizon}-{ignoring_limits}"),
         &common::standard(&common::pd(), &ceiling, &supervisor),
     );
     let scene = Scene::load(&path).unwrap();
@@ -126,8 +148,9 @@ fn from_outside(horizon: u32) -> (Report, Option<u64>, f64) {
 
 #[test]
 fn starting_outside_the_set_returns_inside_with_a_bounded_input() {
-    // One step asks for the deadbeat return in one tick (2.1e4 m/s²) and faults at tick 0.
-    let (one, _, _) = from_outside(1);
+    // One step ignoring the torque limits asks for the deadbeat return in one tick (2.1e4
+    // m/s²) and faults at tick 0.
+    let (one, _, _) = from_outside(1, true);
     assert!(
         one.faults
             .iter()
@@ -137,7 +160,7 @@ fn starting_outside_the_set_returns_inside_with_a_bounded_input() {
     );
     // Ten ticks: measured back inside after 31 ticks (15.5 ms) with |u| ≤ 389 m/s², the
     // violation never beyond the start's 5.35 mm.
-    let (ten, back, u_max) = from_outside(10);
+    let (ten, back, u_max) = from_outside(10, false);
     eprintln!(
         "ten ticks: back after {back:?} ticks, |u| ≤ {u_max:.3e}\n{}",
         ten.headline()
@@ -173,8 +196,10 @@ fn a_jerk_limit_in_the_supervisor_bounds_the_commands_rate_and_the_panda_keeps_i
         limited.max_torque_rate,
         limited.headline()
     );
-    // Over these 2 s: 2.1e4 rad/s³ without the limit, 5000 with it, every row held (2.8e-11 m,
-    // 5.4e-11 rad); over the whole 10 s scene 1.0e-10 m and 2.7e-10 rad, 25 infeasible ticks.
+    // Over these 2 s: 2.1e4 rad/s³ without the limit, 5000 with it, every row held to 1.1e-8 m
+    // and 5.4e-11 rad: braking is planned as a ramp (`ramp.rs`) on the row's held model, without
+    // the curvature refinement of the tool's rows in joint space; over the whole 10 s scene
+    // 3.7e-8 m and 2.9e-9 rad, no infeasible tick.
     assert!(free.max_input_rate > 1e4, "{}", free.max_input_rate);
     assert!(
         limited.max_input_rate <= 5000.0 * (1.0 + 1e-9),
@@ -183,10 +208,44 @@ fn a_jerk_limit_in_the_supervisor_bounds_the_commands_rate_and_the_panda_keeps_i
     );
     assert!(limited.faults.is_empty(), "{:?}", limited.faults);
     assert!(
-        limited.max_violation_m <= 3e-10 && limited.max_violation_rad <= 9e-10,
+        limited.max_violation_m <= 3.5e-8 && limited.max_violation_rad <= 2e-10,
         "{}",
         limited.headline()
     );
+}
+
+#[test]
+fn under_libfrankas_jerk_and_torque_rate_limits_the_panda_keeps_its_rows_to_a_stated_cost() {
+    // libfranka's 5000 rad/s³ and 1000 N·m/s, the torque rate set in the scene (the actuation
+    // holds every torque to it) and inside the supervisor (bounds on u through the computed
+    // torque's map, and the ramp at which rows plan braking).
+    let path = format!("{}/../../scenes/panda_workspace.toml", env!("CARGO_MANIFEST_DIR"));
+    let sets: Vec<Override> = [
+        "plugins.supervisor.config.jerk_limit=5000",
+        "torque_rate_limits=[1000.0, 1000.0, 1000.0, 1000.0, 1000.0, 1000.0, 1000.0]",
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    let scene = Scene::load_with(&path, &sets).unwrap();
+    let r = Simulation::new(&scene, &RunOptions::default()).unwrap().run(|_, _| {});
+    eprintln!(
+        "{}\njerk {:.3e} rad/s³, torque rate {:.3e} N·m/s, {} infeasible ticks",
+        r.headline(),
+        r.max_input_rate,
+        r.max_torque_rate,
+        r.infeasible_ticks
+    );
+    assert!(r.faults.is_empty(), "{:?}", r.faults);
+    assert!(r.max_input_rate <= 5000.0 * (1.0 + 1e-9), "{}", r.max_input_rate);
+    assert!(r.max_torque_rate <= 1000.0 * (1.0 + 1e-9), "{}", r.max_torque_rate);
+    // Every command was delivered as asked: the actuation never had to hold a torque.
+    assert_eq!(r.saturated_ticks, 0);
+    // The cost, documented in docs/robustness.md: 6.4e-5 m past the box over 359 infeasible
+    // ticks, the cone held (2.1e-9 rad), the joints up to 1.03× their URDF speed.
+    assert!(r.max_violation_m <= 2e-4, "{}", r.headline());
+    assert!(r.max_violation_rad <= 6e-9, "{}", r.headline());
+    assert!(r.max_joint_speed_fraction <= 3.0, "{}", r.headline());
 }
 
 /// What [`ceiling_on_encoders`] measured: samples measured inside, the largest true row at the

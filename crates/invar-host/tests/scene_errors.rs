@@ -5,11 +5,17 @@ mod common;
 use common::*;
 use invar_host::{RunOptions, Scene, Simulation};
 
+/// The error of the standard scene with `text` appended.
 fn error(name: &str, text: &str) -> String {
     let path = scene(name, "");
     let full = format!("{}{text}", std::fs::read_to_string(&path).unwrap());
     std::fs::write(&path, &full).unwrap();
-    match Scene::load(&path).and_then(|s| Simulation::new(&s, &RunOptions::default()).map(|_| ())) {
+    failure(name, &path)
+}
+
+/// The error of loading and building the scene at `path`, which must fail.
+fn failure(name: &str, path: &std::path::Path) -> String {
+    match Scene::load(path).and_then(|s| Simulation::new(&s, &RunOptions::default()).map(|_| ())) {
         Ok(()) => panic!("{name} should fail"),
         Err(e) => e.to_string(),
     }
@@ -312,4 +318,22 @@ fn a_scene_that_is_not_utf8_names_the_first_bad_byte() {
     std::fs::write(&path, bytes).unwrap();
     let e = Scene::load(&path).unwrap_err().to_string();
     assert!(e.contains("not UTF-8") && at_line(&e, 7) && e.contains(":7:12:"), "{e}");
+}
+
+#[test]
+fn torque_rate_limits_need_one_positive_value_per_joint() {
+    // A top-level key: on line 1, before the header's tables.
+    let load = |name: &str, key: &str| {
+        let path = scene(name, "");
+        let text = format!("{key}\n{}", std::fs::read_to_string(&path).unwrap());
+        std::fs::write(&path, text).unwrap();
+        failure(name, &path)
+    };
+    let e = load("rate-count", "torque_rate_limits = [1000.0, 1000.0]");
+    assert!(
+        e.contains("torque_rate_limits needs 3 positive values") && at_line(&e, 1),
+        "{e}"
+    );
+    let e = load("rate-sign", "torque_rate_limits = [1000.0, -1.0, 1000.0]");
+    assert!(e.contains("positive, finite torque rates") && at_line(&e, 1), "{e}");
 }

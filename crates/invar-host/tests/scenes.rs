@@ -157,7 +157,7 @@ fn supervised_run_equals_the_passthrough_run_until_the_first_activation() {
 
 #[test]
 fn model_error_scenes_keep_their_documented_figures() {
-    // Documented (README): trajectory 1.4e-5 m on the true state (encoder readings, filtered
+    // Documented (README): trajectory 1.3e-5 m on the true state (encoder readings, filtered
     // velocity); within 3×.
     let r = run_scene(scene("trajectory_model_error.toml"), &RunOptions::default()).unwrap();
     assert!(r.faults.is_empty(), "{:?}", r.faults);
@@ -166,7 +166,7 @@ fn model_error_scenes_keep_their_documented_figures() {
         "one plant step per tick and no delay are idealisations"
     );
     assert!(
-        r.max_violation_m <= 4.2e-5 && r.max_violation_m > 1.4e-5 / 3.0,
+        r.max_violation_m <= 4.2e-5 && r.max_violation_m > 1.3e-5 / 3.0,
         "trajectory_model_error: {} m",
         r.max_violation_m
     );
@@ -192,9 +192,9 @@ fn realistic_trajectory_scene_meets_its_target_on_the_true_state() {
     eprintln!("{}", r.summary());
     assert!(r.faults.is_empty(), "{:?}", r.faults);
     assert!(!r.fidelity.idealised, "{}", r.fidelity.label());
-    // Target ≤ 1e-4 m (the paper's hardware: 4e-4 m); documented 3.2e-5 m, within 3×.
+    // Target ≤ 1e-4 m (the paper's hardware: 4e-4 m); documented 3.4e-5 m, within 3×.
     assert!(
-        r.max_violation_m <= 1e-4 && r.max_violation_m > 3.2e-5 / 3.0,
+        r.max_violation_m <= 1e-4 && r.max_violation_m > 3.4e-5 / 3.0,
         "max violation {} m",
         r.max_violation_m
     );
@@ -204,17 +204,20 @@ fn realistic_trajectory_scene_meets_its_target_on_the_true_state() {
     assert!(between > 0.0, "{between}");
     assert!(r.max_active_constraints >= 2);
     assert!(r.sensed_rows.is_empty() && r.unmeasured.is_empty(), "{}", r.headline());
-    // Documented: 1650 saturated ticks (the 8.5 N·m limits); within 3×.
+    // The 8.5 N·m limits are inside the supervisor: nothing saturates (1640 ticks with a
+    // supervisor that ignores them); where the rows cannot all hold within the limits the tick
+    // is infeasible instead, documented 994, within 3×.
+    assert_eq!(r.saturated_ticks, 0, "{}", r.headline());
     assert!(
-        r.saturated_ticks > 1650 / 3 && r.saturated_ticks < 1650 * 3,
-        "{} saturated ticks",
-        r.saturated_ticks
+        r.infeasible_ticks > 994 / 3 && r.infeasible_ticks < 994 * 3,
+        "{} infeasible ticks",
+        r.infeasible_ticks
     );
 }
 
 #[test]
 fn without_the_delay_prediction_the_realistic_scene_overshoots_more() {
-    // Documented: 6.3e-5 m without `predict_delay` (3.2e-5 m with it); within 3×.
+    // Documented: 5.9e-5 m without `predict_delay` (3.4e-5 m with it); within 3×.
     let path = variant(
         "trajectory_realistic.toml",
         &[("predict_delay = true", "predict_delay = false")],
@@ -223,7 +226,7 @@ fn without_the_delay_prediction_the_realistic_scene_overshoots_more() {
     let r = run_scene(&path, &RunOptions::default()).unwrap();
     assert!(r.faults.is_empty(), "{:?}", r.faults);
     assert!(
-        r.max_violation_m > 6.3e-5 / 3.0 && r.max_violation_m < 6.3e-5 * 3.0,
+        r.max_violation_m > 5.9e-5 / 3.0 && r.max_violation_m < 5.9e-5 * 3.0,
         "{}",
         r.max_violation_m
     );

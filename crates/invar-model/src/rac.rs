@@ -169,6 +169,10 @@ impl ForwardDynamics {
     }
 }
 
+/// Relative excess over a torque limit below which [`RacOutput::saturated`] is not set (the
+/// torque is still clamped): rounding, not saturation.
+pub const SATURATION_TOLERANCE: f64 = 1e-9;
+
 /// τ = M q̈ + n [+ D q̇] [− Jᵀ f̂], saturated, into `out`.
 fn torques(
     model: &Model,
@@ -201,7 +205,9 @@ fn torques(
         out.qdd[k] = qdd[k];
         let lim = options.torque_limits[k];
         let clamped = t.clamp(-lim, lim);
-        out.saturated |= clamped != t;
+        // A torque asked for at its limit to rounding (a supervisor that keeps within the
+        // limits puts it exactly there) is not saturation.
+        out.saturated |= (clamped - t).abs() > SATURATION_TOLERANCE * (1.0 + lim.min(t.abs()));
         out.tau[k] = if t.is_nan() { 0.0 } else { clamped };
     }
 }

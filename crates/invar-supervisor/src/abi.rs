@@ -1,7 +1,7 @@
 //! Conversions between [`Row`]/[`Report`] and the plugin ABI's frame (feature `abi`).
 
 use crate::prefix::copy_prefix;
-use crate::{DoubleIntegratorTerms, MAX_INPUTS, Report, Row};
+use crate::{DoubleIntegratorTerms, InputLimit, MAX_INPUTS, Report, Row};
 use invar_abi::{AbiRow, Frame, SupervisorStatus};
 
 /// A frame row as a supervisor row for a supervised system of `inputs` inputs; position rows
@@ -96,6 +96,22 @@ pub fn rows_from_frame(frame: &Frame, out: &mut [Row; crate::MAX_ROWS]) -> usize
     let inputs = frame.inputs as usize;
     for i in 0..n {
         update_row_from_abi(&mut out[i], &frame.rows[i], &frame.state_velocity, inputs);
+    }
+    n
+}
+
+/// The frame's input limits in use ([`Frame::input_limits`]), converted into `out`; returns
+/// the count (at most [`crate::MAX_LIMITS`]).
+pub fn input_limits_from_frame(frame: &Frame, out: &mut [InputLimit; crate::MAX_LIMITS]) -> usize {
+    let n = (frame.input_limit_count as usize)
+        .min(crate::MAX_LIMITS)
+        .min(invar_abi::MAX_DOF);
+    let m = invar_abi::MAX_INPUTS.min(MAX_INPUTS);
+    for (o, l) in out.iter_mut().zip(&frame.input_limits).take(n) {
+        o.g[..m].copy_from_slice(&l.g[..m]);
+        o.lower = l.lower;
+        o.upper = l.upper;
+        o.step = l.step;
     }
     n
 }

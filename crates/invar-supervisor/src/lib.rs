@@ -27,15 +27,18 @@
 #[cfg(feature = "abi")]
 pub mod abi;
 mod error;
+mod input_limit;
 pub mod phi;
 mod prefix;
 pub mod qp;
+pub mod ramp;
 mod row;
 mod sampled;
 mod supervisor;
 mod warm_start;
 
 pub use error::SupervisorError;
+pub use input_limit::{InputLimit, MAX_LIMITS};
 pub use row::{DoubleIntegratorTerms, Row};
 pub use sampled::{Linearisation, linearise_next_phi, next_phi, next_phi_bound, predict, sampled_bound};
 pub use supervisor::{Discretization, MAX_HORIZON, Mode, Report, Supervisor, SupervisorConfig, cbf_bound};

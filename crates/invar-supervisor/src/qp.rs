@@ -14,8 +14,11 @@
 
 use crate::MAX_INPUTS;
 
-/// Capacity of the QP in rows: constraint rows plus two bounds per input.
-pub const QP_ROWS: usize = crate::MAX_ROWS + 2 * MAX_INPUTS;
+/// Capacity of the QP in rows: constraint rows, two bounds per input and two halfspaces per
+/// [`crate::InputLimit`].
+pub const QP_ROWS: usize = crate::MAX_ROWS + 2 * MAX_INPUTS + 2 * crate::MAX_LIMITS;
+// Row sets are `u128` bit sets.
+const _: () = assert!(QP_ROWS <= 128);
 
 /// A problem instance: k halfspaces aᵢᵀu ≤ cᵢ in m dimensions.
 #[derive(Debug, Clone)]

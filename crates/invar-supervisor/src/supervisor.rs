@@ -2,7 +2,7 @@
 
 use crate::qp::{self, Problem, Solution};
 use crate::sampled::{Linearisation, RowNorms, Sampling, bound_with, linearise};
-use crate::{MAX_INPUTS, MAX_ROWS, Row, SupervisorError, WarmStart};
+use crate::{InputLimit, MAX_INPUTS, MAX_LIMITS, MAX_ROWS, Row, SupervisorError, WarmStart};
 
 /// How a sampled-data prediction steps the supervised system over one tick with y⁽ʳ⁾ held.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -120,6 +120,10 @@ pub struct Supervisor {
     carry: WarmStart,
     problem: Problem,
     solution: Solution,
+    /// An infeasible step's answer projected onto what the actuators deliver: the problem of
+    /// the hard rows only, and its solution.
+    projection: Problem,
+    projected: Solution,
     /// QP row → constraint row (or `usize::MAX` for bound rows).
     origin: [usize; qp::QP_ROWS],
     /// Constraint rows whose halfspace this step is an exact-prediction tangent.
@@ -181,6 +185,8 @@ impl Supervisor {
             carry: WarmStart::default(),
             problem: Problem::default(),
             solution: Solution::default(),
+            projection: Problem::default(),
+            projected: Solution::default(),
             origin: [usize::MAX; qp::QP_ROWS],
             linearised: 0,
             norms: [RowNorms::default(); MAX_ROWS],
@@ -336,8 +342,9 @@ impl Supervisor {
             .reduce(f64::max)
     }
 
-    /// Checks the dimensions and u_nom; rows are checked one by one by [`check_row`].
-    fn validate(&self, u_nom: &[f64], rows: &[Row], u: &[f64]) -> Result<(), SupervisorError> {
+    /// Checks the dimensions, u_nom and the input limits; rows are checked one by one by
+    /// [`check_row`].
+    fn validate(&self, u_nom: &[f64], rows: &[Row], limits: &[InputLimit], u: &[f64]) -> Result<(), SupervisorError> {
         let m = self.config.inputs;
         if u_nom.len() < m || u.len() < m {
             return Err(SupervisorError::Dimension("u_nom and u need at least `inputs` entries"));
@@ -345,8 +352,16 @@ impl Supervisor {
         if rows.len() > MAX_ROWS {
             return Err(SupervisorError::Dimension("more than MAX_ROWS rows"));
         }
+        if limits.len() > MAX_LIMITS {
+            return Err(SupervisorError::Dimension("more than MAX_LIMITS input limits"));
+        }
         if u_nom[..m].iter().any(|v| !v.is_finite()) {
             return Err(SupervisorError::NonFinite("u_nom"));
+        }
+        if !limits.iter().all(|l| l.is_valid(m)) {
+            return Err(SupervisorError::NonFinite(
+                "an input limit (its normal must be finite, its bounds lower ≤ upper)",
+            ));
         }
         Ok(())
     }
@@ -356,26 +371,89 @@ impl Supervisor {
     /// Errors only for malformed input (non-finite values, bad dimensions or rows); an
     /// infeasible row set yields the least-violation input and `feasible = false`.
     pub fn step(&mut self, u_nom: &[f64], rows: &[Row], u: &mut [f64]) -> Result<Report, SupervisorError> {
-        self.validate(u_nom, rows, u)?;
+        self.step_within(u_nom, rows, &[], u)
+    }
+
+    /// [`Supervisor::step`] with what the actuators deliver this step (`limits`, e.g. the
+    /// joints' torque limits through the actuation map): hard constraints, as the input box.
+    /// When the rows cannot all hold within them, the answer is the least-violation input
+    /// projected onto the limits and the box (the box exactly, the limits where they and the
+    /// box intersect), reported infeasible.
+    ///
+    /// ```
+    /// use invar_supervisor::{InputLimit, Mode, Row, Supervisor, SupervisorConfig};
+    /// // A wall ahead on a 1-D double integrator that needs 40 m/s² of braking; the actuator
+    /// // gives 2u + 1 within ±21 (|u| ≤ 10 less the offset): the answer is the hardest braking.
+    /// let row = Row::new2(-1e-4, 1.0, -10.0, &[1.0], 0.0);
+    /// let mut sup = Supervisor::new(SupervisorConfig { inputs: 1, mode: Mode::Sampled { dt: 0.001, discretization: Default::default(), horizon: 1 }, ..Default::default() }).unwrap();
+    /// let mut g = [0.0; invar_supervisor::MAX_INPUTS];
+    /// g[0] = 2.0;
+    /// let torque = InputLimit { g, lower: -21.0 - 1.0, upper: 21.0 - 1.0, step: f64::INFINITY };
+    /// let mut u = [0.0];
+    /// let report = sup.step_within(&[0.0], &[row], &[torque], &mut u).unwrap();
+    /// assert!(!report.feasible && (u[0] + 11.0).abs() < 1e-9);
+    /// ```
+    pub fn step_within(
+        &mut self,
+        u_nom: &[f64],
+        rows: &[Row],
+        limits: &[InputLimit],
+        u: &mut [f64],
+    ) -> Result<Report, SupervisorError> {
+        self.validate(u_nom, rows, limits, u)?;
         // One instance per input count, so that every loop over the inputs has a constant
         // length (`new` checked 1 ≤ inputs ≤ MAX_INPUTS).
         match self.config.inputs {
-            1 => self.step_in::<1>(u_nom, rows, u),
-            2 => self.step_in::<2>(u_nom, rows, u),
-            3 => self.step_in::<3>(u_nom, rows, u),
-            4 => self.step_in::<4>(u_nom, rows, u),
-            5 => self.step_in::<5>(u_nom, rows, u),
-            6 => self.step_in::<6>(u_nom, rows, u),
-            7 => self.step_in::<7>(u_nom, rows, u),
-            _ => self.step_in::<8>(u_nom, rows, u),
+            1 => self.step_in::<1>(u_nom, rows, limits, u),
+            2 => self.step_in::<2>(u_nom, rows, limits, u),
+            3 => self.step_in::<3>(u_nom, rows, limits, u),
+            4 => self.step_in::<4>(u_nom, rows, limits, u),
+            5 => self.step_in::<5>(u_nom, rows, limits, u),
+            6 => self.step_in::<6>(u_nom, rows, limits, u),
+            7 => self.step_in::<7>(u_nom, rows, limits, u),
+            _ => self.step_in::<8>(u_nom, rows, limits, u),
         }
     }
 
-    /// [`Supervisor::step`] for `M` (= `config.inputs`) inputs, after validation.
+    /// Appends aᵀu ≤ c as a hard row that belongs to no constraint row (what the actuators
+    /// deliver); returns its bit in the problem's row set.
+    fn push_hard(&mut self, a: &[f64], c: f64) -> u128 {
+        // Never full: the capacity is every row, the box and every limit.
+        if self.problem.k == qp::QP_ROWS {
+            return 0;
+        }
+        let bit = 1u128 << self.problem.k;
+        self.problem.hard |= bit;
+        self.origin[self.problem.k] = usize::MAX;
+        self.problem.push(a, c);
+        bit
+    }
+
+    /// Projects `u` onto the problem's rows in `rows` (a subset of the hard ones): the nearest
+    /// point within them, or their own least-violation point when they do not intersect.
+    /// Returns whether they intersect.
+    fn project_onto(&mut self, rows: u128, u: &mut [f64]) -> bool {
+        let m = self.problem.m;
+        self.projection.clear(m);
+        let mut hard = rows;
+        while hard != 0 {
+            let q = hard.trailing_zeros() as usize;
+            hard &= hard - 1;
+            self.projection.push(&self.problem.a[q], self.problem.c[q]);
+        }
+        let k = self.projection.k;
+        self.projection.hard = if k == 128 { u128::MAX } else { (1u128 << k) - 1 };
+        qp::solve(&self.projection, &u[..m], 0, &mut self.projected);
+        u[..m].copy_from_slice(&self.projected.u[..m]);
+        self.projected.feasible
+    }
+
+    /// [`Supervisor::step_within`] for `M` (= `config.inputs`) inputs, after validation.
     fn step_in<const M: usize>(
         &mut self,
         u_nom: &[f64],
         rows: &[Row],
+        limits: &[InputLimit],
         u: &mut [f64],
     ) -> Result<Report, SupervisorError> {
         let m = M;
@@ -404,6 +482,26 @@ impl Supervisor {
         // Rows whose held model is not exact (set in sampled mode only): double-integrator rows
         // with a curved h.
         let mut curved = 0u64;
+        // Sampled mode under a step bound or limits with a step (a torque rate): braking ramps
+        // at the rate they allow. The box of the step bound, or else a cube, scaled until it
+        // fits every limit's step.
+        let ramp = match (self.config.mode, self.carry.last()) {
+            (Mode::Sampled { dt, discretization, .. }, Some(last)) => {
+                let (base, cap) = match self.config.input_step {
+                    Some(step) => (step, 1.0),
+                    None => ([1.0; MAX_INPUTS], f64::INFINITY),
+                };
+                let scale = step_scale(limits, &base[..m], cap);
+                scale.is_finite().then(|| {
+                    let mut fitted = [0.0; MAX_INPUTS];
+                    for (f, s) in fitted.iter_mut().zip(&base).take(m) {
+                        *f = s * scale;
+                    }
+                    (dt, discretization, fitted, last)
+                })
+            }
+            _ => None,
+        };
         self.problem.clear(m);
         for (i, r) in rows.iter().enumerate() {
             check_row(i, r, m)?;
@@ -424,7 +522,14 @@ impl Supervisor {
                 Mode::Sampled { .. } => {
                     let step = sampling.bound(r);
                     let over_horizon = horizon.as_ref().and_then(|h| horizon_bound(r, phi_i, step, h));
-                    match over_horizon {
+                    let held = over_horizon.unwrap_or(step);
+                    // Inside the set only: outside, the recovery of the horizon (or one step)
+                    // stands, within the box.
+                    let ramped = ramp
+                        .filter(|_| phi_i <= 0.0)
+                        .and_then(|(dt, d, s, last)| rate_bound(r, &last[..m], &s[..m], dt, d))
+                        .filter(|e| *e < held);
+                    match ramped.or(over_horizon) {
                         Some(e) => Some(e),
                         None => {
                             if let Some(norms) = RowNorms::of_curved(r, m, &sampling) {
@@ -451,17 +556,18 @@ impl Supervisor {
                 let mut e = [0.0; MAX_INPUTS];
                 e[d] = 1.0;
                 if hi[d].is_finite() {
-                    self.problem.hard |= 1u128 << self.problem.k;
-                    self.origin[self.problem.k] = usize::MAX;
-                    self.problem.push(&e, hi[d]);
+                    self.push_hard(&e, hi[d]);
                 }
                 e[d] = -1.0;
                 if lo[d].is_finite() {
-                    self.problem.hard |= 1u128 << self.problem.k;
-                    self.origin[self.problem.k] = usize::MAX;
-                    self.problem.push(&e, -lo[d]);
+                    self.push_hard(&e, -lo[d]);
                 }
             }
+        }
+        // The limits' rows, which outrank the box when the two do not intersect.
+        let mut limit_rows = 0u128;
+        for (a, c) in limits.iter().flat_map(|l| l.halfspaces(m)).flatten() {
+            limit_rows |= self.push_hard(&a, c);
         }
 
         if let Mode::Paper = self.config.mode {
@@ -502,10 +608,18 @@ impl Supervisor {
             }
             u[..m].copy_from_slice(&self.solution.u[..m]);
             report.feasible = self.solution.feasible;
-            // The least-violation input within what the actuators deliver, exactly.
-            if let (false, Some((lo, hi))) = (report.feasible, &boxed) {
-                for d in 0..m {
-                    u[d] = u[d].clamp(lo[d], hi[d]);
+            // The least-violation input within what the actuators deliver: projected onto the
+            // limits and the box; where they do not intersect, onto the limits alone (what
+            // the actuators deliver outranks the supervisor's own box); without limits, into
+            // the box exactly.
+            if !report.feasible && self.problem.hard != 0 {
+                let within = limit_rows == 0 || self.project_onto(self.problem.hard, u);
+                if !within {
+                    self.project_onto(limit_rows, u);
+                } else if let Some((lo, hi)) = &boxed {
+                    for d in 0..m {
+                        u[d] = u[d].clamp(lo[d], hi[d]);
+                    }
                 }
             }
             for q in 0..self.problem.k {
@@ -572,6 +686,34 @@ fn horizon_bound(r: &Row, phi: f64, step: f64, horizon: &Sampling) -> Option<f64
         let recovery = if rising { e_t.min(r.gamma) } else { e_t };
         (recovery > step).then_some(recovery)
     }
+}
+
+/// Sampled mode under a step bound `step` on u (per input, from the last output `last`): the
+/// bound on y⁽ʳ⁾ of a row of relative degree 1 or 2 that lets braking ramp in time
+/// ([`crate::ramp::ramp_bound`]), with the row's y⁽ʳ⁾ under `last` ± the most the box moves
+/// it, s = Σₖ |aₖ| stepₖ, and the ramp's slope s/dt. `None` for a row u does not move or of
+/// relative degree 3.
+#[inline(always)]
+fn rate_bound(r: &Row, last: &[f64], step: &[f64], dt: f64, d: Discretization) -> Option<f64> {
+    let now: f64 = r.b + r.a.iter().zip(last).map(|(a, u)| a * u).sum::<f64>();
+    let s: f64 = r.a.iter().zip(step).map(|(a, s)| a.abs() * s).sum();
+    if !(s > 0.0 && s.is_finite()) {
+        return None;
+    }
+    crate::ramp::ramp_bound(r, now - s, now + s, s / dt, dt, d)
+}
+
+/// The largest λ ≤ `cap` with the box |δₖ| ≤ λ stepₖ inside every limit's step, |gᵀδ| ≤ step:
+/// the least of `cap` and, over the limits, step / Σₖ |gₖ| stepₖ.
+fn step_scale(limits: &[InputLimit], step: &[f64], cap: f64) -> f64 {
+    limits
+        .iter()
+        .filter(|l| l.step.is_finite())
+        .map(|l| {
+            let reach: f64 = l.g.iter().zip(step).map(|(g, s)| g.abs() * s).sum();
+            if reach > 0.0 { l.step / reach } else { f64::INFINITY }
+        })
+        .fold(cap, f64::min)
 }
 
 /// Row `i` is well formed: relative degree 1–3, finite values, γ of the right sign.

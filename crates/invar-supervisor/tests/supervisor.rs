@@ -253,7 +253,7 @@ fn input_bounds_make_braking_infeasible() {
 }
 
 #[test]
-fn a_step_bound_limits_the_change_of_u_and_the_rows_give_way_to_it() {
+fn a_step_bound_limits_the_change_of_u_and_braking_ramps_in_time() {
     // Two inputs; a wall on u₀ + u₁ that the nominal drives into, approached at speed, with
     // |Δuᵢ| ≤ 0.5 per step (a jerk of 1000 at dt = 0.5 ms) and |uᵢ| ≤ 20.
     let mut s = Supervisor::new(SupervisorConfig {
@@ -287,15 +287,11 @@ fn a_step_bound_limits_the_change_of_u_and_the_rows_give_way_to_it() {
         last = Some(u);
     }
     eprintln!("step-bounded: {infeasible} infeasible steps, top {top:.3e}");
-    // The ramp to braking takes 0.5 per step: the rows cannot all hold, and the overshoot is
-    // the cost (stated, not hidden: the steps report infeasible).
-    assert!(infeasible > 0);
-    // Measured 1.0e-2 m past the wall over 1754 infeasible steps: the bound on y⁽²⁾ assumes
-    // braking at once, which a jerk bound does not allow.
-    assert!(
-        infeasible > 100 && top <= 3e-2,
-        "{infeasible} infeasible, {top} m past the wall"
-    );
+    // The ramp to braking takes 0.5 per step; the bound plans for it (`ramp.rs`), so the wall
+    // holds and no step is infeasible. (Planning braking at once instead, as without a step
+    // bound, cost 1.0e-2 m past the wall over 1754 infeasible steps.)
+    assert_eq!(infeasible, 0);
+    assert!(top <= 1e-12, "{top} m past the wall");
 }
 
 #[test]

@@ -9,7 +9,16 @@
 //! jerk_limit = 5000.0       # optional: |Δu|/dt per input (m/s³ or rad/s³; libfranka: 5000 rad/s³ on the joints)
 //! position_uncertainty = 7.7e-4   # optional: rad per joint the sensed angles may be off (half an encoder count)
 //! velocity_uncertainty = 0.05     # optional: rad/s per joint the sensed joint velocity may be off
+//! actuator_limits = true    # keep u within what the actuators deliver (torque_limits, torque_rate_limits); default true on the tool and the joints, false on a reference
 //! ```
+//!
+//! With `actuator_limits` the host writes, each tick, every bounded joint's torque window as a
+//! bound on u through the actuation's map τ = G u + c (computed torque on the joints, resolved
+//! acceleration on the tool or a reference); the supervisor takes them as hard constraints, so
+//! that u_corrected is delivered unsaturated. Where the rows cannot all hold within them, the
+//! answer is the least-violation input within them, reported infeasible (not a fault). A
+//! supervised reference (Fig. 6) is the host's own double integrator, which no torque limits:
+//! there the default is off (the inner loop's torques saturate on their own).
 //!
 //! With the uncertainties every row of relative degree 2 is tightened by the margin
 //! m = (δq + dt δq̇) Σⱼ |gⱼ|, g the row's gradient in joint space (aᵀJ on the tool, a on the
@@ -17,13 +26,17 @@
 //! first order (`docs/robustness.md`). The margin is the workspace given up.
 
 use invar_sdk::{Context, Frame, Supervised, Supervisor as SupervisorKind, SupervisorPlugin, fields};
-use invar_supervisor::{Discretization, MAX_INPUTS, MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig};
+use invar_supervisor::{
+    Discretization, InputLimit, MAX_INPUTS, MAX_LIMITS, MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig,
+};
 
-/// The supervisor, its row buffer and the sensing margin.
+/// The supervisor, its row and input-limit buffers and the sensing margin.
 pub struct Invariance {
     supervisor: Supervisor,
     rows: Box<[Row; MAX_ROWS]>,
     margin: Option<Margin>,
+    /// The actuators' bounds on u, read from the frame when `actuator_limits` is on.
+    limits: Option<[InputLimit; MAX_LIMITS]>,
 }
 
 /// The largest `velocity_uncertainty` accepted (rad/s).
@@ -105,6 +118,9 @@ pub struct Config {
     /// The largest error of each sensed joint velocity (rad/s, at most 1e4), used with
     /// `position_uncertainty` (default 0).
     pub velocity_uncertainty: Option<f64>,
+    /// Keep u within what the actuators deliver, the frame's `input_limits` (default true,
+    /// except on a supervised reference).
+    pub actuator_limits: Option<bool>,
 }
 
 /// Builds the supervisor for a plugin from its mode and options (shared with tests).
@@ -135,7 +151,8 @@ pub fn build(config: &Config, dt: f64, inputs: usize) -> Result<Supervisor, Stri
 impl SupervisorKind for Invariance {
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"invariance";
-    const READS: u64 = fields::TIME | fields::ROBOT | fields::STATE | fields::U_NOMINAL | fields::ROWS;
+    const READS: u64 =
+        fields::TIME | fields::ROBOT | fields::STATE | fields::ACTUATION | fields::U_NOMINAL | fields::ROWS;
 
     fn create(config: Config, ctx: &Context) -> Result<Self, String> {
         let margin = match (config.position_uncertainty, config.velocity_uncertainty) {
@@ -168,15 +185,21 @@ impl SupervisorKind for Invariance {
             supervisor: build(&config, ctx.info().dt, ctx.inputs())?,
             rows: Box::new([Row::new1(0.0, &[0.0], 0.0); MAX_ROWS]),
             margin,
+            limits: config
+                .actuator_limits
+                .unwrap_or(ctx.supervised() != Supervised::Reference)
+                .then_some([InputLimit::NONE; MAX_LIMITS]),
         })
     }
 
     fn reads(&self) -> u64 {
-        // The Jacobian only for a margin on the tool.
-        match self.margin {
-            Some(m) if !m.on_joints => Self::READS,
-            _ => Self::READS & !fields::ROBOT,
-        }
+        // The Jacobian only for a margin on the tool; the actuators' bounds when asked for.
+        let robot = match self.margin {
+            Some(m) if !m.on_joints => fields::ROBOT,
+            _ => 0,
+        };
+        let actuation = if self.limits.is_some() { fields::ACTUATION } else { 0 };
+        (Self::READS & !fields::ROBOT) | robot | actuation
     }
 
     fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<invar_sdk::abi::SupervisorStatus, String> {
@@ -185,9 +208,14 @@ impl SupervisorKind for Invariance {
         if let Some(margin) = &self.margin {
             margin.tighten(f, &mut self.rows[..n], m);
         }
+        let l = match &mut self.limits {
+            Some(buffer) => invar_supervisor::abi::input_limits_from_frame(f, buffer),
+            None => 0,
+        };
+        let limits = self.limits.as_ref().map_or(&[][..], |b| &b[..l]);
         let report = self
             .supervisor
-            .step(&f.u_nominal[..m], &self.rows[..n], u)
+            .step_within(&f.u_nominal[..m], &self.rows[..n], limits, u)
             .map_err(|e| e.to_string())?;
         Ok(invar_supervisor::abi::status(&report))
     }

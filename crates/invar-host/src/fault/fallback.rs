@@ -3,11 +3,12 @@
 //! braking nominal. The arm then comes to rest inside the rows instead of braking blind
 //! through them. Its prediction holds u over [`HORIZON`] ticks, so that on coarse sensing
 //! (the usual reason a supervisor plugin fails) it does not amplify the noise; an answer
-//! beyond `[limits] acceleration` is replaced by blind braking for that tick. Built at
-//! start-up; a step allocates nothing.
+//! beyond `[limits] acceleration` is replaced by blind braking for that tick. It keeps within
+//! what the actuators deliver (the frame's `input_limits`, which the host writes from the tick
+//! after the fault on). Built at start-up; a step allocates nothing.
 
 use invar_abi::{Frame, MAX_INPUTS, SupervisorStatus};
-use invar_supervisor::{Discretization, MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig};
+use invar_supervisor::{Discretization, InputLimit, MAX_LIMITS, MAX_ROWS, Mode, Row, Supervisor, SupervisorConfig};
 
 /// Ticks over which the built-in supervisor's prediction holds u (`docs/robustness.md`).
 pub(crate) const HORIZON: u32 = 10;
@@ -55,11 +56,13 @@ impl Fallback {
         limit: f64,
     ) -> Option<SupervisorStatus> {
         let n = invar_supervisor::abi::rows_from_frame(frame, &mut self.rows);
+        let mut limits = [InputLimit::NONE; MAX_LIMITS];
+        let l = invar_supervisor::abi::input_limits_from_frame(frame, &mut limits);
         let m = (frame.inputs as usize).min(MAX_INPUTS);
         let mut u = [0.0; MAX_INPUTS];
         let report = self
             .supervisor
-            .step(&u_nominal[..m], &self.rows[..n], &mut u[..m])
+            .step_within(&u_nominal[..m], &self.rows[..n], &limits[..l], &mut u[..m])
             .ok()?;
         if u[..m].iter().any(|v| v.is_nan() || v.abs() > limit) {
             return None;
