@@ -59,7 +59,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scene headless and print its summary (`--report FILE` for JSON).
+    /// Run a scene and print its summary (`--report FILE` for JSON); records `<scene>.rrd`
+    /// unless told otherwise (`--no-record`, `--spawn`, `--connect`), and needs no viewer.
     Run(run_cmd::RunArgs),
     /// Validate a scene and its plugin wiring without running it.
     Check(run_cmd::CheckArgs),

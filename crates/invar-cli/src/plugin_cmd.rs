@@ -52,8 +52,25 @@ fn describe(d: &Declaration) -> String {
     format!("{kind:<10} {name:<22} ABI {abi}  reads: {reads}; writes: {writes}{evaluate}")
 }
 
-/// Lists every `invar_plugin_*` library in the lookup directories (the first of each file name,
-/// in lookup order), with its declaration or the reason it is refused.
+/// Whether a library's file stem ends in cargo's metadata hash (`libserde_derive-0123456789abcdef`):
+/// a dependency cargo built (a proc macro, say), never a plugin a scene names.
+fn hashed(stem: &str) -> bool {
+    stem.rsplit_once('-')
+        .is_some_and(|(_, h)| h.len() == 16 && h.bytes().all(|b| b.is_ascii_hexdigit()))
+}
+
+/// Whether the library file at `path` names the declaration symbol (its dynamic symbol table
+/// holds the name): a plugin, or something built to look like one. Read, not loaded, so that
+/// no other library's load-time code runs.
+fn names_declaration(path: &Path) -> bool {
+    let symbol = &invar_abi::DECLARATION_SYMBOL[..invar_abi::DECLARATION_SYMBOL.len() - 1];
+    std::fs::read(path).is_ok_and(|bytes| bytes.windows(symbol.len()).any(|w| w == symbol))
+}
+
+/// Lists every plugin library in the lookup directories (the first of each file name, in
+/// lookup order): the `invar_plugin_*` files, and any other library that exports the
+/// declaration symbol (a user's `libmy_ctl.so`), with its declaration or the reason it is
+/// refused.
 pub fn list(args: ListArgs) -> Result<()> {
     let prefix = library_file_name("invar_plugin_");
     let prefix = prefix.trim_end_matches(std::env::consts::DLL_SUFFIX);
@@ -67,10 +84,16 @@ pub fn list(args: ListArgs) -> Result<()> {
             let Some(file) = path.file_name().and_then(|f| f.to_str()).map(str::to_string) else {
                 continue;
             };
-            if !file.starts_with(prefix) || !file.ends_with(std::env::consts::DLL_SUFFIX) || !seen.insert(file.clone())
-            {
+            let library =
+                file.starts_with(std::env::consts::DLL_PREFIX) && file.ends_with(std::env::consts::DLL_SUFFIX);
+            if !library || seen.contains(&file) {
                 continue;
             }
+            let stem = &file[..file.len() - std::env::consts::DLL_SUFFIX.len()];
+            if !(file.starts_with(prefix) || (!hashed(stem) && names_declaration(&path))) {
+                continue;
+            }
+            seen.insert(file.clone());
             found += 1;
             // The library name a scene's `path` takes (`invar_plugin_pd`).
             let name = &file[std::env::consts::DLL_PREFIX.len()..file.len() - std::env::consts::DLL_SUFFIX.len()];
@@ -82,7 +105,7 @@ pub fn list(args: ListArgs) -> Result<()> {
     }
     if found == 0 {
         bail!(
-            "no plugin libraries (`{prefix}*{}`) in {}; build them with `cargo build --release`, or add --plugin-dir",
+            "no plugin libraries (`{prefix}*{}`, or any library exporting `invar_plugin_declaration`) in {}; build them with `cargo build --release`, or add --plugin-dir",
             std::env::consts::DLL_SUFFIX,
             dirs(&args.plugin_dir)
                 .iter()

@@ -5,6 +5,31 @@ mod common;
 use common::invar;
 
 #[test]
+fn plugins_lists_a_users_library_whatever_its_name() {
+    // A plugin under a name of the user's own (the shipped PD, copied as `libmy_ctl.so`).
+    let (ok, out, err) = invar(&["plugin", "inspect", "invar_plugin_pd"]);
+    assert!(ok, "{err}");
+    // Its first line is the file the lookup found.
+    let lib = out.lines().next().unwrap_or_default().trim().to_string();
+    let dir = std::env::temp_dir().join(format!("invar-user-plugins-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mine = dir.join(format!(
+        "{}my_ctl{}",
+        std::env::consts::DLL_PREFIX,
+        std::env::consts::DLL_SUFFIX
+    ));
+    std::fs::copy(&lib, &mine).unwrap();
+    let (ok, out, err) = invar(&["plugins", "--plugin-dir", dir.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let line = out
+        .lines()
+        .find(|l| l.split_whitespace().next() == Some("my_ctl"))
+        .unwrap_or_else(|| panic!("my_ctl not listed:\n{out}"));
+    assert!(line.contains("nominal") && line.contains("writes:"), "{line}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn plugins_lists_every_shipped_plugin_with_its_declaration() {
     let (ok, out, err) = invar(&["plugins"]);
     assert!(ok, "{err}");

@@ -266,11 +266,13 @@ impl Simulation {
         // Plugins: phase order, stable within a phase.
         let mut entries: Vec<_> = f.plugins.iter().enumerate().collect();
         entries.sort_by_key(|(_, e)| e.kind.get_ref().0.phase());
-        let dirs = if options.plugin_dirs.is_empty() {
-            default_plugin_dirs()
-        } else {
-            options.plugin_dirs.clone()
-        };
+        // The run's own directories first, then the default lookup (each directory once).
+        let mut dirs: Vec<std::path::PathBuf> = Vec::new();
+        for d in options.plugin_dirs.iter().cloned().chain(default_plugin_dirs()) {
+            if !dirs.contains(&d) {
+                dirs.push(d);
+            }
+        }
         let supervised = f.control.supervised;
         let inputs = supervised.inputs(n);
         if inputs > MAX_INPUTS {

@@ -203,7 +203,7 @@ impl FrameGuard {
     }
 }
 
-/// The names of the frame's field groups in `bits` (with [`HEADER`] as "the header (row_count,
+/// The names of the frame's field groups in `bits` (with the header bit as "the header (row_count,
 /// dof, inputs, …)"), comma-separated: how the host names a plugin's declared reads and writes.
 pub fn group_names(bits: u64) -> String {
     let mut out: Vec<String> = Vec::new();

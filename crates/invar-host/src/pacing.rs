@@ -1,6 +1,6 @@
 //! `--realtime` pacing: tick k starts at start + k·dt (absolute deadlines, no drift). The loop
 //! sleeps on the absolute clock until a margin before the deadline, then spins to it, so the
-//! wake-up's own lateness is hidden (the tick's caches are not: see the README's realtime
+//! wake-up's own lateness is hidden (the tick's caches are not: see docs/benchmarks.md's realtime
 //! figures). While pacing, the loop thread asks
 //! for its memory locked, one CPU, realtime priority and a 1 ns timer slack; what the system
 //! granted goes into the report, and everything is given back when the pacer is dropped.

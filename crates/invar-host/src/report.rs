@@ -190,7 +190,7 @@ pub struct LatenessBin {
     pub count: u64,
 }
 
-/// The report of a run (the `--report` JSON; the schema is documented in the README).
+/// The report of a run (the `--report` JSON; the schema is documented in docs/report.md).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
     /// The `--set` overrides the scene ran with (`--set PATH=VALUE`), in order.

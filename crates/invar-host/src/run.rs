@@ -36,9 +36,10 @@ pub const OBSERVER_ACCEL_ERROR: f64 = 1.0;
 pub struct RunOptions {
     /// Override the scene's duration (s).
     pub duration: Option<f64>,
-    /// Directories searched for plugin libraries after the scene's own directory; empty means
-    /// [`default_plugin_dirs`] ([`PLUGIN_PATH_VAR`], then the executable's directory). A test
-    /// crate outside this workspace sets `INVAR_PLUGIN_PATH` to find the shipped plugins.
+    /// Directories searched for plugin libraries after the scene's own directory and before
+    /// [`default_plugin_dirs`] ([`PLUGIN_PATH_VAR`], then the executable's directory), which
+    /// are always searched last. A test crate outside this workspace sets
+    /// `INVAR_PLUGIN_PATH` to find the shipped plugins.
     pub plugin_dirs: Vec<PathBuf>,
     /// Pace ticks to wall-clock time and record deadline misses and jitter.
     pub realtime: bool,

@@ -250,9 +250,10 @@ pub struct ControlSection {
     /// Actuation delay in ticks: the torque computed from the samples of tick k acts from
     /// tick k + delay_ticks on (default 0).
     pub delay_ticks: Option<u32>,
-    /// With a delay, hand the plugins the supervised state predicted over the delay (the
-    /// commanded inputs still in flight integrated on the double integrator), so that the
-    /// supervisor decides for the state its input will act on (default false).
+    /// With a delay, hand the plugins the supervised state predicted over the delay: the
+    /// tool's, by the model's forward dynamics at the sensed state under the torques still in
+    /// flight (saturation included; `delay.rs`), so that the supervisor decides for the state
+    /// its input will act on (tool supervision only; default false).
     #[serde(default)]
     pub predict_delay: bool,
 }

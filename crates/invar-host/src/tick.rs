@@ -39,10 +39,10 @@ impl Simulation {
 
     /// The plant part of a tick: `[plant] substeps` rapier steps under the torques and force
     /// set by [`Simulation::control_phase`] (held: zero-order hold), the operators' force on the
-    /// plant's true state before each ([`Simulation::operators_on_truth`]); after each, the host's own
+    /// plant's true state before each (`Simulation::operators_on_truth`); after each, the host's own
     /// figures on the true state: the obstacle clearance, the URDF joint limits, and the rows
     /// when the tick's are not on the true state or a set has faulted
-    /// ([`Simulation::measure`]). Returns the time the measurement took.
+    /// (`Simulation::measure`). Returns the time the measurement took.
     pub fn plant_phase(&mut self) -> Duration {
         let k = self.substeps;
         let mut measuring = Duration::ZERO;

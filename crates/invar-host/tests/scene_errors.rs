@@ -337,3 +337,18 @@ fn torque_rate_limits_need_one_positive_value_per_joint() {
     let e = load("rate-sign", "torque_rate_limits = [1000.0, -1.0, 1000.0]");
     assert!(e.contains("positive, finite torque rates") && at_line(&e, 1), "{e}");
 }
+
+#[test]
+fn a_runs_own_plugin_directories_add_to_the_lookup() {
+    // An empty directory of the run's own: the shipped plugins are still found by the default
+    // lookup after it (the directories add to it, they do not replace it).
+    let own = scratch_dir().join("own-plugins");
+    std::fs::create_dir_all(&own).unwrap();
+    let path = scene("own-plugin-dirs", &standard(&pd(), &ceiling(""), &invariance()));
+    let options = RunOptions {
+        plugin_dirs: vec![own],
+        ..Default::default()
+    };
+    let scene = Scene::load(&path).unwrap();
+    assert!(Simulation::new(&scene, &options).is_ok());
+}

@@ -1,5 +1,5 @@
 //! Which key of a plugin's TOML config an error points at, so that the host can locate it in
-//! the scene: `key `waypoints[2]`: invalid length 2, expected an array of length 4`.
+//! the scene: ``key `waypoints[2]`: invalid length 2, expected an array of length 4``.
 
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};

@@ -85,7 +85,7 @@ impl Faults {
     }
 }
 
-/// A plugin the host must refuse before calling it; used with [`export_refused_declaration!`].
+/// A plugin the host must refuse before calling it; used with [`crate::export_refused_declaration!`].
 pub struct Refused;
 
 /// No configuration.
