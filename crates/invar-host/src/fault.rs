@@ -75,7 +75,7 @@ impl Simulation {
         }
         if slot.kind == Kind::Supervisor {
             // The built-in supervisor takes what the actuators deliver from the next tick on.
-            self.writes_actuation = true;
+            self.run.writes_actuation = true;
         }
         let decision = decide(slot.kind, self.constraint_fault);
         self.run.braking |= decision.brakes;

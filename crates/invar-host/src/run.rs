@@ -147,6 +147,10 @@ pub(crate) struct RunState {
     pub(crate) unattributed_reported: bool,
     /// The host brakes the arm (a constraint set failed under [`ConstraintFault::Brake`]).
     pub(crate) braking: bool,
+    /// The sense phase writes the actuators' bounds on u: some plugin reads
+    /// [`invar_abi::fields::ACTUATION`], or the built-in supervisor stands in. Run state, so
+    /// that a snapshot from before a supervisor's fault restores it.
+    pub(crate) writes_actuation: bool,
     /// Per row: its values come from the true-state measurement (`measure.rs`): every row of a
     /// set with `evaluate` when the tick's rows are not on the true state, and a faulted set's.
     pub(crate) row_measured: [bool; MAX_ROWS],
@@ -199,9 +203,6 @@ pub struct Simulation {
     pub(crate) supervised: Supervised,
     pub(crate) actuation: Actuation,
     pub(crate) force_compensation: bool,
-    /// Some plugin reads [`invar_abi::fields::ACTUATION`]: the sense phase writes the
-    /// actuators' bounds on u.
-    pub(crate) writes_actuation: bool,
     /// Torque and torque-rate limits (`actuation/limits.rs`).
     pub(crate) actuator_limits: crate::actuation::ActuatorLimits,
     pub(crate) encoder: Option<Encoder>,

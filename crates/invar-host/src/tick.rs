@@ -148,7 +148,7 @@ impl Simulation {
                 fr.state_velocity[..n].copy_from_slice(&qd[..n]);
             }
         }
-        if self.writes_actuation {
+        if self.run.writes_actuation {
             // What the actuators deliver, through the map the actuation applies at this state.
             let m = fr.inputs as usize;
             let comp = Vector3::from(fr.measured_force);

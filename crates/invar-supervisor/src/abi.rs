@@ -100,8 +100,11 @@ pub fn rows_from_frame(frame: &Frame, out: &mut [Row; crate::MAX_ROWS]) -> usize
     n
 }
 
+// Every limit a frame can carry fits: none is dropped by the conversion below.
+const _: () = assert!(invar_abi::MAX_DOF <= crate::MAX_LIMITS);
+
 /// The frame's input limits in use ([`Frame::input_limits`]), converted into `out`; returns
-/// the count (at most [`crate::MAX_LIMITS`]).
+/// the count.
 pub fn input_limits_from_frame(frame: &Frame, out: &mut [InputLimit; crate::MAX_LIMITS]) -> usize {
     let n = (frame.input_limit_count as usize)
         .min(crate::MAX_LIMITS)
