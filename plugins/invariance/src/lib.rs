@@ -17,7 +17,7 @@
 //! acceleration on the tool or a reference); the supervisor takes them as hard constraints, so
 //! that u_corrected is delivered unsaturated. Where the rows cannot all hold within them, the
 //! answer is the least-violation input within them, reported infeasible (not a fault). A
-//! supervised reference (Fig. 6) is the host's own double integrator, which no torque limits:
+//! supervised reference (Fig. 6) is the host's own double integrator, which no torque limit binds:
 //! there the default is off (the inner loop's torques saturate on their own).
 //!
 //! With the uncertainties every row of relative degree 2 is tightened by the margin
