@@ -214,6 +214,38 @@ typedef uint32_t InvarPluginKind;
 #endif // __cplusplus
 
 /**
+ * Which double integrator the supervisor acts on (a scene's `[control] supervised`, by
+ * `InvarSupervised.name`; the one definition, which the host's scene reads too).
+ */
+enum InvarSupervised
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * The paper's Fig. 1: the tool point's Cartesian double integrator ẍ = u (3 inputs),
+   * realised by resolved acceleration control. The default.
+   */
+  InvarSupervised_Tool = 1,
+  /**
+   * The paper's Fig. 6: a reference (x_d, ẋ_d) with ẍ_d = u (3 inputs), integrated by the
+   * host and tracked by the inner position loop.
+   */
+  InvarSupervised_Reference = 2,
+  /**
+   * The arm's joints: q̈ = u (`dof` inputs), realised by computed torque τ = M(q) u + n(q, q̇).
+   */
+  InvarSupervised_Joints = 3,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum InvarSupervised InvarSupervised;
+#else
+typedef uint32_t InvarSupervised;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
  * Log levels of the host's logging callback.
  */
 enum InvarLogLevel
@@ -819,6 +851,13 @@ typedef const struct InvarPluginDeclaration *(*InvarDeclarationFn)(void);
  * Every kind, in tick (phase) order.
  */
 #define InvarPluginKind_ALL { InvarPluginKind_Reference, InvarPluginKind_Nominal, InvarPluginKind_Constraint, InvarPluginKind_Supervisor, InvarPluginKind_Operator, }
+
+/**
+ * Every supervised system, in ABI order.
+ */
+#define InvarSupervised_ALL { InvarSupervised_Tool, InvarSupervised_Reference, InvarSupervised_Joints, }
+
+
 
 
 /**

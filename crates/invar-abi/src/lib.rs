@@ -21,6 +21,9 @@
 
 #![no_std]
 
+#[cfg(feature = "check")]
+extern crate alloc;
+
 use core::ffi::{c_char, c_void};
 
 /// The ABI version; bumped on every change to a type in this crate.
@@ -39,6 +42,9 @@ pub const MAX_BODIES: usize = MAX_DOF + 1;
 pub const NAME_BYTES: usize = 48;
 /// Bytes of an error message from `create`, NUL included.
 pub const ERROR_BYTES: usize = 512;
+
+#[cfg(feature = "check")]
+pub mod check;
 
 /// Bits of [`PluginDeclaration::reads`] and [`PluginDeclaration::writes`]: frame field groups.
 pub mod fields {
@@ -159,12 +165,14 @@ impl PluginKind {
     }
 }
 
-/// Which double integrator the supervisor acts on (a scene's `[control] supervised`).
+/// Which double integrator the supervisor acts on (a scene's `[control] supervised`, by
+/// [`Supervised::name`]; the one definition, which the host's scene reads too).
 #[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Supervised {
     /// The paper's Fig. 1: the tool point's Cartesian double integrator ẍ = u (3 inputs),
-    /// realised by resolved acceleration control.
+    /// realised by resolved acceleration control. The default.
+    #[default]
     Tool = 1,
     /// The paper's Fig. 6: a reference (x_d, ẋ_d) with ẍ_d = u (3 inputs), integrated by the
     /// host and tracked by the inner position loop.
@@ -174,11 +182,38 @@ pub enum Supervised {
 }
 
 impl Supervised {
+    /// Every supervised system, in ABI order.
+    pub const ALL: [Supervised; 3] = [Supervised::Tool, Supervised::Reference, Supervised::Joints];
+
     /// The value for a raw value, if valid.
     pub fn from_raw(v: u32) -> Option<Supervised> {
-        [Supervised::Tool, Supervised::Reference, Supervised::Joints]
-            .into_iter()
-            .find(|s| *s as u32 == v)
+        Supervised::ALL.into_iter().find(|s| *s as u32 == v)
+    }
+
+    /// Its name in a scene: `tool`, `reference`, `joints`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Supervised::Tool => "tool",
+            Supervised::Reference => "reference",
+            Supervised::Joints => "joints",
+        }
+    }
+
+    /// The system a scene names (`robot` is the ABI v1 spelling of `tool`).
+    pub fn from_name(name: &str) -> Option<Supervised> {
+        match name {
+            "robot" => Some(Supervised::Tool),
+            _ => Supervised::ALL.into_iter().find(|s| s.name() == name),
+        }
+    }
+
+    /// Its input count on an arm of `dof` joints: 3 for the tool and a reference, one per
+    /// joint for the joints.
+    pub const fn inputs(self, dof: usize) -> usize {
+        match self {
+            Supervised::Tool | Supervised::Reference => 3,
+            Supervised::Joints => dof,
+        }
     }
 }
 

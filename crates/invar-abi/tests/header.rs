@@ -120,6 +120,8 @@ fn c_header_is_current() {
     ]
     .map(String::from)
     .to_vec();
+    // The host's checks (`check`, feature `check`) are Rust only, not ABI.
+    config.export.exclude = vec!["OutputLimits".into()];
     config.export.prefix = Some("Invar".into());
     let renames = renames();
     config.export.rename = renames.clone();

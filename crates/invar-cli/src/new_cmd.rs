@@ -98,7 +98,7 @@ mod templates {
 }
 
 /// The largest violation (m) the generated test allows where the shipped invariance
-/// supervisor runs: `tests/new_plugin.rs` measures each kind's scene far below it.
+/// supervisor runs: `tests/cli/new_plugin.rs` measures each kind's scene far below it.
 const MAX_VIOLATION_M: &str = "1e-4";
 
 /// Runs `invar new …`.

@@ -31,7 +31,7 @@ pub fn closest(
 ) -> Option<Witness> {
     // parry 0.31's contact of a support map with a half-space *second* uses the wrong relative
     // pose (the distance comes out with the half-space's offset reversed); with the half-space
-    // first it is right, so ask in that order and swap back (`tests/halfspace.rs`).
+    // first it is right, so ask in that order and swap back (`tests/geometry/halfspace.rs`).
     if s2.as_halfspace().is_some() && s1.as_halfspace().is_none() {
         return closest(s2, p2, s1, p1, max_distance).map(|w| Witness {
             distance: w.distance,

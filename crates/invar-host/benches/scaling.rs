@@ -1,12 +1,12 @@
 //! How the whole tick and the supervisor call scale: 3, 6 and 7 joints at 6 rows, and 6, 16, 32
 //! and 64 rows at 7 joints, each in `supervised = "tool"` (resolved acceleration control, 3
 //! inputs) and `"joints"` (computed torque, one input per joint). The arms are the tests'
-//! generated chains (`tests/common::arm_urdf`); the rows are `halfspaces` planes 4 cm around the
+//! generated chains (`tests/host/common.rs`: `arm_urdf`); the rows are `halfspaces` planes 4 cm around the
 //! tool's start, and the reference circles 5 cm around it, so rows bind through the run.
 //! Prints the supervisor call's median (µs) from the simulation's own timing beside each
 //! criterion figure.
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/host/common.rs"]
 #[allow(missing_docs)]
 mod common;
 

@@ -2,6 +2,11 @@
 
 use serde::Serialize;
 
+/// [`ConstraintReport::measured_on`]'s values.
+pub(crate) const TRUE_STATE: &str = "true state";
+pub(crate) const SENSED: &str = "sensed";
+pub(crate) const UNMEASURED: &str = "unmeasured";
+
 /// Percentiles of a duration series (µs).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct Percentiles {
@@ -14,15 +19,6 @@ pub struct Percentiles {
 }
 
 impl Percentiles {
-    /// From a histogram of the samples.
-    pub fn of_histogram(h: &crate::histogram::Histogram) -> Percentiles {
-        Percentiles {
-            p50: h.quantile(0.5),
-            p99: h.quantile(0.99),
-            max: h.max(),
-        }
-    }
-
     /// From raw samples (sorted in place).
     pub fn of(samples: &mut [f32]) -> Percentiles {
         if samples.is_empty() {
@@ -178,7 +174,22 @@ pub struct RealtimeReport {
     /// 10 ms (cumulative; the rest of `ticks` were later than 10 ms).
     pub lateness_histogram: Vec<LatenessBin>,
     /// What the system granted the loop (memory locking, CPU, priority, timer slack).
-    pub granted: crate::pacing::Granted,
+    pub granted: Granted,
+}
+
+/// What the system granted the paced loop (the report's `realtime.granted`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Granted {
+    /// `mlockall(MCL_CURRENT | MCL_FUTURE)` succeeded: no page faults from swapping.
+    pub memory_locked: bool,
+    /// The CPU the loop thread was pinned to.
+    pub cpu: Option<usize>,
+    /// The `SCHED_FIFO` priority granted to the loop thread.
+    pub fifo_priority: Option<i32>,
+    /// The timer slack set for the loop thread (ns; Linux' default is 50 000).
+    pub timer_slack_ns: Option<u64>,
+    /// Why a request was refused, one line each (e.g. `SCHED_FIFO: Operation not permitted`).
+    pub refused: Vec<String>,
 }
 
 /// One bound of [`RealtimeReport::lateness_histogram`].
@@ -311,39 +322,6 @@ pub struct ClearanceReport {
 }
 
 impl Report {
-    /// The report of a run the watchdog ended (`hang`), from `self`, a report of the same run
-    /// made after its last completed checkpoint: the figures are those up to that tick
-    /// (`ticks`), the hang is a fault, and every constraint set is unmeasured from then on, so
-    /// that no gate passes on figures that stop before the run did.
-    pub fn ended_by_watchdog(mut self, hang: &crate::watchdog::Hang) -> Report {
-        let from = self.ticks;
-        let reason = format!(
-            "the watchdog ended the run at tick {}: {}'s {} did not return; figures cover ticks before {from}",
-            hang.tick,
-            hang.plugin,
-            hang.call.name()
-        );
-        for p in self.plugins.iter().filter(|p| p.kind == "constraint") {
-            if !self.unmeasured.iter().any(|u| u.set == p.name) {
-                self.unmeasured.push(Unmeasured {
-                    set: p.name.clone(),
-                    since_tick: from,
-                    reason: reason.clone(),
-                });
-            }
-        }
-        for c in &mut self.constraints {
-            c.measured_on = crate::stats::UNMEASURED.into();
-        }
-        self.faults.push(Fault {
-            tick: hang.tick,
-            plugin: hang.plugin.clone(),
-            message: format!("{}; the run ended", hang.message()),
-        });
-        self.faulted = true;
-        self
-    }
-
     /// The report as pretty JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("reports serialise")

@@ -696,7 +696,7 @@ impl Plant {
 
 /// rapier's mass properties of an inertial, its principal axes found by nalgebra's symmetric
 /// eigensolver: `MassProperties::with_inertia_matrix` uses a lower-precision one, which put the
-/// SO-101's joint-space inertia 5e-4 (relative) off the model (`tests/arms.rs`).
+/// SO-101's joint-space inertia 5e-4 (relative) off the model (`tests/plant/arms.rs`).
 fn mass_properties(i: &invar_robot::Inertial) -> MassProperties {
     let mut eigen = i.inertia.symmetric_eigen();
     if eigen.eigenvectors.determinant() < 0.0 {

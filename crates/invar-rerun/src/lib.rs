@@ -37,7 +37,7 @@ pub use phases::MERGE_GAP_S;
 pub use series::FLUSH_TICKS;
 
 use invar_abi::AbiRow;
-use invar_host::{Kind, Simulation, in_metres};
+use invar_host::{Kind, Simulation, in_units};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use std::path::PathBuf;
 
@@ -80,7 +80,7 @@ pub(crate) fn frames_every(rate_hz: f64, dt: f64) -> u64 {
 
 fn phi(r: &AbiRow) -> f64 {
     let degree = r.degree.clamp(1, 3) as u8;
-    in_metres(r, invar_supervisor::phi::phi(degree, &r.y, r.gamma))
+    in_units(r, invar_supervisor::phi::phi(degree, &r.y, r.gamma))
 }
 
 fn point(v: [f64; 3]) -> [f32; 3] {
@@ -218,11 +218,11 @@ impl Recorder {
         let rows = &f.rows[..self.rows];
         let real = sim.real_rows().unwrap_or(rows);
         for r in real {
-            s.push(in_metres(r, r.y[0]));
+            s.push(in_units(r, r.y[0]));
         }
         if self.reference {
             for r in rows {
-                s.push(in_metres(r, r.y[0]));
+                s.push(in_units(r, r.y[0]));
             }
         }
         for r in rows {

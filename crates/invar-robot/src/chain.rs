@@ -4,8 +4,9 @@ use crate::description::{Inertial, Joint, Robot};
 use crate::error::RobotError;
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 
-/// Largest number of movable joints in a chain (the fixed capacity of the model and the tick frame).
-pub const MAX_DOF: usize = 8;
+/// Largest number of movable joints in a chain (the fixed capacity of the model and the tick
+/// frame), defined once in `invar-abi`.
+pub use invar_abi::MAX_DOF;
 
 /// A serial kinematic chain extracted from a [`Robot`].
 ///

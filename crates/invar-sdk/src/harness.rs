@@ -25,16 +25,19 @@
 //! assert_eq!(h.frame().u_nominal[0], -0.25);
 //! ```
 //!
-//! After every call the harness checks what the host checks: the status (an error carries the
-//! message the plugin logged), that nothing outside the kind's output changed
-//! ([`PluginKind::writes`]; a constraint set only in its own row slot), and that the output is
-//! finite.
+//! After every call the harness runs the host's own checks ([`invar_abi::check`], one
+//! implementation for both): the status (an error carries the message the plugin logged), that
+//! nothing outside the kind's output changed ([`PluginKind::writes`]; a constraint set only its
+//! own row slot), and that the output is finite, within the scene's `[limits]` ([`Setup::limits`])
+//! and well formed (rows of relative degree 1–3 with a braking γ, a known unit; a supervisor
+//! status naming rows that exist).
 
 use crate::Plugin;
 use core::ffi::c_void;
+use invar_abi::check::{FrameGuard, OutputLimits, group_names, output_fault};
 use invar_abi::{
     AbiRow, CreateInfo, CreateResult, ERROR_BYTES, Frame, LogLevel, MAX_DOF, MAX_ROWS, NAME_BYTES, PluginDeclaration,
-    PluginKind, RowSlot, Supervised, fields,
+    PluginKind, RowSlot, Supervised,
 };
 use std::cell::RefCell;
 
@@ -47,6 +50,8 @@ pub struct Setup {
     info: CreateInfo,
     /// The scene text and its path, for plugins that read the world from it.
     scene: Option<(String, String)>,
+    /// The scene's `[limits]` on outputs.
+    limits: OutputLimits,
 }
 
 /// One log line a plugin sent.
@@ -67,6 +72,9 @@ pub struct Harness {
     kind: PluginKind,
     instance: *mut c_void,
     slot: RowSlot,
+    /// The groups the instance reads (as its `create` left them).
+    reads: u64,
+    limits: OutputLimits,
     row_names: Vec<String>,
     frame: Box<Frame>,
     log: Box<Log>,
@@ -132,6 +140,7 @@ impl Harness {
                 scene_path_len: 0,
             },
             scene: None,
+            limits: OutputLimits::DEFAULT,
         }
     }
 }
@@ -182,6 +191,12 @@ impl Setup {
     /// that read the world from it (`Context::scene_text`).
     pub fn scene(mut self, text: &str, path: &str) -> Setup {
         self.scene = Some((text.to_string(), path.to_string()));
+        self
+    }
+
+    /// The scene's `[limits]` on outputs (default: the host's defaults).
+    pub fn limits(mut self, limits: OutputLimits) -> Setup {
+        self.limits = limits;
         self
     }
 
@@ -245,6 +260,8 @@ impl Setup {
                 offset: offset as u32,
                 count: count as u32,
             },
+            reads: out.reads,
+            limits: self.limits,
             row_names: out.row_names[..count.min(MAX_ROWS)]
                 .iter()
                 .map(|n| {
@@ -328,13 +345,15 @@ impl Harness {
         })
     }
 
-    /// Calls `f` and checks its outcome as the host would.
+    /// Calls `f` and checks its outcome with the host's own checks
+    /// ([`invar_abi::check`]): the status, then ownership as for a plugin followed by one that
+    /// reads every group, then the output against the setup's limits.
     fn checked_call(
         &mut self,
         what: &str,
         f: impl FnOnce(*mut c_void, *mut Frame, RowSlot) -> invar_abi::Status,
     ) -> Result<(), String> {
-        let before = self.frame.clone();
+        let mut guard = FrameGuard::new(&self.frame, &[(self.kind, self.reads), (PluginKind::Supervisor, !0)]);
         let logged = self.log.borrow().len();
         let status = f(self.instance, &mut *self.frame, self.slot);
         if !status.is_ok() {
@@ -345,70 +364,18 @@ impl Harness {
                 .map(|l| l.message.clone());
             return Err(last.unwrap_or_else(|| format!("{what} returned error code {}", status.code)));
         }
-        self.check_writes(&before)?;
-        self.check_finite()
-    }
-
-    /// Nothing outside the kind's output changed.
-    fn check_writes(&self, before: &Frame) -> Result<(), String> {
-        let now = bytes(&self.frame);
-        let was = bytes(before);
-        let own = self.kind.writes();
-        for (group, name) in std::iter::once((0, "header")).chain(fields::NAMES) {
-            if group == own && group != fields::ROWS {
-                continue;
-            }
-            let (s, e) = Frame::group_bytes(group);
-            let (s, e) = if group == fields::ROWS && own == fields::ROWS {
-                // A constraint set may write its own slot only.
-                let row = core::mem::size_of::<AbiRow>();
-                let slot_s = s + self.slot.offset as usize * row;
-                let slot_e = slot_s + self.slot.count as usize * row;
-                if now[s..slot_s] != was[s..slot_s] || now[slot_e..e] != was[slot_e..e] {
-                    return Err("wrote rows outside its slot".into());
-                }
-                continue;
-            } else {
-                (s, e)
-            };
-            if now[s..e] != was[s..e] {
-                return Err(format!("wrote the {name} fields, outside its output"));
-            }
+        if let Some(trespass) = guard.check(&mut self.frame, 0, self.kind, self.slot) {
+            return Err(trespass);
         }
-        Ok(())
-    }
-
-    /// The kind's output is finite.
-    fn check_finite(&self) -> Result<(), String> {
-        let f = &*self.frame;
-        let k = self.inputs();
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        let ok = match self.kind {
-            PluginKind::Reference => {
-                finite(&f.reference_position[..k])
-                    && finite(&f.reference_velocity[..k])
-                    && finite(&f.reference_acceleration[..k])
-            }
-            PluginKind::Nominal => finite(&f.u_nominal[..k]),
-            PluginKind::Supervisor => finite(&f.u_corrected[..k]),
-            PluginKind::Operator => finite(&f.operator_force),
-            PluginKind::Constraint => self.rows().iter().all(|r| {
-                finite(&r.y) && r.gamma.is_finite() && finite(&r.a[..k]) && r.b.is_finite() && r.scale.is_finite()
-            }),
-        };
-        if ok {
-            Ok(())
-        } else {
-            Err("wrote a non-finite output".into())
+        if let Some(fault) = output_fault(&self.frame, self.kind, self.slot, &self.limits) {
+            return Err(fault);
+        }
+        guard.accept(&self.frame, self.kind, self.slot);
+        match guard.finish(&mut self.frame) {
+            Some(groups) => Err(format!("wrote {} outside its output; restored", group_names(groups))),
+            None => Ok(()),
         }
     }
-}
-
-/// A frame's bytes.
-fn bytes(frame: &Frame) -> &[u8] {
-    // SAFETY: a `Frame` is plain `#[repr(C)]` integers and floats; reading its bytes is sound
-    // (padding, if any, is compared as it lies: both frames come from the same clone).
-    unsafe { std::slice::from_raw_parts(frame as *const Frame as *const u8, core::mem::size_of::<Frame>()) }
 }
 
 impl Drop for Harness {

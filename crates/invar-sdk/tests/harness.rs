@@ -1,6 +1,7 @@
 //! The plugin test harness calls a plugin through its exported entry points on hand-made
-//! frames, and catches what the host would fault: errors with their message, writes outside
-//! the output, non-finite values, rows outside the slot.
+//! frames, and catches what the host would fault (with the host's own checks): errors with
+//! their message, writes outside the output, non-finite values and values beyond the scene's
+//! limits, rows outside the slot.
 
 use invar_sdk::harness::{Harness, NoConfig};
 use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, Nominal, NominalPlugin, fields};
@@ -45,6 +46,10 @@ impl Nominal for Spring {
                 u[0] = f64::NAN;
                 Ok(())
             }
+            "huge" => {
+                u[1] = 1e300;
+                Ok(())
+            }
             "panic" => panic!("boom"),
             _ => Ok(()),
         }
@@ -87,7 +92,11 @@ fn create_errors_are_the_plugins_own_with_the_key() {
 fn tick_faults_are_caught_as_the_host_would() {
     for (how, want) in [
         ("error", "diverged at t = 0"),
-        ("nan", "non-finite"),
+        ("nan", "u_nominal[0] = NaN is not finite"),
+        (
+            "huge",
+            "u_nominal[1] = 1e300 is beyond the scene's limit 1e4 ([limits] acceleration)",
+        ),
         ("panic", "panicked in tick: boom"),
     ] {
         let mut h = Harness::of::<NominalPlugin<Spring>>()
@@ -96,6 +105,16 @@ fn tick_faults_are_caught_as_the_host_would() {
         let e = h.tick().err().unwrap_or_else(|| panic!("{how}: not caught"));
         assert!(e.contains(want), "{how}: {e}");
     }
+    // Within a scene's wider `[limits]`, the same value passes.
+    let wide = invar_sdk::abi::check::OutputLimits {
+        acceleration: 1e301,
+        ..invar_sdk::abi::check::OutputLimits::DEFAULT
+    };
+    let mut h = Harness::of::<NominalPlugin<Spring>>()
+        .limits(wide)
+        .create("k = 1.0\nmisbehave = \"huge\"")
+        .unwrap();
+    h.tick().unwrap();
 }
 
 /// A ceiling z ≤ c.
@@ -152,27 +171,30 @@ fn a_constraint_writes_its_slot_and_nothing_else() {
     assert!(e.contains("outside"), "{e}");
 }
 
-/// The same set, but it also writes the supervised state.
-type StrayCeiling = ConstraintPlugin<Stray>;
+/// A set that also writes the supervised state, as a C plugin could: through the plugin-level
+/// trait, which lends the whole frame (a `Constraint` sees it only as `&Frame`).
+type StrayCeiling = Stray;
 struct Stray;
-impl invar_sdk::Constraint for Stray {
-    invar_sdk::stateless!();
+impl invar_sdk::Plugin for Stray {
     type Config = NoConfig;
     const NAME: &'static core::ffi::CStr = c"stray";
+    const KIND: invar_sdk::PluginKind = invar_sdk::PluginKind::Constraint;
     const READS: u64 = fields::STATE;
+    const WRITES: u64 = fields::ROWS;
     fn create(_: NoConfig, _: &Context) -> Result<Self, String> {
         Ok(Stray)
     }
     fn row_names(&self) -> Vec<String> {
         vec!["z".into()]
     }
-    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
-        // Through a raw pointer, as a C plugin could: the harness must see it.
-        let p = f as *const Frame as *mut Frame;
-        // SAFETY: deliberately wrong in what it writes, not in how: `f` is the frame the
-        // harness lent exclusively for this call, and nothing reads it during the write.
-        unsafe { (*p).state_position[0] = 9.0 };
-        out[0] = AbiRow::EMPTY;
+    fn tick(&mut self, f: &mut Frame, slot: invar_sdk::RowSlot, _: &Context) -> Result<(), String> {
+        f.state_position[0] = 9.0;
+        let r = &mut f.rows[slot.offset as usize];
+        *r = AbiRow {
+            degree: 2,
+            gamma: -10.0,
+            ..AbiRow::EMPTY
+        };
         Ok(())
     }
 }

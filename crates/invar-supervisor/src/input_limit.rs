@@ -4,8 +4,8 @@
 
 use crate::MAX_INPUTS;
 
-/// Most [`InputLimit`]s one step takes (one per joint of the largest chain).
-pub const MAX_LIMITS: usize = 8;
+/// Most [`InputLimit`]s one step takes: one per joint of the largest chain (`invar_abi::MAX_DOF`).
+pub const MAX_LIMITS: usize = invar_abi::MAX_DOF;
 
 /// One two-sided bound on the input: `lower ≤ gᵀu ≤ upper` (either side may be infinite).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -44,9 +44,8 @@ pub use sampled::{Linearisation, linearise_next_phi, next_phi, next_phi_bound, p
 pub use supervisor::{Discretization, MAX_HORIZON, Mode, Report, Supervisor, SupervisorConfig, cbf_bound};
 pub use warm_start::WarmStart;
 
-/// Largest number of inputs u (the QP's dimension).
-pub const MAX_INPUTS: usize = 8;
-// `qp::solve` has one instance per dimension up to 8.
+/// Largest number of inputs u (the QP's dimension) and of constraint rows per tick: the
+/// frame's capacities, defined once in `invar-abi`.
+pub use invar_abi::{MAX_INPUTS, MAX_ROWS};
+// `qp::solve` has one instance per dimension up to 8: a larger capacity needs more.
 const _: () = assert!(MAX_INPUTS == 8);
-/// Largest number of constraint rows per tick.
-pub const MAX_ROWS: usize = 64;

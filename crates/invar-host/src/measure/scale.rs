@@ -3,7 +3,7 @@
 //! ∇h, the host forms the first-order distance y/‖∇h‖ and uses it instead of a declared
 //! scale more than [`SCALE_FACTOR`] away from it.
 
-use crate::stats::{RowUnit, in_metres};
+use crate::measure::unit::{RowUnit, in_units};
 use invar_abi::AbiRow;
 
 /// How far (as a factor either way) a declared scale may be from the host's first-order
@@ -33,10 +33,10 @@ pub(crate) fn first_order_scale(r: &AbiRow, cartesian: bool) -> Option<f64> {
     (n.is_finite() && n > 0.0).then(|| 1.0 / n)
 }
 
-/// `v` (the row's y, or Φ) in the row's unit ([`in_metres`]), the declared scale checked
+/// `v` (the row's y, or Φ) in the row's unit ([`in_units`]), the declared scale checked
 /// where the host can and a violation is at stake (`v > 0`).
 pub(crate) fn checked(r: &AbiRow, v: f64, cartesian: bool) -> Checked {
-    let value = in_metres(r, v);
+    let value = in_units(r, v);
     if v > 0.0
         && let Some(own) = first_order_scale(r, cartesian)
     {

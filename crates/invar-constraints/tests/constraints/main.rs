@@ -1,0 +1,4 @@
+//! The constraints crate's integration tests, one test binary: each module one subject.
+
+mod rows;
+mod surfaces;

@@ -1,0 +1,459 @@
+//! Process isolation (`isolation = "process"` on a plugin entry): the plugin runs in a worker
+//! process (`invar-plugin-worker`, or `invar plugin-worker`) that loads its library and calls it;
+//! the host talks to it over the worker's stdin and stdout. A hang, `abort()`, a segfault or
+//! `exit()` inside the plugin then ends the worker, not the host: the call is a fault of that
+//! plugin, and the host puts its safe output in place.
+//!
+//! The protocol, one message at a time, each `tag: u8, len: u32 (LE), payload`:
+//! host → worker `C` (create: library path, entry name, config, `CreateInfo`, row offset),
+//! `T` (tick: the frame's head and its rows up to `row_count`), `E` (a constraint set's pure
+//! `evaluate` on such a frame, for the host's measurement on the true state), `D` (destroy);
+//! worker → host
+//! `L` (a log line: level u32 and text) any number of times, then `R` (status code i32, error
+//! text, and the create result or the frame prefix). The host waits for each reply at most the
+//! call budget (`[limits] call_budget_ms`; `create`: `create_budget_ms`), polling the pipe, and kills
+//! the worker when it is over. Not isolated: the host loads the library too, to read its
+//! declaration (code that runs at load time runs in the host), and snapshots are not offered
+//! across the boundary yet.
+
+use crate::plugin::{Declaration, blank_result, create_error, load_declaration};
+use invar_abi::{AbiRow, CreateInfo, CreateResult, Frame, LogLevel, MAX_ROWS, RowSlot};
+use std::cell::RefCell;
+use std::io::{Read, Write};
+use std::os::fd::AsRawFd;
+use std::path::Path;
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Bytes of a frame sent each tick: the head and the rows in use.
+fn frame_bytes(row_count: u32) -> usize {
+    Frame::HEAD_BYTES + (row_count as usize).min(MAX_ROWS) * std::mem::size_of::<AbiRow>()
+}
+
+fn as_bytes<T>(v: &T, len: usize) -> &[u8] {
+    assert!(len <= std::mem::size_of::<T>());
+    // SAFETY: `T` is one of the ABI's `#[repr(C)]` plain-data structs (frame, create info and
+    // result), read as bytes within its size.
+    unsafe { std::slice::from_raw_parts(v as *const T as *const u8, len) }
+}
+
+/// Writes one message through `scratch` (reused: after the first ticks nothing allocates).
+fn write_message(w: &mut impl Write, scratch: &mut Vec<u8>, tag: u8, parts: &[&[u8]]) -> std::io::Result<()> {
+    let len: usize = parts.iter().map(|p| 4 + p.len()).sum();
+    scratch.clear();
+    scratch.push(tag);
+    scratch.extend_from_slice(&(len as u32).to_le_bytes());
+    for p in parts {
+        scratch.extend_from_slice(&(p.len() as u32).to_le_bytes());
+        scratch.extend_from_slice(p);
+    }
+    w.write_all(scratch)?;
+    w.flush()
+}
+
+/// The `N` length-prefixed parts of a message payload (`None` unless exactly `N`).
+fn parts<const N: usize>(payload: &[u8]) -> Option<[&[u8]; N]> {
+    let mut out = [&payload[..0]; N];
+    let mut rest = payload;
+    for part in out.iter_mut() {
+        let n = u32::from_le_bytes(rest.get(..4)?.try_into().ok()?) as usize;
+        *part = rest.get(4..4 + n)?;
+        rest = &rest[4 + n..];
+    }
+    rest.is_empty().then_some(out)
+}
+
+/// A plugin instance living in a worker process.
+pub(crate) struct Remote {
+    child: Child,
+    to: ChildStdin,
+    from: ChildStdout,
+    plugin: String,
+    budget: Duration,
+    dead: bool,
+    /// The last message read (reused).
+    buf: Vec<u8>,
+    /// The next message to send (reused).
+    out: Vec<u8>,
+    /// The wait limit of the reply being read (for its message).
+    limit: Duration,
+}
+
+/// The bytes at `ptr` (`len` of them), or none for a null pointer.
+///
+/// # Safety
+/// A non-null `ptr` must point to `len` readable bytes that stay valid for `'a`.
+unsafe fn raw_slice<'a>(ptr: *const u8, len: usize) -> &'a [u8] {
+    if ptr.is_null() || len == 0 {
+        return &[];
+    }
+    // SAFETY: guaranteed by the caller (see # Safety).
+    unsafe { std::slice::from_raw_parts(ptr, len) }
+}
+
+impl Remote {
+    /// Starts `worker` (program and arguments) and creates the plugin in it. Returns the remote
+    /// and the plugin's create result.
+    pub(crate) fn create(
+        worker: &[String],
+        library: &Path,
+        entry_name: &str,
+        config: &str,
+        info: &CreateInfo,
+        budget: Duration,
+        create_budget: Duration,
+    ) -> Result<(Remote, CreateResult), String> {
+        let (program, args) = worker.split_first().ok_or("no worker program")?;
+        let mut child = Command::new(program)
+            .args(args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .map_err(|e| format!("cannot start the plugin worker {program}: {e}"))?;
+        let (Some(to), Some(from)) = (child.stdin.take(), child.stdout.take()) else {
+            let _ = child.kill();
+            return Err("the plugin worker has no pipes".into());
+        };
+        let mut remote = Remote {
+            child,
+            to,
+            from,
+            plugin: entry_name.to_string(),
+            budget,
+            dead: false,
+            buf: Vec::new(),
+            out: Vec::new(),
+            limit: budget,
+        };
+        let path = library.to_string_lossy().into_owned();
+        let info_bytes = as_bytes(info, std::mem::size_of::<CreateInfo>());
+        // SAFETY: the host's create info points at its scene text and path (`sim/build.rs`), alive
+        // for this create call, with their lengths.
+        let (scene, scene_path) = unsafe {
+            (
+                raw_slice(info.scene, info.scene_len),
+                raw_slice(info.scene_path, info.scene_path_len),
+            )
+        };
+        let sent = write_message(
+            &mut remote.to,
+            &mut remote.out,
+            b'C',
+            &[
+                path.as_bytes(),
+                entry_name.as_bytes(),
+                config.as_bytes(),
+                info_bytes,
+                // The scene and its path travel as bytes: the pointers in `info` are the host's.
+                scene,
+                scene_path,
+            ],
+        );
+        sent.map_err(|e| remote.died(&format!("create could not be sent ({e})")))?;
+        let (a, b) = remote.reply(create_budget, "create")?;
+        let payload = &remote.buf[a..b];
+        if payload.len() != std::mem::size_of::<CreateResult>() {
+            return Err(remote.died("create's reply has the wrong size"));
+        }
+        // SAFETY: the payload holds exactly a `CreateResult`'s bytes, plain data for which any
+        // bit pattern is valid (its instance pointer is the worker's and is never used here).
+        let result = unsafe { std::ptr::read_unaligned(payload.as_ptr() as *const CreateResult) };
+        Ok((remote, result))
+    }
+
+    /// One tick of the remote plugin on `frame` (its head and rows in use go there and back).
+    pub(crate) fn tick(&mut self, frame: &mut Frame) -> Result<(), String> {
+        self.call(b'T', "tick", frame)
+    }
+
+    /// The remote constraint set's pure `evaluate` on `frame` (as [`Remote::tick`]).
+    pub(crate) fn evaluate(&mut self, frame: &mut Frame) -> Result<(), String> {
+        self.call(b'E', "evaluate", frame)
+    }
+
+    /// Sends `frame` with `tag` and puts the reply's frame in its place.
+    fn call(&mut self, tag: u8, doing: &str, frame: &mut Frame) -> Result<(), String> {
+        if self.dead {
+            return Err("its worker process has ended".into());
+        }
+        let n = frame_bytes(frame.row_count);
+        if let Err(e) = write_message(&mut self.to, &mut self.out, tag, &[as_bytes(frame, n)]) {
+            return Err(self.died(&format!("the {doing} could not be sent ({e})")));
+        }
+        let (a, b) = self.reply(self.budget, doing)?;
+        let payload = &self.buf[a..b];
+        if payload.len() != n {
+            return Err(self.died(&format!("the {doing}'s reply has the wrong size")));
+        }
+        // SAFETY: `n` ≤ size_of::<Frame>() bytes of plain data (every bit pattern is a valid
+        // value of the head's fields and of rows) into the exclusively borrowed frame.
+        unsafe { std::ptr::copy_nonoverlapping(payload.as_ptr(), frame as *mut Frame as *mut u8, n) };
+        Ok(())
+    }
+
+    /// Waits up to `limit` for the reply to `doing`, forwarding log lines; where its payload
+    /// lies in `buf`, or the fault (the worker is killed on a timeout or a broken reply).
+    fn reply(&mut self, limit: Duration, doing: &str) -> Result<(usize, usize), String> {
+        self.limit = limit;
+        let deadline = Instant::now() + limit;
+        loop {
+            let mut head = [0u8; 5];
+            self.read_until(&mut head, deadline, doing)?;
+            let len = u32::from_le_bytes([head[1], head[2], head[3], head[4]]) as usize;
+            if len > 16 << 20 {
+                return Err(self.died("sent a message of more than 16 MiB"));
+            }
+            let mut body = std::mem::take(&mut self.buf);
+            body.resize(len, 0);
+            self.read_until(&mut body, deadline, doing)?;
+            match head[0] {
+                b'L' => {
+                    let Some([level, text]) = parts::<2>(&body).filter(|[l, _]| l.len() == 4) else {
+                        return Err(self.died("sent a malformed log message"));
+                    };
+                    let text = String::from_utf8_lossy(text);
+                    match u32::from_le_bytes([level[0], level[1], level[2], level[3]]) {
+                        l if l == LogLevel::Error as u32 => tracing::error!(plugin = %self.plugin, "{text}"),
+                        l if l == LogLevel::Warn as u32 => tracing::warn!(plugin = %self.plugin, "{text}"),
+                        l if l == LogLevel::Info as u32 => tracing::info!(plugin = %self.plugin, "{text}"),
+                        _ => tracing::debug!(plugin = %self.plugin, "{text}"),
+                    }
+                    self.buf = body;
+                }
+                b'R' => {
+                    let Some([code, error, payload]) = parts::<3>(&body).filter(|[c, _, _]| c.len() == 4) else {
+                        return Err(self.died("sent a malformed reply"));
+                    };
+                    let code = i32::from_le_bytes([code[0], code[1], code[2], code[3]]);
+                    if code != 0 {
+                        let error = String::from_utf8_lossy(error).into_owned();
+                        return Err(if error.is_empty() {
+                            format!("{doing} returned error code {code}")
+                        } else {
+                            error
+                        });
+                    }
+                    let start = payload.as_ptr() as usize - body.as_ptr() as usize;
+                    let range = (start, start + payload.len());
+                    self.buf = body;
+                    return Ok(range);
+                }
+                _ => return Err(self.died("sent a message the host does not know")),
+            }
+        }
+    }
+
+    /// Fills `buf` from the worker by `deadline`, polling the pipe.
+    fn read_until(&mut self, buf: &mut [u8], deadline: Instant, doing: &str) -> Result<(), String> {
+        let mut filled = 0;
+        while filled < buf.len() {
+            let left = deadline.saturating_duration_since(Instant::now());
+            let mut fd = libc::pollfd {
+                fd: self.from.as_raw_fd(),
+                events: libc::POLLIN,
+                revents: 0,
+            };
+            let ms = left.as_millis().min(i32::MAX as u128) as i32;
+            // SAFETY: one valid pollfd for the duration of the call.
+            let ready = unsafe { libc::poll(&mut fd, 1, ms) };
+            if ready == 0 {
+                let key = if doing == "create" {
+                    "create_budget_ms"
+                } else {
+                    "call_budget_ms"
+                };
+                return Err(self.died(&format!(
+                    "its {doing} did not return within the budget of {} ms ([limits] {key}); its worker process was killed",
+                    self.limit.as_millis()
+                )));
+            }
+            if ready < 0 {
+                let e = std::io::Error::last_os_error();
+                if e.kind() == std::io::ErrorKind::Interrupted {
+                    continue;
+                }
+                return Err(self.died(&format!("waiting for its reply to {doing} failed ({e})")));
+            }
+            match self.from.read(&mut buf[filled..]) {
+                Ok(0) => return Err(self.died(&format!("its worker process ended during {doing}"))),
+                Ok(k) => filled += k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(self.died(&format!("reading its reply to {doing} failed ({e})"))),
+            }
+        }
+        Ok(())
+    }
+
+    /// Kills the worker (if it still runs) and says how it ended, after `what`.
+    fn died(&mut self, what: &str) -> String {
+        self.dead = true;
+        let _ = self.child.kill();
+        let how = match self.child.wait() {
+            Ok(status) => {
+                use std::os::unix::process::ExitStatusExt;
+                match (status.code(), status.signal()) {
+                    (Some(c), _) => format!("exited with status {c}"),
+                    (None, Some(s)) => format!("killed by signal {s}{}", signal_name(s)),
+                    _ => "ended".into(),
+                }
+            }
+            Err(e) => format!("could not be waited for ({e})"),
+        };
+        format!("{what} (worker {how})")
+    }
+}
+
+fn signal_name(s: i32) -> &'static str {
+    match s {
+        libc::SIGSEGV => " (SIGSEGV)",
+        libc::SIGABRT => " (SIGABRT)",
+        libc::SIGKILL => " (SIGKILL)",
+        libc::SIGBUS => " (SIGBUS)",
+        libc::SIGFPE => " (SIGFPE)",
+        libc::SIGILL => " (SIGILL)",
+        _ => "",
+    }
+}
+
+impl Drop for Remote {
+    fn drop(&mut self) {
+        if !self.dead && write_message(&mut self.to, &mut self.out, b'D', &[]).is_ok() {
+            let _ = self.reply(Duration::from_secs(1), "destroy");
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// The worker's side: serves one plugin instance on stdin/stdout until told to destroy it or
+/// the host goes away. Returns the process exit code.
+pub fn serve() -> i32 {
+    let mut input = std::io::stdin().lock();
+    let read_message = |input: &mut std::io::StdinLock<'_>| -> Option<(u8, Vec<u8>)> {
+        let mut head = [0u8; 5];
+        input.read_exact(&mut head).ok()?;
+        let len = u32::from_le_bytes(head[1..5].try_into().ok()?) as usize;
+        let mut body = vec![0u8; len];
+        input.read_exact(&mut body).ok()?;
+        Some((head[0], body))
+    };
+    let mut scratch = Vec::new();
+    let mut reply = |code: i32, error: &str, payload: &[u8]| {
+        let parts = [&code.to_le_bytes()[..], error.as_bytes(), payload];
+        let _ = write_message(&mut std::io::stdout().lock(), &mut scratch, b'R', &parts);
+    };
+    let Some((b'C', body)) = read_message(&mut input) else {
+        return 2;
+    };
+    let Some([path, _name, config, info, scene, scene_path]) = parts::<6>(&body) else {
+        return 2;
+    };
+    let decl: Declaration = match load_declaration(Path::new(&*String::from_utf8_lossy(path))) {
+        Ok(d) => d,
+        Err(e) => {
+            reply(1, &e, &[]);
+            return 1;
+        }
+    };
+    if info.len() != std::mem::size_of::<CreateInfo>() {
+        return 2;
+    }
+    // SAFETY: the host sent a `CreateInfo`'s bytes. Its log callback and context are the
+    // host's addresses (non-null, so a valid value of the fields' types) and are replaced here
+    // before anything can call them.
+    let mut info = unsafe { std::ptr::read_unaligned(info.as_ptr() as *const CreateInfo) };
+    info.log = worker_log;
+    info.log_context = std::ptr::null_mut();
+    // The host's scene pointers mean nothing here: point them at the copies it sent, which
+    // live until the end of this function (past the create call).
+    info.scene = scene.as_ptr();
+    info.scene_len = scene.len();
+    info.scene_path = scene_path.as_ptr();
+    info.scene_path_len = scene_path.len();
+    let mut result = blank_result(decl.reads());
+    // SAFETY: as the host's own create call: every pointer is valid for the call.
+    let status = unsafe { (decl.raw_create())(config.as_ptr(), config.len(), &info, &mut result) };
+    let code = if status.is_ok() { 0 } else { status.code.max(1) };
+    let error = if status.is_ok() {
+        String::new()
+    } else {
+        create_error(status, &result)
+    };
+    reply(code, &error, as_bytes(&result, std::mem::size_of::<CreateResult>()));
+    if !status.is_ok() || result.instance.is_null() {
+        return 1;
+    }
+    let slot = RowSlot {
+        offset: info.row_offset,
+        count: result.row_count.min(MAX_ROWS as u32),
+    };
+    let mut frame = Box::new(Frame::new(1, 1, invar_abi::Supervised::Tool, info.dt));
+    loop {
+        match read_message(&mut input) {
+            Some((tag @ (b'T' | b'E'), body)) => {
+                let Some([bytes]) = parts::<1>(&body) else {
+                    return 2;
+                };
+                let n = bytes.len().min(std::mem::size_of::<Frame>());
+                // SAFETY: at most a frame's bytes of plain data into the worker's own frame.
+                unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), &mut *frame as *mut Frame as *mut u8, n) };
+                let (status, doing) = if tag == b'T' {
+                    // SAFETY: the instance came from create and is alive; the frame is ours.
+                    (unsafe { (decl.raw_tick())(result.instance, &mut *frame, slot) }, "tick")
+                } else if let Some(evaluate) = decl.raw_evaluate() {
+                    // SAFETY: as for the tick; `evaluate` does not advance the instance.
+                    (unsafe { evaluate(result.instance, &mut *frame, slot) }, "evaluate")
+                } else {
+                    reply(1, "the plugin offers no evaluate", &[]);
+                    continue;
+                };
+                let code = if status.is_ok() { 0 } else { status.code.max(1) };
+                let error = if status.is_ok() {
+                    String::new()
+                } else {
+                    let last = LAST_ERROR.with(|e| e.borrow().clone());
+                    if last.is_empty() {
+                        format!("{doing} returned error code {}", status.code)
+                    } else {
+                        last
+                    }
+                };
+                reply(code, &error, as_bytes(&*frame, n));
+            }
+            Some((b'D', _)) | None => {
+                // SAFETY: the instance is destroyed exactly once, here.
+                unsafe { (decl.raw_destroy())(result.instance) };
+                reply(0, "", &[]);
+                return 0;
+            }
+            Some(_) => return 2,
+        }
+    }
+}
+
+/// The worker's logging callback: each line to the host as an `L` message.
+///
+/// # Safety
+/// `message` must point to `len` readable bytes.
+unsafe extern "C" fn worker_log(_: *mut std::ffi::c_void, level: u32, message: *const u8, len: usize) {
+    if message.is_null() {
+        return;
+    }
+    // SAFETY: guaranteed by the caller.
+    let text = unsafe { std::slice::from_raw_parts(message, len) };
+    if level == LogLevel::Error as u32 {
+        LAST_ERROR.with(|e| *e.borrow_mut() = String::from_utf8_lossy(text).into_owned());
+    }
+    let _ = write_message(
+        &mut std::io::stdout().lock(),
+        &mut Vec::new(),
+        b'L',
+        &[&level.to_le_bytes(), text],
+    );
+}
+
+thread_local! {
+    /// The plugin's last error line in the worker: the message of a failing call.
+    static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
+}

@@ -1,0 +1,92 @@
+//! The two bodies built from the robot: the plant (with the scene's obstacles, and the
+//! clearance the host measures to them) and the controller's model.
+
+use super::robot::Arm;
+use super::state::Start;
+use crate::error::{HostError, Location};
+use crate::measure::clearance::{Clearance, ClearanceStats};
+use crate::scene::Scene;
+use invar_model::{Model, ModelError, ModelOptions};
+use invar_plant::{Plant, PlantError, PlantOptions};
+
+/// The plant, at the initial state, and what measures it.
+pub(super) struct Bodies {
+    pub(super) plant: Plant,
+    /// Plant steps per tick (`[plant] substeps`).
+    pub(super) substeps: u32,
+    pub(super) clearance: Option<Clearance>,
+    pub(super) clearance_stats: ClearanceStats,
+    pub(super) model: Model,
+}
+
+/// Builds the plant (`[plant]`, `[[obstacles]]`) at `start`, and the model (`[model]`; its
+/// armature defaults to the plant's).
+pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start) -> Result<Bodies, HostError> {
+    let f = &scene.file;
+    let substeps = f.plant.substeps.unwrap_or(1);
+    let plant_options = PlantOptions {
+        dt: f.dt / f64::from(substeps),
+        damping: f.plant.damping.clone(),
+        friction: f.plant.friction.clone(),
+        armature: f.plant.armature.clone().unwrap_or_default(),
+        solver_iterations: f.plant.solver_iterations.unwrap_or(1),
+        joint_limits: f.plant.joint_limits.unwrap_or(true),
+        ..PlantOptions::default()
+    };
+    let mut plant = Plant::from_chain(&arm.robot, &arm.chain, &plant_options).map_err(|e| HostError::Scene {
+        at: match &e {
+            PlantError::Option { option, .. } => scene.locate(&["plant", option]),
+            _ => Location::file(&scene.path),
+        },
+        message: format!("[plant]: {e}"),
+    })?;
+    let obstacles = invar_geometry::World::obstacles(&f.obstacles, &scene.dir()).map_err(|e| {
+        let key: Vec<&str> = e.key.iter().map(String::as_str).collect();
+        HostError::Scene {
+            at: scene.locate(&key),
+            message: format!("obstacle: {}", e.message),
+        }
+    })?;
+    let body_shapes = if obstacles.is_empty() {
+        invar_geometry::BodyShapes::default()
+    } else {
+        invar_geometry::BodyShapes::new(&arm.robot, &arm.chain).map_err(|message| HostError::Robot {
+            at: arm.at.clone(),
+            message,
+        })?
+    };
+    plant.add_obstacles(&body_shapes, &obstacles);
+    let (clearance, clearance_stats) = match Clearance::new(body_shapes, obstacles) {
+        Some((c, s)) => (Some(c), s),
+        None => (None, Default::default()),
+    };
+    plant.set_state(&start.q, &start.qd).map_err(|e| HostError::Scene {
+        at: start.at.clone(),
+        message: e.to_string(),
+    })?;
+    let model_options = ModelOptions {
+        armature: f
+            .model
+            .armature
+            .clone()
+            .unwrap_or_else(|| plant_options.armature.clone()),
+        mass_scale: f.model.mass_scale.unwrap_or(1.0),
+        inertia_scale: f.model.inertia_scale.unwrap_or(1.0),
+        damping_scale: f.model.damping_scale.unwrap_or(1.0),
+        ..ModelOptions::default()
+    };
+    let model = Model::from_chain(&arm.robot, &arm.chain, &model_options).map_err(|e| HostError::Scene {
+        at: match &e {
+            ModelError::Option { option, .. } => scene.locate(&["model", option]),
+            _ => Location::file(&scene.path),
+        },
+        message: format!("[model]: {e}"),
+    })?;
+    Ok(Bodies {
+        plant,
+        substeps,
+        clearance,
+        clearance_stats,
+        model,
+    })
+}
