@@ -28,7 +28,7 @@ impl<S: PositionSet> Constraint for SetPlugin<S> {
     const NAME: &'static core::ffi::CStr = S::PLUGIN;
     const READS: u64 = fields::STATE | fields::ROBOT;
 
-    fn create(set: S, ctx: &Context) -> Result<Self, String> {
+    fn create(set: S, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         let gamma = set.checked_gamma().map_err(|e| e.to_string())?;
         Ok(SetPlugin {
             set,
@@ -47,7 +47,7 @@ impl<S: PositionSet> Constraint for SetPlugin<S> {
         S::names().iter().map(|s| s.to_string()).collect()
     }
 
-    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), invar_sdk::Error> {
         let mut rows = self.scratch.try_borrow_mut().map_err(|_| "rows re-entered")?;
         let inputs = f.inputs as usize;
         let (p, v) = supervised_point(f, self.on_joints);

@@ -30,15 +30,17 @@ pub struct BodyShapes {
 impl BodyShapes {
     /// The collision shapes of `chain`'s bodies; a mesh that does not resolve or has no hull
     /// is an error naming its link.
-    pub fn new(robot: &Robot, chain: &SerialChain) -> Result<BodyShapes, String> {
+    pub fn new(robot: &Robot, chain: &SerialChain) -> Result<BodyShapes, crate::LinkShapeError> {
         let n = chain.dof();
         let mut bodies = vec![Vec::new(); n + 1];
         for (b, shapes) in bodies.iter_mut().enumerate() {
             for (l, in_body) in chain.body_links(b) {
                 let link = &robot.links[l];
                 for c in &link.collisions {
-                    let (shape, turn) =
-                        crate::shape_for(&c.geometry).map_err(|e| format!("link `{}`: {e}", link.name))?;
+                    let (shape, turn) = crate::shape_for(&c.geometry).map_err(|source| crate::LinkShapeError {
+                        link: link.name.clone(),
+                        source,
+                    })?;
                     shapes.push(BodyShape {
                         link: link.name.clone(),
                         local: in_body * c.origin * turn,

@@ -19,3 +19,54 @@ impl GeometryError {
         }
     }
 }
+
+/// A collision shape that cannot be built from a URDF geometry.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ShapeError {
+    /// Its mesh's URI did not resolve.
+    #[error(transparent)]
+    Unresolved(Box<invar_robot::UnresolvedMesh>),
+    /// Its mesh file cannot be read (the reader's message).
+    #[error("{0}")]
+    Mesh(String),
+    /// Its mesh's vertices span no volume.
+    #[error("the mesh {} has no convex hull ({vertices} vertices, all on a plane or fewer than four)", path.display())]
+    NoHull {
+        /// The mesh file.
+        path: std::path::PathBuf,
+        /// Its vertex count.
+        vertices: usize,
+    },
+}
+
+/// A link of the chain whose collision shape cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("link `{link}`: {source}")]
+pub struct LinkShapeError {
+    /// The link.
+    pub link: String,
+    /// Why.
+    pub source: ShapeError,
+}
+
+/// A scene's world that cannot be built ([`crate::World::from_scene`]).
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    /// The scene's tables do not parse.
+    #[error("{}: {message}", path.display())]
+    Scene {
+        /// The scene file.
+        path: std::path::PathBuf,
+        /// The parser's message.
+        message: String,
+    },
+    /// Its robot or chain.
+    #[error(transparent)]
+    Robot(Box<invar_robot::RobotError>),
+    /// A link's collision shape.
+    #[error(transparent)]
+    Shape(Box<LinkShapeError>),
+    /// An obstacle.
+    #[error(transparent)]
+    Obstacle(Box<GeometryError>),
+}

@@ -21,7 +21,7 @@ mod world;
 pub use body::{BodyShape, BodyShapes};
 pub use convert::{pose_from_parry, pose_to_parry, vec_from_parry, vec_to_parry};
 pub use distance::{Bound, Witness, closest, may_reach};
-pub use error::GeometryError;
+pub use error::{GeometryError, LinkShapeError, ShapeError, WorldError};
 pub use hull::{Convex, Hull, closest_convex, is_convex};
 pub use mesh::{HALFSPACE_DRAWN_HALF_SIDE, TriMesh, trimesh};
 pub use motion::Motion;

@@ -151,7 +151,7 @@ impl Obstacle {
                     SharedShape::capsule_z(length / 2.0, radius)
                 } else {
                     let (shape, turn) = crate::shape_for(&invar_robot::Geometry::Cylinder { radius, length })
-                        .map_err(|m| err("shape", m))?;
+                        .map_err(|m| err("shape", m.to_string()))?;
                     local = turn;
                     shape
                 }
@@ -186,7 +186,7 @@ impl Obstacle {
                     path: Ok(scene_dir.join(file)),
                     scale,
                 };
-                crate::shape_for(&g).map_err(|m| err("file", m))?.0
+                crate::shape_for(&g).map_err(|m| err("file", m.to_string()))?.0
             }
             other => {
                 return Err(err(
@@ -216,7 +216,7 @@ impl Obstacle {
                 if halfspace {
                     return Err(err("waypoints", "a halfspace does not move".into()));
                 }
-                Motion::Spline(Path3::through(w).map_err(|m| err("waypoints", m))?)
+                Motion::Spline(Path3::through(w).map_err(|m| err("waypoints", m.to_string()))?)
             }
             (None, None) => Motion::Fixed,
         };

@@ -6,7 +6,7 @@ use parry3d_f64::shape::SharedShape;
 
 /// The convex shape of `g` and its pose in the geometry's own frame (a URDF cylinder is along
 /// z, parry's along y: the pose turns it). Meshes become their convex hull.
-pub fn shape_for(g: &Geometry) -> Result<(SharedShape, Isometry3<f64>), String> {
+pub fn shape_for(g: &Geometry) -> Result<(SharedShape, Isometry3<f64>), crate::ShapeError> {
     let none = Isometry3::identity();
     Ok(match g {
         Geometry::Box { size } => (SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0), none),
@@ -20,17 +20,17 @@ pub fn shape_for(g: &Geometry) -> Result<(SharedShape, Isometry3<f64>), String> 
             )
         }
         Geometry::Mesh { path, scale, .. } => {
-            let path = path.as_ref().map_err(|e| e.clone())?;
-            let points: Vec<_> = invar_robot::mesh_vertices(path, scale)?
+            let path = path
+                .as_ref()
+                .map_err(|e| crate::ShapeError::Unresolved(Box::new(e.clone())))?;
+            let points: Vec<_> = invar_robot::mesh_vertices(path, scale)
+                .map_err(crate::ShapeError::Mesh)?
                 .iter()
                 .map(|p| crate::vec_to_parry(&p.coords))
                 .collect();
-            let hull = SharedShape::convex_hull(&points).ok_or_else(|| {
-                format!(
-                    "the mesh {} has no convex hull ({} vertices, all on a plane or fewer than four)",
-                    path.display(),
-                    points.len()
-                )
+            let hull = SharedShape::convex_hull(&points).ok_or_else(|| crate::ShapeError::NoHull {
+                path: path.clone(),
+                vertices: points.len(),
             })?;
             (hull, none)
         }

@@ -34,15 +34,20 @@ pub struct World {
 
 impl World {
     /// The world of the scene `text`, whose file is `path`.
-    pub fn from_scene(text: &str, path: &Path) -> Result<World, String> {
-        let tables: WorldTables = toml::from_str(text).map_err(|e| format!("{}: {}", path.display(), e.message()))?;
+    pub fn from_scene(text: &str, path: &Path) -> Result<World, crate::WorldError> {
+        let tables: WorldTables = toml::from_str(text).map_err(|e| crate::WorldError::Scene {
+            path: path.to_path_buf(),
+            message: e.message().to_string(),
+        })?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let robot = Robot::from_urdf_file(dir.join(&tables.robot)).map_err(|e| e.to_string())?;
+        let robot = |e| crate::WorldError::Robot(Box::new(e));
+        let robot = Robot::from_urdf_file(dir.join(&tables.robot)).map_err(robot)?;
         let chain = robot
             .chain(&tables.chain.spec(tables.tool_frame.as_deref()))
-            .map_err(|e| e.to_string())?;
-        let bodies = BodyShapes::new(&robot, &chain)?;
-        let obstacles = Self::obstacles(&tables.obstacles, dir).map_err(|e| e.message)?;
+            .map_err(|e| crate::WorldError::Robot(Box::new(e)))?;
+        let bodies = BodyShapes::new(&robot, &chain).map_err(|e| crate::WorldError::Shape(Box::new(e)))?;
+        let obstacles =
+            Self::obstacles(&tables.obstacles, dir).map_err(|e| crate::WorldError::Obstacle(Box::new(e)))?;
         Ok(World {
             robot,
             chain,

@@ -23,14 +23,14 @@ pub use measure::histogram::Histogram;
 pub use measure::unit::in_units;
 pub use plugin::isolation::serve as serve_plugin_worker;
 pub use plugin::watchdog::{Call, Hang, Watchdog};
-pub use plugin::{Declaration, Instance, Isolated, load_declaration};
+pub use plugin::{CallError, CreateError, Declaration, Instance, Isolated, LoadError, load_declaration};
 pub use report::Granted;
 pub use report::{
     ClearanceReport, ConstraintReport, CorrectiveWork, Fault, Fidelity, JointLimitReport, LatenessBin, PaperComparison,
     Percentiles, PluginReport, RealtimeReport, Report, Unmeasured,
 };
 pub use scene::config_text::flat_toml;
-pub use scene::overrides::Override;
+pub use scene::overrides::{Override, OverrideError};
 pub use scene::validate::{MAX_DELAY_TICKS, MAX_DT, MAX_LIMIT, MAX_SOLVER_ITERATIONS, MAX_SUBSTEPS, MAX_TICKS};
 pub use scene::{
     ChainSection, ConstraintFault, ControlSection, FaultsSection, Isolation, Kind, Limits, ModelSection, PaperSection,

@@ -738,7 +738,7 @@ fn collider_for(link: &str, g: &Geometry) -> Result<ColliderBuilder, PlantError>
                 link: link.to_string(),
                 reason,
             };
-            let path = path.as_ref().map_err(|e| err(e.clone()))?;
+            let path = path.as_ref().map_err(|e| err(e.to_string()))?;
             let points: Vec<_> = invar_robot::mesh_vertices(path, scale)
                 .map_err(&err)?
                 .iter()

@@ -57,7 +57,7 @@ fn log_shape(rec: &RecordingStream, path: &str, shape: &invar_robot::Shape) -> R
     // A mesh is read first: nothing is logged under `path` for a shape that cannot be shown.
     let drawn = match &shape.geometry {
         Geometry::Mesh { path: file, uri, scale } => {
-            match file.as_ref().map_err(String::clone).and_then(|f| mesh(f, scale)) {
+            match file.as_ref().map_err(ToString::to_string).and_then(|f| mesh(f, scale)) {
                 Ok(m) => Some(m),
                 Err(e) => return Ok(Some(format!("`{uri}`: {e}"))),
             }

@@ -89,7 +89,7 @@ pub enum Geometry {
         /// The URI as written in the URDF.
         uri: String,
         /// The mesh file (absolute or working-directory-relative), or why `uri` did not resolve.
-        path: Result<PathBuf, String>,
+        path: Result<PathBuf, UnresolvedMesh>,
         /// Per-axis scale.
         scale: Vector3<f64>,
     },
@@ -202,4 +202,16 @@ impl Robot {
     pub fn total_mass(&self) -> f64 {
         self.links.iter().filter_map(|l| l.inertial.map(|i| i.mass)).sum()
     }
+}
+
+/// A mesh whose URI did not resolve: where the URDF names it, the URI and why.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{origin}: cannot resolve `{uri}`: {reason}")]
+pub struct UnresolvedMesh {
+    /// The URDF element that names it (`link \`x\` visual`).
+    pub origin: String,
+    /// The URI as written.
+    pub uri: String,
+    /// Why it did not resolve.
+    pub reason: crate::resolve::ResolveError,
 }

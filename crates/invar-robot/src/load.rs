@@ -1,6 +1,8 @@
 //! URDF → [`Robot`]: parsing with `urdf-rs`, then every check the rest of Invar relies on.
 
-use crate::description::{Geometry, Inertial, Joint, JointKind, JointLimits, Link, Mimic, Robot, Shape};
+use crate::description::{
+    Geometry, Inertial, Joint, JointKind, JointLimits, Link, Mimic, Robot, Shape, UnresolvedMesh,
+};
 use crate::error::RobotError;
 use crate::resolve::resolve_resource;
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
@@ -420,8 +422,11 @@ impl Loader {
                 radius: positive("radius", *radius)?,
             },
             urdf_rs::Geometry::Mesh { filename, scale } => {
-                let path = resolve_resource(filename, self.base.as_deref())
-                    .map_err(|reason| format!("{}: cannot resolve `{filename}`: {reason}", self.origin));
+                let path = resolve_resource(filename, self.base.as_deref()).map_err(|reason| UnresolvedMesh {
+                    origin: self.origin.to_string(),
+                    uri: filename.clone(),
+                    reason,
+                });
                 let s = scale.map_or([1.0; 3], |s| s.0);
                 Geometry::Mesh {
                     uri: filename.clone(),

@@ -5,6 +5,36 @@
 
 use std::path::{Path, PathBuf};
 
+/// Why a resource reference did not resolve.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ResolveError {
+    /// The path it names is not a file.
+    #[error("file {} does not exist", .0.display())]
+    NoFile(PathBuf),
+    /// `package://NAME` without a path after the name.
+    #[error("a package URI needs a path after the package name")]
+    NoPackagePath,
+    /// `package:///…`.
+    #[error("the package name is empty")]
+    EmptyPackage,
+    /// No candidate directory of the package holds the file.
+    #[error(
+        "package `{package}` with file `{file}` not found (searched {})",
+        if searched.is_empty() { "nowhere: no URDF directory and no ROS_PACKAGE_PATH".to_string() } else { searched.join(", ") }
+    )]
+    PackageNotFound {
+        /// The package's name.
+        package: String,
+        /// The path inside it.
+        file: String,
+        /// The directories looked in.
+        searched: Vec<String>,
+    },
+    /// A scheme other than `package://` and `file://`.
+    #[error("only package://, file:// and plain paths are supported")]
+    Scheme,
+}
+
 /// Resolves a URDF resource reference to a path that exists.
 ///
 /// - `package://NAME/rest`: `NAME` is looked for as a directory among the ancestors of `base`
@@ -12,21 +42,19 @@ use std::path::{Path, PathBuf};
 /// - `file:///abs/path` and absolute paths are taken as they are.
 /// - Relative paths are relative to `base` (or the working directory without one).
 ///
-/// Returns a human-readable reason on failure.
-pub fn resolve_resource(uri: &str, base: Option<&Path>) -> Result<PathBuf, String> {
+/// Fails with why it did not resolve.
+pub fn resolve_resource(uri: &str, base: Option<&Path>) -> Result<PathBuf, ResolveError> {
     let exists = |p: PathBuf| {
         if p.is_file() {
             Ok(p)
         } else {
-            Err(format!("file {} does not exist", p.display()))
+            Err(ResolveError::NoFile(p))
         }
     };
     if let Some(rest) = uri.strip_prefix("package://") {
-        let (package, inner) = rest
-            .split_once('/')
-            .ok_or_else(|| "a package URI needs a path after the package name".to_string())?;
+        let (package, inner) = rest.split_once('/').ok_or(ResolveError::NoPackagePath)?;
         if package.is_empty() {
-            return Err("the package name is empty".into());
+            return Err(ResolveError::EmptyPackage);
         }
         let mut searched = Vec::new();
         let mut candidates: Vec<PathBuf> = Vec::new();
@@ -55,20 +83,17 @@ pub fn resolve_resource(uri: &str, base: Option<&Path>) -> Result<PathBuf, Strin
             }
             searched.push(root.display().to_string());
         }
-        return Err(format!(
-            "package `{package}` with file `{inner}` not found (searched {})",
-            if searched.is_empty() {
-                "nowhere: no URDF directory and no ROS_PACKAGE_PATH".to_string()
-            } else {
-                searched.join(", ")
-            }
-        ));
+        return Err(ResolveError::PackageNotFound {
+            package: package.to_string(),
+            file: inner.to_string(),
+            searched,
+        });
     }
     if let Some(rest) = uri.strip_prefix("file://") {
         return exists(PathBuf::from(rest));
     }
     if uri.contains("://") {
-        return Err("only package://, file:// and plain paths are supported".into());
+        return Err(ResolveError::Scheme);
     }
     let p = Path::new(uri);
     if p.is_absolute() {

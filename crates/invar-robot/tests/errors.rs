@@ -96,8 +96,9 @@ fn unresolvable_package_path_is_an_error_only_where_the_mesh_is_used() {
     match &r.links[0].visuals[0].geometry {
         invar_robot::Geometry::Mesh { uri, path, .. } => {
             let e = path.as_ref().unwrap_err();
+            assert_eq!(uri, "package://no_such_pkg/meshes/a.stl");
             assert!(
-                uri == "package://no_such_pkg/meshes/a.stl" && e.contains("no_such_pkg"),
+                matches!(&e.reason, invar_robot::ResolveError::PackageNotFound { package, .. } if package == "no_such_pkg"),
                 "{e}"
             );
         }

@@ -57,14 +57,14 @@ fn in_value(value: &Spanned<DeValue<'_>>, offset: usize, path: &mut String) {
     }
 }
 
-/// The message for a config that does not parse: `key `PATH`: MESSAGE` where the error's span
-/// lies within a key, else the message alone. An error about the whole config (a missing
-/// field: toml gives it an empty span at the start) names no key: the key it starts with is
-/// not at fault.
-pub fn config_error(text: &str, e: &toml::de::Error) -> String {
+/// The error for a config that does not parse: at its key where the error's span lies within
+/// one (shown ``key `PATH`: MESSAGE``), else the message alone. An error about the whole config
+/// (a missing field: toml gives it an empty span at the start) names no key: the key it starts
+/// with is not at fault.
+pub fn config_error(text: &str, e: &toml::de::Error) -> crate::Error {
     match e.span().filter(|s| !s.is_empty()).and_then(|s| key_at(text, s.start)) {
-        Some(key) => format!("key `{key}`: {}", e.message()),
-        None => e.message().to_string(),
+        Some(key) => crate::Error::at_key(key, e.message()),
+        None => crate::Error::new(e.message()),
     }
 }
 
@@ -88,7 +88,7 @@ mod tests {
         struct G {
             kd: f64,
         }
-        let err = |text: &str| config_error(text, &toml::from_str::<C>(text).unwrap_err());
+        let err = |text: &str| config_error(text, &toml::from_str::<C>(text).unwrap_err()).to_string();
         assert_eq!(
             err("kp = \"200\"\nwaypoints = []\n").split(':').next(),
             Some("key `kp`")

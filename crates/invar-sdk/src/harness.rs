@@ -12,8 +12,8 @@
 //!     type Config = invar_sdk::harness::NoConfig;
 //!     const NAME: &'static core::ffi::CStr = c"spring";
 //!     const READS: u64 = fields::STATE;
-//!     fn create(_: Self::Config, _: &Context) -> Result<Self, String> { Ok(Spring) }
-//!     fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+//!     fn create(_: Self::Config, _: &Context) -> Result<Self, invar_sdk::Error> { Ok(Spring) }
+//!     fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), invar_sdk::Error> {
 //!         for (i, u) in u.iter_mut().enumerate() { *u = -f.state_position[i]; }
 //!         Ok(())
 //!     }
@@ -208,14 +208,14 @@ impl Setup {
     /// Creates the instance with `config`, a TOML table's body as in a scene's
     /// `[plugins.config]` (`"kp = 100.0"`; empty for none). An `Err` is the plugin's own
     /// message, or what the host would refuse (a bad declaration, too many rows).
-    pub fn create(self, config: &str) -> Result<Harness, String> {
+    pub fn create(self, config: &str) -> Result<Harness, crate::Error> {
         let d = &self.declaration;
         let kind = PluginKind::from_raw(d.kind).ok_or_else(|| format!("unknown plugin kind {}", d.kind))?;
         let (Some(create), Some(_), Some(_)) = (d.create, d.tick, d.destroy) else {
             return Err("the declaration lacks create, tick or destroy".into());
         };
         if d.writes & !kind.writes() != 0 {
-            return Err(format!(
+            return Err(crate::error!(
                 "a {} plugin declares writing more than its output",
                 kind.name()
             ));
@@ -245,9 +245,9 @@ impl Setup {
             let end = out.error.iter().position(|&b| b == 0).unwrap_or(ERROR_BYTES);
             let message = String::from_utf8_lossy(&out.error[..end]).into_owned();
             return Err(if message.is_empty() {
-                format!("create returned error code {}", status.code)
+                crate::error!("create returned error code {}", status.code)
             } else {
-                message
+                crate::Error::from_abi_text(message)
             });
         }
         let offset = info.row_offset as usize;
@@ -278,7 +278,9 @@ impl Setup {
             log,
         };
         if offset + count > MAX_ROWS {
-            return Err(format!("{count} rows at offset {offset} exceed the frame's {MAX_ROWS}"));
+            return Err(crate::error!(
+                "{count} rows at offset {offset} exceed the frame's {MAX_ROWS}"
+            ));
         }
         harness.frame.row_count = (offset + count) as u32;
         Ok(harness)
@@ -324,7 +326,7 @@ impl Harness {
 
     /// One tick at the frame's `tick`/`time`; then advances both by one period. An `Err`
     /// says why the host would fault the plugin.
-    pub fn tick(&mut self) -> Result<(), String> {
+    pub fn tick(&mut self) -> Result<(), crate::Error> {
         let tick = self.declaration.tick.ok_or("no tick")?;
         self.checked_call("tick", |instance, frame, slot| {
             // SAFETY: the instance is live (created, not destroyed) and the frame exclusively
@@ -337,7 +339,7 @@ impl Harness {
     }
 
     /// A constraint set's pure `evaluate` on the frame (rows written, no state advanced).
-    pub fn evaluate(&mut self) -> Result<(), String> {
+    pub fn evaluate(&mut self) -> Result<(), crate::Error> {
         let evaluate = self.declaration.evaluate.ok_or("the plugin has no evaluate")?;
         self.checked_call("evaluate", |instance, frame, slot| {
             // SAFETY: as in `tick`.
@@ -352,7 +354,7 @@ impl Harness {
         &mut self,
         what: &str,
         f: impl FnOnce(*mut c_void, *mut Frame, RowSlot) -> invar_abi::Status,
-    ) -> Result<(), String> {
+    ) -> Result<(), crate::Error> {
         let mut guard = FrameGuard::new(&self.frame, &[(self.kind, self.reads), (PluginKind::Supervisor, !0)]);
         let logged = self.log.borrow().len();
         let status = f(self.instance, &mut *self.frame, self.slot);
@@ -362,17 +364,22 @@ impl Harness {
                 .rev()
                 .find(|l| l.level == LogLevel::Error)
                 .map(|l| l.message.clone());
-            return Err(last.unwrap_or_else(|| format!("{what} returned error code {}", status.code)));
+            return Err(crate::Error::new(
+                last.unwrap_or_else(|| format!("{what} returned error code {}", status.code)),
+            ));
         }
         if let Some(trespass) = guard.check(&mut self.frame, 0, self.kind, self.slot) {
-            return Err(trespass);
+            return Err(trespass.into());
         }
         if let Some(fault) = output_fault(&self.frame, self.kind, self.slot, &self.limits) {
-            return Err(fault);
+            return Err(fault.into());
         }
         guard.accept(&self.frame, self.kind, self.slot);
         match guard.finish(&mut self.frame) {
-            Some(groups) => Err(format!("wrote {} outside its output; restored", group_names(groups))),
+            Some(groups) => Err(crate::error!(
+                "wrote {} outside its output; restored",
+                group_names(groups)
+            )),
             None => Ok(()),
         }
     }

@@ -35,11 +35,11 @@ pub trait Reference: Sized + 'static {
     /// Plugin name.
     const NAME: &'static CStr;
     /// Builds the generator.
-    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, crate::Error>;
     /// Position, velocity and acceleration at time `t` (s) into `out[0]`, `out[1]`, `out[2]`
     /// (zero on entry; entries beyond the generator's dimension stay zero): m, m/s, m/s² for a
     /// tool path (world frame); rad, rad/s, rad/s² (m, … for a prismatic joint) per joint.
-    fn reference(&mut self, t: f64, out: &mut [[f64; MAX_INPUTS]; 3]) -> Result<(), String>;
+    fn reference(&mut self, t: f64, out: &mut [[f64; MAX_INPUTS]; 3]) -> Result<(), crate::Error>;
 
     default_state_methods!();
 }
@@ -57,12 +57,12 @@ pub trait Nominal: Sized + 'static {
         Self::READS
     }
     /// Builds the controller.
-    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, crate::Error>;
     /// The nominal input into `u` (zero on entry), one entry per input of the supervised
     /// system (`u.len() == ctx.inputs()`): an acceleration of the supervised double
     /// integrator, m/s² in the world frame when the tool or a reference is supervised, rad/s²
     /// (m/s² if prismatic) per joint when the joints are.
-    fn nominal(&mut self, frame: &Frame, u: &mut [f64]) -> Result<(), String>;
+    fn nominal(&mut self, frame: &Frame, u: &mut [f64]) -> Result<(), crate::Error>;
 
     default_state_methods!();
 }
@@ -82,16 +82,16 @@ pub trait Constraint: Sized + 'static {
         Self::READS
     }
     /// Builds the set.
-    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, crate::Error>;
     /// Names of the rows, in order (their number is the slot size).
     fn row_names(&self) -> Vec<String>;
     /// Writes the rows (exactly `row_names().len()` of them) into `out`, without changing `self`:
     /// y ≤ 0 is safe, `y[k]` the k-th time derivative (unit of y per sᵏ), `degree` the relative
     /// degree r, y⁽ʳ⁾ = a·u + b with u the supervised input (see `AbiRow`).
-    fn rows(&self, frame: &Frame, out: &mut [AbiRow]) -> Result<(), String>;
+    fn rows(&self, frame: &Frame, out: &mut [AbiRow]) -> Result<(), crate::Error>;
     /// Once per tick, before [`Constraint::rows`]: advance the state the set carries (none by
     /// default).
-    fn advance(&mut self, frame: &Frame) -> Result<(), String> {
+    fn advance(&mut self, frame: &Frame) -> Result<(), crate::Error> {
         let _ = frame;
         Ok(())
     }
@@ -112,10 +112,10 @@ pub trait Supervisor: Sized + 'static {
         Self::READS
     }
     /// Builds the supervisor.
-    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, crate::Error>;
     /// The corrected input into `u` (zero on entry, `u.len() == ctx.inputs()`; the same unit
     /// as the nominal's `u_nominal`, an acceleration) and the step's status.
-    fn supervise(&mut self, frame: &Frame, u: &mut [f64]) -> Result<SupervisorStatus, String>;
+    fn supervise(&mut self, frame: &Frame, u: &mut [f64]) -> Result<SupervisorStatus, crate::Error>;
 
     default_state_methods!();
 }
@@ -133,9 +133,9 @@ pub trait Operator: Sized + 'static {
         Self::READS
     }
     /// Builds the operator.
-    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, crate::Error>;
     /// The force (N, world frame) applied at the tool point during the next plant step.
-    fn force(&mut self, frame: &Frame) -> Result<[f64; 3], String>;
+    fn force(&mut self, frame: &Frame) -> Result<[f64; 3], crate::Error>;
 
     default_state_methods!();
 }
@@ -172,10 +172,10 @@ impl<T: Reference> Plugin for ReferencePlugin<T> {
     const KIND: PluginKind = PluginKind::Reference;
     const READS: u64 = fields::TIME;
     const WRITES: u64 = fields::REFERENCE;
-    fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
+    fn create(config: T::Config, ctx: &Context) -> Result<Self, crate::Error> {
         T::create(config, ctx).map(ReferencePlugin)
     }
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), crate::Error> {
         let mut out = [[0.0; MAX_INPUTS]; 3];
         self.0.reference(f.time, &mut out)?;
         [f.reference_position, f.reference_velocity, f.reference_acceleration] = out;
@@ -193,10 +193,10 @@ impl<T: Nominal> Plugin for NominalPlugin<T> {
     const KIND: PluginKind = PluginKind::Nominal;
     const READS: u64 = T::READS;
     const WRITES: u64 = fields::U_NOMINAL;
-    fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
+    fn create(config: T::Config, ctx: &Context) -> Result<Self, crate::Error> {
         T::create(config, ctx).map(NominalPlugin)
     }
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, ctx: &Context) -> Result<(), String> {
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, ctx: &Context) -> Result<(), crate::Error> {
         let mut u = [0.0; MAX_INPUTS];
         self.0.nominal(f, &mut u[..ctx.inputs().min(MAX_INPUTS)])?;
         f.u_nominal = u;
@@ -214,7 +214,7 @@ impl<T: Constraint> Plugin for ConstraintPlugin<T> {
     const KIND: PluginKind = PluginKind::Constraint;
     const READS: u64 = T::READS;
     const WRITES: u64 = fields::ROWS;
-    fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
+    fn create(config: T::Config, ctx: &Context) -> Result<Self, crate::Error> {
         let inner = T::create(config, ctx)?;
         let rows = RefCell::new(vec![AbiRow::EMPTY; inner.row_names().len()]);
         Ok(ConstraintPlugin { inner, rows })
@@ -222,12 +222,12 @@ impl<T: Constraint> Plugin for ConstraintPlugin<T> {
     fn row_names(&self) -> Vec<String> {
         self.inner.row_names()
     }
-    fn tick(&mut self, f: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), String> {
+    fn tick(&mut self, f: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), crate::Error> {
         self.inner.advance(f)?;
         self.evaluate(f, slot, ctx)
     }
     const EVALUATES: bool = true;
-    fn evaluate(&self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
+    fn evaluate(&self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), crate::Error> {
         let mut rows = self.rows.try_borrow_mut().map_err(|_| "evaluate re-entered")?;
         let o = (slot.offset as usize).min(f.rows.len());
         let c = (slot.count as usize).min(rows.len()).min(f.rows.len() - o);
@@ -249,10 +249,10 @@ impl<T: Supervisor> Plugin for SupervisorPlugin<T> {
     const KIND: PluginKind = PluginKind::Supervisor;
     const READS: u64 = T::READS;
     const WRITES: u64 = fields::U_CORRECTED;
-    fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
+    fn create(config: T::Config, ctx: &Context) -> Result<Self, crate::Error> {
         T::create(config, ctx).map(SupervisorPlugin)
     }
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, ctx: &Context) -> Result<(), String> {
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, ctx: &Context) -> Result<(), crate::Error> {
         let mut u = [0.0; MAX_INPUTS];
         let status = self.0.supervise(f, &mut u[..ctx.inputs().min(MAX_INPUTS)])?;
         f.u_corrected = u;
@@ -271,10 +271,10 @@ impl<T: Operator> Plugin for OperatorPlugin<T> {
     const KIND: PluginKind = PluginKind::Operator;
     const READS: u64 = T::READS;
     const WRITES: u64 = fields::OPERATOR_FORCE;
-    fn create(config: T::Config, ctx: &Context) -> Result<Self, String> {
+    fn create(config: T::Config, ctx: &Context) -> Result<Self, crate::Error> {
         T::create(config, ctx).map(OperatorPlugin)
     }
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), crate::Error> {
         f.operator_force = self.0.force(f)?;
         Ok(())
     }

@@ -27,10 +27,10 @@
 //!     type Config = Config;
 //!     const NAME: &'static core::ffi::CStr = c"proportional";
 //!     const READS: u64 = fields::STATE | fields::REFERENCE;
-//!     fn create(config: Config, _ctx: &Context) -> Result<Self, String> {
+//!     fn create(config: Config, _ctx: &Context) -> Result<Self, invar_sdk::Error> {
 //!         Ok(Proportional { k: config.k })
 //!     }
-//!     fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+//!     fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), invar_sdk::Error> {
 //!         for (i, u) in u.iter_mut().enumerate() {
 //!             *u = self.k * (f.reference_position[i] - f.state_position[i]);
 //!         }
@@ -60,11 +60,13 @@ macro_rules! default_state_methods {
 }
 
 pub mod config_key;
+mod error;
 pub mod harness;
 mod kinds;
 pub mod shim;
 pub mod state;
 
+pub use error::Error;
 pub use invar_abi as abi;
 pub use invar_abi::{
     AbiRow, CreateInfo, Frame, MAX_BODIES, MAX_DOF, MAX_INPUTS, MAX_ROWS, PluginKind, RowSlot, Status, Supervised,
@@ -175,7 +177,7 @@ pub trait Plugin: Sized + 'static {
     const WRITES: u64;
 
     /// Builds an instance from its configuration; an `Err` message names the offending key.
-    fn create(config: Self::Config, ctx: &Context) -> Result<Self, String>;
+    fn create(config: Self::Config, ctx: &Context) -> Result<Self, crate::Error>;
 
     /// The [`fields`] this instance reads: [`Plugin::READS`] unless it needs less (never more).
     fn reads(&self) -> u64 {
@@ -188,13 +190,13 @@ pub trait Plugin: Sized + 'static {
     }
 
     /// One tick: read the declared fields, write the declared outputs (rows only in `slot`).
-    fn tick(&mut self, frame: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), String>;
+    fn tick(&mut self, frame: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), crate::Error>;
 
     /// Whether [`Plugin::evaluate`] is implemented (exported as the ABI's `evaluate`).
     const EVALUATES: bool = false;
 
     /// Constraint sets: the rows for the frame's state, into `slot`, without changing `self`.
-    fn evaluate(&self, frame: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), String> {
+    fn evaluate(&self, frame: &mut Frame, slot: RowSlot, ctx: &Context) -> Result<(), crate::Error> {
         let _ = (frame, slot, ctx);
         Err("this plugin has no evaluate".into())
     }

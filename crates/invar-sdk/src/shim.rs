@@ -104,7 +104,7 @@ unsafe extern "C" fn create<T: Plugin>(
         let config: T::Config = match toml::from_str(text) {
             Ok(c) => c,
             Err(e) => {
-                write_message(&mut out.error, &crate::config_key::config_error(text, &e));
+                write_message(&mut out.error, &crate::config_key::config_error(text, &e).to_string());
                 return Status::BAD_CONFIG;
             }
         };
@@ -114,7 +114,7 @@ unsafe extern "C" fn create<T: Plugin>(
         let plugin = match T::create(config, &ctx) {
             Ok(p) => p,
             Err(e) => {
-                write_message(&mut out.error, &e);
+                write_message(&mut out.error, &e.to_string());
                 return Status::BAD_CONFIG;
             }
         };
@@ -171,11 +171,11 @@ unsafe extern "C" fn tick<T: Plugin>(instance: *mut c_void, frame: *mut Frame, s
 }
 
 /// A frame call's outcome as a [`Status`]; errors and panics are logged to the host.
-fn status_of(ctx: &Context, call: &str, result: std::thread::Result<Result<(), String>>) -> Status {
+fn status_of(ctx: &Context, call: &str, result: std::thread::Result<Result<(), crate::Error>>) -> Status {
     match result {
         Ok(Ok(())) => Status::OK,
-        Ok(Err(message)) => {
-            ctx.log(LogLevel::Error, &message);
+        Ok(Err(error)) => {
+            ctx.log(LogLevel::Error, &error.to_string());
             Status::ERROR
         }
         Err(payload) => {

@@ -77,15 +77,15 @@ pub struct Path3 {
 
 impl Path3 {
     /// The path through `waypoints` ([t, x, y, z], at least two, strictly increasing t).
-    pub fn through(waypoints: &[[f64; 4]]) -> Result<Path3, String> {
+    pub fn through(waypoints: &[[f64; 4]]) -> Result<Path3, crate::Error> {
         if waypoints.len() < 2 {
-            return Err(format!("need at least 2 waypoints, got {}", waypoints.len()));
+            return Err(crate::error!("need at least 2 waypoints, got {}", waypoints.len()));
         }
         if waypoints.iter().flatten().any(|v| !v.is_finite()) {
             return Err("values must be finite".into());
         }
         if let Some(i) = (1..waypoints.len()).find(|&i| waypoints[i][0] <= waypoints[i - 1][0]) {
-            return Err(format!(
+            return Err(crate::error!(
                 "times must increase strictly (waypoint {i} at t = {} after t = {})",
                 waypoints[i][0],
                 waypoints[i - 1][0]

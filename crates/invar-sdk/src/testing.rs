@@ -49,7 +49,7 @@ pub struct Faults {
 
 impl Faults {
     /// Misbehaves in `create` if asked to.
-    pub fn at_create(&self) -> Result<(), String> {
+    pub fn at_create(&self) -> Result<(), crate::Error> {
         match self.fault {
             FaultKind::PanicCreate => panic!("injected panic in create"),
             FaultKind::ErrorCreate => Err("injected error in create".into()),
@@ -63,13 +63,13 @@ impl Faults {
 
     /// Misbehaves in `tick` if asked to; `Ok(Some(x))` means "write x into the outputs now"
     /// (NaN, or [`Faults::value`]).
-    pub fn at_tick(&self, tick: u64) -> Result<Option<f64>, String> {
+    pub fn at_tick(&self, tick: u64) -> Result<Option<f64>, crate::Error> {
         if tick < self.from_tick {
             return Ok(None);
         }
         match self.fault {
             FaultKind::PanicTick => panic!("injected panic at tick {tick}"),
-            FaultKind::ErrorTick => Err(format!("injected error at tick {tick}")),
+            FaultKind::ErrorTick => Err(crate::error!("injected error at tick {tick}")),
             FaultKind::Nan => Ok(Some(f64::NAN)),
             FaultKind::Value => Ok(Some(self.value)),
             FaultKind::Sleep => {
@@ -99,11 +99,11 @@ impl crate::Plugin for Refused {
     const READS: u64 = crate::fields::U_NOMINAL;
     const WRITES: u64 = crate::fields::U_CORRECTED;
 
-    fn create(_: NoConfig, _: &crate::Context) -> Result<Self, String> {
+    fn create(_: NoConfig, _: &crate::Context) -> Result<Self, crate::Error> {
         panic!("the host must not call create on a refused declaration")
     }
 
-    fn tick(&mut self, _: &mut crate::Frame, _: crate::RowSlot, _: &crate::Context) -> Result<(), String> {
+    fn tick(&mut self, _: &mut crate::Frame, _: crate::RowSlot, _: &crate::Context) -> Result<(), crate::Error> {
         panic!("the host must not call tick on a refused declaration")
     }
 }

@@ -26,9 +26,9 @@ impl Nominal for Spring {
     const NAME: &'static core::ffi::CStr = c"spring";
     const READS: u64 = fields::STATE | fields::REFERENCE;
 
-    fn create(c: SpringConfig, _: &Context) -> Result<Self, String> {
+    fn create(c: SpringConfig, _: &Context) -> Result<Self, invar_sdk::Error> {
         if c.k <= 0.0 {
-            return Err(format!("k = {} must be positive", c.k));
+            return Err(invar_sdk::error!("k = {} must be positive", c.k));
         }
         Ok(Spring {
             k: c.k,
@@ -36,12 +36,12 @@ impl Nominal for Spring {
         })
     }
 
-    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), invar_sdk::Error> {
         for (i, u) in u.iter_mut().enumerate() {
             *u = self.k * (f.reference_position[i] - f.state_position[i]);
         }
         match self.misbehave.as_str() {
-            "error" => Err(format!("diverged at t = {}", f.time)),
+            "error" => Err(invar_sdk::error!("diverged at t = {}", f.time)),
             "nan" => {
                 u[0] = f64::NAN;
                 Ok(())
@@ -78,14 +78,17 @@ fn a_nominal_tick_on_a_hand_made_frame() {
 #[test]
 fn create_errors_are_the_plugins_own_with_the_key() {
     let e = Harness::of::<NominalPlugin<Spring>>().create("k = -1.0").err().unwrap();
-    assert_eq!(e, "k = -1 must be positive");
+    assert_eq!(e.to_string(), "k = -1 must be positive");
+    assert_eq!(e.key(), None);
+    // A config that does not parse: its key as data, its text as the host shows it.
     let e = Harness::of::<NominalPlugin<Spring>>()
         .create("k = \"4\"")
         .err()
         .unwrap();
-    assert!(e.contains("key `k`"), "{e}");
+    assert_eq!(e.key(), Some("k"), "{e}");
+    assert!(e.to_string().starts_with("key `k`: invalid type"), "{e}");
     let e = Harness::of::<NominalPlugin<Spring>>().create("kk = 4.0").err().unwrap();
-    assert!(e.contains("kk"), "{e}");
+    assert_eq!(e.key(), Some("kk"), "{e}");
 }
 
 #[test]
@@ -103,7 +106,7 @@ fn tick_faults_are_caught_as_the_host_would() {
             .create(&format!("k = 1.0\nmisbehave = \"{how}\""))
             .unwrap();
         let e = h.tick().err().unwrap_or_else(|| panic!("{how}: not caught"));
-        assert!(e.contains(want), "{how}: {e}");
+        assert!(e.to_string().contains(want), "{how}: {e}");
     }
     // Within a scene's wider `[limits]`, the same value passes.
     let wide = invar_sdk::abi::check::OutputLimits {
@@ -133,7 +136,7 @@ impl Constraint for Ceiling {
     const NAME: &'static core::ffi::CStr = c"ceiling";
     const READS: u64 = fields::STATE;
 
-    fn create(c: CeilingConfig, _: &Context) -> Result<Self, String> {
+    fn create(c: CeilingConfig, _: &Context) -> Result<Self, invar_sdk::Error> {
         Ok(Ceiling { c: c.c })
     }
 
@@ -141,7 +144,7 @@ impl Constraint for Ceiling {
         vec!["z".into()]
     }
 
-    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), invar_sdk::Error> {
         let r = &mut out[0];
         r.y = [f.state_position[2] - self.c, f.state_velocity[2], 0.0];
         r.degree = 2;
@@ -168,7 +171,7 @@ fn a_constraint_writes_its_slot_and_nothing_else() {
 
     let mut stray = Harness::of::<StrayCeiling>().create("c = 0.5").unwrap();
     let e = stray.tick().err().unwrap();
-    assert!(e.contains("outside"), "{e}");
+    assert!(e.to_string().contains("outside"), "{e}");
 }
 
 /// A set that also writes the supervised state, as a C plugin could: through the plugin-level
@@ -181,13 +184,13 @@ impl invar_sdk::Plugin for Stray {
     const KIND: invar_sdk::PluginKind = invar_sdk::PluginKind::Constraint;
     const READS: u64 = fields::STATE;
     const WRITES: u64 = fields::ROWS;
-    fn create(_: NoConfig, _: &Context) -> Result<Self, String> {
+    fn create(_: NoConfig, _: &Context) -> Result<Self, invar_sdk::Error> {
         Ok(Stray)
     }
     fn row_names(&self) -> Vec<String> {
         vec!["z".into()]
     }
-    fn tick(&mut self, f: &mut Frame, slot: invar_sdk::RowSlot, _: &Context) -> Result<(), String> {
+    fn tick(&mut self, f: &mut Frame, slot: invar_sdk::RowSlot, _: &Context) -> Result<(), invar_sdk::Error> {
         f.state_position[0] = 9.0;
         let r = &mut f.rows[slot.offset as usize];
         *r = AbiRow {
@@ -206,16 +209,16 @@ impl Nominal for FromScene {
     type Config = NoConfig;
     const NAME: &'static core::ffi::CStr = c"from-scene";
     const READS: u64 = fields::STATE;
-    fn create(_: NoConfig, ctx: &Context) -> Result<Self, String> {
+    fn create(_: NoConfig, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         let text = ctx.scene_text().ok_or("no scene")?;
         let path = ctx.scene_path().ok_or("no scene path")?;
         if text.contains("dt = 0.001") && path.ends_with("s.toml") {
             Ok(FromScene)
         } else {
-            Err(format!("unexpected scene {path:?}: {text}"))
+            Err(invar_sdk::error!("unexpected scene {path:?}: {text}"))
         }
     }
-    fn nominal(&mut self, _: &Frame, _: &mut [f64]) -> Result<(), String> {
+    fn nominal(&mut self, _: &Frame, _: &mut [f64]) -> Result<(), invar_sdk::Error> {
         Ok(())
     }
 }
@@ -223,7 +226,7 @@ impl Nominal for FromScene {
 #[test]
 fn a_plugin_reads_the_scene_it_runs_in() {
     let e = Harness::of::<NominalPlugin<FromScene>>().create("").err().unwrap();
-    assert_eq!(e, "no scene");
+    assert_eq!(e.to_string(), "no scene");
     Harness::of::<NominalPlugin<FromScene>>()
         .scene("dt = 0.001\n", "/scenes/s.toml")
         .create("")

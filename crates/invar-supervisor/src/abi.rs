@@ -1,7 +1,7 @@
-//! Conversions between [`Row`]/[`Report`] and the plugin ABI's frame (feature `abi`).
+//! Conversions between [`Row`]/[`StepReport`] and the plugin ABI's frame (feature `abi`).
 
 use crate::prefix::copy_prefix;
-use crate::{DoubleIntegratorTerms, InputLimit, MAX_INPUTS, Report, Row};
+use crate::{DoubleIntegratorTerms, InputLimit, MAX_INPUTS, Row, StepReport};
 use invar_abi::{AbiRow, Frame, SupervisorStatus};
 
 /// A frame row as a supervisor row for a supervised system of `inputs` inputs; position rows
@@ -120,7 +120,7 @@ pub fn input_limits_from_frame(frame: &Frame, out: &mut [InputLimit; crate::MAX_
 }
 
 /// A step's report in the frame's form.
-pub fn status(report: &Report) -> SupervisorStatus {
+pub fn status(report: &StepReport) -> SupervisorStatus {
     SupervisorStatus {
         considered: report.considered,
         binding: report.binding,

@@ -1,5 +1,5 @@
 //! Errors: inputs the supervisor refuses to work on. Infeasibility is not an error (it is
-//! reported in [`crate::Report`] with a least-violation input).
+//! reported in [`crate::StepReport`] with a least-violation input).
 
 /// Why a supervisor step or configuration was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -41,7 +41,7 @@ pub use error::SupervisorError;
 pub use input_limit::{InputLimit, MAX_LIMITS};
 pub use row::{DoubleIntegratorTerms, Row};
 pub use sampled::{Linearisation, linearise_next_phi, next_phi, next_phi_bound, predict, sampled_bound};
-pub use supervisor::{Discretization, MAX_HORIZON, Mode, Report, Supervisor, SupervisorConfig, cbf_bound};
+pub use supervisor::{Discretization, MAX_HORIZON, Mode, StepReport, Supervisor, SupervisorConfig, cbf_bound};
 pub use warm_start::WarmStart;
 
 /// Largest number of inputs u (the QP's dimension) and of constraint rows per tick: the

@@ -83,7 +83,7 @@ impl Default for SupervisorConfig {
 
 /// What one step did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Report {
+pub struct StepReport {
     /// Rows that entered the QP (bit i = row i).
     pub considered: u64,
     /// Rows whose constraint binds at the solution (positive multiplier).
@@ -246,7 +246,7 @@ impl Supervisor {
     }
 
     /// One warm-started QP solve, counted in the report.
-    fn solve(&mut self, u_nom: &[f64], report: &mut Report) {
+    fn solve(&mut self, u_nom: &[f64], report: &mut StepReport) {
         qp::solve(&self.problem, u_nom, self.carry.active, &mut self.solution);
         self.carry.active = self.solution.active;
         report.solves += 1;
@@ -370,7 +370,7 @@ impl Supervisor {
     ///
     /// Errors only for malformed input (non-finite values, bad dimensions or rows); an
     /// infeasible row set yields the least-violation input and `feasible = false`.
-    pub fn step(&mut self, u_nom: &[f64], rows: &[Row], u: &mut [f64]) -> Result<Report, SupervisorError> {
+    pub fn step(&mut self, u_nom: &[f64], rows: &[Row], u: &mut [f64]) -> Result<StepReport, SupervisorError> {
         self.step_within(u_nom, rows, &[], u)
     }
 
@@ -399,7 +399,7 @@ impl Supervisor {
         rows: &[Row],
         limits: &[InputLimit],
         u: &mut [f64],
-    ) -> Result<Report, SupervisorError> {
+    ) -> Result<StepReport, SupervisorError> {
         self.validate(u_nom, rows, limits, u)?;
         // One instance per input count, so that every loop over the inputs has a constant
         // length (`new` checked 1 ≤ inputs ≤ MAX_INPUTS).
@@ -455,13 +455,13 @@ impl Supervisor {
         rows: &[Row],
         limits: &[InputLimit],
         u: &mut [f64],
-    ) -> Result<Report, SupervisorError> {
+    ) -> Result<StepReport, SupervisorError> {
         let m = M;
-        let mut report = Report {
+        let mut report = StepReport {
             proposition1: true,
             feasible: true,
             phi_max: f64::NEG_INFINITY,
-            ..Report::default()
+            ..StepReport::default()
         };
         // Always built from finite values (dt = 1 outside sampled mode): code hoisted from the
         // sampled branch must never do arithmetic on stale bits, which may be subnormal and

@@ -33,12 +33,12 @@ impl Nominal for Admittance {
     const NAME: &'static core::ffi::CStr = c"admittance";
     const READS: u64 = fields::FORCE | fields::STATE;
 
-    fn create(c: Config, _: &Context) -> Result<Self, String> {
+    fn create(c: Config, _: &Context) -> Result<Self, invar_sdk::Error> {
         if !(c.mass.is_finite() && c.mass > 0.0) {
-            return Err(format!("mass = {} must be positive", c.mass));
+            return Err(invar_sdk::error!("mass = {} must be positive", c.mass));
         }
         if !(c.damping.is_finite() && c.damping >= 0.0) {
-            return Err(format!("damping = {} must be non-negative", c.damping));
+            return Err(invar_sdk::error!("damping = {} must be non-negative", c.damping));
         }
         Ok(Admittance {
             mass: c.mass,
@@ -46,9 +46,9 @@ impl Nominal for Admittance {
         })
     }
 
-    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), invar_sdk::Error> {
         if u.len() != 3 {
-            return Err(format!(
+            return Err(invar_sdk::error!(
                 "admittance drives a Cartesian reference (3 inputs), not {}",
                 u.len()
             ));

@@ -28,7 +28,7 @@ impl SupervisorKind for CbfQp {
     const NAME: &'static core::ffi::CStr = c"cbf-qp";
     const READS: u64 = fields::STATE | fields::U_NOMINAL | fields::ROWS;
 
-    fn create(config: Config, ctx: &Context) -> Result<Self, String> {
+    fn create(config: Config, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         let supervisor = Supervisor::new(SupervisorConfig {
             inputs: ctx.inputs(),
             mode: Mode::CbfQp { alpha: config.alpha },
@@ -42,7 +42,7 @@ impl SupervisorKind for CbfQp {
         })
     }
 
-    fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<invar_sdk::abi::SupervisorStatus, String> {
+    fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<invar_sdk::abi::SupervisorStatus, invar_sdk::Error> {
         let n = invar_supervisor::abi::rows_from_frame(f, &mut self.rows);
         let m = u.len();
         let report = self

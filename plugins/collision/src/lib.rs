@@ -94,30 +94,34 @@ impl Constraint for Collision {
     const NAME: &'static core::ffi::CStr = c"collision";
     const READS: u64 = fields::TIME | fields::ROBOT;
 
-    fn create(c: Config, ctx: &Context) -> Result<Self, String> {
+    fn create(c: Config, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         if ctx.supervised() != Supervised::Joints {
             return Err("collision rows are on the joints: the scene needs `[control] supervised = \"joints\"`".into());
         }
         if !(c.d_safe.is_finite() && c.d_safe >= 0.0) {
-            return Err(format!(
-                "key `d_safe`: {} must be a non-negative distance (m)",
-                c.d_safe
+            return Err(invar_sdk::Error::at_key(
+                "d_safe",
+                format!("{} must be a non-negative distance (m)", c.d_safe),
             ));
         }
         if !(c.gamma.is_finite() && c.gamma < 0.0) {
-            return Err(format!("key `gamma`: {} must be negative (m/s²)", c.gamma));
+            return Err(invar_sdk::Error::at_key(
+                "gamma",
+                format!("{} must be negative (m/s²)", c.gamma),
+            ));
         }
         let activation = c.activation.unwrap_or(0.2);
         if !(activation.is_finite() && activation > 0.0 && activation <= MAX_DISTANCE) {
-            return Err(format!(
-                "key `activation`: {activation} must be in (0, {MAX_DISTANCE}] m"
+            return Err(invar_sdk::Error::at_key(
+                "activation",
+                format!("{activation} must be in (0, {MAX_DISTANCE}] m"),
             ));
         }
         let (text, path) = ctx
             .scene_text()
             .zip(ctx.scene_path())
             .ok_or("the host gave no scene: the collision set reads the robot and the obstacles from it")?;
-        let world = World::from_scene(text, path)?;
+        let world = World::from_scene(text, path).map_err(|e| e.to_string())?;
         if world.obstacles.is_empty() {
             return Err("the scene has no [[obstacles]]".into());
         }
@@ -146,9 +150,12 @@ impl Constraint for Collision {
         let mut names = Vec::new();
         for (i, link) in links.iter().enumerate() {
             let body = world.bodies.body_of(link).filter(|&b| b > 0).ok_or_else(|| {
-                format!(
-                    "key `links[{i}]`: no moving link `{link}` with collision shapes on the chain; there are: {}",
-                    all_links.join(", ")
+                invar_sdk::Error::at_key(
+                    format!("links[{i}]"),
+                    format!(
+                        "no moving link `{link}` with collision shapes on the chain; there are: {}",
+                        all_links.join(", ")
+                    ),
                 )
             })?;
             let shapes: Vec<usize> = (0..bodies[body].len())
@@ -157,9 +164,9 @@ impl Constraint for Collision {
             for (j, name) in obstacle_names.iter().enumerate() {
                 let obstacle = world.obstacles.iter().position(|o| o.name == *name).ok_or_else(|| {
                     let known: Vec<&str> = world.obstacles.iter().map(|o| o.name.as_str()).collect();
-                    format!(
-                        "key `obstacles[{j}]`: no obstacle `{name}` in the scene; there are: {}",
-                        known.join(", ")
+                    invar_sdk::Error::at_key(
+                        format!("obstacles[{j}]"),
+                        format!("no obstacle `{name}` in the scene; there are: {}", known.join(", ")),
                     )
                 })?;
                 pairs.push(Pair {
@@ -171,7 +178,7 @@ impl Constraint for Collision {
             }
         }
         if pairs.len() > invar_sdk::MAX_ROWS {
-            return Err(format!(
+            return Err(invar_sdk::error!(
                 "{} links × {} obstacles = {} rows; the frame holds {}",
                 links.len(),
                 obstacle_names.len(),
@@ -195,7 +202,7 @@ impl Constraint for Collision {
         self.names.clone()
     }
 
-    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), invar_sdk::Error> {
         let n = f.dof as usize;
         let reach = self.d_safe + self.activation;
         for (pair, row) in self.pairs.iter().zip(out.iter_mut()) {

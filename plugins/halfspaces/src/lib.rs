@@ -38,21 +38,21 @@ impl Constraint for Halfspaces {
     const NAME: &'static core::ffi::CStr = c"halfspaces";
     const READS: u64 = fields::STATE | fields::ROBOT;
 
-    fn create(c: Config, ctx: &Context) -> Result<Self, String> {
+    fn create(c: Config, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         if c.planes.is_empty() || c.planes.len() > MAX_ROWS {
-            return Err(format!(
+            return Err(invar_sdk::error!(
                 "planes: {} given, between 1 and {MAX_ROWS} expected",
                 c.planes.len()
             ));
         }
         if !(c.gamma.is_finite() && c.gamma < 0.0) {
-            return Err(format!("gamma = {} must be negative and finite", c.gamma));
+            return Err(invar_sdk::error!("gamma = {} must be negative and finite", c.gamma));
         }
         let mut planes = Vec::with_capacity(c.planes.len());
         for (i, [x, y, z, d]) in c.planes.iter().copied().enumerate() {
             let n = (x * x + y * y + z * z).sqrt();
             if !(n.is_finite() && n > 1e-9 && d.is_finite()) {
-                return Err(format!(
+                return Err(invar_sdk::error!(
                     "planes[{i}] = [{x}, {y}, {z}, {d}]: the normal must be non-zero, all finite"
                 ));
             }
@@ -74,7 +74,7 @@ impl Constraint for Halfspaces {
         (0..self.planes.len()).map(|i| format!("plane{i}")).collect()
     }
 
-    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), invar_sdk::Error> {
         let (p, v) = supervised_point(f, self.on_joints);
         let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];
         for (o, (n, d)) in out.iter_mut().zip(&self.planes) {

@@ -45,19 +45,22 @@ impl Operator for Hand {
     const NAME: &'static core::ffi::CStr = c"hand";
     const READS: u64 = fields::TIME | fields::ROBOT;
 
-    fn create(c: Config, _: &Context) -> Result<Self, String> {
+    fn create(c: Config, _: &Context) -> Result<Self, invar_sdk::Error> {
         for (name, v) in [
             ("stiffness", c.stiffness),
             ("damping", c.damping),
             ("max_force", c.max_force),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{name} = {v} must be finite and non-negative"));
+                return Err(invar_sdk::error!("{name} = {v} must be finite and non-negative"));
             }
         }
         let scale = c.time_scale.unwrap_or(1.0);
         if !(scale.is_finite() && scale > 0.0) {
-            return Err(format!("key `time_scale`: {scale} must be positive"));
+            return Err(invar_sdk::Error::at_key(
+                "time_scale",
+                format!("{scale} must be positive"),
+            ));
         }
         let waypoints: Vec<[f64; 4]> = c.waypoints.iter().map(|w| [w[0] * scale, w[1], w[2], w[3]]).collect();
         let path = Path3::through(&waypoints).map_err(|e| format!("waypoints: {e}"))?;
@@ -69,7 +72,7 @@ impl Operator for Hand {
         })
     }
 
-    fn force(&mut self, f: &Frame) -> Result<[f64; 3], String> {
+    fn force(&mut self, f: &Frame) -> Result<[f64; 3], invar_sdk::Error> {
         let [p, v, _] = self.path.eval(f.time);
         let mut force = [0.0; 3];
         for i in 0..3 {

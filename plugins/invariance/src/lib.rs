@@ -124,7 +124,7 @@ pub struct Config {
 }
 
 /// Builds the supervisor for a plugin from its mode and options (shared with tests).
-pub fn build(config: &Config, dt: f64, inputs: usize) -> Result<Supervisor, String> {
+pub fn build(config: &Config, dt: f64, inputs: usize) -> Result<Supervisor, invar_sdk::Error> {
     let discretization = match config.discretization {
         DiscretizationName::Zoh => Discretization::ZeroOrderHold,
         DiscretizationName::SemiImplicitEuler => Discretization::SemiImplicitEuler,
@@ -145,7 +145,7 @@ pub fn build(config: &Config, dt: f64, inputs: usize) -> Result<Supervisor, Stri
         input_bounds,
         input_step: config.jerk_limit.map(|j| [j * dt; MAX_INPUTS]),
     })
-    .map_err(|e| format!("input_bounds, jerk_limit, mode or horizon_ticks: {e}"))
+    .map_err(|e| invar_sdk::error!("input_bounds, jerk_limit, mode or horizon_ticks: {e}"))
 }
 
 impl SupervisorKind for Invariance {
@@ -154,7 +154,7 @@ impl SupervisorKind for Invariance {
     const READS: u64 =
         fields::TIME | fields::ROBOT | fields::STATE | fields::ACTUATION | fields::U_NOMINAL | fields::ROWS;
 
-    fn create(config: Config, ctx: &Context) -> Result<Self, String> {
+    fn create(config: Config, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         let margin = match (config.position_uncertainty, config.velocity_uncertainty) {
             (None, None) => None,
             (position, velocity) => {
@@ -162,7 +162,7 @@ impl SupervisorKind for Invariance {
                 // Beyond half a turn an angle error means nothing, and the margin would swamp
                 // every row's bound.
                 if !((0.0..=std::f64::consts::PI).contains(&p) && (0.0..=MAX_VELOCITY_UNCERTAINTY).contains(&v)) {
-                    return Err(format!(
+                    return Err(invar_sdk::error!(
                         "position_uncertainty must be in [0, π] rad and velocity_uncertainty in [0, {MAX_VELOCITY_UNCERTAINTY}] rad/s, got {p} and {v}"
                     ));
                 }
@@ -202,7 +202,7 @@ impl SupervisorKind for Invariance {
         (Self::READS & !fields::ROBOT) | robot | actuation
     }
 
-    fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<invar_sdk::abi::SupervisorStatus, String> {
+    fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<invar_sdk::abi::SupervisorStatus, invar_sdk::Error> {
         let n = invar_supervisor::abi::rows_from_frame(f, &mut self.rows);
         let m = u.len();
         if let Some(margin) = &self.margin {

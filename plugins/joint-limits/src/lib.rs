@@ -54,7 +54,7 @@ impl Constraint for Limits {
     const NAME: &'static core::ffi::CStr = c"joint-limits";
     const READS: u64 = fields::ROBOT;
 
-    fn create(set: JointLimits, ctx: &Context) -> Result<Self, String> {
+    fn create(set: JointLimits, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         set.validate().map_err(|e| e.to_string())?;
         let info = ctx.info();
         let dof = ctx.dof();
@@ -62,7 +62,7 @@ impl Constraint for Limits {
             Supervised::Joints => true,
             Supervised::Tool if dof == 3 => false,
             Supervised::Tool => {
-                return Err(format!(
+                return Err(invar_sdk::error!(
                     "joint-limits on the tool needs a square Jacobian (3 joints), this robot has {dof}; \
                      use `supervised = \"joints\"` for other arms"
                 ));
@@ -99,7 +99,7 @@ impl Constraint for Limits {
         self.names.clone()
     }
 
-    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), invar_sdk::Error> {
         let n = self.dof;
         let mut gain = [[0.0; MAX_INPUTS]; MAX_DOF];
         let mut drift = [0.0; MAX_DOF];

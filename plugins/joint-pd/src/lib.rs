@@ -46,21 +46,24 @@ impl Nominal for JointPd {
         }
     }
 
-    fn create(c: Config, ctx: &Context) -> Result<Self, String> {
+    fn create(c: Config, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         if ctx.supervised() != Supervised::Joints {
             return Err("joint-pd outputs joint accelerations: use it with `supervised = \"joints\"`".into());
         }
         if !(c.kp.is_finite() && c.kp > 0.0) {
-            return Err(format!("kp = {} must be positive", c.kp));
+            return Err(invar_sdk::error!("kp = {} must be positive", c.kp));
         }
         let kd = c.kd.unwrap_or(2.0 * c.kp.sqrt());
         if !(kd.is_finite() && kd >= 0.0) {
-            return Err(format!("kd = {kd} must be non-negative"));
+            return Err(invar_sdk::error!("kd = {kd} must be non-negative"));
         }
         let dof = ctx.dof();
         let target = match c.target {
             Some(t) if t.len() != dof => {
-                return Err(format!("target has {} values; the robot has {dof} joints", t.len()));
+                return Err(invar_sdk::error!(
+                    "target has {} values; the robot has {dof} joints",
+                    t.len()
+                ));
             }
             Some(t) if t.iter().any(|v| !v.is_finite()) => return Err("target must be finite".into()),
             Some(t) => {
@@ -73,7 +76,7 @@ impl Nominal for JointPd {
         Ok(JointPd { kp: c.kp, kd, target })
     }
 
-    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), invar_sdk::Error> {
         for (k, u) in u.iter_mut().enumerate() {
             let (qd, vd, ad) = match &self.target {
                 Some(t) => (t[k], 0.0, 0.0),

@@ -47,11 +47,11 @@ pub struct Config {
     pub damping: Option<f64>,
 }
 
-fn non_negative(name: &str, v: f64) -> Result<f64, String> {
+fn non_negative(name: &str, v: f64) -> Result<f64, invar_sdk::Error> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
-        Err(format!("{name} = {v} must be finite and non-negative"))
+        Err(invar_sdk::error!("{name} = {v} must be finite and non-negative"))
     }
 }
 
@@ -62,12 +62,12 @@ impl Nominal for OperationalSpace {
     const NAME: &'static core::ffi::CStr = c"operational-space";
     const READS: u64 = fields::ROBOT | fields::REFERENCE;
 
-    fn create(c: Config, ctx: &Context) -> Result<Self, String> {
+    fn create(c: Config, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         if ctx.supervised() != Supervised::Joints {
             return Err("operational-space outputs joint accelerations: use it with `supervised = \"joints\"`".into());
         }
         if !(c.kp.is_finite() && c.kp > 0.0) {
-            return Err(format!("kp = {} must be positive", c.kp));
+            return Err(invar_sdk::error!("kp = {} must be positive", c.kp));
         }
         let kd = non_negative("kd", c.kd.unwrap_or(2.0 * c.kp.sqrt()))?;
         let posture_kp = non_negative("posture_kp", c.posture_kp.unwrap_or(25.0))?;
@@ -78,7 +78,10 @@ impl Nominal for OperationalSpace {
         let mut posture = [0.0; MAX_DOF];
         match &c.posture {
             Some(p) if p.len() != dof => {
-                return Err(format!("posture has {} values; the robot has {dof} joints", p.len()));
+                return Err(invar_sdk::error!(
+                    "posture has {} values; the robot has {dof} joints",
+                    p.len()
+                ));
             }
             Some(p) if p.iter().any(|v| !v.is_finite()) => return Err("posture must be finite".into()),
             Some(p) => posture[..dof].copy_from_slice(p),
@@ -104,7 +107,7 @@ impl Nominal for OperationalSpace {
         })
     }
 
-    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), invar_sdk::Error> {
         let n = self.dof;
         let v3 = |a: &[f64]| Vector3::new(a[0], a[1], a[2]);
         let x = v3(&f.tool_position);

@@ -17,11 +17,11 @@ impl Supervisor for Passthrough {
     const NAME: &'static core::ffi::CStr = c"passthrough";
     const READS: u64 = fields::U_NOMINAL;
 
-    fn create(_: Config, _: &Context) -> Result<Self, String> {
+    fn create(_: Config, _: &Context) -> Result<Self, invar_sdk::Error> {
         Ok(Passthrough)
     }
 
-    fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<invar_sdk::abi::SupervisorStatus, String> {
+    fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<invar_sdk::abi::SupervisorStatus, invar_sdk::Error> {
         u.copy_from_slice(&f.u_nominal[..u.len()]);
         let status = invar_sdk::abi::SupervisorStatus {
             feasible: 1,

@@ -7,7 +7,7 @@
 //! kd = 28.28      # 1/s; default 2·√kp (critical damping)
 //! ```
 
-use invar_sdk::{Context, Frame, Nominal, NominalPlugin, fields};
+use invar_sdk::{Context, Error, Frame, Nominal, NominalPlugin, fields};
 
 /// The PD controller.
 pub struct Pd {
@@ -32,18 +32,18 @@ impl Nominal for Pd {
     const NAME: &'static core::ffi::CStr = c"pd";
     const READS: u64 = fields::STATE | fields::REFERENCE;
 
-    fn create(c: Config, _: &Context) -> Result<Self, String> {
+    fn create(c: Config, _: &Context) -> Result<Self, Error> {
         if !(c.kp.is_finite() && c.kp > 0.0) {
-            return Err(format!("kp = {} must be positive", c.kp));
+            return Err(Error::at_key("kp", format!("{} must be positive", c.kp)));
         }
         let kd = c.kd.unwrap_or(2.0 * c.kp.sqrt());
         if !(kd.is_finite() && kd >= 0.0) {
-            return Err(format!("kd = {kd} must be non-negative"));
+            return Err(Error::at_key("kd", format!("{kd} must be non-negative")));
         }
         Ok(Pd { kp: c.kp, kd })
     }
 
-    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), Error> {
         for (i, u) in u.iter_mut().enumerate() {
             *u = self.kp * (f.reference_position[i] - f.state_position[i])
                 + self.kd * (f.reference_velocity[i] - f.state_velocity[i])

@@ -34,10 +34,10 @@ impl ReferenceKind for Reference {
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"spline";
 
-    fn create(c: Config, _: &Context) -> Result<Self, String> {
+    fn create(c: Config, _: &Context) -> Result<Self, invar_sdk::Error> {
         let [dx, dy, dz] = c.offset.unwrap_or([0.0; 3]);
         if ![dx, dy, dz].iter().all(|v| v.is_finite()) {
-            return Err("key `offset`: must be finite (m)".into());
+            return Err(invar_sdk::Error::at_key("offset", "must be finite (m)"));
         }
         let waypoints: Vec<[f64; 4]> = c
             .waypoints
@@ -49,7 +49,7 @@ impl ReferenceKind for Reference {
         })
     }
 
-    fn reference(&mut self, t: f64, out: &mut [[f64; MAX_INPUTS]; 3]) -> Result<(), String> {
+    fn reference(&mut self, t: f64, out: &mut [[f64; MAX_INPUTS]; 3]) -> Result<(), invar_sdk::Error> {
         for (o, v) in out.iter_mut().zip(self.path.eval(t)) {
             o[..3].copy_from_slice(&v);
         }

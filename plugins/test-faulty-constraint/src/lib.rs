@@ -60,10 +60,10 @@ impl Plugin for Faulty {
 
     const EVALUATES: bool = true;
 
-    fn create(c: Config, _: &Context) -> Result<Self, String> {
+    fn create(c: Config, _: &Context) -> Result<Self, invar_sdk::Error> {
         c.faults.at_create()?;
         if let Some(f) = c.evaluate_fault.as_deref().filter(|f| !["error", "nan"].contains(f)) {
-            return Err(format!("evaluate_fault: `{f}` is not one of error, nan"));
+            return Err(invar_sdk::error!("evaluate_fault: `{f}` is not one of error, nan"));
         }
         Ok(Faulty {
             faults: c.faults,
@@ -81,7 +81,7 @@ impl Plugin for Faulty {
         vec!["ceiling".into()]
     }
 
-    fn tick(&mut self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
+    fn tick(&mut self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), invar_sdk::Error> {
         let value = self.faults.at_tick(f.tick)?;
         let now = f.tick >= self.faults.from_tick;
         let mut row = self.row(f);
@@ -99,7 +99,7 @@ impl Plugin for Faulty {
         Ok(())
     }
 
-    fn evaluate(&self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), String> {
+    fn evaluate(&self, f: &mut Frame, slot: RowSlot, _: &Context) -> Result<(), invar_sdk::Error> {
         let mut row = self.row(f);
         if f.tick >= self.faults.from_tick {
             match self.evaluate_fault.as_deref() {

@@ -13,12 +13,12 @@ impl Plugin for Faulty {
     const READS: u64 = fields::TIME;
     const WRITES: u64 = fields::U_NOMINAL;
 
-    fn create(c: Faults, _: &Context) -> Result<Self, String> {
+    fn create(c: Faults, _: &Context) -> Result<Self, invar_sdk::Error> {
         c.at_create()?;
         Ok(Faulty(c))
     }
 
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), invar_sdk::Error> {
         f.u_nominal = match self.0.at_tick(f.tick)? {
             Some(x) => [x; invar_sdk::MAX_INPUTS],
             None => [0.0; invar_sdk::MAX_INPUTS],

@@ -28,7 +28,7 @@ impl Plugin for Faulty {
     const READS: u64 = fields::TIME;
     const WRITES: u64 = fields::REFERENCE;
 
-    fn create(c: Config, _: &Context) -> Result<Self, String> {
+    fn create(c: Config, _: &Context) -> Result<Self, invar_sdk::Error> {
         c.faults.at_create()?;
         Ok(Faulty {
             faults: c.faults,
@@ -36,7 +36,7 @@ impl Plugin for Faulty {
         })
     }
 
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), String> {
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, _: &Context) -> Result<(), invar_sdk::Error> {
         let p = match self.faults.at_tick(f.tick)? {
             Some(x) => [x; 3],
             None => self.point,

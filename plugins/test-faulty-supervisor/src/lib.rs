@@ -27,7 +27,7 @@ impl Plugin for Faulty {
     const READS: u64 = fields::TIME | fields::STATE | fields::U_NOMINAL | fields::ROWS;
     const WRITES: u64 = fields::U_CORRECTED;
 
-    fn create(faults: Faults, ctx: &Context) -> Result<Self, String> {
+    fn create(faults: Faults, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         faults.at_create()?;
         let mode = Mode::Sampled {
             dt: ctx.info().dt,
@@ -48,7 +48,7 @@ impl Plugin for Faulty {
         })
     }
 
-    fn tick(&mut self, f: &mut Frame, _: RowSlot, ctx: &Context) -> Result<(), String> {
+    fn tick(&mut self, f: &mut Frame, _: RowSlot, ctx: &Context) -> Result<(), invar_sdk::Error> {
         if let Some(x) = self.faults.at_tick(f.tick)? {
             f.u_corrected = [x; invar_sdk::MAX_INPUTS];
             return Ok(());

@@ -41,10 +41,10 @@ pub struct Config {
     pub gamma: f64,
 }
 
-fn unit(name: &str, v: [f64; 3]) -> Result<[f64; 3], String> {
+fn unit(name: &str, v: [f64; 3]) -> Result<[f64; 3], invar_sdk::Error> {
     let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     if !(n.is_finite() && n > 1e-9) {
-        return Err(format!("{name} = {v:?} must be a finite, non-zero vector"));
+        return Err(invar_sdk::error!("{name} = {v:?} must be a finite, non-zero vector"));
     }
     Ok(v.map(|x| x / n))
 }
@@ -56,15 +56,15 @@ impl Constraint for ToolCone {
     const NAME: &'static core::ffi::CStr = c"tool-cone";
     const READS: u64 = fields::ROBOT;
 
-    fn create(c: Config, ctx: &Context) -> Result<Self, String> {
+    fn create(c: Config, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         if ctx.supervised() != Supervised::Joints {
             return Err("tool-cone is a row on the joints: use it with `supervised = \"joints\"`".into());
         }
         if !(c.angle > 0.0 && c.angle < std::f64::consts::PI) {
-            return Err(format!("angle = {} must be in (0, π)", c.angle));
+            return Err(invar_sdk::error!("angle = {} must be in (0, π)", c.angle));
         }
         if !(c.gamma.is_finite() && c.gamma < 0.0) {
-            return Err(format!("gamma = {} must be negative and finite", c.gamma));
+            return Err(invar_sdk::error!("gamma = {} must be negative and finite", c.gamma));
         }
         Ok(ToolCone {
             axis: unit("axis", c.axis)?,
@@ -80,7 +80,7 @@ impl Constraint for ToolCone {
         vec!["cone".into()]
     }
 
-    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), invar_sdk::Error> {
         let n = f.dof as usize;
         let r = &f.tool_rotation;
         let a: [f64; 3] = std::array::from_fn(|i| (0..3).map(|k| r[i][k] * self.axis[k]).sum());

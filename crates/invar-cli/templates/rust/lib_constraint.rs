@@ -37,16 +37,16 @@ impl Constraint for {{Type}} {
     const NAME: &'static core::ffi::CStr = c"{{name}}";
     const READS: u64 = fields::STATE;
 
-    fn create(c: Config, ctx: &Context) -> Result<Self, String> {
+    fn create(c: Config, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         if ctx.inputs() != 3 {
-            return Err(format!("a plane bounds a 3-D point; the supervised system has {} inputs", ctx.inputs()));
+            return Err(invar_sdk::error!("a plane bounds a 3-D point; the supervised system has {} inputs", ctx.inputs()));
         }
         let norm = c.normal.iter().map(|v| v * v).sum::<f64>().sqrt();
         if !(norm.is_finite() && norm > 0.0) {
-            return Err("key `normal`: must be a non-zero vector".into());
+            return Err(invar_sdk::Error::at_key("normal", "must be a non-zero vector"));
         }
         if !(c.gamma.is_finite() && c.gamma < 0.0) {
-            return Err(format!("key `gamma`: {} must be negative", c.gamma));
+            return Err(invar_sdk::Error::at_key("gamma", format!("{} must be negative", c.gamma)));
         }
         Ok({{Type}} {
             normal: c.normal.map(|v| v / norm),
@@ -59,7 +59,7 @@ impl Constraint for {{Type}} {
         vec!["plane".into()]
     }
 
-    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), String> {
+    fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), invar_sdk::Error> {
         let dot = |v: &[f64]| self.normal.iter().zip(v).map(|(n, v)| n * v).sum::<f64>();
         let row = &mut out[0];
         *row = AbiRow::EMPTY;

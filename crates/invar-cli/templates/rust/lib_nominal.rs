@@ -33,18 +33,18 @@ impl Nominal for {{Type}} {
     const NAME: &'static core::ffi::CStr = c"{{name}}";
     const READS: u64 = fields::STATE | fields::REFERENCE;
 
-    fn create(c: Config, _ctx: &Context) -> Result<Self, String> {
+    fn create(c: Config, _ctx: &Context) -> Result<Self, invar_sdk::Error> {
         if !(c.kp.is_finite() && c.kp > 0.0) {
-            return Err(format!("key `kp`: {} must be positive", c.kp));
+            return Err(invar_sdk::Error::at_key("kp", format!("{} must be positive", c.kp)));
         }
         let kd = c.kd.unwrap_or(2.0 * c.kp.sqrt());
         if !(kd.is_finite() && kd >= 0.0) {
-            return Err(format!("key `kd`: {kd} must be non-negative"));
+            return Err(invar_sdk::Error::at_key("kd", format!("{kd} must be non-negative")));
         }
         Ok({{Type}} { kp: c.kp, kd })
     }
 
-    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), String> {
+    fn nominal(&mut self, f: &Frame, u: &mut [f64]) -> Result<(), invar_sdk::Error> {
         for (i, u) in u.iter_mut().enumerate() {
             *u = self.kp * (f.reference_position[i] - f.state_position[i])
                 + self.kd * (f.reference_velocity[i] - f.state_velocity[i])

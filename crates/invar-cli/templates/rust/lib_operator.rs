@@ -37,12 +37,12 @@ impl Operator for {{Type}} {
     const NAME: &'static core::ffi::CStr = c"{{name}}";
     const READS: u64 = fields::ROBOT;
 
-    fn create(c: Config, _ctx: &Context) -> Result<Self, String> {
+    fn create(c: Config, _ctx: &Context) -> Result<Self, invar_sdk::Error> {
         if !(c.stiffness.is_finite() && c.stiffness >= 0.0) {
-            return Err(format!("key `stiffness`: {} must be non-negative", c.stiffness));
+            return Err(invar_sdk::Error::at_key("stiffness", format!("{} must be non-negative", c.stiffness)));
         }
         if !(c.max_force.is_finite() && c.max_force >= 0.0) {
-            return Err(format!("key `max_force`: {} must be non-negative", c.max_force));
+            return Err(invar_sdk::Error::at_key("max_force", format!("{} must be non-negative", c.max_force)));
         }
         Ok({{Type}} {
             point: c.point,
@@ -51,7 +51,7 @@ impl Operator for {{Type}} {
         })
     }
 
-    fn force(&mut self, f: &Frame) -> Result<[f64; 3], String> {
+    fn force(&mut self, f: &Frame) -> Result<[f64; 3], invar_sdk::Error> {
         let mut force = [0.0; 3];
         for (i, v) in force.iter_mut().enumerate() {
             *v = self.stiffness * (self.point[i] - f.tool_position[i]);

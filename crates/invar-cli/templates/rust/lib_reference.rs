@@ -36,15 +36,15 @@ impl Reference for {{Type}} {
     type Config = Config;
     const NAME: &'static core::ffi::CStr = c"{{name}}";
 
-    fn create(c: Config, ctx: &Context) -> Result<Self, String> {
+    fn create(c: Config, ctx: &Context) -> Result<Self, invar_sdk::Error> {
         if ctx.inputs() != 3 {
-            return Err(format!("a circle is a 3-D path; the supervised system has {} inputs", ctx.inputs()));
+            return Err(invar_sdk::error!("a circle is a 3-D path; the supervised system has {} inputs", ctx.inputs()));
         }
         if !(c.radius.is_finite() && c.radius > 0.0) {
-            return Err(format!("key `radius`: {} must be positive", c.radius));
+            return Err(invar_sdk::Error::at_key("radius", format!("{} must be positive", c.radius)));
         }
         if !(c.period.is_finite() && c.period > 0.0) {
-            return Err(format!("key `period`: {} must be positive", c.period));
+            return Err(invar_sdk::Error::at_key("period", format!("{} must be positive", c.period)));
         }
         Ok({{Type}} {
             center: c.center,
@@ -53,7 +53,7 @@ impl Reference for {{Type}} {
         })
     }
 
-    fn reference(&mut self, t: f64, out: &mut [[f64; MAX_INPUTS]; 3]) -> Result<(), String> {
+    fn reference(&mut self, t: f64, out: &mut [[f64; MAX_INPUTS]; 3]) -> Result<(), invar_sdk::Error> {
         let (s, c) = (self.omega * t).sin_cos();
         let (r, w) = (self.radius, self.omega);
         out[0][..3].copy_from_slice(&[self.center[0] + r * c, self.center[1], self.center[2] + r * s]);

@@ -32,14 +32,14 @@ impl Supervisor for {{Type}} {
     const NAME: &'static core::ffi::CStr = c"{{name}}";
     const READS: u64 = fields::U_NOMINAL | fields::ROWS;
 
-    fn create(c: Config, _ctx: &Context) -> Result<Self, String> {
+    fn create(c: Config, _ctx: &Context) -> Result<Self, invar_sdk::Error> {
         if !(c.brake_time.is_finite() && c.brake_time > 0.0) {
-            return Err(format!("key `brake_time`: {} must be positive", c.brake_time));
+            return Err(invar_sdk::Error::at_key("brake_time", format!("{} must be positive", c.brake_time)));
         }
         Ok({{Type}} { brake_time: c.brake_time })
     }
 
-    fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<SupervisorStatus, String> {
+    fn supervise(&mut self, f: &Frame, u: &mut [f64]) -> Result<SupervisorStatus, invar_sdk::Error> {
         let k = u.len();
         u.copy_from_slice(&f.u_nominal[..k]);
         let mut status = SupervisorStatus {

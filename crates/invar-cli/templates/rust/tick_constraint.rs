@@ -26,5 +26,5 @@ fn refuses_a_zero_normal_naming_it() {
         .create("normal = [0.0, 0.0, 0.0]\noffset = 0.0\ngamma = -1.0")
         .err()
         .unwrap();
-    assert!(e.contains("normal"), "{e}");
+    assert_eq!(e.key(), Some("normal"), "{e}");
 }

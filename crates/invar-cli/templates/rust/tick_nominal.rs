@@ -19,5 +19,5 @@ fn pulls_the_state_toward_the_reference() {
 #[test]
 fn refuses_a_bad_gain_naming_it() {
     let e = Harness::of::<NominalPlugin<{{Type}}>>().create("kp = -1.0").err().unwrap();
-    assert!(e.contains("kp"), "{e}");
+    assert_eq!(e.key(), Some("kp"), "{e}");
 }

@@ -27,5 +27,5 @@ fn refuses_a_bad_radius_naming_it() {
         .create("center = [0.0, 0.0, 0.0]\nradius = 0.0\nperiod = 1.0")
         .err()
         .unwrap();
-    assert!(e.contains("radius"), "{e}");
+    assert_eq!(e.key(), Some("radius"), "{e}");
 }

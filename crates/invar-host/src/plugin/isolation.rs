@@ -16,7 +16,7 @@
 //! declaration (code that runs at load time runs in the host), and snapshots are not offered
 //! across the boundary yet.
 
-use crate::plugin::{Declaration, blank_result, create_error, load_declaration};
+use crate::plugin::{CallError, CreateError, Declaration, blank_result, create_error, load_declaration};
 use invar_abi::{AbiRow, CreateInfo, CreateResult, Frame, LogLevel, MAX_ROWS, RowSlot};
 use std::cell::RefCell;
 use std::io::{Read, Write};
@@ -102,18 +102,21 @@ impl Remote {
         info: &CreateInfo,
         budget: Duration,
         create_budget: Duration,
-    ) -> Result<(Remote, CreateResult), String> {
-        let (program, args) = worker.split_first().ok_or("no worker program")?;
+    ) -> Result<(Remote, CreateResult), CreateError> {
+        let failed = |e: CallError| CreateError::config_from_wire(&e.0).unwrap_or(CreateError::Failed(e.0));
+        let (program, args) = worker
+            .split_first()
+            .ok_or_else(|| CreateError::Failed("no worker program".into()))?;
         let mut child = Command::new(program)
             .args(args)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()
-            .map_err(|e| format!("cannot start the plugin worker {program}: {e}"))?;
+            .map_err(|e| CreateError::Failed(format!("cannot start the plugin worker {program}: {e}")))?;
         let (Some(to), Some(from)) = (child.stdin.take(), child.stdout.take()) else {
             let _ = child.kill();
-            return Err("the plugin worker has no pipes".into());
+            return Err(CreateError::Failed("the plugin worker has no pipes".into()));
         };
         let mut remote = Remote {
             child,
@@ -150,11 +153,13 @@ impl Remote {
                 scene_path,
             ],
         );
-        sent.map_err(|e| remote.died(&format!("create could not be sent ({e})")))?;
-        let (a, b) = remote.reply(create_budget, "create")?;
+        if let Err(e) = sent {
+            return Err(failed(remote.died(&format!("create could not be sent ({e})"))));
+        }
+        let (a, b) = remote.reply(create_budget, "create").map_err(failed)?;
         let payload = &remote.buf[a..b];
         if payload.len() != std::mem::size_of::<CreateResult>() {
-            return Err(remote.died("create's reply has the wrong size"));
+            return Err(failed(remote.died("create's reply has the wrong size")));
         }
         // SAFETY: the payload holds exactly a `CreateResult`'s bytes, plain data for which any
         // bit pattern is valid (its instance pointer is the worker's and is never used here).
@@ -163,17 +168,17 @@ impl Remote {
     }
 
     /// One tick of the remote plugin on `frame` (its head and rows in use go there and back).
-    pub(crate) fn tick(&mut self, frame: &mut Frame) -> Result<(), String> {
+    pub(crate) fn tick(&mut self, frame: &mut Frame) -> Result<(), CallError> {
         self.call(b'T', "tick", frame)
     }
 
     /// The remote constraint set's pure `evaluate` on `frame` (as [`Remote::tick`]).
-    pub(crate) fn evaluate(&mut self, frame: &mut Frame) -> Result<(), String> {
+    pub(crate) fn evaluate(&mut self, frame: &mut Frame) -> Result<(), CallError> {
         self.call(b'E', "evaluate", frame)
     }
 
     /// Sends `frame` with `tag` and puts the reply's frame in its place.
-    fn call(&mut self, tag: u8, doing: &str, frame: &mut Frame) -> Result<(), String> {
+    fn call(&mut self, tag: u8, doing: &str, frame: &mut Frame) -> Result<(), CallError> {
         if self.dead {
             return Err("its worker process has ended".into());
         }
@@ -194,7 +199,7 @@ impl Remote {
 
     /// Waits up to `limit` for the reply to `doing`, forwarding log lines; where its payload
     /// lies in `buf`, or the fault (the worker is killed on a timeout or a broken reply).
-    fn reply(&mut self, limit: Duration, doing: &str) -> Result<(usize, usize), String> {
+    fn reply(&mut self, limit: Duration, doing: &str) -> Result<(usize, usize), CallError> {
         self.limit = limit;
         let deadline = Instant::now() + limit;
         loop {
@@ -228,11 +233,11 @@ impl Remote {
                     let code = i32::from_le_bytes([code[0], code[1], code[2], code[3]]);
                     if code != 0 {
                         let error = String::from_utf8_lossy(error).into_owned();
-                        return Err(if error.is_empty() {
+                        return Err(CallError(if error.is_empty() {
                             format!("{doing} returned error code {code}")
                         } else {
                             error
-                        });
+                        }));
                     }
                     let start = payload.as_ptr() as usize - body.as_ptr() as usize;
                     let range = (start, start + payload.len());
@@ -245,7 +250,7 @@ impl Remote {
     }
 
     /// Fills `buf` from the worker by `deadline`, polling the pipe.
-    fn read_until(&mut self, buf: &mut [u8], deadline: Instant, doing: &str) -> Result<(), String> {
+    fn read_until(&mut self, buf: &mut [u8], deadline: Instant, doing: &str) -> Result<(), CallError> {
         let mut filled = 0;
         while filled < buf.len() {
             let left = deadline.saturating_duration_since(Instant::now());
@@ -286,7 +291,7 @@ impl Remote {
     }
 
     /// Kills the worker (if it still runs) and says how it ended, after `what`.
-    fn died(&mut self, what: &str) -> String {
+    fn died(&mut self, what: &str) -> CallError {
         self.dead = true;
         let _ = self.child.kill();
         let how = match self.child.wait() {
@@ -300,7 +305,7 @@ impl Remote {
             }
             Err(e) => format!("could not be waited for ({e})"),
         };
-        format!("{what} (worker {how})")
+        CallError(format!("{what} (worker {how})"))
     }
 }
 
@@ -352,7 +357,7 @@ pub fn serve() -> i32 {
     let decl: Declaration = match load_declaration(Path::new(&*String::from_utf8_lossy(path))) {
         Ok(d) => d,
         Err(e) => {
-            reply(1, &e, &[]);
+            reply(1, &e.to_string(), &[]);
             return 1;
         }
     };
@@ -378,7 +383,7 @@ pub fn serve() -> i32 {
     let error = if status.is_ok() {
         String::new()
     } else {
-        create_error(status, &result)
+        create_error(status, &result).to_wire()
     };
     reply(code, &error, as_bytes(&result, std::mem::size_of::<CreateResult>()));
     if !status.is_ok() || result.instance.is_null() {

@@ -3,10 +3,13 @@
 //! Libraries are loaded once per path and never unloaded (their code may run until the process
 //! ends). The declaration's version and size are read before anything else. Its parts:
 //! `isolation` (a plugin in a worker process, client and worker), `watchdog` (a call that
-//! never returns ends the run).
+//! never returns ends the run), `error` (why a load, a create or a call failed).
 
+mod error;
 pub(crate) mod isolation;
 pub(crate) mod watchdog;
+
+pub use error::{CallError, CreateError, LoadError};
 
 use invar_abi::{
     ABI_VERSION, CreateFn, CreateInfo, CreateResult, DECLARATION_SYMBOL, DeclarationFn, DestroyFn, ERROR_BYTES,
@@ -91,10 +94,11 @@ static LIBRARIES: Mutex<Option<HashMap<PathBuf, Declaration>>> = Mutex::new(None
 
 /// Loads `path` (once per canonical path) and checks its declaration. The error explains what is
 /// wrong: missing file or symbol, ABI version or declaration size mismatch, bad kind or name.
-pub fn load_declaration(path: &Path) -> Result<Declaration, String> {
-    let canonical = path
-        .canonicalize()
-        .map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+pub fn load_declaration(path: &Path) -> Result<Declaration, LoadError> {
+    let canonical = path.canonicalize().map_err(|e| LoadError::Open {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
     let mut guard = LIBRARIES.lock().unwrap_or_else(|p| p.into_inner());
     let cache = guard.get_or_insert_with(HashMap::new);
     if let Some(d) = cache.get(&canonical) {
@@ -102,22 +106,22 @@ pub fn load_declaration(path: &Path) -> Result<Declaration, String> {
     }
     // SAFETY: loading a library runs its initialisers; plugin libraries are trusted code the
     // scene names explicitly, resolved only from the scene directory and the plugin directories.
-    let library = unsafe { libloading::Library::new(&canonical) }
-        .map_err(|e| format!("cannot load {}: {e}", canonical.display()))?;
+    let library = unsafe { libloading::Library::new(&canonical) }.map_err(|e| LoadError::Load {
+        path: canonical.clone(),
+        reason: e.to_string(),
+    })?;
     // Never unloaded: the library's code may run (and its instances live) until the process ends.
     let library: &'static libloading::Library = Box::leak(Box::new(library));
     // SAFETY: the symbol's type is fixed by the ABI (`DeclarationFn`); a library exporting the
     // name with another type is not an Invar plugin and breaks the ABI contract.
-    let get: libloading::Symbol<'static, DeclarationFn> = unsafe { library.get(DECLARATION_SYMBOL) }.map_err(|_| {
-        format!(
-            "{} is not an Invar plugin: it does not export `invar_plugin_declaration`",
-            canonical.display()
-        )
-    })?;
+    let get: libloading::Symbol<'static, DeclarationFn> =
+        unsafe { library.get(DECLARATION_SYMBOL) }.map_err(|_| LoadError::NoDeclaration {
+            path: canonical.clone(),
+        })?;
     // SAFETY: calling the exported declaration function takes no arguments and returns a pointer.
     let ptr = unsafe { get() };
     if ptr.is_null() {
-        return Err("the plugin returned a null declaration".into());
+        return Err(LoadError::NullDeclaration);
     }
     // Version and size first, read as plain u32s before the rest of the struct is trusted.
     // SAFETY: every declaration of every ABI version starts with these two u32 fields.
@@ -128,28 +132,23 @@ pub fn load_declaration(path: &Path) -> Result<Declaration, String> {
         )
     };
     if version != ABI_VERSION {
-        return Err(format!(
-            "ABI version {version}, but this host speaks version {ABI_VERSION}: rebuild the plugin against this invar-abi"
-        ));
+        return Err(LoadError::Version { found: version });
     }
     let expected = std::mem::size_of::<PluginDeclaration>() as u32;
     if size != expected {
-        return Err(format!(
-            "declaration size {size} bytes, but ABI version {ABI_VERSION} declarations are {expected} bytes: the plugin was built against a different invar-abi"
-        ));
+        return Err(LoadError::DeclarationSize { found: size, expected });
     }
     // SAFETY: version and size match this host's definition, so the struct layout is ours; it
     // is static data of a library that is never unloaded.
     let raw: &'static PluginDeclaration = unsafe { &*ptr };
     if raw.frame_size != std::mem::size_of::<Frame>() as u32 {
-        return Err(format!(
-            "frame size {} bytes, host frame is {} bytes",
-            raw.frame_size,
-            std::mem::size_of::<Frame>()
-        ));
+        return Err(LoadError::FrameSize {
+            found: raw.frame_size,
+            expected: std::mem::size_of::<Frame>(),
+        });
     }
     if PluginKind::from_raw(raw.kind).is_none() {
-        return Err(format!("unknown plugin kind {}", raw.kind));
+        return Err(LoadError::Kind(raw.kind));
     }
     // SAFETY: the declaration is 'static and its name is a pointer into the library, which is
     // never unloaded.
@@ -164,10 +163,7 @@ pub fn load_declaration(path: &Path) -> Result<Declaration, String> {
         .filter(|(_, m)| *m)
         .map(|(n, _)| *n)
         .collect();
-        return Err(format!(
-            "the declaration's {} entry point is null (every plugin needs create, tick and destroy)",
-            missing.join(", ")
-        ));
+        return Err(LoadError::EntryPoints(missing));
     };
     let d = Declaration {
         raw,
@@ -190,9 +186,9 @@ pub fn load_declaration(path: &Path) -> Result<Declaration, String> {
 /// `name` is null or points to at least one readable byte; if it holds no NUL within its first
 /// [`NAME_BYTES`] bytes, those bytes must be readable (true of any string in a library's data,
 /// short of one ending at the last bytes of a mapping).
-unsafe fn bounded_name(name: *const std::ffi::c_char) -> Result<String, String> {
+unsafe fn bounded_name(name: *const std::ffi::c_char) -> Result<String, LoadError> {
     if name.is_null() {
-        return Err("the declaration has no name".into());
+        return Err(LoadError::Name("the declaration has no name".into()));
     }
     let mut bytes = Vec::with_capacity(NAME_BYTES);
     for i in 0..NAME_BYTES {
@@ -200,13 +196,13 @@ unsafe fn bounded_name(name: *const std::ffi::c_char) -> Result<String, String> 
         // contract above).
         let b = unsafe { *name.add(i) } as u8;
         if b == 0 {
-            return String::from_utf8(bytes).map_err(|_| "the plugin name is not UTF-8".into());
+            return String::from_utf8(bytes).map_err(|_| LoadError::Name("the plugin name is not UTF-8".into()));
         }
         bytes.push(b);
     }
-    Err(format!(
+    Err(LoadError::Name(format!(
         "the plugin name has no terminating NUL within {NAME_BYTES} bytes (names are shorter than {NAME_BYTES} bytes)"
-    ))
+    )))
 }
 
 /// Per-instance context of the logging callback: the entry name and its last error message.
@@ -288,8 +284,10 @@ pub(crate) fn blank_result(reads: u64) -> CreateResult {
     }
 }
 
-/// The message of a failed `create` (`status`, with the plugin's text in `out.error`).
-pub(crate) fn create_error(status: Status, out: &CreateResult) -> String {
+/// Why `create` failed (`status`, with the plugin's text in `out.error`): the ABI's
+/// ``key `KEY`: …`` (the SDK's, or a C plugin's `invar_config_error`) is read here, once, into
+/// [`CreateError::Config`].
+pub(crate) fn create_error(status: Status, out: &CreateResult) -> CreateError {
     let msg = c_text(&out.error);
     let what = if status == Status::PANIC {
         "panicked in create"
@@ -298,18 +296,14 @@ pub(crate) fn create_error(status: Status, out: &CreateResult) -> String {
     } else {
         "create failed"
     };
-    if let Some(rest) = msg.strip_prefix("key `")
-        && let Some((key, tail)) = rest.split_once("`: ")
-    {
-        // A config error tied to a key (the SDK's, or a C plugin's `key `KEY`: …`): the key
-        // is what matters, and the host locates it.
-        format!("key '{key}': {tail}")
+    if let Some(e) = CreateError::config_from_wire(&msg) {
+        e
     } else if msg.is_empty() {
-        what.to_string()
+        CreateError::Failed(what.to_string())
     } else if msg.starts_with("panicked") {
-        msg
+        CreateError::Failed(msg)
     } else {
-        format!("{what}: {msg}")
+        CreateError::Failed(format!("{what}: {msg}"))
     }
 }
 
@@ -326,7 +320,7 @@ impl Instance {
         config: &str,
         mut info: CreateInfo,
         row_offset: u32,
-    ) -> Result<Instance, String> {
+    ) -> Result<Instance, CreateError> {
         let log = Box::new(LogContext {
             plugin: entry_name.to_string(),
             last_error: RefCell::new(String::new()),
@@ -348,7 +342,7 @@ impl Instance {
         config: &str,
         mut info: CreateInfo,
         row_offset: u32,
-    ) -> Result<Instance, String> {
+    ) -> Result<Instance, CreateError> {
         let Isolated {
             worker,
             library,
@@ -379,19 +373,19 @@ impl Instance {
         log: Box<LogContext>,
         row_offset: u32,
         remote: Option<crate::plugin::isolation::Remote>,
-    ) -> Result<Instance, String> {
+    ) -> Result<Instance, CreateError> {
         if !status.is_ok() {
             return Err(create_error(status, &out));
         }
         // A remote instance's pointer is the worker's (the worker checked it); never used here.
         if remote.is_none() && out.instance.is_null() {
-            return Err("create returned no instance".into());
+            return Err(CreateError::Failed("create returned no instance".into()));
         }
         if out.reads & !decl.reads() != 0 {
-            return Err(format!(
+            return Err(CreateError::Failed(format!(
                 "create says the instance reads fields (bits {:#x}) its declaration does not",
                 out.reads & !decl.reads()
-            ));
+            )));
         }
         let count = out.row_count.min(MAX_ROWS as u32);
         let row_names = (0..count as usize).map(|i| c_text(&out.row_names[i])).collect();
@@ -420,7 +414,7 @@ impl Instance {
     }
 
     /// One tick; on failure the plugin's last error message.
-    pub fn tick(&mut self, frame: &mut Frame) -> Result<(), String> {
+    pub fn tick(&mut self, frame: &mut Frame) -> Result<(), CallError> {
         if let Some(remote) = &mut self.remote {
             return remote.tick(frame);
         }
@@ -443,7 +437,7 @@ impl Instance {
 
     /// A constraint set's rows for `frame`'s state, into its slot, without advancing the
     /// instance (the ABI's `evaluate`); `None` if the plugin has no `evaluate`.
-    pub fn evaluate(&mut self, frame: &mut Frame) -> Option<Result<(), String>> {
+    pub fn evaluate(&mut self, frame: &mut Frame) -> Option<Result<(), CallError>> {
         let evaluate: EvaluateFn = self.decl.raw.evaluate?;
         if let Some(remote) = &mut self.remote {
             return Some(remote.evaluate(frame));
@@ -484,20 +478,20 @@ impl Instance {
         }
     }
 
-    fn last_error(&self, status: Status, doing: &str) -> String {
+    fn last_error(&self, status: Status, doing: &str) -> CallError {
         let msg = self.log.last_error.borrow().clone();
-        if status == Status::NO_SNAPSHOT {
+        CallError(if status == Status::NO_SNAPSHOT {
             format!("does not support snapshots (its {doing} says it keeps state it cannot save)")
         } else if msg.is_empty() {
             format!("{doing} returned error code {}", status.code)
         } else {
             msg
-        }
+        })
     }
 
     /// The state the instance carries between ticks (`save_state`); an error if the plugin has
     /// no `save_state` or cannot save. Not for the tick path: it allocates.
-    pub fn save_state(&mut self) -> Result<Vec<u8>, String> {
+    pub fn save_state(&mut self) -> Result<Vec<u8>, CallError> {
         if self.remote.is_some() {
             return Err("does not support snapshots (it runs in a worker process)".into());
         }
@@ -523,7 +517,7 @@ impl Instance {
     }
 
     /// Restores what [`Instance::save_state`] returned.
-    pub fn load_state(&mut self, state: &[u8]) -> Result<(), String> {
+    pub fn load_state(&mut self, state: &[u8]) -> Result<(), CallError> {
         if self.remote.is_some() {
             return Err("does not support snapshots (it runs in a worker process)".into());
         }

@@ -344,9 +344,9 @@ impl Scene {
             return Scene::parse(path, text);
         }
         let (patched_text, patched) =
-            crate::scene::overrides::apply(&text, overrides).map_err(|message| HostError::Scene {
+            crate::scene::overrides::apply(&text, overrides).map_err(|e| HostError::Scene {
                 at: Location::file(&path),
-                message,
+                message: e.to_string(),
             })?;
         Scene::parse_patched(path, patched_text, Some(patched))
     }

@@ -24,18 +24,18 @@ pub struct Override {
 }
 
 impl FromStr for Override {
-    type Err = String;
+    type Err = OverrideError;
 
-    fn from_str(s: &str) -> Result<Override, String> {
+    fn from_str(s: &str) -> Result<Override, OverrideError> {
         let (path, value) = s
             .split_once('=')
-            .ok_or_else(|| format!("--set {s}: expected PATH=VALUE, e.g. plugins.pd.config.kp=150"))?;
+            .ok_or_else(|| refused(s, "expected PATH=VALUE, e.g. plugins.pd.config.kp=150"))?;
         let (path, value) = (path.trim(), value.trim());
         if path.is_empty() || path.split('.').any(str::is_empty) {
-            return Err(format!("--set {s}: the path `{path}` has an empty component"));
+            return Err(refused(s, format!("the path `{path}` has an empty component")));
         }
         if value.is_empty() {
-            return Err(format!("--set {s}: no value after `=`"));
+            return Err(refused(s, "no value after `=`"));
         }
         // TOML as it is; anything else as a string.
         let value = if toml::from_str::<toml::Table>(&format!("v = {value}")).is_ok() {
@@ -100,7 +100,7 @@ enum Edit {
 }
 
 /// `text` with `overrides` applied in order, and the record of what changed.
-pub(crate) fn apply(text: &str, overrides: &[Override]) -> Result<(String, Patched), String> {
+pub(crate) fn apply(text: &str, overrides: &[Override]) -> Result<(String, Patched), OverrideError> {
     let mut current = text.to_string();
     let mut patched = Patched {
         original: text.to_string(),
@@ -117,7 +117,7 @@ pub(crate) fn apply(text: &str, overrides: &[Override]) -> Result<(String, Patch
         // insertion where another was inserted goes before it).
         let (start, inside) = patched.original_offset(range.start);
         if replaces && inside.is_some() {
-            return Err(format!("--set {o}: that value is already set by an earlier --set"));
+            return Err(refused(o, "that value is already set by an earlier --set"));
         }
         let end = start + (range.end - range.start);
         current.replace_range(range, &insert);
@@ -134,8 +134,8 @@ pub(crate) fn apply(text: &str, overrides: &[Override]) -> Result<(String, Patch
 }
 
 /// The edit that sets `o` in `text`.
-fn locate(text: &str, o: &Override) -> Result<Edit, String> {
-    let doc = DeTable::parse(text).map_err(|e| format!("the scene does not parse: {}", e.message()))?;
+fn locate(text: &str, o: &Override) -> Result<Edit, OverrideError> {
+    let doc = DeTable::parse(text).map_err(|e| OverrideError::Scene(e.message().to_string()))?;
     let parts: Vec<&str> = o.path.split('.').collect();
     let mut table: &DeTable<'_> = doc.get_ref();
     // Whether every table so far is a plain table reachable by a `[a.b]` header.
@@ -146,10 +146,12 @@ fn locate(text: &str, o: &Override) -> Result<Edit, String> {
         let last = i + 1 == parts.len();
         let Some((_, v)) = table.iter().find(|(k, _)| k.get_ref() == key) else {
             return insert(text, table, &parts, i, &o.value, plain).ok_or_else(|| {
-                format!(
-                    "--set {o}: cannot add `{}` here (no table `{}` to add it to)",
-                    key,
-                    parts[..i].join(".")
+                refused(
+                    o,
+                    format!(
+                        "cannot add `{key}` here (no table `{}` to add it to)",
+                        parts[..i].join(".")
+                    ),
                 )
             });
         };
@@ -163,14 +165,17 @@ fn locate(text: &str, o: &Override) -> Result<Edit, String> {
                 let next = parts[i + 1];
                 let element = element(a, next).ok_or_else(|| {
                     let names: Vec<String> = a.iter().filter_map(name_of).collect();
-                    if names.is_empty() {
-                        format!("--set {o}: `{key}` has no element `{next}` (it has {})", a.len())
-                    } else {
-                        format!(
-                            "--set {o}: no {key} entry named or numbered `{next}`; the names are: {}",
-                            names.join(", ")
-                        )
-                    }
+                    refused(
+                        o,
+                        if names.is_empty() {
+                            format!("`{key}` has no element `{next}` (it has {})", a.len())
+                        } else {
+                            format!(
+                                "no {key} entry named or numbered `{next}`; the names are: {}",
+                                names.join(", ")
+                            )
+                        },
+                    )
                 })?;
                 i += 1;
                 if i + 1 == parts.len() {
@@ -178,19 +183,43 @@ fn locate(text: &str, o: &Override) -> Result<Edit, String> {
                 }
                 match element.get_ref() {
                     DeValue::Table(t) => table = t,
-                    _ => return Err(format!("--set {o}: `{}` is not a table", parts[..=i].join("."))),
+                    _ => return Err(refused(o, format!("`{}` is not a table", parts[..=i].join(".")))),
                 }
             }
             _ => {
-                return Err(format!(
-                    "--set {o}: `{}` is a value, not a table",
-                    parts[..=i].join(".")
+                return Err(refused(
+                    o,
+                    format!("`{}` is a value, not a table", parts[..=i].join(".")),
                 ));
             }
         }
         i += 1;
     }
-    Err(format!("--set {o}: empty path"))
+    Err(refused(o, "empty path"))
+}
+
+/// Why a `--set` cannot be applied.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum OverrideError {
+    /// The override itself: ill-formed, or naming a path the scene cannot take.
+    #[error("--set {given}: {reason}")]
+    Refused {
+        /// The override as given (`PATH=VALUE`).
+        given: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The scene's text (before the overrides) does not parse.
+    #[error("the scene does not parse: {0}")]
+    Scene(String),
+}
+
+/// [`OverrideError::Refused`].
+fn refused(given: impl std::fmt::Display, reason: impl Into<String>) -> OverrideError {
+    OverrideError::Refused {
+        given: given.to_string(),
+        reason: reason.into(),
+    }
 }
 
 /// Element `which` (an index, or the `name` of a table in it) of array `a`.
@@ -262,7 +291,7 @@ fn insert(text: &str, table: &DeTable<'_>, parts: &[&str], i: usize, value: &str
 mod tests {
     use super::*;
 
-    fn set(text: &str, sets: &[&str]) -> Result<String, String> {
+    fn set(text: &str, sets: &[&str]) -> Result<String, OverrideError> {
         let o: Vec<Override> = sets.iter().map(|s| s.parse().unwrap()).collect();
         apply(text, &o).map(|(t, _)| t)
     }
@@ -324,15 +353,20 @@ mod tests {
 
     #[test]
     fn bad_paths_are_errors_naming_them() {
+        // The override and the reason as data, the text as the user reads it.
+        let reason = |e: OverrideError| match e {
+            OverrideError::Refused { reason, .. } => reason,
+            e => panic!("{e}"),
+        };
         let e = set(SCENE, &["plugins.pid.config.kp=1"]).unwrap_err();
-        assert!(
-            e.contains("no plugins entry named or numbered `pid`; the names are: pd, sup"),
-            "{e}"
+        assert_eq!(
+            e.to_string(),
+            "--set plugins.pid.config.kp=1: no plugins entry named or numbered `pid`; the names are: pd, sup"
         );
         let e = set(SCENE, &["dt.x=1"]).unwrap_err();
-        assert!(e.contains("`dt` is a value, not a table"), "{e}");
+        assert_eq!(reason(e), "`dt` is a value, not a table");
         let e = set(SCENE, &["kp=1", "kp=2"]).unwrap_err();
-        assert!(e.contains("already set"), "{e}");
+        assert!(reason(e).contains("already set"));
         assert!("novalue".parse::<Override>().is_err());
         assert!("a..b=1".parse::<Override>().is_err());
     }

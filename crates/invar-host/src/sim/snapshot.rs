@@ -40,9 +40,9 @@ impl Simulation {
             let plugin = if s.faulted {
                 None
             } else {
-                Some(s.instance.save_state().map_err(|message| HostError::Snapshot {
+                Some(s.instance.save_state().map_err(|e| HostError::Snapshot {
                     plugin: s.name.clone(),
-                    message,
+                    message: e.0,
                 })?)
             };
             slots.push(SlotState {
@@ -71,9 +71,9 @@ impl Simulation {
         }
         for (s, saved) in self.slots.iter_mut().zip(&snap.slots) {
             if let Some(state) = &saved.plugin {
-                s.instance.load_state(state).map_err(|message| HostError::Snapshot {
+                s.instance.load_state(state).map_err(|e| HostError::Snapshot {
                     plugin: s.name.clone(),
-                    message,
+                    message: e.0,
                 })?;
             }
             s.faulted = saved.faulted;

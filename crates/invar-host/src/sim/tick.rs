@@ -85,7 +85,7 @@ impl Simulation {
             let result = slot.instance.tick(&mut self.scratch);
             let took = start.elapsed();
             let failure = match result {
-                Err(e) => Some(e),
+                Err(e) => Some(e.0),
                 Ok(()) if took > self.call_budget => Some(format!(
                     "its tick took {:.1} ms, beyond the budget of {} ms ([limits] call_budget_ms); its output is discarded",
                     took.as_secs_f64() * 1e3,
@@ -229,7 +229,7 @@ impl Simulation {
             }
             let trespass = self.run.guard.check(&mut self.frame, s, slot.kind, slot.instance.slot);
             let failure = match (result, trespass) {
-                (Err(e), _) => Some(e),
+                (Err(e), _) => Some(e.0),
                 (Ok(()), Some(t)) => Some(t),
                 (Ok(()), None) if took > self.call_budget => Some(format!(
                     "its tick took {:.1} ms, beyond the budget of {} ms ([limits] call_budget_ms); its output is discarded",

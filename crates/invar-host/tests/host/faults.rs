@@ -198,7 +198,8 @@ fn what_faults_a_plugin_in_the_host_fails_the_sdk_harness_too() {
         let e = h
             .tick()
             .err()
-            .unwrap_or_else(|| panic!("{config}: the harness passed it"));
+            .unwrap_or_else(|| panic!("{config}: the harness passed it"))
+            .to_string();
         assert!(e.contains(want), "{config}: {e}");
         assert!(
             fault.message.contains(&e),

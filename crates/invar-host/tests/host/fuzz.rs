@@ -4,7 +4,7 @@
 //! (and, where the value is in the file, its line and column); a run's report has no NaN.
 //!
 //! `cargo test` runs a fixed-seed budget of 300 mutants. The long campaign:
-//! `INVAR_FUZZ_CASES=10000 cargo test --release -p invar-host --test fuzz -- --nocapture`.
+//! `INVAR_FUZZ_CASES=10000 cargo test --release -p invar-host --test host fuzz -- --nocapture`.
 
 use invar_host::{RunOptions, Scene, Simulation};
 use proptest::prelude::*;

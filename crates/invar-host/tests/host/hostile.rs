@@ -97,7 +97,8 @@ fn a_name_without_its_nul_is_refused_within_the_bound() {
         return;
     };
     let e = invar_host::load_declaration(&lib).err().expect("refused");
-    assert!(e.contains("no terminating NUL within 48 bytes"), "{e}");
+    assert!(matches!(e, invar_host::LoadError::Name(_)), "{e:?}");
+    assert!(e.to_string().contains("no terminating NUL within 48 bytes"), "{e}");
 }
 
 #[test]

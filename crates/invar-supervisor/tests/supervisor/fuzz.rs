@@ -4,7 +4,7 @@
 //! u_nom, well-formed rows) never error and always give a finite output.
 //!
 //! `cargo test` runs a fixed-seed budget of 2 000 cases. The long campaign:
-//! `INVAR_FUZZ_CASES=100000 cargo test --release -p invar-supervisor --test fuzz -- --nocapture`.
+//! `INVAR_FUZZ_CASES=100000 cargo test --release -p invar-supervisor --test supervisor fuzz -- --nocapture`.
 
 use invar_supervisor::{Discretization, Mode, Row, Supervisor, SupervisorConfig};
 use proptest::prelude::*;

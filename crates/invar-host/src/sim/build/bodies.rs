@@ -50,9 +50,9 @@ pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start) -> Result<Bodies, H
     let body_shapes = if obstacles.is_empty() {
         invar_geometry::BodyShapes::default()
     } else {
-        invar_geometry::BodyShapes::new(&arm.robot, &arm.chain).map_err(|message| HostError::Robot {
+        invar_geometry::BodyShapes::new(&arm.robot, &arm.chain).map_err(|e| HostError::Robot {
             at: arm.at.clone(),
-            message,
+            message: e.to_string(),
         })?
     };
     plant.add_obstacles(&body_shapes, &obstacles);

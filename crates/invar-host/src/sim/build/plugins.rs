@@ -95,15 +95,15 @@ pub(super) fn load(
         let kind = entry.kind.get_ref().0;
         let at = scene.location(entry.path.span().start);
         let label = entry.name.clone().unwrap_or_else(|| entry.path.get_ref().clone());
-        let path = find_library(entry, scene, &dirs).map_err(|message| HostError::Plugin {
+        let path = find_library(entry, scene, &dirs, |message| HostError::Plugin {
             at: at.clone(),
             plugin: label.clone(),
             message,
         })?;
-        let decl = load_declaration(&path).map_err(|message| HostError::Plugin {
+        let decl = load_declaration(&path).map_err(|e| HostError::Plugin {
             at: at.clone(),
             plugin: label,
-            message,
+            message: e.to_string(),
         })?;
         let name = entry.name.clone().unwrap_or_else(|| decl.name());
         let err = |message: String| HostError::Plugin {
@@ -111,7 +111,7 @@ pub(super) fn load(
             plugin: name.clone(),
             message,
         };
-        check_declaration(&decl, kind).map_err(&err)?;
+        check_declaration(&decl, kind, err)?;
         if kind == Kind::Supervisor {
             supervisors += 1;
             if supervisors > 1 {
@@ -176,11 +176,16 @@ pub(super) fn load(
     Ok(out)
 }
 
-/// The first of the entry's candidate files that exists.
-fn find_library(entry: &PluginEntry, scene: &Scene, dirs: &[PathBuf]) -> Result<PathBuf, String> {
+/// The first of the entry's candidate files that exists (else `err` of why not).
+fn find_library(
+    entry: &PluginEntry,
+    scene: &Scene,
+    dirs: &[PathBuf],
+    err: impl Fn(String) -> HostError,
+) -> Result<PathBuf, HostError> {
     let candidates = plugin_candidates(entry.path.get_ref(), &scene.dir(), dirs);
     candidates.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
-        format!(
+        err(format!(
             "library not found; looked for {} (a bare name such as `invar_plugin_pd` means the \
              file {}; add the directory that holds it with --plugin-dir or to the \
              {} variable, or give a path relative to the scene)",
@@ -191,27 +196,28 @@ fn find_library(entry: &PluginEntry, scene: &Scene, dirs: &[PathBuf]) -> Result<
                 .join(", "),
             crate::scene::library_file_name("invar_plugin_pd"),
             crate::sim::PLUGIN_PATH_VAR
-        )
+        ))
     })
 }
 
-/// The library declares the kind the scene says and writes only within that kind's output.
-fn check_declaration(decl: &Declaration, kind: Kind) -> Result<(), String> {
+/// The library declares the kind the scene says and writes only within that kind's output
+/// (else `err` of what it declares).
+fn check_declaration(decl: &Declaration, kind: Kind, err: impl Fn(String) -> HostError) -> Result<(), HostError> {
     if decl.kind() != kind {
-        return Err(format!(
+        return Err(err(format!(
             "the scene says kind `{}` but the library declares `{}`",
             kind.name(),
             decl.kind().name()
-        ));
+        )));
     }
     let extra = decl.writes() & !kind.writes();
     if extra != 0 {
-        return Err(format!(
+        return Err(err(format!(
             "a {} plugin may write only {}, but it declares writing {}",
             kind.name(),
             group_names(kind.writes()),
             group_names(extra)
-        ));
+        )));
     }
     Ok(())
 }
@@ -268,7 +274,7 @@ fn create(
             None => Instance::create(decl, name, &config, info, row_offset),
         },
         Isolation::Process => {
-            let worker = plugin_worker(options, dirs).map_err(|message| HostError::Plugin {
+            let worker = plugin_worker(options, dirs, |message| HostError::Plugin {
                 at: at.clone(),
                 plugin: name.to_string(),
                 message,
@@ -282,9 +288,10 @@ fn create(
             Instance::create_isolated(decl, &isolated, name, &config, info, row_offset)
         }
     };
-    created.map_err(|message| HostError::Plugin {
-        // An error the SDK tied to a key (`key `waypoints[2]`: …`) is located at it.
-        at: config_key(&message)
+    created.map_err(|e| HostError::Plugin {
+        // An error the plugin tied to a config key is located at it.
+        at: e
+            .key_path()
             .and_then(|key| {
                 let mut path = vec!["plugins".to_string(), index.to_string(), "config".to_string()];
                 path.extend(key);
@@ -294,15 +301,21 @@ fn create(
             })
             .unwrap_or(config_at),
         plugin: name.to_string(),
-        message,
+        message: e.to_string(),
     })
 }
+
 /// Placeholder until [`Instance::create`] installs the host's callback.
 unsafe extern "C" fn dummy_log(_: *mut std::ffi::c_void, _: u32, _: *const u8, _: usize) {}
 
 /// The program (and arguments) that runs a process-isolated plugin: the run's own choice, else
-/// `invar-plugin-worker` from the plugin directories (cargo builds it next to the plugins).
-fn plugin_worker(options: &RunOptions, dirs: &[std::path::PathBuf]) -> Result<Vec<String>, String> {
+/// `invar-plugin-worker` from the plugin directories (cargo builds it next to the plugins);
+/// else `err` of where it looked.
+fn plugin_worker(
+    options: &RunOptions,
+    dirs: &[PathBuf],
+    err: impl Fn(String) -> HostError,
+) -> Result<Vec<String>, HostError> {
     if !options.plugin_worker.is_empty() {
         return Ok(options.plugin_worker.clone());
     }
@@ -312,29 +325,13 @@ fn plugin_worker(options: &RunOptions, dirs: &[std::path::PathBuf]) -> Result<Ve
         .find(|p| p.is_file())
         .map(|p| vec![p.display().to_string()])
         .ok_or_else(|| {
-            format!(
+            err(format!(
                 "isolation = \"process\" needs the {name} executable (cargo build -p invar-host --bins), \
                  or `invar`, which runs it itself; looked in {}",
                 dirs.iter()
                     .map(|d| d.display().to_string())
                     .collect::<Vec<_>>()
                     .join(", ")
-            )
+            ))
         })
-}
-
-/// The key path of a config error tied to a key (`key 'gains.kd': …`, `key 'waypoints[2]': …`),
-/// as scene path components (`gains`, `kd`; `waypoints`, `2`).
-fn config_key(message: &str) -> Option<Vec<String>> {
-    let rest = message.strip_prefix("key '")?;
-    let key = &rest[..rest.find("': ")?];
-    let mut out = Vec::new();
-    for part in key.split('.') {
-        let mut pieces = part.split('[');
-        out.push(pieces.next()?.to_string());
-        for index in pieces {
-            out.push(index.strip_suffix(']')?.to_string());
-        }
-    }
-    Some(out)
 }
