@@ -37,6 +37,7 @@ fn shipped_plugin_dirs() -> Vec<std::path::PathBuf> {
     }
     dirs
 }
+mod gamma_cmd;
 mod plugin_cmd;
 mod robot_cmd;
 mod run_cmd;
@@ -64,6 +65,8 @@ enum Command {
     Run(run_cmd::RunArgs),
     /// Validate a scene and its plugin wiring without running it.
     Check(run_cmd::CheckArgs),
+    /// The braking (|γ|) each row of a scene can count on from the arm's torque limits.
+    Gamma(gamma_cmd::GammaArgs),
     /// Inspect a robot description.
     #[command(subcommand)]
     Robot(robot_cmd::RobotCommand),
@@ -103,6 +106,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run_cmd::run(args),
         Command::Check(args) => run_cmd::check(args),
+        Command::Gamma(args) => gamma_cmd::gamma(args),
         Command::Robot(cmd) => robot_cmd::run(cmd),
         Command::Plugins(args) => plugin_cmd::list(args),
         Command::Plugin(cmd) => plugin_cmd::run(cmd),

@@ -100,7 +100,7 @@ fn watchdog(report: Option<PathBuf>, checkpoint: Arc<Mutex<Option<Report>>>) -> 
     Watchdog::start(on_hang).context("starting the watchdog thread")
 }
 
-fn options(plugin_dir: &[PathBuf], duration: Option<f64>, realtime: bool) -> RunOptions {
+pub(crate) fn options(plugin_dir: &[PathBuf], duration: Option<f64>, realtime: bool) -> RunOptions {
     let mut dirs = plugin_dir.to_vec();
     dirs.extend(crate::shipped_plugin_dirs());
     // Process-isolated plugins run in this same executable (`invar plugin-worker`).

@@ -37,6 +37,7 @@ pub use scene::{
     PlantSection, PluginEntry, RecordingSection, Scene, SceneFile, SceneKind, SensorSection, Supervised,
     VelocitySensing, library_file_name, plugin_candidates,
 };
+pub use sim::braking::{Braking, RowBraking};
 pub use sim::snapshot::Snapshot;
 pub use sim::{
     BRAKE_TIME_CONSTANT, ConstraintSet, PLUGIN_PATH_VAR, RunOptions, Simulation, check_scene, check_scene_with,

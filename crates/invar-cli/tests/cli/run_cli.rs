@@ -341,3 +341,28 @@ fn gates_cover_radians_and_faults_and_name_what_failed() {
     ]);
     assert!(!ok && err.contains("--fail-on-fault: 1 fault(s)"), "{err}");
 }
+
+#[test]
+fn gamma_prints_each_rows_braking_and_refuses_a_reference_scene() {
+    let (ok, out, err) = invar(&["gamma", &scene("panda_workspace.toml"), "--samples", "3000"]);
+    assert!(ok, "{out}{err}");
+    let plane = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("box/plane0"))
+        .expect("a row per line");
+    let cols: Vec<f64> = plane.split_whitespace().skip(1).map(|v| v.parse().unwrap()).collect();
+    assert_eq!(cols[0], 5.0, "{plane}");
+    assert!(cols[1] > cols[0], "{plane}");
+    // A γ beyond what the torques give: exit status 1, the row marked.
+    let (ok, out, _) = invar(&[
+        "gamma",
+        &scene("panda_workspace.toml"),
+        "--samples",
+        "3000",
+        "--set",
+        "plugins.box.config.gamma=-500.0",
+    ]);
+    assert!(!ok && out.contains("exceeds"), "{out}");
+    let (ok, _, err) = invar(&["gamma", &scene("haptic_rendering.toml")]);
+    assert!(!ok && err.contains("supervises a reference"), "{err}");
+}

@@ -3,9 +3,10 @@
 //! phases, actuate, the plant phase), `actuation` (the command into torques, the actuators'
 //! limits), `delay`, `truth` (the rows on the true state after every plant step), `fault` (the
 //! fault policy and its safe outputs), `summary` (the report), `snapshot`, `pacing`
-//! (`--realtime`).
+//! (`--realtime`), `braking` (what each row can count on from the torque limits: `invar gamma`).
 
 pub(crate) mod actuation;
+pub(crate) mod braking;
 pub(crate) mod build;
 pub(crate) mod delay;
 pub(crate) mod fault;

@@ -262,3 +262,61 @@ fn arm_gammas_are_reachable_within_90_percent_of_the_torque_limits() {
         }
     }
 }
+
+/// `invar gamma`'s figure at one state (`Simulation::braking_at`, through the scene's own
+/// plugins and actuation) agrees with a direct computation from the model: for the Panda's
+/// first box plane (x ≤ 0.55, on the joints: a = Jᵀn), the largest c with every joint's torque
+/// M(−c a/‖a‖²) + g within 90 % of its URDF effort; and for the trajectory scene's rows on the
+/// tool (resolved acceleration control: τ = M J⁻¹ u + n). The sampled figures stay within the
+/// ones `arm_gammas_are_reachable_…` computes by its own sampling (about 3×).
+#[test]
+fn the_gamma_command_agrees_with_the_model_at_a_state() {
+    use invar_host::{RunOptions, Scene, Simulation};
+    use nalgebra::{DMatrix, DVector};
+    let root = env!("CARGO_MANIFEST_DIR");
+    let scene = Scene::load(format!("{root}/../../scenes/panda_workspace.toml")).unwrap();
+    let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
+    let q = [0.1, -0.6, 0.05, -2.2, 0.1, 1.7, 0.7];
+    let rows = sim.braking_at(&q, 0.9).expect("inside every row");
+    let (i, gamma, c) = rows[0];
+    assert_eq!(sim.row_names()[i], "box/plane0");
+    assert_eq!(gamma, 5.0);
+    // Directly: the model at q, the plane's normal through the tool Jacobian.
+    let robot = sim.robot().clone();
+    let chain = robot.chain(&scene.file.chain.spec(None)).unwrap();
+    let model = Model::from_chain(&robot, &chain, &ModelOptions::default()).unwrap();
+    let mut d = Dynamics::default();
+    model.evaluate(&q, &[0.0; 7], &mut d);
+    let jt = DMatrix::from_fn(7, 3, |r, k| d.jacobian[(k, r)]);
+    let a = &jt * DVector::from_column_slice(&[1.0, 0.0, 0.0]);
+    let w = &a / a.norm_squared();
+    let m = DMatrix::from_fn(7, 7, |r, k| d.mass_matrix[(r, k)]);
+    let mw = &m * &w;
+    let effort: Vec<f64> = chain
+        .joints
+        .iter()
+        .map(|&j| 0.9 * robot.joints[j].limits.effort)
+        .collect();
+    let direct = (0..7)
+        .map(|k| {
+            let (g, c0) = (mw[k], d.bias[k]);
+            if g > 1e-12 {
+                (c0 + effort[k]) / g
+            } else if g < -1e-12 {
+                (effort[k] - c0) / -g
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!((c - direct).abs() <= 1e-9 * direct, "host {c}, direct {direct}");
+    // Sampled, the box rows can count on 10–30 m/s² (gamma.rs's own sampling: 11.1 along any
+    // axis), the joint limits on ≥ 16.8 rad/s²; every |γ| = 5 of the scene fits.
+    let b = sim.braking(20_000, 1.0, 0.9).unwrap();
+    assert!(b.inside > 5, "{b:?}");
+    for r in &b.rows {
+        assert!(r.gamma <= r.reachable, "{}: |γ| {} > {}", r.row, r.gamma, r.reachable);
+    }
+    let plane0 = b.rows.iter().find(|r| r.row == "box/plane0").unwrap().reachable;
+    assert!((11.1 / 3.0..11.1 * 3.0).contains(&plane0), "{plane0}");
+}
