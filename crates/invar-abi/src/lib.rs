@@ -309,6 +309,33 @@ pub struct CreateInfo {
     pub scene_path_len: usize,
 }
 
+impl CreateInfo {
+    /// The info for an arm of `dof` joints supervised as `supervised` with `inputs` inputs at
+    /// period `dt`: every joint unbounded (no limits, speed or effort; revolute), the first
+    /// row at 0, no scene, `log` with no context. The host and the SDK's harness fill in the
+    /// rest.
+    pub fn new(dt: f64, dof: u32, inputs: u32, supervised: Supervised, log: LogFn) -> CreateInfo {
+        CreateInfo {
+            dt,
+            dof,
+            inputs,
+            supervised: supervised as u32,
+            row_offset: 0,
+            joint_lower: [f64::NEG_INFINITY; MAX_DOF],
+            joint_upper: [f64::INFINITY; MAX_DOF],
+            joint_velocity: [f64::INFINITY; MAX_DOF],
+            joint_effort: [f64::INFINITY; MAX_DOF],
+            joint_prismatic: [0; MAX_DOF],
+            log,
+            log_context: core::ptr::null_mut(),
+            scene: core::ptr::null(),
+            scene_len: 0,
+            scene_path: core::ptr::null(),
+            scene_path_len: 0,
+        }
+    }
+}
+
 /// What `create` hands back.
 #[repr(C)]
 pub struct CreateResult {

@@ -110,28 +110,7 @@ pub fn run(cmd: NewCommand) -> Result<()> {
 
 fn new_plugin(args: &PluginArgs) -> Result<()> {
     let name = args.name.as_str();
-    ensure!(
-        name.len() <= 40
-            && name.starts_with(|c: char| c.is_ascii_lowercase())
-            && name
-                .chars()
-                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_' || c == '-'),
-        "plugin name `{name}`: expected lower case letters, digits, `_` and `-`, starting with a letter, \
-         at most 40 characters"
-    );
-    let lib = name.replace('-', "_");
-    let dir = args.path.clone().unwrap_or_else(|| PathBuf::from(name));
-    if dir.exists() {
-        let empty = std::fs::read_dir(&dir)
-            .with_context(|| format!("{} exists and is not a directory", dir.display()))?
-            .next()
-            .is_none();
-        ensure!(
-            empty,
-            "{} exists and is not empty; choose another --path",
-            dir.display()
-        );
-    }
+    let (lib, dir) = target(args)?;
     let root = source_tree()?;
     let invar = std::env::current_exe()
         .and_then(|p| p.canonicalize())
@@ -190,20 +169,7 @@ fn new_plugin(args: &PluginArgs) -> Result<()> {
                 },
             )
     };
-    // The scene: the shipped plugins, with the user's in its kind's place (a constraint set
-    // and an operator come in addition).
-    let mut plugins = String::new();
-    for (k, kind) in PluginKind::ALL.iter().enumerate() {
-        let shipped = templates::SHIPPED.get(k).copied();
-        if *kind == args.kind {
-            if *kind == PluginKind::Constraint {
-                plugins.push_str(templates::SHIPPED[k]);
-            }
-            plugins.push_str(templates::MINE[k]);
-        } else if let Some(s) = shipped {
-            plugins.push_str(s);
-        }
-    }
+    let plugins = scene_plugins(args.kind);
     let scene = fill(&templates::SCENE.replace("{{plugins}}", &plugins));
 
     let files: Vec<(&str, String)> = match args.lang {
@@ -234,6 +200,65 @@ fn new_plugin(args: &PluginArgs) -> Result<()> {
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
     }
 
+    next_steps(args, &dir, &files, &root, &run_line);
+    Ok(())
+}
+
+/// The plugin's library name and its directory, which must not exist or be empty.
+fn target(args: &PluginArgs) -> Result<(String, PathBuf)> {
+    let name = args.name.as_str();
+    ensure!(
+        name.len() <= 40
+            && name.starts_with(|c: char| c.is_ascii_lowercase())
+            && name
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_' || c == '-'),
+        "plugin name `{name}`: expected lower case letters, digits, `_` and `-`, starting with a letter, \
+         at most 40 characters"
+    );
+    let lib = name.replace('-', "_");
+    let dir = args.path.clone().unwrap_or_else(|| PathBuf::from(name));
+    if dir.exists() {
+        let empty = std::fs::read_dir(&dir)
+            .with_context(|| format!("{} exists and is not a directory", dir.display()))?
+            .next()
+            .is_none();
+        ensure!(
+            empty,
+            "{} exists and is not empty; choose another --path",
+            dir.display()
+        );
+    }
+    Ok((lib, dir))
+}
+
+/// The scene's plugin entries: the shipped plugins, with the user's in its kind's place (a
+/// constraint set and an operator come in addition).
+fn scene_plugins(mine: PluginKind) -> String {
+    let mut plugins = String::new();
+    for (k, kind) in PluginKind::ALL.iter().enumerate() {
+        let shipped = templates::SHIPPED.get(k).copied();
+        if *kind == mine {
+            if *kind == PluginKind::Constraint {
+                plugins.push_str(templates::SHIPPED[k]);
+            }
+            plugins.push_str(templates::MINE[k]);
+        } else if let Some(s) = shipped {
+            plugins.push_str(s);
+        }
+    }
+    plugins
+}
+
+/// What was created and the commands to run next.
+fn next_steps(
+    args: &PluginArgs,
+    dir: &std::path::Path,
+    files: &[(&str, String)],
+    root: &std::path::Path,
+    run_line: &str,
+) {
+    let name = args.name.as_str();
     let lang = match args.lang {
         Lang::Rust => "Rust",
         Lang::C => "C",
@@ -243,7 +268,7 @@ fn new_plugin(args: &PluginArgs) -> Result<()> {
         args.kind.name(),
         dir.display()
     );
-    for (file, _) in &files {
+    for (file, _) in files {
         if !file.starts_with('.') {
             println!("    {file}");
         }
@@ -263,7 +288,6 @@ fn new_plugin(args: &PluginArgs) -> Result<()> {
             println!("  make test");
         }
     }
-    Ok(())
 }
 
 /// The Invar source tree this binary was built from: the generated crate depends on its SDK

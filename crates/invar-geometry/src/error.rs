@@ -26,9 +26,9 @@ pub enum ShapeError {
     /// Its mesh's URI did not resolve.
     #[error(transparent)]
     Unresolved(Box<invar_robot::UnresolvedMesh>),
-    /// Its mesh file cannot be read (the reader's message).
-    #[error("{0}")]
-    Mesh(String),
+    /// Its mesh file cannot be read.
+    #[error(transparent)]
+    Mesh(Box<invar_robot::MeshError>),
     /// Its mesh's vertices span no volume.
     #[error("the mesh {} has no convex hull ({vertices} vertices, all on a plane or fewer than four)", path.display())]
     NoHull {

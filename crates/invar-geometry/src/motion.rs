@@ -1,7 +1,7 @@
 //! How an obstacle moves: not at all, at a constant velocity, or along a clamped spline
 //! through timed waypoints (at rest at its ends). Translation only.
 
-use invar_sdk::spline::Path3;
+use invar_spline::Path3;
 use nalgebra::Vector3;
 
 /// An obstacle's translation over time.

@@ -17,7 +17,7 @@
 
 use crate::error::GeometryError;
 use crate::motion::Motion;
-use invar_sdk::spline::Path3;
+use invar_spline::Path3;
 use nalgebra::{Isometry3, Unit, Vector3};
 use parry3d_f64::shape::SharedShape;
 use std::path::Path;
@@ -101,131 +101,155 @@ fn finite_positive(v: Option<f64>, i: usize, key: &str, shape: &str) -> Result<f
     }
 }
 
+/// Obstacle `i`'s shape (a mesh file relative to `scene_dir`), its pose in the obstacle's own
+/// frame and whether it is a half-space; a key its shape does not take is an error.
+fn shape_of(
+    spec: &ObstacleSpec,
+    i: usize,
+    scene_dir: &Path,
+) -> Result<(SharedShape, Isometry3<f64>, bool), GeometryError> {
+    let err = |key: &str, m: String| GeometryError::obstacle(i, key, m);
+    let unused = |keys: &[(&str, bool)]| -> Result<(), GeometryError> {
+        match keys.iter().find(|(_, given)| *given) {
+            Some((k, _)) => Err(err(k, format!("a {} has no `{k}`", spec.shape))),
+            None => Ok(()),
+        }
+    };
+    let (s, r, l, n, f) = (
+        spec.size.is_some(),
+        spec.radius.is_some(),
+        spec.length.is_some(),
+        spec.normal.is_some(),
+        spec.file.is_some() || spec.scale.is_some(),
+    );
+    let mut local = Isometry3::identity();
+    let mut halfspace = false;
+    let shape = match spec.shape.as_str() {
+        "box" => {
+            unused(&[("radius", r), ("length", l), ("normal", n), ("file", f)])?;
+            let size = spec
+                .size
+                .ok_or_else(|| err("shape", "a box needs `size` = [x, y, z] (m)".into()))?;
+            if size.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(err(
+                    "size",
+                    format!("{size:?}: every edge must be positive and finite (m)"),
+                ));
+            }
+            SharedShape::cuboid(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0)
+        }
+        "sphere" => {
+            unused(&[("size", s), ("length", l), ("normal", n), ("file", f)])?;
+            SharedShape::ball(finite_positive(spec.radius, i, "radius", "sphere")?)
+        }
+        "capsule" | "cylinder" => {
+            unused(&[("size", s), ("normal", n), ("file", f)])?;
+            let radius = finite_positive(spec.radius, i, "radius", &spec.shape)?;
+            let length = finite_positive(spec.length, i, "length", &spec.shape)?;
+            if spec.shape == "capsule" {
+                SharedShape::capsule_z(length / 2.0, radius)
+            } else {
+                let (shape, turn) = crate::shape_for(&invar_robot::Geometry::Cylinder { radius, length })
+                    .map_err(|m| err("shape", m.to_string()))?;
+                local = turn;
+                shape
+            }
+        }
+        "halfspace" => {
+            unused(&[("size", s), ("radius", r), ("length", l), ("file", f)])?;
+            let nv = spec
+                .normal
+                .ok_or_else(|| err("shape", "a halfspace needs `normal` = [x, y, z] (outward)".into()))?;
+            let v = Vector3::from(nv);
+            if !(v.iter().all(|x| x.is_finite()) && v.norm() > 0.0) {
+                return Err(err("normal", format!("{nv:?} must be a non-zero finite vector")));
+            }
+            halfspace = true;
+            SharedShape::halfspace(crate::vec_to_parry(&Unit::new_normalize(v)))
+        }
+        "mesh" => {
+            unused(&[("size", s), ("radius", r), ("length", l), ("normal", n)])?;
+            let file = spec
+                .file
+                .as_ref()
+                .ok_or_else(|| err("shape", "a mesh needs `file` (STL, OBJ or COLLADA)".into()))?;
+            let scale = Vector3::from(spec.scale.unwrap_or([1.0; 3]));
+            if !scale.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= MAX_LENGTH) {
+                return Err(err(
+                    "scale",
+                    format!("{scale:?}: must be positive and at most {MAX_LENGTH}"),
+                ));
+            }
+            let g = invar_robot::Geometry::Mesh {
+                uri: file.clone(),
+                path: Ok(scene_dir.join(file)),
+                scale,
+            };
+            crate::shape_for(&g).map_err(|m| err("file", m.to_string()))?.0
+        }
+        other => {
+            return Err(err(
+                "shape",
+                format!("unknown shape `{other}`: expected box, sphere, capsule, cylinder, halfspace or mesh"),
+            ));
+        }
+    };
+    Ok((shape, local, halfspace))
+}
+
+/// Obstacle `i`'s motion: fixed, a constant velocity or a spline through waypoints (a
+/// half-space does not move).
+fn motion_of(spec: &ObstacleSpec, i: usize, halfspace: bool) -> Result<Motion, GeometryError> {
+    let err = |key: &str, m: String| GeometryError::obstacle(i, key, m);
+    let motion = match (&spec.velocity, &spec.waypoints) {
+        (Some(_), Some(_)) => return Err(err("waypoints", "give `velocity` or `waypoints`, not both".into())),
+        (Some(v), None) => Motion::Velocity(Vector3::from(finite3(i, "velocity", Some(*v))?)),
+        (None, Some(w)) => {
+            if spec.position.is_some() {
+                return Err(err(
+                    "position",
+                    "with `waypoints` the first waypoint is the position".into(),
+                ));
+            }
+            if halfspace {
+                return Err(err("waypoints", "a halfspace does not move".into()));
+            }
+            Motion::Spline(Path3::through(w).map_err(|m| err("waypoints", m.to_string()))?)
+        }
+        (None, None) => Motion::Fixed,
+    };
+    if halfspace && spec.velocity.is_some() {
+        return Err(err("velocity", "a halfspace does not move".into()));
+    }
+    Ok(motion)
+}
+
+/// A 3-vector key of obstacle `i` (default zeros), finite and within ±1000.
+fn finite3(i: usize, key: &str, v: Option<[f64; 3]>) -> Result<[f64; 3], GeometryError> {
+    let v = v.unwrap_or([0.0; 3]);
+    if v.iter().all(|x| x.is_finite() && x.abs() <= 1e3) {
+        Ok(v)
+    } else {
+        Err(GeometryError::obstacle(
+            i,
+            key,
+            format!("{v:?} must be finite and within ±1000"),
+        ))
+    }
+}
+
 impl Obstacle {
     /// Builds obstacle `index` of the scene (`scene_dir` resolves a mesh file). Errors name
     /// the key.
     pub fn new(spec: &ObstacleSpec, index: usize, scene_dir: &Path) -> Result<Obstacle, GeometryError> {
-        let i = index;
-        let err = |key: &str, m: String| GeometryError::obstacle(i, key, m);
         if spec.name.is_empty() {
-            return Err(err("name", "must not be empty".into()));
+            return Err(GeometryError::obstacle(index, "name", "must not be empty"));
         }
-        let unused = |keys: &[(&str, bool)]| -> Result<(), GeometryError> {
-            match keys.iter().find(|(_, given)| *given) {
-                Some((k, _)) => Err(err(k, format!("a {} has no `{k}`", spec.shape))),
-                None => Ok(()),
-            }
-        };
-        let (s, r, l, n, f) = (
-            spec.size.is_some(),
-            spec.radius.is_some(),
-            spec.length.is_some(),
-            spec.normal.is_some(),
-            spec.file.is_some() || spec.scale.is_some(),
-        );
-        let mut local = Isometry3::identity();
-        let mut halfspace = false;
-        let shape = match spec.shape.as_str() {
-            "box" => {
-                unused(&[("radius", r), ("length", l), ("normal", n), ("file", f)])?;
-                let size = spec
-                    .size
-                    .ok_or_else(|| err("shape", "a box needs `size` = [x, y, z] (m)".into()))?;
-                if size.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-                    return Err(err(
-                        "size",
-                        format!("{size:?}: every edge must be positive and finite (m)"),
-                    ));
-                }
-                SharedShape::cuboid(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0)
-            }
-            "sphere" => {
-                unused(&[("size", s), ("length", l), ("normal", n), ("file", f)])?;
-                SharedShape::ball(finite_positive(spec.radius, i, "radius", "sphere")?)
-            }
-            "capsule" | "cylinder" => {
-                unused(&[("size", s), ("normal", n), ("file", f)])?;
-                let radius = finite_positive(spec.radius, i, "radius", &spec.shape)?;
-                let length = finite_positive(spec.length, i, "length", &spec.shape)?;
-                if spec.shape == "capsule" {
-                    SharedShape::capsule_z(length / 2.0, radius)
-                } else {
-                    let (shape, turn) = crate::shape_for(&invar_robot::Geometry::Cylinder { radius, length })
-                        .map_err(|m| err("shape", m.to_string()))?;
-                    local = turn;
-                    shape
-                }
-            }
-            "halfspace" => {
-                unused(&[("size", s), ("radius", r), ("length", l), ("file", f)])?;
-                let nv = spec
-                    .normal
-                    .ok_or_else(|| err("shape", "a halfspace needs `normal` = [x, y, z] (outward)".into()))?;
-                let v = Vector3::from(nv);
-                if !(v.iter().all(|x| x.is_finite()) && v.norm() > 0.0) {
-                    return Err(err("normal", format!("{nv:?} must be a non-zero finite vector")));
-                }
-                halfspace = true;
-                SharedShape::halfspace(crate::vec_to_parry(&Unit::new_normalize(v)))
-            }
-            "mesh" => {
-                unused(&[("size", s), ("radius", r), ("length", l), ("normal", n)])?;
-                let file = spec
-                    .file
-                    .as_ref()
-                    .ok_or_else(|| err("shape", "a mesh needs `file` (STL, OBJ or COLLADA)".into()))?;
-                let scale = Vector3::from(spec.scale.unwrap_or([1.0; 3]));
-                if !scale.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= MAX_LENGTH) {
-                    return Err(err(
-                        "scale",
-                        format!("{scale:?}: must be positive and at most {MAX_LENGTH}"),
-                    ));
-                }
-                let g = invar_robot::Geometry::Mesh {
-                    uri: file.clone(),
-                    path: Ok(scene_dir.join(file)),
-                    scale,
-                };
-                crate::shape_for(&g).map_err(|m| err("file", m.to_string()))?.0
-            }
-            other => {
-                return Err(err(
-                    "shape",
-                    format!("unknown shape `{other}`: expected box, sphere, capsule, cylinder, halfspace or mesh"),
-                ));
-            }
-        };
-        let finite3 = |key: &str, v: Option<[f64; 3]>| -> Result<[f64; 3], GeometryError> {
-            let v = v.unwrap_or([0.0; 3]);
-            if v.iter().all(|x| x.is_finite() && x.abs() <= 1e3) {
-                Ok(v)
-            } else {
-                Err(err(key, format!("{v:?} must be finite and within ±1000")))
-            }
-        };
-        let motion = match (&spec.velocity, &spec.waypoints) {
-            (Some(_), Some(_)) => return Err(err("waypoints", "give `velocity` or `waypoints`, not both".into())),
-            (Some(v), None) => Motion::Velocity(Vector3::from(finite3("velocity", Some(*v))?)),
-            (None, Some(w)) => {
-                if spec.position.is_some() {
-                    return Err(err(
-                        "position",
-                        "with `waypoints` the first waypoint is the position".into(),
-                    ));
-                }
-                if halfspace {
-                    return Err(err("waypoints", "a halfspace does not move".into()));
-                }
-                Motion::Spline(Path3::through(w).map_err(|m| err("waypoints", m.to_string()))?)
-            }
-            (None, None) => Motion::Fixed,
-        };
-        if halfspace && spec.velocity.is_some() {
-            return Err(err("velocity", "a halfspace does not move".into()));
-        }
+        let (shape, local, halfspace) = shape_of(spec, index, scene_dir)?;
+        let motion = motion_of(spec, index, halfspace)?;
         let pose = invar_robot::pose(
-            Some(finite3("position", spec.position)?),
-            Some(finite3("rpy", spec.rpy)?),
+            Some(finite3(index, "position", spec.position)?),
+            Some(finite3(index, "rpy", spec.rpy)?),
         ) * local;
         Ok(Obstacle {
             name: spec.name.clone(),

@@ -24,7 +24,7 @@ pub fn shape_for(g: &Geometry) -> Result<(SharedShape, Isometry3<f64>), crate::S
                 .as_ref()
                 .map_err(|e| crate::ShapeError::Unresolved(Box::new(e.clone())))?;
             let points: Vec<_> = invar_robot::mesh_vertices(path, scale)
-                .map_err(crate::ShapeError::Mesh)?
+                .map_err(|e| crate::ShapeError::Mesh(Box::new(e)))?
                 .iter()
                 .map(|p| crate::vec_to_parry(&p.coords))
                 .collect();

@@ -21,7 +21,7 @@ pub use error::{HostError, Location};
 pub use invar_abi::check::group_names;
 pub use measure::histogram::Histogram;
 pub use measure::unit::in_units;
-pub use plugin::isolation::serve as serve_plugin_worker;
+pub use plugin::isolation::worker::serve as serve_plugin_worker;
 pub use plugin::watchdog::{Call, Hang, Watchdog};
 pub use plugin::{CallError, CreateError, Declaration, Instance, Isolated, LoadError, load_declaration};
 pub use report::Granted;

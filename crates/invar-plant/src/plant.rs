@@ -1,7 +1,7 @@
 //! The rapier multibody built from a [`SerialChain`], and its step.
 
 use crate::convert::{pose_from_rapier, pose_to_rapier, vec_from_rapier, vec_to_rapier, x_to};
-use invar_robot::{Geometry, MAX_DOF, Robot, RobotError, SerialChain};
+use invar_robot::{Geometry, Joint, MAX_DOF, Robot, RobotError, SerialChain};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
 
@@ -157,27 +157,7 @@ impl Plant {
     /// Builds the plant for an already extracted chain, at q = 0, q̇ = 0.
     pub fn from_chain(robot: &Robot, chain: &SerialChain, options: &PlantOptions) -> Result<Plant, PlantError> {
         let n = chain.dof();
-        if n == 0 {
-            return Err(PlantError::Option {
-                option: "robot",
-                reason: "the chain has no movable joint".into(),
-            });
-        }
-        if !(options.dt.is_finite() && options.dt > 0.0) {
-            return Err(PlantError::Option {
-                option: "dt",
-                reason: format!("{} must be positive", options.dt),
-            });
-        }
-        if options.solver_iterations == 0 {
-            return Err(PlantError::Option {
-                option: "solver_iterations",
-                reason: "must be at least 1".into(),
-            });
-        }
-        if !options.armature.is_empty() {
-            per_joint("armature", &options.armature, n)?;
-        }
+        check_options(options, n)?;
         let joints: Vec<_> = chain.joints.iter().map(|&j| &robot.joints[j]).collect();
         let damping: Vec<f64> = match &options.damping {
             Some(d) => {
@@ -199,73 +179,13 @@ impl Plant {
         world.integration_parameters.dt = options.dt;
         world.integration_parameters.num_solver_iterations = options.solver_iterations;
 
-        // Bodies: the base is fixed at the world origin; body k + 1 starts at its q = 0 pose.
-        let mut poses = vec![Isometry3::identity(); n + 1];
-        for k in 0..n {
-            poses[k + 1] = poses[k] * chain.joint_origins[k];
-        }
-        let mut bodies = Vec::with_capacity(n + 1);
-        for (b, pose) in poses.iter().enumerate() {
-            let builder = if b == 0 {
-                RigidBodyBuilder::fixed()
-            } else {
-                RigidBodyBuilder::dynamic()
-            };
-            let mut builder = builder.pose(pose_to_rapier(pose)).can_sleep(false);
-            if let Some(i) = chain.body_inertial(robot, b, |_| 1.0).filter(|_| b > 0) {
-                let props = mass_properties(&i);
-                builder = builder.additional_mass_properties(props);
-            }
-            let handle = world.insert_body(builder);
-            // Collision shapes are checked but not put into the world: with self-contacts off
-            // and nothing else to touch they take part in no contact, and as colliders they
-            // cost about 0.5 µs per step in rapier's broad and narrow phases (README).
-            for (l, _) in chain.body_links(b) {
-                let link = &robot.links[l];
-                for shape in &link.collisions {
-                    let _checked = collider_for(&link.name, &shape.geometry)?;
-                }
-            }
-            bodies.push(handle);
-        }
-
-        // Joints: rapier's revolute/prismatic DoF is about/along the local x axis, so both joint
-        // frames are turned to put x on the URDF axis.
-        let mut axes = [Vector3::x(); MAX_DOF];
-        let mut prismatic = [false; MAX_DOF];
-        let mut stops = [(f64::NEG_INFINITY, f64::INFINITY); MAX_DOF];
-        let mut handle = None;
-        for (k, j) in joints.iter().enumerate() {
-            let axis = j.axis.into_inner();
-            axes[k] = axis;
-            prismatic[k] = !j.kind.is_rotational();
-            let to_axis = x_to(&axis);
-            let o = chain.joint_origins[k];
-            let frame1 = Isometry3::from_parts(o.translation, o.rotation * to_axis);
-            let frame2 = Isometry3::from_parts(Default::default(), to_axis);
-            let (mask, dof_axis) = if prismatic[k] {
-                (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX)
-            } else {
-                (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX)
-            };
-            let mut builder = GenericJointBuilder::new(mask)
-                .local_frame1(pose_to_rapier(&frame1))
-                .local_frame2(pose_to_rapier(&frame2))
-                .contacts_enabled(false);
-            if options.joint_limits && j.limits.lower.is_finite() && j.limits.upper.is_finite() {
-                builder = builder.limits(dof_axis, [j.limits.lower, j.limits.upper]);
-                stops[k] = (j.limits.lower, j.limits.upper);
-            }
-            let h = world
-                .multibody_joints
-                .insert(bodies[k], bodies[k + 1], builder.build(), true)
-                .ok_or_else(|| PlantError::Option {
-                    option: "robot",
-                    reason: format!("rapier refused joint `{}`", j.name),
-                })?;
-            handle = Some(h);
-        }
-        let joint = handle.expect("n > 0 joints were inserted");
+        let bodies = insert_bodies(&mut world, robot, chain)?;
+        let Inserted {
+            joint,
+            axes,
+            prismatic,
+            stops,
+        } = insert_joints(&mut world, &joints, chain, &bodies, options)?;
         let mut link_ids = [0; MAX_DOF];
         {
             let (mb, _) = world.multibody_joints.get_mut(joint).expect("just inserted");
@@ -740,7 +660,7 @@ fn collider_for(link: &str, g: &Geometry) -> Result<ColliderBuilder, PlantError>
             };
             let path = path.as_ref().map_err(|e| err(e.to_string()))?;
             let points: Vec<_> = invar_robot::mesh_vertices(path, scale)
-                .map_err(&err)?
+                .map_err(|e| err(e.to_string()))?
                 .iter()
                 .map(|p| vec_to_rapier(&p.coords))
                 .collect();
@@ -752,5 +672,131 @@ fn collider_for(link: &str, g: &Geometry) -> Result<ColliderBuilder, PlantError>
                 ))
             });
         }
+    })
+}
+
+/// The options a plant of `n` joints can take: a movable joint, a positive step, at least one
+/// solver iteration, one armature per joint.
+fn check_options(options: &PlantOptions, n: usize) -> Result<(), PlantError> {
+    if n == 0 {
+        return Err(PlantError::Option {
+            option: "robot",
+            reason: "the chain has no movable joint".into(),
+        });
+    }
+    if !(options.dt.is_finite() && options.dt > 0.0) {
+        return Err(PlantError::Option {
+            option: "dt",
+            reason: format!("{} must be positive", options.dt),
+        });
+    }
+    if options.solver_iterations == 0 {
+        return Err(PlantError::Option {
+            option: "solver_iterations",
+            reason: "must be at least 1".into(),
+        });
+    }
+    if !options.armature.is_empty() {
+        per_joint("armature", &options.armature, n)?;
+    }
+    Ok(())
+}
+
+/// Inserts the chain's bodies (the base fixed at the origin, body k + 1 at its q = 0 pose, with
+/// its inertia) and checks their collision shapes.
+fn insert_bodies(
+    world: &mut PhysicsWorld,
+    robot: &Robot,
+    chain: &SerialChain,
+) -> Result<Vec<RigidBodyHandle>, PlantError> {
+    let n = chain.dof();
+    let mut poses = vec![Isometry3::identity(); n + 1];
+    for k in 0..n {
+        poses[k + 1] = poses[k] * chain.joint_origins[k];
+    }
+    let mut bodies = Vec::with_capacity(n + 1);
+    for (b, pose) in poses.iter().enumerate() {
+        let builder = if b == 0 {
+            RigidBodyBuilder::fixed()
+        } else {
+            RigidBodyBuilder::dynamic()
+        };
+        let mut builder = builder.pose(pose_to_rapier(pose)).can_sleep(false);
+        if let Some(i) = chain.body_inertial(robot, b, |_| 1.0).filter(|_| b > 0) {
+            let props = mass_properties(&i);
+            builder = builder.additional_mass_properties(props);
+        }
+        let handle = world.insert_body(builder);
+        // Collision shapes are checked but not put into the world: with self-contacts off
+        // and nothing else to touch they take part in no contact, and as colliders they
+        // cost about 0.5 µs per step in rapier's broad and narrow phases (README).
+        for (l, _) in chain.body_links(b) {
+            let link = &robot.links[l];
+            for shape in &link.collisions {
+                let _checked = collider_for(&link.name, &shape.geometry)?;
+            }
+        }
+        bodies.push(handle);
+    }
+    Ok(bodies)
+}
+
+/// What [`insert_joints`] inserted: the multibody's last joint and each joint's axis, kind and
+/// stops.
+struct Inserted {
+    joint: MultibodyJointHandle,
+    axes: [Vector3<f64>; MAX_DOF],
+    prismatic: [bool; MAX_DOF],
+    stops: [(f64, f64); MAX_DOF],
+}
+
+/// Inserts the chain's joints between consecutive bodies. Rapier's revolute/prismatic DoF is
+/// about/along the local x axis, so both joint frames are turned to put x on the URDF axis.
+fn insert_joints(
+    world: &mut PhysicsWorld,
+    joints: &[&Joint],
+    chain: &SerialChain,
+    bodies: &[RigidBodyHandle],
+    options: &PlantOptions,
+) -> Result<Inserted, PlantError> {
+    let mut axes = [Vector3::x(); MAX_DOF];
+    let mut prismatic = [false; MAX_DOF];
+    let mut stops = [(f64::NEG_INFINITY, f64::INFINITY); MAX_DOF];
+    let mut handle = None;
+    for (k, j) in joints.iter().enumerate() {
+        let axis = j.axis.into_inner();
+        axes[k] = axis;
+        prismatic[k] = !j.kind.is_rotational();
+        let to_axis = x_to(&axis);
+        let o = chain.joint_origins[k];
+        let frame1 = Isometry3::from_parts(o.translation, o.rotation * to_axis);
+        let frame2 = Isometry3::from_parts(Default::default(), to_axis);
+        let (mask, dof_axis) = if prismatic[k] {
+            (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX)
+        } else {
+            (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX)
+        };
+        let mut builder = GenericJointBuilder::new(mask)
+            .local_frame1(pose_to_rapier(&frame1))
+            .local_frame2(pose_to_rapier(&frame2))
+            .contacts_enabled(false);
+        if options.joint_limits && j.limits.lower.is_finite() && j.limits.upper.is_finite() {
+            builder = builder.limits(dof_axis, [j.limits.lower, j.limits.upper]);
+            stops[k] = (j.limits.lower, j.limits.upper);
+        }
+        let h = world
+            .multibody_joints
+            .insert(bodies[k], bodies[k + 1], builder.build(), true)
+            .ok_or_else(|| PlantError::Option {
+                option: "robot",
+                reason: format!("rapier refused joint `{}`", j.name),
+            })?;
+        handle = Some(h);
+    }
+    Ok(Inserted {
+        joint: handle.expect("n > 0 joints were inserted"),
+        axes,
+        prismatic,
+        stops,
     })
 }

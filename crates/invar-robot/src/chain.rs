@@ -200,6 +200,67 @@ impl Robot {
     /// base is not above the tool, the deepest leaf is ambiguous, a locked position is outside
     /// its joint's limits or names no joint off the path, or the chain exceeds [`MAX_DOF`].
     pub fn chain(&self, spec: &ChainSpec) -> Result<SerialChain, RobotError> {
+        let (base, tool) = self.chain_ends(spec)?;
+        // Movable joints on the path base → tool.
+        let mut on_path = vec![false; self.joints.len()];
+        let mut l = tool;
+        while l != base {
+            let Some(j) = self.links[l].parent_joint else {
+                return Err(RobotError::NotSerial(format!(
+                    "the base link `{}` is not on the path from the root to the tool link `{}`",
+                    self.links[base].name, self.links[tool].name
+                )));
+            };
+            on_path[j] = true;
+            l = self.joints[j].parent;
+        }
+        self.check_locks(spec, &on_path)?;
+        let lock_at = self.lock_positions(spec, &on_path)?;
+        let mut joints = Vec::new();
+        let mut joint_origins = Vec::new();
+        let mut locked = Vec::new();
+        let mut link_body = vec![(0usize, spec.mount); self.links.len()];
+        for (li, link) in self.links.iter().enumerate().skip(1) {
+            let ji = link.parent_joint.expect("non-root links have a parent joint");
+            let j = &self.joints[ji];
+            let (pb, ppose) = link_body[j.parent];
+            if j.kind.is_movable() && on_path[ji] {
+                joints.push(ji);
+                joint_origins.push(ppose * j.origin);
+                link_body[li] = (joints.len(), Isometry3::identity());
+            } else if let Some(q) = lock_at[ji] {
+                locked.push((ji, q));
+                link_body[li] = (pb, ppose * joint_pose(j, q));
+            } else {
+                link_body[li] = (pb, ppose * j.origin);
+            }
+        }
+        if joints.len() > MAX_DOF {
+            return Err(RobotError::TooManyJoints {
+                dof: joints.len(),
+                max: MAX_DOF,
+            });
+        }
+        let (tool_body, tool_pose) = link_body[tool];
+        if tool_body != joints.len() {
+            return Err(RobotError::NotSerial(format!(
+                "the tool link `{}` is not moved by the last movable joint",
+                self.links[tool].name
+            )));
+        }
+        Ok(SerialChain {
+            joints,
+            tool_link: tool,
+            link_body,
+            joint_origins,
+            tool: tool_pose * spec.tool_offset,
+            locked,
+        })
+    }
+
+    /// The chain's base and tool links: as `spec` names them, else the root and the deepest
+    /// leaf (which must be unique).
+    fn chain_ends(&self, spec: &ChainSpec) -> Result<(usize, usize), RobotError> {
         let depth = |mut l: usize| {
             let mut d = 0;
             while let Some(j) = self.links[l].parent_joint {
@@ -234,19 +295,12 @@ impl Robot {
             Some(name) => link(name)?,
             None => 0,
         };
-        // Movable joints on the path base → tool.
-        let mut on_path = vec![false; self.joints.len()];
-        let mut l = tool;
-        while l != base {
-            let Some(j) = self.links[l].parent_joint else {
-                return Err(RobotError::NotSerial(format!(
-                    "the base link `{}` is not on the path from the root to the tool link `{}`",
-                    self.links[base].name, self.links[tool].name
-                )));
-            };
-            on_path[j] = true;
-            l = self.joints[j].parent;
-        }
+        Ok((base, tool))
+    }
+
+    /// Every joint `spec` locks exists, is movable and off the chain, and is locked within its
+    /// limits.
+    fn check_locks(&self, spec: &ChainSpec, on_path: &[bool]) -> Result<(), RobotError> {
         for (name, q) in &spec.locked {
             let Some(ji) = self.joints.iter().position(|j| &j.name == name) else {
                 return Err(RobotError::NotSerial(format!("no joint named `{name}` to lock")));
@@ -269,6 +323,12 @@ impl Robot {
                 )));
             }
         }
+        Ok(())
+    }
+
+    /// Where each movable joint off the chain is locked (`None` on the chain and for fixed
+    /// joints).
+    fn lock_positions(&self, spec: &ChainSpec, on_path: &[bool]) -> Result<Vec<Option<f64>>, RobotError> {
         // Where each movable joint off the path is locked: as the scene says, else 0 clamped into
         // its limits; a mimic joint where its leader's lock puts it.
         let mut lock_at: Vec<Option<f64>> = self
@@ -311,46 +371,7 @@ impl Robot {
             }
             lock_at[ji] = Some(q);
         }
-        let mut joints = Vec::new();
-        let mut joint_origins = Vec::new();
-        let mut locked = Vec::new();
-        let mut link_body = vec![(0usize, spec.mount); self.links.len()];
-        for (li, link) in self.links.iter().enumerate().skip(1) {
-            let ji = link.parent_joint.expect("non-root links have a parent joint");
-            let j = &self.joints[ji];
-            let (pb, ppose) = link_body[j.parent];
-            if j.kind.is_movable() && on_path[ji] {
-                joints.push(ji);
-                joint_origins.push(ppose * j.origin);
-                link_body[li] = (joints.len(), Isometry3::identity());
-            } else if let Some(q) = lock_at[ji] {
-                locked.push((ji, q));
-                link_body[li] = (pb, ppose * joint_pose(j, q));
-            } else {
-                link_body[li] = (pb, ppose * j.origin);
-            }
-        }
-        if joints.len() > MAX_DOF {
-            return Err(RobotError::TooManyJoints {
-                dof: joints.len(),
-                max: MAX_DOF,
-            });
-        }
-        let (tool_body, tool_pose) = link_body[tool];
-        if tool_body != joints.len() {
-            return Err(RobotError::NotSerial(format!(
-                "the tool link `{}` is not moved by the last movable joint",
-                self.links[tool].name
-            )));
-        }
-        Ok(SerialChain {
-            joints,
-            tool_link: tool,
-            link_body,
-            joint_origins,
-            tool: tool_pose * spec.tool_offset,
-            locked,
-        })
+        Ok(lock_at)
     }
 }
 

@@ -133,31 +133,21 @@ fn target(url: &str) -> &str {
 }
 
 /// Reads the COLLADA document `text`.
-pub fn collada_parts(text: &str) -> Result<Vec<MeshPart>, String> {
+pub fn collada_parts(text: &str) -> Result<Vec<MeshPart>, ColladaError> {
+    collada_parts_of(text).map_err(ColladaError)
+}
+
+/// A COLLADA document that cannot be read: what is wrong in it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct ColladaError(pub String);
+
+fn collada_parts_of(text: &str) -> Result<Vec<MeshPart>, String> {
     let root = parse(text)?;
     let mut all = Vec::new();
     root.walk(&mut all);
     let by_id: HashMap<&str, &Element> = all.iter().filter_map(|e| e.attr("id").map(|id| (id, *e))).collect();
-    let asset = root.child("asset");
-    let meter = asset
-        .and_then(|a| a.child("unit"))
-        .and_then(|u| u.attr("meter"))
-        .map_or(Ok(1.0), |m| {
-            m.parse::<f64>().map_err(|_| format!("<unit meter=\"{m}\">"))
-        })?;
-    let up = asset.and_then(|a| a.child("up_axis")).map_or("Z_UP", |u| u.text.trim());
-    let mut base = Matrix4::new_scaling(meter);
-    match up {
-        "Z_UP" => {}
-        // Y up: rotate +y onto +z.
-        "Y_UP" => {
-            base = Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2).to_homogeneous() * base
-        }
-        "X_UP" => {
-            base = Rotation3::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2).to_homogeneous() * base
-        }
-        other => return Err(format!("<up_axis>{other}</up_axis>")),
-    }
+    let base = base_transform(&root)?;
     // The visual scene the document instantiates (else the first one).
     let scene = root
         .child("scene")
@@ -183,113 +173,155 @@ pub fn collada_parts(text: &str) -> Result<Vec<MeshPart>, String> {
                 .and_then(|u| by_id.get(target(u)))
                 .ok_or("an instance_geometry without its geometry")?;
             let Some(mesh) = geometry.child("mesh") else { continue };
-            // Material symbol → diffuse colour.
-            let mut colors: HashMap<&str, [f64; 4]> = HashMap::new();
-            let bound = inst.child("bind_material").and_then(|b| b.child("technique_common"));
-            for im in bound.iter().flat_map(|t| t.children("instance_material")) {
-                let color = im
-                    .attr("target")
-                    .and_then(|t| by_id.get(target(t)))
-                    .and_then(|mat| mat.child("instance_effect"))
-                    .and_then(|ie| ie.attr("url"))
-                    .and_then(|u| by_id.get(target(u)))
-                    .and_then(|effect| {
-                        let mut inner = Vec::new();
-                        effect.walk(&mut inner);
-                        inner
-                            .into_iter()
-                            .find(|e| e.name == "diffuse")
-                            .and_then(|d| d.child("color"))
-                    })
-                    .and_then(|c| c.numbers().ok())
-                    .filter(|v| v.len() == 4);
-                if let (Some(symbol), Some(c)) = (im.attr("symbol"), color) {
-                    colors.insert(symbol, [c[0], c[1], c[2], c[3]]);
-                }
-            }
+            let colors = material_colors(inst, &by_id);
             for prim in mesh
                 .children
                 .iter()
                 .filter(|c| c.name == "triangles" || c.name == "polylist")
             {
-                let inputs: Vec<&Element> = prim.children("input").collect();
-                let stride = inputs
-                    .iter()
-                    .filter_map(|i| i.attr("offset")?.parse::<usize>().ok())
-                    .max()
-                    .unwrap_or(0)
-                    + 1;
-                let vertex_input = inputs
-                    .iter()
-                    .find(|i| i.attr("semantic") == Some("VERTEX"))
-                    .ok_or("a primitive without VERTEX")?;
-                let offset: usize = vertex_input
-                    .attr("offset")
-                    .unwrap_or("0")
-                    .parse()
-                    .map_err(|_| "a bad input offset")?;
-                // VERTEX → <vertices> → its POSITION source's float_array.
-                let verts = vertex_input
-                    .attr("source")
-                    .and_then(|s| by_id.get(target(s)))
-                    .ok_or("VERTEX names no <vertices>")?;
-                let position = verts
-                    .children("input")
-                    .find(|i| i.attr("semantic") == Some("POSITION"))
-                    .and_then(|i| i.attr("source"))
-                    .and_then(|s| by_id.get(target(s)))
-                    .and_then(|src| src.child("float_array"))
-                    .ok_or("no POSITION source")?
-                    .numbers()?;
-                if position.len() % 3 != 0 {
-                    return Err("a POSITION array whose length is not a multiple of 3".into());
-                }
-                let count = position.len() / 3;
-                vertices += count;
-                if vertices > MAX_MESH_VERTICES {
-                    return Err(format!("more than {MAX_MESH_VERTICES} vertices"));
-                }
-                let positions: Vec<Point3<f64>> = position
-                    .chunks_exact(3)
-                    .map(|c| {
-                        Point3::from_homogeneous(m * nalgebra::Vector4::new(c[0], c[1], c[2], 1.0))
-                            .unwrap_or(Point3::origin())
-                    })
-                    .collect();
-                let p = prim.child("p").map_or(Ok(Vec::new()), |p| p.numbers())?;
-                let index = |k: usize| -> Result<u32, String> {
-                    let v = *p.get(k * stride + offset).ok_or("a <p> shorter than its count")?;
-                    if v < 0.0 || v as usize >= count {
-                        return Err(format!("vertex index {v} of {count}"));
-                    }
-                    Ok(v as u32)
-                };
-                let mut triangles = Vec::new();
-                if prim.name == "triangles" {
-                    for t in 0..p.len() / (3 * stride) {
-                        triangles.push([index(3 * t)?, index(3 * t + 1)?, index(3 * t + 2)?]);
-                    }
-                } else {
-                    let counts = prim.child("vcount").map_or(Ok(Vec::new()), |v| v.numbers())?;
-                    let mut k = 0;
-                    for c in counts {
-                        let c = c as usize;
-                        for i in 1..c.saturating_sub(1) {
-                            triangles.push([index(k)?, index(k + i)?, index(k + i + 1)?]);
-                        }
-                        k += c;
-                    }
-                }
-                let color = prim.attr("material").and_then(|s| colors.get(s)).copied();
-                parts.push(MeshPart {
-                    positions,
-                    triangles,
-                    color,
-                });
+                let mut part = primitive(prim, &m, &by_id, &mut vertices)?;
+                part.color = prim.attr("material").and_then(|s| colors.get(s)).copied();
+                parts.push(part);
             }
         }
     }
     Ok(parts)
+}
+
+/// The document's unit and up axis as a transform to metres, z up.
+fn base_transform(root: &Element) -> Result<Matrix4<f64>, String> {
+    let asset = root.child("asset");
+    let meter = asset
+        .and_then(|a| a.child("unit"))
+        .and_then(|u| u.attr("meter"))
+        .map_or(Ok(1.0), |m| {
+            m.parse::<f64>().map_err(|_| format!("<unit meter=\"{m}\">"))
+        })?;
+    let up = asset.and_then(|a| a.child("up_axis")).map_or("Z_UP", |u| u.text.trim());
+    let mut base = Matrix4::new_scaling(meter);
+    match up {
+        "Z_UP" => {}
+        // Y up: rotate +y onto +z.
+        "Y_UP" => {
+            base = Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2).to_homogeneous() * base
+        }
+        "X_UP" => {
+            base = Rotation3::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2).to_homogeneous() * base
+        }
+        other => return Err(format!("<up_axis>{other}</up_axis>")),
+    }
+    Ok(base)
+}
+
+/// The diffuse colour of each material symbol an `<instance_geometry>` binds.
+fn material_colors<'a>(inst: &'a Element, by_id: &HashMap<&str, &'a Element>) -> HashMap<&'a str, [f64; 4]> {
+    let mut colors: HashMap<&str, [f64; 4]> = HashMap::new();
+    let bound = inst.child("bind_material").and_then(|b| b.child("technique_common"));
+    for im in bound.iter().flat_map(|t| t.children("instance_material")) {
+        let color = im
+            .attr("target")
+            .and_then(|t| by_id.get(target(t)))
+            .and_then(|mat| mat.child("instance_effect"))
+            .and_then(|ie| ie.attr("url"))
+            .and_then(|u| by_id.get(target(u)))
+            .and_then(|effect| {
+                let mut inner = Vec::new();
+                effect.walk(&mut inner);
+                inner
+                    .into_iter()
+                    .find(|e| e.name == "diffuse")
+                    .and_then(|d| d.child("color"))
+            })
+            .and_then(|c| c.numbers().ok())
+            .filter(|v| v.len() == 4);
+        if let (Some(symbol), Some(c)) = (im.attr("symbol"), color) {
+            colors.insert(symbol, [c[0], c[1], c[2], c[3]]);
+        }
+    }
+    colors
+}
+
+/// One `<triangles>` or `<polylist>` under the transform `m`: its positions and triangles (no
+/// colour: the caller binds it);
+/// `vertices` counts every position read so far (bounded by [`MAX_MESH_VERTICES`]).
+fn primitive(
+    prim: &Element,
+    m: &Matrix4<f64>,
+    by_id: &HashMap<&str, &Element>,
+    vertices: &mut usize,
+) -> Result<MeshPart, String> {
+    let inputs: Vec<&Element> = prim.children("input").collect();
+    let stride = inputs
+        .iter()
+        .filter_map(|i| i.attr("offset")?.parse::<usize>().ok())
+        .max()
+        .unwrap_or(0)
+        + 1;
+    let vertex_input = inputs
+        .iter()
+        .find(|i| i.attr("semantic") == Some("VERTEX"))
+        .ok_or("a primitive without VERTEX")?;
+    let offset: usize = vertex_input
+        .attr("offset")
+        .unwrap_or("0")
+        .parse()
+        .map_err(|_| "a bad input offset")?;
+    // VERTEX → <vertices> → its POSITION source's float_array.
+    let verts = vertex_input
+        .attr("source")
+        .and_then(|s| by_id.get(target(s)))
+        .ok_or("VERTEX names no <vertices>")?;
+    let position = verts
+        .children("input")
+        .find(|i| i.attr("semantic") == Some("POSITION"))
+        .and_then(|i| i.attr("source"))
+        .and_then(|s| by_id.get(target(s)))
+        .and_then(|src| src.child("float_array"))
+        .ok_or("no POSITION source")?
+        .numbers()?;
+    if position.len() % 3 != 0 {
+        return Err("a POSITION array whose length is not a multiple of 3".into());
+    }
+    let count = position.len() / 3;
+    *vertices += count;
+    if *vertices > MAX_MESH_VERTICES {
+        return Err(format!("more than {MAX_MESH_VERTICES} vertices"));
+    }
+    let positions: Vec<Point3<f64>> = position
+        .chunks_exact(3)
+        .map(|c| {
+            Point3::from_homogeneous(m * nalgebra::Vector4::new(c[0], c[1], c[2], 1.0)).unwrap_or(Point3::origin())
+        })
+        .collect();
+    let p = prim.child("p").map_or(Ok(Vec::new()), |p| p.numbers())?;
+    let index = |k: usize| -> Result<u32, String> {
+        let v = *p.get(k * stride + offset).ok_or("a <p> shorter than its count")?;
+        if v < 0.0 || v as usize >= count {
+            return Err(format!("vertex index {v} of {count}"));
+        }
+        Ok(v as u32)
+    };
+    let mut triangles = Vec::new();
+    if prim.name == "triangles" {
+        for t in 0..p.len() / (3 * stride) {
+            triangles.push([index(3 * t)?, index(3 * t + 1)?, index(3 * t + 2)?]);
+        }
+    } else {
+        let counts = prim.child("vcount").map_or(Ok(Vec::new()), |v| v.numbers())?;
+        let mut k = 0;
+        for c in counts {
+            let c = c as usize;
+            for i in 1..c.saturating_sub(1) {
+                triangles.push([index(k)?, index(k + i)?, index(k + i + 1)?]);
+            }
+            k += c;
+        }
+    }
+    Ok(MeshPart {
+        positions,
+        triangles,
+        color: None,
+    })
 }
 
 #[cfg(test)]
@@ -338,10 +370,15 @@ mod tests {
 
     #[test]
     fn bad_documents_are_refused_with_a_reason() {
-        assert!(collada_parts("<nope/>").unwrap_err().contains("COLLADA"));
+        assert!(collada_parts("<nope/>").unwrap_err().0.contains("COLLADA"));
         let bad_index = TRIANGLE.replace("<p>0 0 1 0 2 0</p>", "<p>0 0 1 0 9 0</p>");
-        assert!(collada_parts(&bad_index).unwrap_err().contains("vertex index 9"));
+        assert!(collada_parts(&bad_index).unwrap_err().0.contains("vertex index 9"));
         let bad_number = TRIANGLE.replace("1000 0 0 0 1000", "1000 0 x 0 1000");
-        assert!(collada_parts(&bad_number).unwrap_err().contains("`x` is not a number"));
+        assert!(
+            collada_parts(&bad_number)
+                .unwrap_err()
+                .0
+                .contains("`x` is not a number")
+        );
     }
 }

@@ -34,9 +34,9 @@ mod resolve;
 
 pub use chain::{ChainSpec, ChainWarning, MAX_DOF, SerialChain};
 pub use chain_table::{ChainTable, pose};
-pub use collada::{MeshPart, collada_parts};
+pub use collada::{ColladaError, MeshPart, collada_parts};
 pub use description::{Geometry, Inertial, Joint, JointKind, JointLimits, Link, Mimic, Robot, Shape, UnresolvedMesh};
 pub use error::RobotError;
 pub use load::{MAX_ANGLE, MAX_LENGTH, MAX_LIMIT, MAX_MASS};
-pub use mesh::{MAX_MESH_VERTICES, mesh_vertices};
+pub use mesh::{MAX_MESH_VERTICES, MeshError, mesh_vertices};
 pub use resolve::{ResolveError, resolve_resource};

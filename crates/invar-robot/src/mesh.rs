@@ -2,34 +2,62 @@
 //! Wavefront OBJ and COLLADA. Bounded: a file claiming more triangles than it holds is refused.
 
 use nalgebra::{Point3, Vector3};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// A mesh file that cannot be read for its vertices.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum MeshError {
+    /// The file cannot be read.
+    #[error("cannot read {}: {reason}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The system's reason.
+        reason: String,
+    },
+    /// Its content is not a mesh this reader takes.
+    #[error("{}: {reason}", path.display())]
+    Content {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong (the format, a count, a number, a vertex).
+        reason: String,
+    },
+}
 
 /// Most vertices read from one mesh file (a 50 MB binary STL holds about 3 million).
 pub const MAX_MESH_VERTICES: usize = 3_000_000;
 
 /// The vertices of the mesh file at `path`, each scaled per axis by `scale`. The format comes
 /// from the extension (`.stl`, `.obj`, any case); an error names what is wrong.
-pub fn mesh_vertices(path: &Path, scale: &Vector3<f64>) -> Result<Vec<Point3<f64>>, String> {
+pub fn mesh_vertices(path: &Path, scale: &Vector3<f64>) -> Result<Vec<Point3<f64>>, MeshError> {
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let bytes = std::fs::read(path).map_err(|e| MeshError::Read {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    let content = |reason: String| MeshError::Content {
+        path: path.to_path_buf(),
+        reason,
+    };
     let mut points = match ext.as_str() {
         "stl" => stl(&bytes),
         "obj" => obj(&bytes),
         "dae" => std::str::from_utf8(&bytes)
             .map_err(|_| "a COLLADA file is text, this is not UTF-8".to_string())
-            .and_then(crate::collada::collada_parts)
+            .and_then(|text| crate::collada::collada_parts(text).map_err(|e| e.0))
             .map(|parts| parts.into_iter().flat_map(|p| p.positions).collect()),
         _ => Err(format!("mesh format `.{ext}` is not read (STL, OBJ and COLLADA are)")),
     }
-    .map_err(|e| format!("{}: {e}", path.display()))?;
+    .map_err(content)?;
     for p in &mut points {
         *p = Point3::from(p.coords.component_mul(scale));
     }
     if points.iter().any(|p| !p.coords.iter().all(|v| v.is_finite())) {
-        return Err(format!("{}: a vertex is not finite", path.display()));
+        return Err(content("a vertex is not finite".into()));
     }
     Ok(points)
 }
@@ -140,6 +168,10 @@ mod tests {
         assert!(stl(b"solid x\nvertex 1 2\n").unwrap_err().contains("line 2"));
         assert!(obj(b"v 1 two 3\n").unwrap_err().contains("`two` is not a number"));
         let e = mesh_vertices(Path::new("x.ply"), &Vector3::repeat(1.0)).unwrap_err();
-        assert!(e.contains("cannot read") || e.contains(".ply"), "{e}");
+        assert!(
+            matches!(&e, MeshError::Read { path, .. } if path == Path::new("x.ply")),
+            "{e}"
+        );
+        assert!(e.to_string().starts_with("cannot read x.ply"), "{e}");
     }
 }

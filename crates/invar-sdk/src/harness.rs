@@ -121,24 +121,7 @@ impl Harness {
     pub fn for_declaration(declaration: PluginDeclaration) -> Setup {
         Setup {
             declaration,
-            info: CreateInfo {
-                dt: 5e-4,
-                dof: 3,
-                inputs: 3,
-                supervised: Supervised::Tool as u32,
-                row_offset: 0,
-                joint_lower: [f64::NEG_INFINITY; MAX_DOF],
-                joint_upper: [f64::INFINITY; MAX_DOF],
-                joint_velocity: [f64::INFINITY; MAX_DOF],
-                joint_effort: [f64::INFINITY; MAX_DOF],
-                joint_prismatic: [0; MAX_DOF],
-                log: ignore,
-                log_context: std::ptr::null_mut(),
-                scene: std::ptr::null(),
-                scene_len: 0,
-                scene_path: std::ptr::null(),
-                scene_path_len: 0,
-            },
+            info: CreateInfo::new(5e-4, 3, 3, Supervised::Tool, ignore),
             scene: None,
             limits: OutputLimits::DEFAULT,
         }

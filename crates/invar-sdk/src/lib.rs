@@ -312,5 +312,6 @@ unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
 }
 
 pub mod kinematics;
-pub mod spline;
+/// Clamped cubic splines through waypoints (the `invar-spline` crate).
+pub use invar_spline as spline;
 pub mod testing;

@@ -258,7 +258,7 @@ pub struct Isolated<'a> {
 /// A created plugin instance.
 pub struct Instance {
     decl: Declaration,
-    instance: *mut c_void,
+    backend: Backend,
     /// The instance's row slot in the frame.
     pub slot: RowSlot,
     /// Names of its rows.
@@ -266,10 +266,16 @@ pub struct Instance {
     /// The fields it reads (its `create`'s answer, within the declaration's).
     pub reads: u64,
     log: Box<LogContext>,
-    /// Set when the instance lives in a worker process (`instance` is then null).
-    remote: Option<crate::plugin::isolation::Remote>,
     /// The watchdog its in-process calls are marked in, its id there and its call budget.
     watch: Option<(crate::Watchdog, u32, std::time::Duration)>,
+}
+
+/// Where an instance lives.
+enum Backend {
+    /// In this process: the pointer the library's `create` returned.
+    Local(*mut c_void),
+    /// In a worker process, which holds the library's pointer.
+    Remote(crate::plugin::isolation::client::Remote),
 }
 
 /// A `CreateResult` for `create` to fill, with the declaration's `reads` as the default.
@@ -354,7 +360,7 @@ impl Instance {
             last_error: RefCell::new(String::new()),
         });
         info.row_offset = row_offset;
-        let (remote, out) = crate::plugin::isolation::Remote::create(
+        let (remote, out) = crate::plugin::isolation::client::Remote::create(
             worker,
             library,
             entry_name,
@@ -372,7 +378,7 @@ impl Instance {
         out: CreateResult,
         log: Box<LogContext>,
         row_offset: u32,
-        remote: Option<crate::plugin::isolation::Remote>,
+        remote: Option<crate::plugin::isolation::client::Remote>,
     ) -> Result<Instance, CreateError> {
         if !status.is_ok() {
             return Err(create_error(status, &out));
@@ -391,10 +397,9 @@ impl Instance {
         let row_names = (0..count as usize).map(|i| c_text(&out.row_names[i])).collect();
         Ok(Instance {
             decl,
-            instance: if remote.is_some() {
-                std::ptr::null_mut()
-            } else {
-                out.instance
+            backend: match remote {
+                Some(r) => Backend::Remote(r),
+                None => Backend::Local(out.instance),
             },
             slot: RowSlot {
                 offset: row_offset,
@@ -403,7 +408,6 @@ impl Instance {
             row_names,
             reads: out.reads,
             log,
-            remote,
             watch: None,
         })
     }
@@ -415,13 +419,14 @@ impl Instance {
 
     /// One tick; on failure the plugin's last error message.
     pub fn tick(&mut self, frame: &mut Frame) -> Result<(), CallError> {
-        if let Some(remote) = &mut self.remote {
-            return remote.tick(frame);
-        }
+        let instance = match &mut self.backend {
+            Backend::Remote(remote) => return remote.tick(frame),
+            Backend::Local(instance) => *instance,
+        };
         self.enter(crate::plugin::watchdog::Call::Tick, frame.tick);
         // SAFETY: `instance` came from this declaration's `create` and is alive; `frame` is
         // exclusively borrowed for the call.
-        let status = unsafe { (self.decl.tick)(self.instance, frame, self.slot) };
+        let status = unsafe { (self.decl.tick)(instance, frame, self.slot) };
         self.leave();
         if status.is_ok() {
             return Ok(());
@@ -439,14 +444,15 @@ impl Instance {
     /// instance (the ABI's `evaluate`); `None` if the plugin has no `evaluate`.
     pub fn evaluate(&mut self, frame: &mut Frame) -> Option<Result<(), CallError>> {
         let evaluate: EvaluateFn = self.decl.raw.evaluate?;
-        if let Some(remote) = &mut self.remote {
-            return Some(remote.evaluate(frame));
-        }
+        let instance = match &mut self.backend {
+            Backend::Remote(remote) => return Some(remote.evaluate(frame)),
+            Backend::Local(instance) => *instance,
+        };
         self.enter(crate::plugin::watchdog::Call::Evaluate, frame.tick);
         // SAFETY: `instance` came from this declaration's `create` and is alive; `frame` is
         // exclusively borrowed for the call; no tick runs meanwhile (the host is single-threaded
         // per simulation and calls it between plugin ticks).
-        let status = unsafe { evaluate(self.instance, frame, self.slot) };
+        let status = unsafe { evaluate(instance, frame, self.slot) };
         self.leave();
         Some(if status.is_ok() {
             Ok(())
@@ -459,7 +465,7 @@ impl Instance {
 impl Instance {
     /// Marks its in-process calls in `watchdog` (as plugin `id`, each within `budget`).
     pub(crate) fn watch(&mut self, watchdog: &crate::Watchdog, id: u32, budget: std::time::Duration) {
-        if self.remote.is_none() {
+        if matches!(self.backend, Backend::Local(_)) {
             self.watch = Some((watchdog.clone(), id, budget));
         }
     }
@@ -478,6 +484,14 @@ impl Instance {
         }
     }
 
+    /// The in-process instance, for the calls a worker does not serve (snapshots).
+    fn local(&self) -> Result<*mut c_void, CallError> {
+        match self.backend {
+            Backend::Local(instance) => Ok(instance),
+            Backend::Remote(_) => Err("does not support snapshots (it runs in a worker process)".into()),
+        }
+    }
+
     fn last_error(&self, status: Status, doing: &str) -> CallError {
         let msg = self.log.last_error.borrow().clone();
         CallError(if status == Status::NO_SNAPSHOT {
@@ -492,9 +506,7 @@ impl Instance {
     /// The state the instance carries between ticks (`save_state`); an error if the plugin has
     /// no `save_state` or cannot save. Not for the tick path: it allocates.
     pub fn save_state(&mut self) -> Result<Vec<u8>, CallError> {
-        if self.remote.is_some() {
-            return Err("does not support snapshots (it runs in a worker process)".into());
-        }
+        let instance = self.local()?;
         let Some(save) = self.decl.raw.save_state else {
             return Err("does not support snapshots (no save_state)".into());
         };
@@ -503,7 +515,7 @@ impl Instance {
             let mut written = 0usize;
             // SAFETY: `instance` is alive; `buf` has `buf.len()` writable bytes and `written`
             // is a valid `usize` for the call; no tick runs meanwhile (we hold `&mut self`).
-            let status = unsafe { save(self.instance, buf.as_mut_ptr(), buf.len(), &mut written) };
+            let status = unsafe { save(instance, buf.as_mut_ptr(), buf.len(), &mut written) };
             if status.is_ok() {
                 buf.truncate(written.min(buf.len()));
                 return Ok(buf);
@@ -518,15 +530,13 @@ impl Instance {
 
     /// Restores what [`Instance::save_state`] returned.
     pub fn load_state(&mut self, state: &[u8]) -> Result<(), CallError> {
-        if self.remote.is_some() {
-            return Err("does not support snapshots (it runs in a worker process)".into());
-        }
+        let instance = self.local()?;
         let Some(load) = self.decl.raw.load_state else {
             return Err("does not support snapshots (no load_state)".into());
         };
         // SAFETY: `instance` is alive; `state` is readable for its length; no tick runs
         // meanwhile (we hold `&mut self`).
-        let status = unsafe { load(self.instance, state.as_ptr(), state.len()) };
+        let status = unsafe { load(instance, state.as_ptr(), state.len()) };
         if status.is_ok() {
             Ok(())
         } else {
@@ -537,10 +547,10 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
-        if self.remote.is_some() {
-            return; // The worker destroys it (`Remote`'s drop).
+        // A remote instance is destroyed by its worker (`Remote`'s drop).
+        if let Backend::Local(instance) = self.backend {
+            // SAFETY: `instance` came from `create` and is destroyed exactly once, here.
+            unsafe { (self.decl.destroy)(instance) };
         }
-        // SAFETY: `instance` came from `create` and is destroyed exactly once, here.
-        unsafe { (self.decl.destroy)(self.instance) };
     }
 }

@@ -2,7 +2,7 @@
 //! finiteness, integer bounds, and dt against duration and the tick budget.
 
 use crate::error::{HostError, Location};
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneFile};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
@@ -113,221 +113,263 @@ impl Scene {
             doc: DeTable::parse(&self.text).ok(),
         };
         let f = &self.file;
-        c.value(
-            &["dt"],
-            f.dt,
-            above(0.0, MAX_DT),
-            &format!("a tick length in (0, {MAX_DT}] s"),
-        )?;
-        c.value(
-            &["duration"],
-            f.duration,
-            above(0.0, f64::MAX),
-            "a positive, finite duration (s)",
-        )?;
-        check_duration(f.duration, f.dt, c.at(&["duration"]))?;
-        c.values(
-            &["initial_q"],
-            f.initial_q.get_ref(),
-            f64::is_finite,
-            "finite joint positions",
-        )?;
-        if let Some(qd) = &f.initial_qd {
-            c.values(
-                &["initial_qd"],
-                qd,
-                within(-1e3, 1e3),
-                "joint velocities within ±1000 rad/s (m/s)",
-            )?;
-        }
-        if let Some(t) = &f.torque_limits {
-            c.values(
-                &["torque_limits"],
-                t.get_ref(),
-                above(0.0, f64::MAX),
-                "positive, finite torques (N·m)",
-            )?;
-        }
-        if let Some(t) = &f.torque_rate_limits {
-            c.values(
-                &["torque_rate_limits"],
-                t.get_ref(),
-                above(0.0, f64::MAX),
-                "positive, finite torque rates (N·m/s)",
-            )?;
-        }
-        let ch = &f.chain;
-        for (key, v) in [("tool_offset", ch.tool_offset), ("mount_xyz", ch.mount_xyz)] {
-            if let Some(v) = v {
-                c.values(&["chain", key], &v, within(-1e3, 1e3), "lengths within ±1000 m")?;
-            }
-        }
-        for (key, v) in [("tool_rpy", ch.tool_rpy), ("mount_rpy", ch.mount_rpy)] {
-            if let Some(v) = v {
-                c.values(&["chain", key], &v, within(-1e3, 1e3), "angles within ±1000 rad")?;
-            }
-        }
-        for (name, v) in &ch.lock {
-            c.value(&["chain", "lock", name], *v, f64::is_finite, "a finite joint position")?;
-        }
-        if let (Some(_), Some(_)) = (&f.tool_frame, &ch.tool) {
-            return Err(HostError::Scene {
-                at: c.at(&["chain", "tool"]),
-                message: "the tool link is given twice (`tool_frame` and `[chain] tool`); keep one".into(),
-            });
-        }
-        let p = &f.plant;
-        for (key, v) in [
-            ("damping", &p.damping),
-            ("friction", &p.friction),
-            ("armature", &p.armature),
-        ] {
-            if let Some(v) = v {
-                c.values(&["plant", key], v, within(0.0, 1e6), "values in [0, 1e6]")?;
-            }
-        }
-        if let Some(n) = p.solver_iterations {
-            c.integer(
-                &["plant", "solver_iterations"],
-                n as u64,
-                1,
-                MAX_SOLVER_ITERATIONS as u64,
-            )?;
-        }
-        if let Some(n) = p.substeps {
-            c.integer(&["plant", "substeps"], n.into(), 1, MAX_SUBSTEPS.into())?;
-        }
-        let m = &f.model;
-        for (key, v) in [("mass_scale", m.mass_scale), ("inertia_scale", m.inertia_scale)] {
-            if let Some(v) = v {
-                c.value(&["model", key], v, above(0.0, 1e3), "a factor in (0, 1000]")?;
-            }
-        }
-        if let Some(v) = m.damping_scale {
-            c.value(
-                &["model", "damping_scale"],
-                v,
-                within(0.0, 1e3),
-                "a factor in [0, 1000]",
-            )?;
-        }
-        if let Some(v) = &m.armature {
-            c.values(&["model", "armature"], v, within(0.0, 1e6), "values in [0, 1e6]")?;
-        }
-        let s = &f.sensors;
-        if let Some(v) = s.encoder_counts_per_rev {
-            c.value(
-                &["sensors", "encoder_counts_per_rev"],
-                v,
-                within(1.0, 1e12),
-                "counts in [1, 1e12]",
-            )?;
-        }
-        if let Some(v) = s.force_noise_std {
-            c.value(
-                &["sensors", "force_noise_std"],
-                v,
-                within(0.0, 1e6),
-                "a standard deviation in [0, 1e6] N",
-            )?;
-        }
-        if let Some(v) = &s.force_bias {
-            c.values(&["sensors", "force_bias"], v, within(-1e6, 1e6), "a bias within ±1e6 N")?;
-        }
-        if let Some(v) = s.force_cutoff_hz {
-            c.value(
-                &["sensors", "force_cutoff_hz"],
-                v,
-                |x| x > 0.0 && x <= 1e9,
-                "a cut-off in (0, 1e9] Hz",
-            )?;
-        }
-        if let Some(v) = s.force_handle_mass {
-            c.value(
-                &["sensors", "force_handle_mass"],
-                v,
-                within(0.0, 1e3),
-                "a mass in [0, 1000] kg",
-            )?;
-        }
-        if let Some(v) = s.velocity_cutoff_hz {
-            c.value(
-                &["sensors", "velocity_cutoff_hz"],
-                v,
-                above(0.0, 0.5 / f.dt),
-                &format!("a cut-off in (0, {}] Hz (half the tick rate)", 0.5 / f.dt),
-            )?;
-        }
-        if let Some(v) = s.observer_accel_error {
-            c.value(
-                &["sensors", "observer_accel_error"],
-                v,
-                above(0.0, 1e6),
-                "a standard deviation in (0, 1e6] rad/s²",
-            )?;
-        }
-        let k = &f.control;
-        if let Some(d) = k.delay_ticks {
-            c.integer(&["control", "delay_ticks"], d.into(), 0, MAX_DELAY_TICKS.into())?;
-        }
-        if let Some(v) = k.inner_kp {
-            c.value(
-                &["control", "inner_kp"],
-                v,
-                above(0.0, 1e8),
-                "a stiffness in (0, 1e8] 1/s²",
-            )?;
-        }
-        if let Some(v) = k.inner_kd {
-            c.value(
-                &["control", "inner_kd"],
-                v,
-                within(0.0, 1e6),
-                "a damping in [0, 1e6] 1/s",
-            )?;
-        }
-        if let Some(v) = k.reference_mass {
-            c.value(
-                &["control", "reference_mass"],
-                v,
-                above(0.0, 1e6),
-                "a mass in (0, 1e6] kg",
-            )?;
-        }
-        if let Some(paper) = &f.paper {
-            for (key, v) in [
-                ("overshoot_m", paper.overshoot_m),
-                ("reference_chatter_m", paper.reference_chatter_m),
-                ("steady_state_error_m", paper.steady_state_error_m),
-            ] {
-                if let Some(v) = v {
-                    c.value(&["paper", key], v, within(0.0, f64::MAX), "a finite figure ≥ 0")?;
-                }
-            }
-        }
-        // A limit itself must keep the host's arithmetic on a limited value far from overflow
-        // (a row limit of 1e308 would let y = 1e301 through again).
-        for (key, v) in f.limits.entries() {
-            c.value(
-                &["limits", key],
-                v,
-                above(0.0, MAX_LIMIT),
-                "a positive, finite bound of at most 1e12",
-            )?;
-        }
-        for (key, budget) in [
-            ("call_budget_ms", f.limits.call_budget_ms),
-            ("create_budget_ms", f.limits.create_budget_ms),
-        ] {
-            c.value(
-                &["limits", key],
-                budget,
-                above(0.0, 3.6e6),
-                "a budget in (0, 3600000] ms",
-            )?;
-        }
+        check_top(&c, f)?;
+        check_chain(&c, f)?;
+        check_plant(&c, f)?;
+        check_model(&c, f)?;
+        check_sensors(&c, f)?;
+        check_control(&c, f)?;
+        check_paper_and_limits(&c, f)?;
         Ok(())
     }
+}
+
+/// The top-level values: dt, the duration, the initial state, torque limits, in range.
+fn check_top(c: &Checker<'_>, f: &SceneFile) -> Result<(), HostError> {
+    c.value(
+        &["dt"],
+        f.dt,
+        above(0.0, MAX_DT),
+        &format!("a tick length in (0, {MAX_DT}] s"),
+    )?;
+    c.value(
+        &["duration"],
+        f.duration,
+        above(0.0, f64::MAX),
+        "a positive, finite duration (s)",
+    )?;
+    check_duration(f.duration, f.dt, c.at(&["duration"]))?;
+    c.values(
+        &["initial_q"],
+        f.initial_q.get_ref(),
+        f64::is_finite,
+        "finite joint positions",
+    )?;
+    if let Some(qd) = &f.initial_qd {
+        c.values(
+            &["initial_qd"],
+            qd,
+            within(-1e3, 1e3),
+            "joint velocities within ±1000 rad/s (m/s)",
+        )?;
+    }
+    if let Some(t) = &f.torque_limits {
+        c.values(
+            &["torque_limits"],
+            t.get_ref(),
+            above(0.0, f64::MAX),
+            "positive, finite torques (N·m)",
+        )?;
+    }
+    if let Some(t) = &f.torque_rate_limits {
+        c.values(
+            &["torque_rate_limits"],
+            t.get_ref(),
+            above(0.0, f64::MAX),
+            "positive, finite torque rates (N·m/s)",
+        )?;
+    }
+    Ok(())
+}
+
+/// The chain: offsets, mounting, locked joints, one tool link, in range.
+fn check_chain(c: &Checker<'_>, f: &SceneFile) -> Result<(), HostError> {
+    let ch = &f.chain;
+    for (key, v) in [("tool_offset", ch.tool_offset), ("mount_xyz", ch.mount_xyz)] {
+        if let Some(v) = v {
+            c.values(&["chain", key], &v, within(-1e3, 1e3), "lengths within ±1000 m")?;
+        }
+    }
+    for (key, v) in [("tool_rpy", ch.tool_rpy), ("mount_rpy", ch.mount_rpy)] {
+        if let Some(v) = v {
+            c.values(&["chain", key], &v, within(-1e3, 1e3), "angles within ±1000 rad")?;
+        }
+    }
+    for (name, v) in &ch.lock {
+        c.value(&["chain", "lock", name], *v, f64::is_finite, "a finite joint position")?;
+    }
+    if let (Some(_), Some(_)) = (&f.tool_frame, &ch.tool) {
+        return Err(HostError::Scene {
+            at: c.at(&["chain", "tool"]),
+            message: "the tool link is given twice (`tool_frame` and `[chain] tool`); keep one".into(),
+        });
+    }
+    Ok(())
+}
+
+/// `[plant]`, in range.
+fn check_plant(c: &Checker<'_>, f: &SceneFile) -> Result<(), HostError> {
+    let p = &f.plant;
+    for (key, v) in [
+        ("damping", &p.damping),
+        ("friction", &p.friction),
+        ("armature", &p.armature),
+    ] {
+        if let Some(v) = v {
+            c.values(&["plant", key], v, within(0.0, 1e6), "values in [0, 1e6]")?;
+        }
+    }
+    if let Some(n) = p.solver_iterations {
+        c.integer(
+            &["plant", "solver_iterations"],
+            n as u64,
+            1,
+            MAX_SOLVER_ITERATIONS as u64,
+        )?;
+    }
+    if let Some(n) = p.substeps {
+        c.integer(&["plant", "substeps"], n.into(), 1, MAX_SUBSTEPS.into())?;
+    }
+    Ok(())
+}
+
+/// `[model]`, in range.
+fn check_model(c: &Checker<'_>, f: &SceneFile) -> Result<(), HostError> {
+    let m = &f.model;
+    for (key, v) in [("mass_scale", m.mass_scale), ("inertia_scale", m.inertia_scale)] {
+        if let Some(v) = v {
+            c.value(&["model", key], v, above(0.0, 1e3), "a factor in (0, 1000]")?;
+        }
+    }
+    if let Some(v) = m.damping_scale {
+        c.value(
+            &["model", "damping_scale"],
+            v,
+            within(0.0, 1e3),
+            "a factor in [0, 1000]",
+        )?;
+    }
+    if let Some(v) = &m.armature {
+        c.values(&["model", "armature"], v, within(0.0, 1e6), "values in [0, 1e6]")?;
+    }
+    Ok(())
+}
+
+/// `[sensors]` (a velocity cut-off below half the tick rate), in range.
+fn check_sensors(c: &Checker<'_>, f: &SceneFile) -> Result<(), HostError> {
+    let s = &f.sensors;
+    if let Some(v) = s.encoder_counts_per_rev {
+        c.value(
+            &["sensors", "encoder_counts_per_rev"],
+            v,
+            within(1.0, 1e12),
+            "counts in [1, 1e12]",
+        )?;
+    }
+    if let Some(v) = s.force_noise_std {
+        c.value(
+            &["sensors", "force_noise_std"],
+            v,
+            within(0.0, 1e6),
+            "a standard deviation in [0, 1e6] N",
+        )?;
+    }
+    if let Some(v) = &s.force_bias {
+        c.values(&["sensors", "force_bias"], v, within(-1e6, 1e6), "a bias within ±1e6 N")?;
+    }
+    if let Some(v) = s.force_cutoff_hz {
+        c.value(
+            &["sensors", "force_cutoff_hz"],
+            v,
+            |x| x > 0.0 && x <= 1e9,
+            "a cut-off in (0, 1e9] Hz",
+        )?;
+    }
+    if let Some(v) = s.force_handle_mass {
+        c.value(
+            &["sensors", "force_handle_mass"],
+            v,
+            within(0.0, 1e3),
+            "a mass in [0, 1000] kg",
+        )?;
+    }
+    if let Some(v) = s.velocity_cutoff_hz {
+        c.value(
+            &["sensors", "velocity_cutoff_hz"],
+            v,
+            above(0.0, 0.5 / f.dt),
+            &format!("a cut-off in (0, {}] Hz (half the tick rate)", 0.5 / f.dt),
+        )?;
+    }
+    if let Some(v) = s.observer_accel_error {
+        c.value(
+            &["sensors", "observer_accel_error"],
+            v,
+            above(0.0, 1e6),
+            "a standard deviation in (0, 1e6] rad/s²",
+        )?;
+    }
+    Ok(())
+}
+
+/// `[control]`, in range.
+fn check_control(c: &Checker<'_>, f: &SceneFile) -> Result<(), HostError> {
+    let k = &f.control;
+    if let Some(d) = k.delay_ticks {
+        c.integer(&["control", "delay_ticks"], d.into(), 0, MAX_DELAY_TICKS.into())?;
+    }
+    if let Some(v) = k.inner_kp {
+        c.value(
+            &["control", "inner_kp"],
+            v,
+            above(0.0, 1e8),
+            "a stiffness in (0, 1e8] 1/s²",
+        )?;
+    }
+    if let Some(v) = k.inner_kd {
+        c.value(
+            &["control", "inner_kd"],
+            v,
+            within(0.0, 1e6),
+            "a damping in [0, 1e6] 1/s",
+        )?;
+    }
+    if let Some(v) = k.reference_mass {
+        c.value(
+            &["control", "reference_mass"],
+            v,
+            above(0.0, 1e6),
+            "a mass in (0, 1e6] kg",
+        )?;
+    }
+    Ok(())
+}
+
+/// `[paper]` and `[limits]`, in range.
+fn check_paper_and_limits(c: &Checker<'_>, f: &SceneFile) -> Result<(), HostError> {
+    if let Some(paper) = &f.paper {
+        for (key, v) in [
+            ("overshoot_m", paper.overshoot_m),
+            ("reference_chatter_m", paper.reference_chatter_m),
+            ("steady_state_error_m", paper.steady_state_error_m),
+        ] {
+            if let Some(v) = v {
+                c.value(&["paper", key], v, within(0.0, f64::MAX), "a finite figure ≥ 0")?;
+            }
+        }
+    }
+    // A limit itself must keep the host's arithmetic on a limited value far from overflow
+    // (a row limit of 1e308 would let y = 1e301 through again).
+    for (key, v) in f.limits.entries() {
+        c.value(
+            &["limits", key],
+            v,
+            above(0.0, MAX_LIMIT),
+            "a positive, finite bound of at most 1e12",
+        )?;
+    }
+    for (key, budget) in [
+        ("call_budget_ms", f.limits.call_budget_ms),
+        ("create_budget_ms", f.limits.create_budget_ms),
+    ] {
+        c.value(
+            &["limits", key],
+            budget,
+            above(0.0, 3.6e6),
+            "a budget in (0, 3600000] ms",
+        )?;
+    }
+    Ok(())
 }
 
 /// `duration` (located at `at`: the scene's value or the command line's override) fits the tick budget and holds

@@ -103,27 +103,7 @@ impl Simulation {
         let sim = ticks as f64 * self.dt;
         let reference_mode = self.supervised == Supervised::Reference;
         let between = self.substeps > 1;
-        let on = self.rows_measured_on();
-        let constraints: Vec<ConstraintReport> = self
-            .row_names
-            .iter()
-            .enumerate()
-            .map(|(i, name)| ConstraintReport {
-                name: name.clone(),
-                max_y: self.run.rows[i].max_y.max(self.run.rows[i].max_y_between),
-                max_y_between_samples: between.then_some(self.run.rows[i].max_y_between),
-                max_y_reference: reference_mode.then_some(self.run.rows[i].max_y_reference),
-                unit: self.run.row_unit[i].name().into(),
-                measured_on: on[i].into(),
-                scale_disagreement: self.run.rows[i].scale_disagreement,
-                active_ticks: self.run.rows[i].active_ticks,
-                activations: self.run.rows[i].activations,
-            })
-            .collect();
-        let sensed_rows = (0..self.row_names.len())
-            .filter(|&i| on[i] == SENSED)
-            .map(|i| self.row_names[i].clone())
-            .collect();
+        let (constraints, sensed_rows) = self.constraint_reports();
         let inner_loop_rmse_m =
             (reference_mode && ticks > 0).then(|| (self.run.reference.inner_sq / ticks as f64).sqrt());
         let max_active = self.run.max_active;
@@ -205,24 +185,59 @@ impl Simulation {
                 net_j: self.run.reference.work_net,
                 positive_j: self.run.reference.work_positive,
             }),
-            realtime: self.realtime.then(|| RealtimeReport {
-                deadline_misses: self.deadline_misses,
-                jitter_us: self.lateness_us.percentiles(),
-                lateness_histogram: LATENESS_BOUNDS_US
-                    .iter()
-                    .map(|&le_us| crate::report::LatenessBin {
-                        le_us,
-                        count: self.lateness_us.count_at_most(le_us),
-                    })
-                    .collect(),
-                granted: self.granted.clone().unwrap_or_default(),
-            }),
+            realtime: self.realtime.then(|| self.realtime_report()),
             clearance: self
                 .clearance
                 .as_ref()
                 .map_or_else(Vec::new, |c| c.report(&self.run.clearance)),
             contact_steps: self.run.clearance.contact_steps,
             max_penetration_m: self.run.clearance.max_penetration,
+        }
+    }
+}
+
+impl Simulation {
+    /// Every row's figures, and the rows counted on the sensed state.
+    fn constraint_reports(&self) -> (Vec<ConstraintReport>, Vec<String>) {
+        let reference_mode = self.supervised == Supervised::Reference;
+        let between = self.substeps > 1;
+        let on = self.rows_measured_on();
+        let constraints = self
+            .row_names
+            .iter()
+            .enumerate()
+            .map(|(i, name)| ConstraintReport {
+                name: name.clone(),
+                max_y: self.run.rows[i].max_y.max(self.run.rows[i].max_y_between),
+                max_y_between_samples: between.then_some(self.run.rows[i].max_y_between),
+                max_y_reference: reference_mode.then_some(self.run.rows[i].max_y_reference),
+                unit: self.run.row_unit[i].name().into(),
+                measured_on: on[i].into(),
+                scale_disagreement: self.run.rows[i].scale_disagreement,
+                active_ticks: self.run.rows[i].active_ticks,
+                activations: self.run.rows[i].activations,
+            })
+            .collect();
+        let sensed_rows = (0..self.row_names.len())
+            .filter(|&i| on[i] == SENSED)
+            .map(|i| self.row_names[i].clone())
+            .collect();
+        (constraints, sensed_rows)
+    }
+
+    /// The pacing of a `--realtime` run.
+    fn realtime_report(&self) -> RealtimeReport {
+        RealtimeReport {
+            deadline_misses: self.deadline_misses,
+            jitter_us: self.lateness_us.percentiles(),
+            lateness_histogram: LATENESS_BOUNDS_US
+                .iter()
+                .map(|&le_us| crate::report::LatenessBin {
+                    le_us,
+                    count: self.lateness_us.count_at_most(le_us),
+                })
+                .collect(),
+            granted: self.granted.clone().unwrap_or_default(),
         }
     }
 }

@@ -8,7 +8,7 @@ use crate::plugin::{Declaration, Instance, Isolated, load_declaration};
 use crate::scene::{Isolation, Kind, PluginEntry, Scene, Supervised, plugin_candidates};
 use crate::sim::{RunOptions, Slot, default_plugin_dirs};
 use invar_abi::check::group_names;
-use invar_abi::{CreateInfo, MAX_DOF, MAX_INPUTS, MAX_ROWS, fields};
+use invar_abi::{CreateInfo, MAX_INPUTS, MAX_ROWS, fields};
 use invar_robot::Joint;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -25,25 +25,18 @@ pub(super) struct Plugins {
 /// What every plugin is told at creation, for a supervised system of `inputs` inputs.
 fn create_info(scene: &Scene, scene_path: &str, joints: &[Joint], torque_limits: &[f64], inputs: usize) -> CreateInfo {
     let f = &scene.file;
-    let mut info = CreateInfo {
-        dt: f.dt,
-        dof: joints.len() as u32,
-        inputs: inputs as u32,
-        supervised: f.control.supervised as u32,
-        row_offset: 0,
-        joint_lower: [f64::NEG_INFINITY; MAX_DOF],
-        joint_upper: [f64::INFINITY; MAX_DOF],
-        joint_velocity: [f64::INFINITY; MAX_DOF],
-        joint_effort: [f64::INFINITY; MAX_DOF],
-        joint_prismatic: [0; MAX_DOF],
-        log: dummy_log,
-        log_context: std::ptr::null_mut(),
-        // Valid during every create: the caller keeps `scene` and `scene_path` alive.
-        scene: scene.text.as_ptr(),
-        scene_len: scene.text.len(),
-        scene_path: scene_path.as_ptr(),
-        scene_path_len: scene_path.len(),
-    };
+    let mut info = CreateInfo::new(
+        f.dt,
+        joints.len() as u32,
+        inputs as u32,
+        f.control.supervised,
+        dummy_log,
+    );
+    // Valid during every create: the caller keeps `scene` and `scene_path` alive.
+    info.scene = scene.text.as_ptr();
+    info.scene_len = scene.text.len();
+    info.scene_path = scene_path.as_ptr();
+    info.scene_path_len = scene_path.len();
     for (k, j) in joints.iter().enumerate() {
         info.joint_lower[k] = j.limits.lower;
         info.joint_upper[k] = j.limits.upper;

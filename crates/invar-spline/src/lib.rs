@@ -1,4 +1,26 @@
-//! Clamped cubic splines through waypoints, for reference and operator plugins.
+//! Clamped cubic splines through waypoints: the paths of reference and operator plugins
+//! (re-exported as `invar_sdk::spline`) and of moving obstacles (`invar-geometry`).
+
+/// Waypoints that make no path.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SplineError {
+    /// Fewer than two.
+    #[error("need at least 2 waypoints, got {0}")]
+    TooFew(usize),
+    /// A NaN or an infinity.
+    #[error("values must be finite")]
+    NotFinite,
+    /// Waypoint `index` is not after the one before it.
+    #[error("times must increase strictly (waypoint {index} at t = {t} after t = {before})")]
+    Times {
+        /// Its index.
+        index: usize,
+        /// Its time.
+        t: f64,
+        /// The time before it.
+        before: f64,
+    },
+}
 
 /// One axis of a clamped cubic spline: knots t, values y, second derivatives m.
 #[derive(Debug, Clone)]
@@ -77,19 +99,19 @@ pub struct Path3 {
 
 impl Path3 {
     /// The path through `waypoints` ([t, x, y, z], at least two, strictly increasing t).
-    pub fn through(waypoints: &[[f64; 4]]) -> Result<Path3, crate::Error> {
+    pub fn through(waypoints: &[[f64; 4]]) -> Result<Path3, SplineError> {
         if waypoints.len() < 2 {
-            return Err(crate::error!("need at least 2 waypoints, got {}", waypoints.len()));
+            return Err(SplineError::TooFew(waypoints.len()));
         }
         if waypoints.iter().flatten().any(|v| !v.is_finite()) {
-            return Err("values must be finite".into());
+            return Err(SplineError::NotFinite);
         }
         if let Some(i) = (1..waypoints.len()).find(|&i| waypoints[i][0] <= waypoints[i - 1][0]) {
-            return Err(crate::error!(
-                "times must increase strictly (waypoint {i} at t = {} after t = {})",
-                waypoints[i][0],
-                waypoints[i - 1][0]
-            ));
+            return Err(SplineError::Times {
+                index: i,
+                t: waypoints[i][0],
+                before: waypoints[i - 1][0],
+            });
         }
         let t: Vec<f64> = waypoints.iter().map(|p| p[0]).collect();
         let axis = |k: usize| Spline::clamped(&t, &waypoints.iter().map(|p| p[k + 1]).collect::<Vec<_>>());
