@@ -125,10 +125,18 @@ fn mesh(file: &std::path::Path, scale: &nalgebra::Vector3<f64>) -> Result<Drawn,
     }
     let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
     let parts = invar_robot::collada_parts(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+    // A mirroring scale (an odd number of negative components) turns the faces inside out:
+    // reversing each triangle's winding turns them back.
+    let mirrored = scale.x * scale.y * scale.z < 0.0;
     Ok(Drawn::Parts(
         parts
             .into_iter()
-            .map(|p| {
+            .map(|mut p| {
+                if mirrored {
+                    for t in &mut p.triangles {
+                        t.swap(1, 2);
+                    }
+                }
                 let positions: Vec<[f32; 3]> = p
                     .positions
                     .iter()

@@ -90,7 +90,7 @@ pub enum Geometry {
         uri: String,
         /// The mesh file (absolute or working-directory-relative), or why `uri` did not resolve.
         path: Result<PathBuf, UnresolvedMesh>,
-        /// Per-axis scale.
+        /// Per-axis scale; a negative component mirrors the mesh along that axis.
         scale: Vector3<f64>,
     },
 }

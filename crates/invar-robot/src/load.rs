@@ -428,13 +428,24 @@ impl Loader {
                     reason,
                 });
                 let s = scale.map_or([1.0; 3], |s| s.0);
+                // A negative scale mirrors the mesh (left and right parts share one file).
+                let nonzero = |name: &str, v: f64| {
+                    if v.is_finite() && v != 0.0 && v.abs() <= MAX_LENGTH {
+                        Ok(v)
+                    } else {
+                        Err(self.bad(
+                            element,
+                            format!("{name} {v:e} must be non-zero and at most {MAX_LENGTH} in magnitude"),
+                        ))
+                    }
+                };
                 Geometry::Mesh {
                     uri: filename.clone(),
                     path,
                     scale: Vector3::new(
-                        positive("scale x", s[0])?,
-                        positive("scale y", s[1])?,
-                        positive("scale z", s[2])?,
+                        nonzero("scale x", s[0])?,
+                        nonzero("scale y", s[1])?,
+                        nonzero("scale z", s[2])?,
                     ),
                 }
             }

@@ -318,3 +318,37 @@ fn collada_visuals_and_stl_collisions_of_the_published_arms_agree() {
     }
     assert_eq!(checked, 16);
 }
+
+/// A negative scale mirrors a mesh (URDFs share one file between left and right parts, as
+/// Pinocchio and MuJoCo read them): the vertices are those of the unmirrored mesh with that
+/// axis negated; a zero scale is refused, naming the element.
+#[test]
+fn a_negative_mesh_scale_mirrors_the_mesh() {
+    let stl = format!(
+        "{}/../../robots/example-robot-data/robots/panda_description/meshes/collision/link0.stl",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let with = |scale: &str| {
+        robot(&format!(
+            r#"<link name="a"><collision><geometry><mesh filename="{stl}" scale="{scale}"/></geometry></collision></link>"#
+        ))
+    };
+    let vertices = |scale: &str| {
+        let r = Robot::from_urdf_str(&with(scale), None).unwrap();
+        match &r.links[0].collisions[0].geometry {
+            invar_robot::Geometry::Mesh { path, scale, .. } => {
+                invar_robot::mesh_vertices(path.as_ref().unwrap(), scale).unwrap()
+            }
+            g => panic!("unexpected {g:?}"),
+        }
+    };
+    let plain = vertices("1 1 1");
+    let mirrored = vertices("1 -1 1");
+    assert_eq!(plain.len(), mirrored.len());
+    assert!(plain.iter().any(|p| p.y.abs() > 1e-3), "the mesh has extent in y");
+    for (p, m) in plain.iter().zip(&mirrored) {
+        assert_eq!((m.x, m.y, m.z), (p.x, -p.y, p.z));
+    }
+    let e = error_of(&with("1 0 1"));
+    assert!(e.contains("scale y") && e.contains("must be non-zero"), "{e}");
+}
