@@ -61,7 +61,7 @@ pub struct RunOptions {
 
 /// The environment variable naming more plugin directories, separated as `PATH` is (`:` on
 /// Unix): searched after the scene's directory and any `--plugin-dir`, before the executable's
-/// own directory. Point it at a build of this repository (`…/invar/target/release`) to run
+/// own directory. Point it at a build of this repository (`…/invar/target/release/deps`) to run
 /// scenes with the shipped plugins from a test crate outside the workspace.
 pub const PLUGIN_PATH_VAR: &str = "INVAR_PLUGIN_PATH";
 
