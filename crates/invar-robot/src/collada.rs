@@ -46,22 +46,22 @@ impl Element {
             c.walk(out);
         }
     }
-    fn numbers(&self) -> Result<Vec<f64>, String> {
+    fn numbers(&self) -> Result<Vec<f64>, ColladaError> {
         self.text
             .split_whitespace()
             .map(|w| {
                 w.parse::<f64>()
-                    .map_err(|_| format!("<{}>: `{w}` is not a number", self.name))
+                    .map_err(|_| ColladaError(format!("<{}>: `{w}` is not a number", self.name)))
             })
             .collect()
     }
 }
 
 /// The document's root element (namespaces dropped from names).
-fn parse(text: &str) -> Result<Element, String> {
+fn parse(text: &str) -> Result<Element, ColladaError> {
     let mut reader = quick_xml::Reader::from_str(text);
     let mut stack: Vec<Element> = vec![Element::default()];
-    let open = |e: &quick_xml::events::BytesStart| -> Result<Element, String> {
+    let open = |e: &quick_xml::events::BytesStart| -> Result<Element, ColladaError> {
         let name = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
         let mut attributes = HashMap::new();
         for a in e.attributes() {
@@ -105,7 +105,7 @@ fn parse(text: &str) -> Result<Element, String> {
 }
 
 /// A node's own transform: its `matrix`, `translate`, `rotate` and `scale` children in order.
-fn node_transform(node: &Element) -> Result<Matrix4<f64>, String> {
+fn node_transform(node: &Element) -> Result<Matrix4<f64>, ColladaError> {
     let mut m = Matrix4::identity();
     for c in &node.children {
         let v = match c.name.as_str() {
@@ -120,7 +120,7 @@ fn node_transform(node: &Element) -> Result<Matrix4<f64>, String> {
                     .to_homogeneous()
             }
             ("scale", 3) => Matrix4::new_nonuniform_scaling(&Vector3::new(v[0], v[1], v[2])),
-            (name, n) => return Err(format!("<{name}> with {n} numbers")),
+            (name, n) => return Err(format!("<{name}> with {n} numbers").into()),
         };
         m *= t;
     }
@@ -134,7 +134,7 @@ fn target(url: &str) -> &str {
 
 /// Reads the COLLADA document `text`.
 pub fn collada_parts(text: &str) -> Result<Vec<MeshPart>, ColladaError> {
-    collada_parts_of(text).map_err(ColladaError)
+    collada_parts_of(text)
 }
 
 /// A COLLADA document that cannot be read: what is wrong in it.
@@ -142,7 +142,19 @@ pub fn collada_parts(text: &str) -> Result<Vec<MeshPart>, ColladaError> {
 #[error("{0}")]
 pub struct ColladaError(pub String);
 
-fn collada_parts_of(text: &str) -> Result<Vec<MeshPart>, String> {
+impl From<String> for ColladaError {
+    fn from(message: String) -> ColladaError {
+        ColladaError(message)
+    }
+}
+
+impl From<&str> for ColladaError {
+    fn from(message: &str) -> ColladaError {
+        ColladaError(message.to_string())
+    }
+}
+
+fn collada_parts_of(text: &str) -> Result<Vec<MeshPart>, ColladaError> {
     let root = parse(text)?;
     let mut all = Vec::new();
     root.walk(&mut all);
@@ -189,7 +201,7 @@ fn collada_parts_of(text: &str) -> Result<Vec<MeshPart>, String> {
 }
 
 /// The document's unit and up axis as a transform to metres, z up.
-fn base_transform(root: &Element) -> Result<Matrix4<f64>, String> {
+fn base_transform(root: &Element) -> Result<Matrix4<f64>, ColladaError> {
     let asset = root.child("asset");
     let meter = asset
         .and_then(|a| a.child("unit"))
@@ -208,7 +220,7 @@ fn base_transform(root: &Element) -> Result<Matrix4<f64>, String> {
         "X_UP" => {
             base = Rotation3::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2).to_homogeneous() * base
         }
-        other => return Err(format!("<up_axis>{other}</up_axis>")),
+        other => return Err(format!("<up_axis>{other}</up_axis>").into()),
     }
     Ok(base)
 }
@@ -249,7 +261,7 @@ fn primitive(
     m: &Matrix4<f64>,
     by_id: &HashMap<&str, &Element>,
     vertices: &mut usize,
-) -> Result<MeshPart, String> {
+) -> Result<MeshPart, ColladaError> {
     let inputs: Vec<&Element> = prim.children("input").collect();
     let stride = inputs
         .iter()
@@ -285,7 +297,7 @@ fn primitive(
     let count = position.len() / 3;
     *vertices += count;
     if *vertices > MAX_MESH_VERTICES {
-        return Err(format!("more than {MAX_MESH_VERTICES} vertices"));
+        return Err(format!("more than {MAX_MESH_VERTICES} vertices").into());
     }
     let positions: Vec<Point3<f64>> = position
         .chunks_exact(3)
@@ -294,10 +306,10 @@ fn primitive(
         })
         .collect();
     let p = prim.child("p").map_or(Ok(Vec::new()), |p| p.numbers())?;
-    let index = |k: usize| -> Result<u32, String> {
+    let index = |k: usize| -> Result<u32, ColladaError> {
         let v = *p.get(k * stride + offset).ok_or("a <p> shorter than its count")?;
         if v < 0.0 || v as usize >= count {
-            return Err(format!("vertex index {v} of {count}"));
+            return Err(format!("vertex index {v} of {count}").into());
         }
         Ok(v as u32)
     };

@@ -120,16 +120,7 @@ impl Sweep {
             "{}: `figures` names no report figure to summarise",
             path.display()
         );
-        for f in &file.figures {
-            if let Some(w) = &f.worst {
-                ensure!(
-                    w == "max" || w == "min",
-                    "{}: figure `{}`: worst = \"{w}\": expected \"max\" or \"min\"",
-                    path.display(),
-                    f.key
-                );
-            }
-        }
+        check_figures(&file.figures, path)?;
         let mut grids: Vec<(String, Vec<String>)> = Vec::new();
         let mut draws = Vec::new();
         let mut scenes = Vec::new();
@@ -152,20 +143,7 @@ impl Sweep {
                 at()
             );
             if v.path == SCENE_PATH {
-                let values = v
-                    .values
-                    .as_ref()
-                    .with_context(|| format!("{}: the scene is varied by `values`, a list of files", at()))?;
-                let mut files = Vec::new();
-                for x in values {
-                    let name = x
-                        .as_str()
-                        .with_context(|| format!("{}: {x} is not a file name (a string)", at()))?;
-                    let file = dir.join(name);
-                    ensure!(file.is_file(), "{}: scene {} not found", at(), file.display());
-                    files.push(file);
-                }
-                ensure!(!files.is_empty(), "{}: `values` is empty", at());
+                let files = scene_files(v, dir, &at())?;
                 grids.push((
                     v.path.clone(),
                     files
@@ -277,4 +255,39 @@ impl Sweep {
             values,
         }
     }
+}
+
+/// Each figure's `worst` is `max` or `min`.
+fn check_figures(figures: &[Figure], path: &Path) -> Result<()> {
+    for f in figures {
+        if let Some(w) = &f.worst {
+            ensure!(
+                w == "max" || w == "min",
+                "{}: figure `{}`: worst = \"{w}\": expected \"max\" or \"min\"",
+                path.display(),
+                f.key
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The scene files a `vary` of the scene lists (`values`, relative to the sweep's `dir`), each
+/// present; `at` names the entry in errors.
+fn scene_files(v: &Vary, dir: &Path, at: &str) -> Result<Vec<PathBuf>> {
+    let values = v
+        .values
+        .as_ref()
+        .with_context(|| format!("{at}: the scene is varied by `values`, a list of files"))?;
+    let mut files = Vec::new();
+    for x in values {
+        let name = x
+            .as_str()
+            .with_context(|| format!("{at}: {x} is not a file name (a string)"))?;
+        let file = dir.join(name);
+        ensure!(file.is_file(), "{at}: scene {} not found", file.display());
+        files.push(file);
+    }
+    ensure!(!files.is_empty(), "{at}: `values` is empty");
+    Ok(files)
 }
