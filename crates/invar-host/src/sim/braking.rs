@@ -132,8 +132,13 @@ impl Simulation {
                 sc.state_velocity[..n].fill(0.0);
             }
         }
+        let limits = self.limits.output();
         for slot in self.slots.iter_mut().filter(|s| s.kind == Kind::Constraint) {
             slot.instance.evaluate(&mut self.scratch)?.ok()?;
+            // Rows the host would fault (absurd values, an ill-formed degree or γ) give no figure.
+            if invar_abi::check::output_fault(&self.scratch, Kind::Constraint, slot.instance.slot, &limits).is_some() {
+                return None;
+            }
         }
         let count = self.frame.row_count as usize;
         // Outside, or not a number: not a state the set holds.
@@ -159,6 +164,9 @@ impl Simulation {
             }
             let a = &r.a[..m];
             let norm2: f64 = a.iter().map(|v| v * v).sum();
+            // A gain of zero (a set's row out of its activation range, a cone on its axis) puts
+            // no demand on the torques here: no figure from this state (non-finite gains are
+            // refused above).
             let mut c = f64::INFINITY;
             if norm2 > 0.0 {
                 for k in 0..n {
