@@ -42,11 +42,11 @@ pub struct Braking {
 }
 
 impl Simulation {
-    /// Draws `samples` configurations uniformly within ±`spread` (rad or m) of the initial
-    /// joint positions (clamped to the URDF limits) and measures, at each one inside every row,
-    /// every degree-2 row's braking within `fraction` of the torque limits. `None` for a
-    /// supervised reference. Leaves the plant at the initial state. Not for the control phase:
-    /// it evaluates every set thousands of times.
+    /// Draws `samples` configurations uniformly within ±`spread` (rad or m) of the current joint
+    /// positions (before a run, `initial_q`; clamped to the URDF limits) and measures, at each
+    /// one inside every row, every degree-2 row's braking within `fraction` of the torque
+    /// limits. `None` for a supervised reference. Puts the plant back at the q, q̇ it found. Not
+    /// for the control phase: it evaluates every set thousands of times.
     pub fn braking(&mut self, samples: usize, spread: f64, fraction: f64) -> Option<Braking> {
         if self.supervised == Supervised::Reference {
             return None;
