@@ -1,10 +1,10 @@
 //! A constraint-set plugin for any [`PositionSet`] (feature `plugin`): the set's rows on the
 //! supervised position, written into the plugin's slot of the frame. On the joints
 //! (`supervised = "joints"`) the rows are the set's rows on the tool point, mapped through the
-//! tool's Jacobian ([`crate::joint_space::tool_row_on_joints`]).
+//! tool's Jacobian ([`crate::joint_space::ToolOnJoints`]).
 
 use crate::PositionSet;
-use crate::joint_space::{point_reads, supervised_point, tool_row_on_joints};
+use crate::joint_space::{ToolOnJoints, point_reads, supervised_point};
 use invar_sdk::{AbiRow, Constraint, Context, Frame, MAX_DOF, Supervised, fields};
 use invar_supervisor::Row;
 use invar_supervisor::abi::row_into_abi;
@@ -55,9 +55,10 @@ impl<S: PositionSet> Constraint for SetPlugin<S> {
         // Reported as y × scale in metres: the set's exact distance where it knows it, else
         // y/‖∇h‖ with the Cartesian gradient (first order).
         let scales = self.set.distance_scales(p, &rows);
+        let tool = self.on_joints.then(|| ToolOnJoints::new(f, &self.prismatic));
         for ((o, r), scale) in out.iter_mut().zip(rows.iter()).zip(scales) {
-            if self.on_joints {
-                row_into_abi(&tool_row_on_joints(r, f, &self.prismatic), o, inputs);
+            if let Some(tool) = &tool {
+                tool.write_row(r, o, inputs);
             } else {
                 row_into_abi(r, o, inputs);
             }

@@ -1,13 +1,17 @@
 //! Faster distance queries for the shapes collision rows use: a convex hull whose support
-//! point is found by hill climbing over its vertex graph (parry's visits every vertex), and a
-//! direct GJK call for each pair of supported kinds.
+//! point is found by hill climbing over its vertex graph (parry's visits every vertex), within
+//! one query from where the previous support point was, and a direct GJK call for each pair of
+//! supported kinds, started along the line between the shapes' centres.
 
 use crate::convert::{pose_to_parry, vec_from_parry};
 use crate::distance::Witness;
 use nalgebra::Isometry3;
 use parry3d_f64::math::{Pose, Vector};
-use parry3d_f64::query::contact::{contact_halfspace_support_map, contact_support_map_support_map};
+use parry3d_f64::query::Contact;
+use parry3d_f64::query::contact::{contact_halfspace_support_map, contact_support_map_support_map_with_params};
+use parry3d_f64::query::gjk::{GJKResult, VoronoiSimplex};
 use parry3d_f64::shape::{ConvexPolyhedron, HalfSpace, Shape, SupportMap};
+use std::cell::Cell;
 
 /// A convex hull with its vertex adjacency: the support point in a direction is found by
 /// walking to a better neighbour until none is (on a convex polytope a local maximum of a
@@ -21,6 +25,8 @@ pub struct Hull {
     neighbours: Vec<u32>,
     /// The vertices extreme along ±x, ±y, ±z: the walk's starting candidates.
     starts: [u32; 6],
+    /// The centre of its bounding box (local): where a query's first direction starts from.
+    centre: Vector,
 }
 
 impl Hull {
@@ -54,25 +60,33 @@ impl Hull {
             extreme(Vector::Z),
             extreme(-Vector::Z),
         ];
+        let centre = 0.5 * (points[starts[0] as usize].x + points[starts[1] as usize].x) * Vector::X
+            + 0.5 * (points[starts[2] as usize].y + points[starts[3] as usize].y) * Vector::Y
+            + 0.5 * (points[starts[4] as usize].z + points[starts[5] as usize].z) * Vector::Z;
         Hull {
             points,
             offsets,
             neighbours,
             starts,
+            centre,
         }
     }
-}
 
-impl SupportMap for Hull {
-    fn local_support_point(&self, dir: Vector) -> Vector {
+    /// The vertex best along `dir` among `from` (if any) and the six extremes.
+    fn start(&self, dir: Vector, from: Option<u32>) -> (usize, f64) {
         let mut best = self.starts[0] as usize;
         let mut best_dot = self.points[best].dot(dir);
-        for &s in &self.starts[1..] {
+        for &s in self.starts[1..].iter().chain(from.as_ref()) {
             let d = self.points[s as usize].dot(dir);
             if d > best_dot {
                 (best, best_dot) = (s as usize, d);
             }
         }
+        (best, best_dot)
+    }
+
+    /// The vertex farthest along `dir`, climbing from a vertex and its dot product.
+    fn climb(&self, dir: Vector, (mut best, mut best_dot): (usize, f64)) -> usize {
         loop {
             let mut moved = false;
             let (a, b) = (self.offsets[best] as usize, self.offsets[best + 1] as usize);
@@ -83,9 +97,30 @@ impl SupportMap for Hull {
                 }
             }
             if !moved {
-                return self.points[best];
+                return best;
             }
         }
+    }
+}
+
+/// A hull's support map for one query: each walk may start where the previous one ended (the
+/// directions GJK asks for turn little from one iteration to the next).
+struct Walk<'a> {
+    hull: &'a Hull,
+    last: Cell<Option<u32>>,
+}
+
+impl SupportMap for Walk<'_> {
+    fn local_support_point(&self, dir: Vector) -> Vector {
+        let best = self.hull.climb(dir, self.hull.start(dir, self.last.get()));
+        self.last.set(Some(best as u32));
+        self.hull.points[best]
+    }
+}
+
+impl SupportMap for Hull {
+    fn local_support_point(&self, dir: Vector) -> Vector {
+        self.points[self.climb(dir, self.start(dir, None))]
     }
 }
 
@@ -112,26 +147,59 @@ impl Convex {
         }
     }
 
-    fn support(&self) -> Option<&dyn SupportMap> {
+    /// A point inside the shape (local), if it is bounded: the origin of a query's first
+    /// direction.
+    fn centre(&self) -> Vector {
         match self {
-            Convex::Hull(h) => Some(h),
+            Convex::Hull(h) => h.centre,
+            Convex::HalfSpace(_) => Vector::ZERO,
+            Convex::Other(s) => s.compute_local_bounding_sphere().center(),
+        }
+    }
+}
+
+/// `c`'s support map for one query.
+enum Support<'a> {
+    Walk(Walk<'a>),
+    Map(&'a dyn SupportMap),
+}
+
+impl<'a> Support<'a> {
+    fn of(c: &'a Convex) -> Option<Support<'a>> {
+        match c {
+            Convex::Hull(hull) => Some(Support::Walk(Walk {
+                hull,
+                last: Cell::new(None),
+            })),
             Convex::HalfSpace(_) => None,
-            Convex::Other(s) => s.as_support_map(),
+            Convex::Other(s) => s.as_support_map().map(Support::Map),
+        }
+    }
+}
+
+impl SupportMap for Support<'_> {
+    fn local_support_point(&self, dir: Vector) -> Vector {
+        match self {
+            Support::Walk(w) => w.local_support_point(dir),
+            Support::Map(m) => m.local_support_point(dir),
         }
     }
 }
 
 /// As [`crate::closest`], for two [`Convex`] shapes: GJK (EPA when they penetrate) on their
-/// support maps, or the half-space formula.
+/// support maps, or the half-space formula. GJK starts along `normal` (world, from `b` toward
+/// `a`: a previous [`Witness::normal`] of the pair), else along the line between the shapes'
+/// centres.
 pub fn closest_convex(
     a: &Convex,
     pa: &Isometry3<f64>,
     b: &Convex,
     pb: &Isometry3<f64>,
     max_distance: f64,
+    normal: Option<&nalgebra::Vector3<f64>>,
 ) -> Option<Witness> {
     let (pa_, pb_) = (pose_to_parry(pa), pose_to_parry(pb));
-    let witness = |c: parry3d_f64::query::Contact, p1: &Pose, p2: &Pose| Witness {
+    let witness = |c: Contact, p1: &Pose, p2: &Pose| Witness {
         distance: c.dist,
         point1: vec_from_parry(p1 * c.point1),
         point2: vec_from_parry(p2 * c.point2),
@@ -139,13 +207,13 @@ pub fn closest_convex(
     };
     match (a, b) {
         (Convex::HalfSpace(h), other) => {
-            let g = other.support()?;
-            let c = contact_halfspace_support_map(&pa_.inv_mul(&pb_), h, g, max_distance)?;
+            let g = Support::of(other)?;
+            let c = contact_halfspace_support_map(&pa_.inv_mul(&pb_), h, &g, max_distance)?;
             Some(witness(c, &pa_, &pb_))
         }
         (other, Convex::HalfSpace(h)) => {
-            let g = other.support()?;
-            let c = contact_halfspace_support_map(&pb_.inv_mul(&pa_), h, g, max_distance)?;
+            let g = Support::of(other)?;
+            let c = contact_halfspace_support_map(&pb_.inv_mul(&pa_), h, &g, max_distance)?;
             let w = witness(c, &pb_, &pa_);
             Some(Witness {
                 distance: w.distance,
@@ -155,9 +223,35 @@ pub fn closest_convex(
             })
         }
         (x, y) => {
-            let c = contact_support_map_support_map(&pa_.inv_mul(&pb_), x.support()?, y.support()?, max_distance)?;
+            let pos12 = pa_.inv_mul(&pb_);
+            let (g1, g2) = (Support::of(x)?, Support::of(y)?);
+            let dir = match normal {
+                Some(n) => crate::convert::vec_to_parry(&(pa.rotation.inverse() * -n)).try_normalize(),
+                None => (pos12 * y.centre() - x.centre()).try_normalize(),
+            };
+            let c = support_maps(&pos12, &g1, &g2, max_distance, dir)?;
             Some(witness(c, &pa_, &pb_))
         }
+    }
+}
+
+/// parry's `contact_support_map_support_map` with a first direction (`None`: parry's own).
+fn support_maps(
+    pos12: &Pose,
+    g1: &dyn SupportMap,
+    g2: &dyn SupportMap,
+    prediction: f64,
+    dir: Option<Vector>,
+) -> Option<Contact> {
+    let mut simplex = VoronoiSimplex::new();
+    match contact_support_map_support_map_with_params(pos12, g1, g2, prediction, &mut simplex, dir) {
+        GJKResult::ClosestPoints(point1, point2_1, normal1) => {
+            let dist = (point2_1 - point1).dot(normal1);
+            let point2 = pos12.inverse_transform_point(point2_1);
+            let normal2 = pos12.rotation.inverse() * -normal1;
+            Some(Contact::new(point1, point2, normal1, normal2, dist))
+        }
+        _ => None,
     }
 }
 

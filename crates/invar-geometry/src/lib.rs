@@ -8,6 +8,7 @@
 //! their geometry here, from the same scene text, so that all four agree.
 
 mod body;
+mod bound;
 mod convert;
 mod distance;
 mod error;
@@ -19,8 +20,9 @@ mod shape;
 mod world;
 
 pub use body::{BodyShape, BodyShapes};
+pub use bound::{Bound, gap, may_reach};
 pub use convert::{pose_from_parry, pose_to_parry, vec_from_parry, vec_to_parry};
-pub use distance::{Bound, Witness, closest, may_reach};
+pub use distance::{Witness, closest};
 pub use error::{GeometryError, LinkShapeError, ShapeError, WorldError};
 pub use hull::{Convex, Hull, closest_convex, is_convex};
 pub use mesh::{HALFSPACE_DRAWN_HALF_SIDE, TriMesh, trimesh};

@@ -1,8 +1,10 @@
 //! The collision set's rows for 8 links × 3 obstacles (24 rows, `scenes/panda_obstacles.toml`):
 //! parry3d distances between the Panda's link hulls and a half-space, a box and a ball, with
-//! each active row's Jacobian terms. Once with the ball near the arm (t = 1.7 s: pairs within
-//! reach, several active) and once at the start (most pairs beyond reach: inactive rows).
-//! Goal (#16): ≤ 3 µs per tick.
+//! each active row's Jacobian terms, over 200 consecutive ticks of the scene (0.1 s; the set
+//! keeps what one tick's queries found for the next, as in a run). Once with the ball near the
+//! arm (from t = 1.65 s: pairs within reach, several active), and once with the same frames
+//! lifted 10 m (every pair far: what a pair beyond reach costs). Goal (#30): ≤ 5 µs per tick
+//! with the ball near (3 µs), under 0.1 µs per far pair.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use invar_host::{RunOptions, Scene, Simulation};
@@ -18,11 +20,15 @@ fn bench(c: &mut Criterion) {
     let text = std::fs::read_to_string(&path).unwrap();
     let scene = Scene::load(&path).unwrap();
     let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
-    let start: Frame = *sim.frame();
-    for _ in 0..3400 {
+    for _ in 0..3300 {
         sim.step();
     }
-    let near: Frame = *sim.frame();
+    let near: Vec<Frame> = (0..200)
+        .map(|_| {
+            sim.step();
+            *sim.frame()
+        })
+        .collect();
     let info = CreateInfo {
         dt: 0.0005,
         dof: 7,
@@ -53,22 +59,43 @@ fn bench(c: &mut Criterion) {
         "panda_leftfinger",
         "panda_rightfinger",
     ];
-    let config = Config {
+    let config = |activation| Config {
         d_safe: 0.03,
         gamma: -5.0,
-        activation: Some(0.25),
+        activation: Some(activation),
         links: Some(links.map(String::from).to_vec()),
         obstacles: None,
     };
-    let set = Collision::create(config, &ctx).unwrap();
-    assert_eq!(set.row_names().len(), 24);
     let mut rows = [AbiRow::EMPTY; MAX_ROWS];
-    for (label, frame) in [("ball near the arm", &near), ("at the start", &start)] {
-        set.rows(frame, &mut rows[..24]).unwrap();
-        let active = rows[..24].iter().filter(|r| r.a.iter().any(|v| *v != 0.0)).count();
+    // The same ticks with the arm 10 m up: every link far from the table, the box and the ball.
+    let far: Vec<Frame> = near
+        .iter()
+        .map(|f| {
+            let mut f = *f;
+            for p in f.body_position.iter_mut().chain(f.joint_origin.iter_mut()) {
+                p[2] += 10.0;
+            }
+            f
+        })
+        .collect();
+    for (label, frames) in [("ball near the arm", &near), ("the arm 10 m up", &far)] {
+        let set = Collision::create(config(0.25), &ctx).unwrap();
+        assert_eq!(set.row_names().len(), 24);
+        let mut active = 0;
+        for frame in frames {
+            set.rows(frame, &mut rows[..24]).unwrap();
+            active += rows[..24].iter().filter(|r| r.a.iter().any(|v| *v != 0.0)).count();
+        }
+        let per_tick = active as f64 / frames.len() as f64;
+        let mut k = 0;
         c.bench_function(
-            &format!("collision/8 links x 3 obstacles, {label} ({active} of 24 rows in reach)"),
-            |b| b.iter(|| set.rows(black_box(frame), black_box(&mut rows[..24])).unwrap()),
+            &format!("collision/8 links x 3 obstacles, {label} ({per_tick:.1} of 24 rows in reach)"),
+            |b| {
+                b.iter(|| {
+                    k = (k + 1) % frames.len();
+                    set.rows(black_box(&frames[k]), black_box(&mut rows[..24])).unwrap()
+                })
+            },
         );
     }
 }

@@ -1,7 +1,7 @@
 //! `halfspaces`: the supervised point on the inner side of any number of planes,
 //! nᵢᵀp ≤ dᵢ, one row each (up to the frame's 64). On the tool or a reference the rows are
 //! exact double-integrator rows; on the joints they map through the tool Jacobian
-//! ([`invar_constraints::joint_space::tool_row_on_joints`]). Reported in metres.
+//! ([`invar_constraints::joint_space::ToolOnJoints`]). Reported in metres.
 //!
 //! ```toml
 //! [plugins.config]
@@ -9,7 +9,7 @@
 //! gamma = -20.0
 //! ```
 
-use invar_constraints::joint_space::{point_reads, supervised_point, tool_row_on_joints};
+use invar_constraints::joint_space::{ToolOnJoints, point_reads, supervised_point};
 use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, MAX_ROWS, Supervised, fields};
 use invar_supervisor::{MAX_INPUTS, Row};
 
@@ -77,15 +77,15 @@ impl Constraint for Halfspaces {
     fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), invar_sdk::Error> {
         let (p, v) = supervised_point(f, self.on_joints);
         let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];
+        let tool = self.on_joints.then(|| ToolOnJoints::new(f, &self.prismatic));
+        let inputs = f.inputs as usize;
         for (o, (n, d)) in out.iter_mut().zip(&self.planes) {
             let y = n[0] * p[0] + n[1] * p[1] + n[2] * p[2] - d;
             let row = Row::position(y, n, &zero, &v, self.gamma);
-            let row = if self.on_joints {
-                tool_row_on_joints(&row, f, &self.prismatic)
-            } else {
-                row
-            };
-            invar_supervisor::abi::row_into_abi(&row, o, f.inputs as usize);
+            match &tool {
+                Some(tool) => tool.write_row(&row, o, inputs),
+                None => invar_supervisor::abi::row_into_abi(&row, o, inputs),
+            }
             o.unit = invar_sdk::abi::units::METRE;
             o.scale = 1.0;
         }

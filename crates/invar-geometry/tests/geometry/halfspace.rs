@@ -98,7 +98,7 @@ fn the_fast_queries_agree_with_parry_s() {
                         3.0 * rnd(),
                     );
                     let (op, _, _) = o.at(0.0);
-                    let fast = closest_convex(a, &at, b, &op, 0.5);
+                    let fast = closest_convex(a, &at, b, &op, 0.5, None);
                     let slow = closest(&*s.shape.0, &at, &*o.shape.0, &op, 0.5);
                     match (fast, slow) {
                         (Some(f), Some(w)) => {
