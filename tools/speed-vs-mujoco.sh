@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs tools/speed_vs_mujoco.py in tools/.venv-mujoco. `--install` creates that venv and installs
+# Runs tools/speed_vs_mujoco.py (the ViSHaRD3 and the Panda, see its doc) in tools/.venv-mujoco. `--install` creates that venv and installs
 # the `mujoco` package first (never needed by the tests or CI).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"

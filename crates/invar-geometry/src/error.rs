@@ -69,4 +69,7 @@ pub enum WorldError {
     /// An obstacle.
     #[error(transparent)]
     Obstacle(Box<GeometryError>),
+    /// `[self_collision]`.
+    #[error(transparent)]
+    SelfCollision(Box<GeometryError>),
 }

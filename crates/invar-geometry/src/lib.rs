@@ -1,7 +1,8 @@
 //! Scene geometry for Invar, in `parry3d-f64`: the scene's obstacles ([`Obstacle`]: a convex
 //! shape, a pose and a motion known at every time), the robot's collision shapes per chain
 //! body ([`BodyShapes`]), and the distance between a body's shape and an obstacle with its
-//! witness points ([`closest`]).
+//! witness points ([`closest`]), and the arm's own pairs of links that may collide
+//! ([`self_pairs`]).
 //!
 //! The plant (contacts), the host (the distance measured on the plant's true poses), the
 //! `collision` constraint plugin (rows on the model's poses) and the recorder (drawing) build
@@ -16,6 +17,7 @@ mod hull;
 mod mesh;
 mod motion;
 mod obstacle;
+mod self_pairs;
 mod shape;
 mod world;
 
@@ -29,5 +31,6 @@ pub use mesh::{HALFSPACE_DRAWN_HALF_SIDE, TriMesh, trimesh};
 pub use motion::Motion;
 pub use obstacle::{Obstacle, ObstacleSpec};
 pub use parry3d_f64 as parry;
+pub use self_pairs::{SelfCollisionSpec, SelfPair, self_pairs};
 pub use shape::shape_for;
 pub use world::{World, WorldTables};

@@ -1,7 +1,8 @@
 //! The world a scene describes, rebuilt from its text: the robot's chain with its collision
-//! shapes, and the obstacles. What a plugin gets in `Context::scene_text` is enough.
+//! shapes, the obstacles and the arm's own pairs to check. What a plugin gets in
+//! `Context::scene_text` is enough.
 
-use crate::{BodyShapes, GeometryError, Obstacle, ObstacleSpec};
+use crate::{BodyShapes, GeometryError, Obstacle, ObstacleSpec, SelfCollisionSpec, SelfPair};
 use invar_robot::{ChainTable, Robot, SerialChain};
 use std::path::Path;
 
@@ -18,6 +19,8 @@ pub struct WorldTables {
     /// `[[obstacles]]`.
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
+    /// `[self_collision]`.
+    pub self_collision: Option<SelfCollisionSpec>,
 }
 
 /// The robot, its chain, every body's collision shapes and the obstacles.
@@ -30,6 +33,8 @@ pub struct World {
     pub bodies: BodyShapes,
     /// The obstacles, in scene order.
     pub obstacles: Vec<Obstacle>,
+    /// With `[self_collision]`: the arm's pairs of links to check.
+    pub self_pairs: Option<Vec<SelfPair>>,
 }
 
 impl World {
@@ -48,11 +53,18 @@ impl World {
         let bodies = BodyShapes::new(&robot, &chain).map_err(|e| crate::WorldError::Shape(Box::new(e)))?;
         let obstacles =
             Self::obstacles(&tables.obstacles, dir).map_err(|e| crate::WorldError::Obstacle(Box::new(e)))?;
+        let self_pairs = tables
+            .self_collision
+            .as_ref()
+            .map(|spec| crate::self_pairs(&bodies, spec))
+            .transpose()
+            .map_err(|e| crate::WorldError::SelfCollision(Box::new(e)))?;
         Ok(World {
             robot,
             chain,
             bodies,
             obstacles,
+            self_pairs,
         })
     }
 

@@ -65,6 +65,7 @@ fn bench(c: &mut Criterion) {
         activation: Some(activation),
         links: Some(links.map(String::from).to_vec()),
         obstacles: None,
+        self_collision: None,
     };
     let mut rows = [AbiRow::EMPTY; MAX_ROWS];
     // The same ticks with the arm 10 m up: every link far from the table, the box and the ball.

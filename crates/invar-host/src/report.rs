@@ -228,7 +228,8 @@ pub struct Report {
     pub constraints: Vec<ConstraintReport>,
     /// The run's violation in metres, on the plant's true state at every plant step: the
     /// largest of the metre rows' `max_y`, the obstacle penetration ([`Report::min_clearance_m`]
-    /// below 0) and a prismatic joint's excess beyond its URDF limits (0 if none).
+    /// below 0), the links' own ([`Report::min_self_distance_m`] below 0) and a prismatic
+    /// joint's excess beyond its URDF limits (0 if none).
     pub max_violation_m: f64,
     /// The metre rows' part of it (max(0, their `max_y`)).
     pub max_violation_rows_m: f64,
@@ -261,6 +262,10 @@ pub struct Report {
     /// With `[[obstacles]]`: the smallest body–obstacle distance over the run (negative:
     /// penetration), on the plant's true poses (`clearance`).
     pub min_clearance_m: Option<f64>,
+    /// With `[self_collision]`: the smallest distance between two of the arm's links over the
+    /// run (negative: they pass through each other; the plant has no self-contacts), on the
+    /// plant's true poses (`self_clearance`).
+    pub min_self_distance_m: Option<f64>,
     /// What the loop idealises (or models): the label of every figure in this report.
     pub fidelity: Fidelity,
     /// RMS distance of the tool from the reference (when a reference plugin runs).
@@ -301,6 +306,9 @@ pub struct Report {
     /// and obstacle, the minimum distance over the run, measured on the plant's true poses
     /// after every plant step (parry3d; negative when they penetrated).
     pub clearance: Vec<ClearanceReport>,
+    /// With `[self_collision]`: per pair of the arm's links it checks, the minimum distance
+    /// over the run, measured as `clearance` is.
+    pub self_clearance: Vec<SelfClearanceReport>,
     /// Plant steps that ended with a link touching or penetrating an obstacle (rapier's
     /// contacts).
     pub contact_steps: u64,
@@ -315,6 +323,17 @@ pub struct ClearanceReport {
     pub link: String,
     /// The obstacle's name.
     pub obstacle: String,
+    /// The minimum signed distance over the run (m).
+    pub min_distance_m: f64,
+    /// When it was reached (s).
+    pub at_s: f64,
+}
+
+/// Two of the arm's links against each other.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SelfClearanceReport {
+    /// The links, the one nearer the base first.
+    pub links: [String; 2],
     /// The minimum signed distance over the run (m).
     pub min_distance_m: f64,
     /// When it was reached (s).
@@ -363,6 +382,12 @@ impl Report {
             s += &format!(
                 "; obstacle clearance {c:.3e} m{}",
                 if c < 0.0 { " (penetrating)" } else { "" }
+            );
+        }
+        if let Some(c) = self.min_self_distance_m {
+            s += &format!(
+                "; self-distance {c:.3e} m{}",
+                if c < 0.0 { " (links through each other)" } else { "" }
             );
         }
         s += "\n";

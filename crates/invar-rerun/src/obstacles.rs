@@ -1,6 +1,7 @@
 //! The scene's obstacles (static meshes, moving ones re-posed every 3D frame) and, for every
-//! row of a `collision` set, the segment between its link's and its obstacle's closest points
-//! on the plant's poses: red while the row binds, amber within reach, not drawn beyond.
+//! row of a `collision` set, the segment between its link's and its obstacle's (or other
+//! link's) closest points on the plant's poses: red while the row binds, amber within reach,
+//! not drawn beyond.
 
 use crate::{RecordError, rr, shapes::transform};
 use invar_geometry::{closest, trimesh};
@@ -10,12 +11,29 @@ use rerun::RecordingStream;
 /// Beyond this distance (m) no segment is drawn.
 const DRAWN_WITHIN: f64 = 0.25;
 
-/// One collision row: its index, the body and shapes of its link, its obstacle.
+/// What a collision row keeps its link from.
+enum Other {
+    /// An obstacle, by index.
+    Obstacle(usize),
+    /// Another link of the arm: its body and shapes.
+    Link(usize, Vec<usize>),
+}
+
+/// One collision row: its index, the body and shapes of its link, what it keeps it from.
 struct Segment {
     row: usize,
     body: usize,
     shapes: Vec<usize>,
-    obstacle: usize,
+    other: Other,
+}
+
+/// The shapes of `link` in its body.
+fn link_shapes(bodies: &invar_geometry::BodyShapes, link: &str) -> Option<(usize, Vec<usize>)> {
+    let body = bodies.body_of(link)?;
+    let shapes = (0..bodies.bodies[body].len())
+        .filter(|&s| bodies.bodies[body][s].link == link)
+        .collect();
+    Some((body, shapes))
 }
 
 /// What is drawn every 3D frame.
@@ -48,7 +66,8 @@ impl Obstacles {
             rec.log(path.as_str(), &transform(&o.at(0.0).0)).map_err(rr)?;
             paths.push(path);
         }
-        // Rows named `<set>/<link>/<obstacle>` of the `collision` plugin.
+        // Rows named `<set>/<link>/<obstacle>` (or `<set>/<link>/<link>`) of the `collision`
+        // plugin.
         let mut segments = Vec::new();
         let collision_sets: Vec<String> = sim
             .constraint_sets()
@@ -60,22 +79,24 @@ impl Obstacles {
             let Some(rest) = collision_sets.iter().find_map(|p| name.strip_prefix(p.as_str())) else {
                 continue;
             };
-            let Some((link, obstacle)) = rest.split_once('/') else {
+            let Some((link, other)) = rest.split_once('/') else {
                 continue;
             };
-            let (Some(body), Some(obstacle)) =
-                (bodies.body_of(link), obstacles.iter().position(|o| o.name == obstacle))
-            else {
+            let Some((body, shapes)) = link_shapes(bodies, link) else {
                 continue;
             };
-            let shapes = (0..bodies.bodies[body].len())
-                .filter(|&s| bodies.bodies[body][s].link == link)
-                .collect();
+            let other = match obstacles.iter().position(|o| o.name == other) {
+                Some(o) => Other::Obstacle(o),
+                None => match link_shapes(bodies, other) {
+                    Some((b, s)) => Other::Link(b, s),
+                    None => continue,
+                },
+            };
             segments.push(Segment {
                 row,
                 body,
                 shapes,
-                obstacle,
+                other,
             });
         }
         Ok(Some(Obstacles { paths, segments }))
@@ -96,15 +117,35 @@ impl Obstacles {
         let (mut strips, mut colors) = (Vec::new(), Vec::new());
         for s in &self.segments {
             let body = sim.plant().body_pose(s.body);
-            let o = &obstacles[s.obstacle];
-            let pose = o.at(t).0;
+            let near = |shape: &invar_geometry::BodyShape| {
+                let at = body * shape.local;
+                match &s.other {
+                    Other::Obstacle(o) => {
+                        let o = &obstacles[*o];
+                        closest(&*shape.shape.0, &at, &*o.shape.0, &o.at(t).0, DRAWN_WITHIN)
+                    }
+                    Other::Link(b, others) => {
+                        let pose = sim.plant().body_pose(*b);
+                        others
+                            .iter()
+                            .filter_map(|&k| {
+                                let other = &bodies.bodies[*b][k];
+                                closest(
+                                    &*shape.shape.0,
+                                    &at,
+                                    &*other.shape.0,
+                                    &(pose * other.local),
+                                    DRAWN_WITHIN,
+                                )
+                            })
+                            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+                    }
+                }
+            };
             let nearest = s
                 .shapes
                 .iter()
-                .filter_map(|&k| {
-                    let shape = &bodies.bodies[s.body][k];
-                    closest(&*shape.shape.0, &(body * shape.local), &*o.shape.0, &pose, DRAWN_WITHIN)
-                })
+                .filter_map(|&k| near(&bodies.bodies[s.body][k]))
                 .min_by(|a, b| a.distance.total_cmp(&b.distance));
             if let Some(w) = nearest {
                 strips.push(vec![

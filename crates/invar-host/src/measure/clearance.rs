@@ -1,16 +1,20 @@
-//! The distance between the robot and the scene's obstacles, measured on the plant's true
-//! link poses after every plant step with parry3d, independently of any constraint plugin:
-//! per chain body and obstacle its minimum over the run, and the deepest contact rapier found.
+//! The distance between the robot and the scene's obstacles, and between the arm's own links
+//! (`[self_collision]`), measured on the plant's true link poses after every plant step with
+//! parry3d, independently of any constraint plugin: per chain body and obstacle, and per pair
+//! of links, its minimum over the run; and the deepest contact rapier found.
 
-use invar_geometry::{BodyShapes, Obstacle, closest};
+use invar_geometry::{BodyShapes, Obstacle, SelfPair, closest, gap};
 use invar_plant::Plant;
+use nalgebra::Isometry3;
 
-/// The geometry measured: the bodies with collision shapes, and the obstacles.
+/// The geometry measured: the bodies with collision shapes, the obstacles, the arm's pairs.
 pub(crate) struct Clearance {
     bodies: BodyShapes,
     obstacles: Vec<Obstacle>,
     /// Per measured pair: (body, obstacle index, the body's first link with shapes).
     pairs: Vec<(usize, usize, String)>,
+    /// The arm's own pairs of links (empty without `[self_collision]`).
+    self_pairs: Vec<SelfPair>,
 }
 
 /// The measured figures (part of the run's state, so that snapshots restore them).
@@ -18,6 +22,8 @@ pub(crate) struct Clearance {
 pub(crate) struct ClearanceStats {
     /// Per pair of [`Clearance`]: the minimum signed distance so far (m) and when (s).
     pub(crate) min: Vec<(f64, f64)>,
+    /// Per pair of the arm's own links: the same.
+    pub(crate) self_min: Vec<(f64, f64)>,
     /// Plant steps that ended with a link touching or penetrating an obstacle.
     pub(crate) contact_steps: u64,
     /// The deepest penetration rapier reported (m).
@@ -28,10 +34,14 @@ pub(crate) struct ClearanceStats {
 const FAR: f64 = 1e3;
 
 impl Clearance {
-    /// The pairs of every body with collision shapes and every obstacle; `None` without
-    /// obstacles.
-    pub(crate) fn new(bodies: BodyShapes, obstacles: Vec<Obstacle>) -> Option<(Clearance, ClearanceStats)> {
-        if obstacles.is_empty() {
+    /// The pairs of every body with collision shapes and every obstacle, and the arm's own
+    /// `self_pairs`; `None` with neither.
+    pub(crate) fn new(
+        bodies: BodyShapes,
+        obstacles: Vec<Obstacle>,
+        self_pairs: Vec<SelfPair>,
+    ) -> Option<(Clearance, ClearanceStats)> {
+        if obstacles.is_empty() && self_pairs.is_empty() {
             return None;
         }
         let mut pairs = Vec::new();
@@ -44,6 +54,7 @@ impl Clearance {
         }
         let stats = ClearanceStats {
             min: vec![(f64::INFINITY, 0.0); pairs.len()],
+            self_min: vec![(f64::INFINITY, 0.0); self_pairs.len()],
             ..ClearanceStats::default()
         };
         Some((
@@ -51,6 +62,7 @@ impl Clearance {
                 bodies,
                 obstacles,
                 pairs,
+                self_pairs,
             },
             stats,
         ))
@@ -72,10 +84,65 @@ impl Clearance {
                 }
             }
         }
+        self.measure_self(plant, stats);
         if let Some(depth) = plant.penetration() {
             stats.contact_steps += 1;
             stats.max_penetration = Some(stats.max_penetration.map_or(depth, |d| d.max(depth)));
         }
+    }
+
+    /// The arm's own pairs, on the plant's poses now: a pair of shapes whose bounds are no
+    /// nearer than the pair's minimum so far cannot lower it and is not queried.
+    fn measure_self(&self, plant: &Plant, stats: &mut ClearanceStats) {
+        if self.self_pairs.is_empty() {
+            return;
+        }
+        let t = plant.time();
+        let mut poses: [Option<Isometry3<f64>>; invar_abi::MAX_BODIES] = [None; invar_abi::MAX_BODIES];
+        let mut pose = |b: usize| *poses[b].get_or_insert_with(|| plant.body_pose(b));
+        for (pair, min) in self.self_pairs.iter().zip(stats.self_min.iter_mut()) {
+            let [ba, bb] = pair.bodies;
+            let (pa, pb) = (pose(ba), pose(bb));
+            for &i in &pair.shapes[0] {
+                let a = &self.bodies.bodies[ba][i];
+                let at_a = pa * a.local;
+                for &j in &pair.shapes[1] {
+                    let b = &self.bodies.bodies[bb][j];
+                    let at_b = pb * b.local;
+                    if gap(&a.bound, &at_a, &b.bound, &at_b) >= min.0 {
+                        continue;
+                    }
+                    if let Some(w) = closest(&*a.shape.0, &at_a, &*b.shape.0, &at_b, FAR)
+                        && w.distance < min.0
+                    {
+                        *min = (w.distance, t);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The smallest body–obstacle distance so far, with obstacles.
+    pub(crate) fn min_obstacle(&self, stats: &ClearanceStats) -> Option<f64> {
+        (!self.pairs.is_empty()).then(|| stats.min.iter().map(|m| m.0).fold(f64::INFINITY, f64::min))
+    }
+
+    /// The smallest distance between two of the arm's links so far, with `[self_collision]`.
+    pub(crate) fn min_self(&self, stats: &ClearanceStats) -> Option<f64> {
+        (!self.self_pairs.is_empty()).then(|| stats.self_min.iter().map(|m| m.0).fold(f64::INFINITY, f64::min))
+    }
+
+    /// The report's rows for the arm's own pairs.
+    pub(crate) fn self_report(&self, stats: &ClearanceStats) -> Vec<crate::report::SelfClearanceReport> {
+        self.self_pairs
+            .iter()
+            .zip(&stats.self_min)
+            .map(|(p, (d, t))| crate::report::SelfClearanceReport {
+                links: p.links.clone(),
+                min_distance_m: *d,
+                at_s: *t,
+            })
+            .collect()
     }
 
     /// The robot's collision shapes per body.

@@ -59,6 +59,10 @@ pub struct SceneFile {
     /// the robot's distance to them measured after every step.
     #[serde(default)]
     pub obstacles: Vec<invar_geometry::ObstacleSpec>,
+    /// The arm's own pairs of links to keep apart (`invar_geometry::SelfCollisionSpec`): the
+    /// host measures their distance after every step, a `collision` set with
+    /// `self_collision = true` supervises them.
+    pub self_collision: Option<invar_geometry::SelfCollisionSpec>,
     /// Published figures to print beside the run's own (`invar run` summary, report `paper`).
     pub paper: Option<PaperSection>,
     /// What a recording adds (the Rerun recorder reads it; runs without recording ignore it).

@@ -247,7 +247,7 @@ impl Simulation {
     }
 
     /// The scene's obstacles and the robot's collision shapes per body (scenes with
-    /// `[[obstacles]]`), for drawing.
+    /// `[[obstacles]]` or `[self_collision]`; the obstacles may be none), for drawing.
     pub fn obstacle_geometry(&self) -> Option<(&invar_geometry::BodyShapes, &[invar_geometry::Obstacle])> {
         self.clearance.as_ref().map(|c| (c.bodies(), c.obstacles()))
     }

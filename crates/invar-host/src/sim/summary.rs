@@ -123,9 +123,13 @@ impl Simulation {
         let other = max_violation(RowUnit::Other, |s| s.max_y.max(s.max_y_between));
         let min_clearance_m = self
             .clearance
-            .is_some()
-            .then(|| self.run.clearance.min.iter().map(|m| m.0).fold(f64::INFINITY, f64::min));
-        let penetration = min_clearance_m.map_or(0.0, |d| (-d).max(0.0));
+            .as_ref()
+            .and_then(|c| c.min_obstacle(&self.run.clearance));
+        let min_self_distance_m = self.clearance.as_ref().and_then(|c| c.min_self(&self.run.clearance));
+        let penetration = [min_clearance_m, min_self_distance_m]
+            .into_iter()
+            .flatten()
+            .fold(0.0f64, |p, d| p.max(-d));
         let joint_rad = self.joint_meter.worst_excess(&self.run.joints, false);
         let joint_m = self.joint_meter.worst_excess(&self.run.joints, true);
         let max_violation_m = rows_m.max(penetration).max(joint_m);
@@ -156,6 +160,7 @@ impl Simulation {
             max_joint_excess_m: joint_m,
             max_joint_speed_fraction: self.run.joints.iter().map(|w| w.speed_fraction).fold(0.0, f64::max),
             min_clearance_m,
+            min_self_distance_m,
             fidelity: self.fidelity.clone(),
             tracking_rmse_m: (self.run.tracking_n > 0)
                 .then(|| (self.run.tracking_sq / self.run.tracking_n as f64).sqrt()),
@@ -190,6 +195,10 @@ impl Simulation {
                 .clearance
                 .as_ref()
                 .map_or_else(Vec::new, |c| c.report(&self.run.clearance)),
+            self_clearance: self
+                .clearance
+                .as_ref()
+                .map_or_else(Vec::new, |c| c.self_report(&self.run.clearance)),
             contact_steps: self.run.clearance.contact_steps,
             max_penetration_m: self.run.clearance.max_penetration,
         }

@@ -17,4 +17,5 @@ mod redundant;
 mod robustness;
 mod scene_errors;
 mod scenes;
+mod self_collision;
 mod snapshot;

@@ -7,7 +7,7 @@
 
 use invar_host::{RunOptions, Scene, Simulation, run_scene};
 
-fn shipped(name: &str) -> std::path::PathBuf {
+pub(crate) fn shipped(name: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.toml"))
 }
 
@@ -93,17 +93,19 @@ fn every_supervised_pair_keeps_its_distance_on_the_true_poses_and_the_passthroug
     assert!(p.headline().contains("(penetrating)"), "{}", p.headline());
 }
 
-#[test]
-fn the_rows_derivatives_agree_with_finite_differences_of_their_values() {
-    let scene = Scene::load(shipped("panda_obstacles")).unwrap();
+/// How the collision rows' ẏ and ÿ disagree with finite differences of their y over
+/// `duration` s of the shipped scene `name` (rows whose names start with `prefix`): |ẏ error|
+/// p50 and p99, |ÿ error| p50, and the signed ÿ_fd − ÿ_row at p0.1, p99 and p99.9.
+pub(crate) fn derivative_errors(name: &str, prefix: &str, duration: f64) -> [f64; 6] {
+    let scene = Scene::load(shipped(name)).unwrap();
     let options = RunOptions {
-        duration: Some(3.0),
+        duration: Some(duration),
         ..RunOptions::default()
     };
     let sim = Simulation::new(&scene, &options).unwrap();
     let dt = sim.dt();
     let rows: Vec<usize> = (0..sim.row_names().len())
-        .filter(|&i| sim.row_names()[i].starts_with("collision/"))
+        .filter(|&i| sim.row_names()[i].starts_with(prefix))
         .collect();
     let n = sim.plant().dof();
     // Per tick and collision row: y, ẏ and the row's ÿ under the applied input.
@@ -133,32 +135,42 @@ fn the_rows_derivatives_agree_with_finite_differences_of_their_values() {
             err_a.push((s[k + 1][1] - s[k][1]) / dt - s[k][2]);
         }
     }
-    assert!(err_v.len() > 10_000, "only {} active row-ticks", err_v.len());
+    assert!(err_v.len() > 10_000, "{name}: only {} active row-ticks", err_v.len());
     err_v.sort_by(f64::total_cmp);
     let mut abs_a: Vec<f64> = err_a.iter().map(|e| e.abs()).collect();
     abs_a.sort_by(f64::total_cmp);
     err_a.sort_by(f64::total_cmp);
     let at = |e: &[f64], p: f64| e[((e.len() - 1) as f64 * p) as usize];
-    eprintln!(
-        "{} row-ticks: |ẏ error| p50 {:.2e} p99 {:.2e} m/s; |ÿ error| p50 {:.2e} m/s²; ÿ_fd − ÿ_row p0.1 {:.2e} p99 {:.2e} p99.9 {:.2e}",
-        err_v.len(),
+    let out = [
         at(&err_v, 0.5),
         at(&err_v, 0.99),
         at(&abs_a, 0.5),
         at(&err_a, 0.001),
         at(&err_a, 0.99),
-        at(&err_a, 0.999)
+        at(&err_a, 0.999),
+    ];
+    eprintln!(
+        "{name}: {} row-ticks: |ẏ error| p50 {:.2e} p99 {:.2e} m/s; |ÿ error| p50 {:.2e} m/s²; ÿ_fd − ÿ_row p0.1 {:.2e} p99 {:.2e} p99.9 {:.2e}",
+        err_v.len(),
+        out[0],
+        out[1],
+        out[2],
+        out[3],
+        out[4],
+        out[5]
     );
-    // Measured today: ẏ p50 2.4e-5, p99 1.1e-3 m/s; ÿ p50 6.0e-2 m/s²; the true ÿ exceeds the
-    // row's by at most 0.41 m/s² at p99 (the dropped curvature term mostly makes the row's ÿ
-    // larger, that is conservative: down to −9.9 m/s² at p0.1). Held within about 3×.
-    assert!(at(&err_v, 0.5) < 1e-4 && at(&err_v, 0.99) < 3e-3, "ẏ disagrees");
-    assert!(at(&abs_a, 0.5) < 0.2, "ÿ disagrees: p50 {}", at(&abs_a, 0.5));
-    assert!(
-        at(&err_a, 0.99) < 1.2,
-        "the rows underestimate ÿ: p99 {}",
-        at(&err_a, 0.99)
-    );
+    out
+}
+
+#[test]
+fn the_rows_derivatives_agree_with_finite_differences_of_their_values() {
+    let [v50, v99, a50, _, a99, _] = derivative_errors("panda_obstacles", "collision/", 3.0);
+    // Measured: ẏ p50 2.4e-5, p99 1.1e-3 m/s; ÿ p50 6.0e-2 m/s²; the true ÿ exceeds the row's
+    // by at most 0.41 m/s² at p99 (the dropped curvature term mostly makes the row's ÿ larger,
+    // that is conservative: down to −9.9 m/s² at p0.1). Held within about 3×.
+    assert!(v50 < 1e-4 && v99 < 3e-3, "ẏ disagrees");
+    assert!(a50 < 0.2, "ÿ disagrees: p50 {a50}");
+    assert!(a99 < 1.2, "the rows underestimate ÿ: p99 {a99}");
 }
 
 /// The error of loading `scene` with `obstacle` and `collision` config.

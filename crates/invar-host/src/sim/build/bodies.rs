@@ -1,5 +1,6 @@
 //! The two bodies built from the robot: the plant (with the scene's obstacles, and the
-//! clearance the host measures to them) and the controller's model.
+//! clearance the host measures to them and between the arm's own links) and the controller's
+//! model.
 
 use super::robot::Arm;
 use super::state::Start;
@@ -47,7 +48,7 @@ pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start) -> Result<Bodies, H
             message: format!("obstacle: {}", e.message),
         }
     })?;
-    let body_shapes = if obstacles.is_empty() {
+    let body_shapes = if obstacles.is_empty() && f.self_collision.is_none() {
         invar_geometry::BodyShapes::default()
     } else {
         invar_geometry::BodyShapes::new(&arm.robot, &arm.chain).map_err(|e| HostError::Robot {
@@ -56,7 +57,17 @@ pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start) -> Result<Bodies, H
         })?
     };
     plant.add_obstacles(&body_shapes, &obstacles);
-    let (clearance, clearance_stats) = match Clearance::new(body_shapes, obstacles) {
+    let self_pairs = match &f.self_collision {
+        Some(spec) => invar_geometry::self_pairs(&body_shapes, spec).map_err(|e| {
+            let key: Vec<&str> = e.key.iter().map(String::as_str).collect();
+            HostError::Scene {
+                at: scene.locate(&key),
+                message: format!("[self_collision]: {}", e.message),
+            }
+        })?,
+        None => Vec::new(),
+    };
+    let (clearance, clearance_stats) = match Clearance::new(body_shapes, obstacles, self_pairs) {
         Some((c, s)) => (Some(c), s),
         None => (None, Default::default()),
     };
