@@ -84,7 +84,9 @@ impl JointLimits {
     /// drift = 0, and the position rows then carry their (zero) Hessian, so that sampled mode
     /// predicts them exactly. `lower`, `upper`, `vmax` are the URDF limits. A row whose limit
     /// is infinite (a continuous joint's position rows) is left as it is in `out`: not a row,
-    /// and no stand-in value ([`JointLimits::kept`] says which rows are).
+    /// and no stand-in value ([`JointLimits::kept`] says which rows are). Rows are rewritten in
+    /// place ([`Row::set_plane`]): `out` holds fresh rows or this call's from an earlier
+    /// tick, for the same joint count.
     #[allow(clippy::too_many_arguments)]
     pub fn rows(
         &self,
@@ -98,7 +100,6 @@ impl JointLimits {
         on_joints: bool,
         out: &mut [Row],
     ) {
-        let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];
         for i in 0..q.len() {
             let a = gain[i];
             let neg = a.map(|v| -v);
@@ -106,24 +107,25 @@ impl JointLimits {
             let (hi, lo) = (q[i] - (upper[i] - self.margin), (lower[i] + self.margin) - q[i]);
             // y = ±qᵢ + c: on the joints ẏ = ±q̇ᵢ and ÿ = ±uᵢ follow from the gradient ±eᵢ and
             // the state's velocity.
+            // Rows are rewritten in place, not built anew (a position row's zero Hessian stays).
             if upper[i].is_finite() {
-                out[4 * i] = if on_joints {
-                    Row::position(hi, &a[..q.len()], &zero, qd, self.gamma)
+                if on_joints {
+                    out[4 * i].set_plane(hi, &a[..q.len()], qd, self.gamma);
                 } else {
-                    Row::new2(hi, qd[i], self.gamma, &a, b)
-                };
+                    out[4 * i] = Row::new2(hi, qd[i], self.gamma, &a, b);
+                }
             }
             if lower[i].is_finite() {
-                out[4 * i + 1] = if on_joints {
-                    Row::position(lo, &neg[..q.len()], &zero, qd, self.gamma)
+                if on_joints {
+                    out[4 * i + 1].set_plane(lo, &neg[..q.len()], qd, self.gamma);
                 } else {
-                    Row::new2(lo, -qd[i], self.gamma, &neg, -b)
-                };
+                    out[4 * i + 1] = Row::new2(lo, -qd[i], self.gamma, &neg, -b);
+                }
             }
             if vmax[i].is_finite() {
                 let v = vmax[i] * self.velocity_scale;
-                out[4 * i + 2] = Row::new1(qd[i] - v, &a, b);
-                out[4 * i + 3] = Row::new1(-qd[i] - v, &neg, -b);
+                out[4 * i + 2].set1(qd[i] - v, &a, b);
+                out[4 * i + 3].set1(-qd[i] - v, &neg, -b);
             }
         }
     }

@@ -54,6 +54,17 @@ impl Row {
         }
     }
 
+    /// [`Row::new1`] written in place: the same row, without building and moving a new one (a
+    /// set rewrites its rows every tick).
+    pub fn set1(&mut self, y: f64, a: &[f64], b: f64) {
+        self.y = [y, 0.0, 0.0];
+        self.degree = 1;
+        self.gamma = 0.0;
+        self.a = Row::gain(a);
+        self.b = b;
+        self.double_integrator = None;
+    }
+
     /// A relative-degree-2 row: y, ẏ, γ < 0, and ÿ = b + aᵀu.
     pub fn new2(y: f64, yd: f64, gamma: f64, a: &[f64], b: f64) -> Row {
         Row {
@@ -123,6 +134,25 @@ impl Row {
         self.a = [0.0; MAX_INPUTS];
         copy_prefix(&mut self.a, gradient, m);
         self.b = b;
+    }
+
+    /// [`Row::set_position`] for a plane (∇²h = 0): y = h, ẏ = ∇hᵀv, a = ∇h, b = 0. Only the
+    /// velocity's first `m` entries are written; the Hessian stays as it was, which is zero when
+    /// the terms are new here or every earlier call on this row was a plane's.
+    pub fn set_plane(&mut self, h: f64, gradient: &[f64], velocity: &[f64], gamma: f64) {
+        let m = gradient.len().min(velocity.len()).min(MAX_INPUTS);
+        let di = self.double_integrator.get_or_insert(DoubleIntegratorTerms {
+            velocity: [0.0; MAX_INPUTS],
+            hessian: [[0.0; MAX_INPUTS]; MAX_INPUTS],
+        });
+        copy_prefix(&mut di.velocity, velocity, m);
+        let yd = (0..m).map(|i| gradient[i] * velocity[i]).sum::<f64>();
+        self.y = [h, yd, 0.0];
+        self.degree = 2;
+        self.gamma = gamma;
+        self.a = [0.0; MAX_INPUTS];
+        copy_prefix(&mut self.a, gradient, m);
+        self.b = 0.0;
     }
 
     /// Φ of this row (see [`crate::phi::phi`]).

@@ -11,7 +11,8 @@
 
 use invar_constraints::joint_space::{ToolOnJoints, point_reads, supervised_point};
 use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, MAX_ROWS, Supervised, fields};
-use invar_supervisor::{MAX_INPUTS, Row};
+use invar_supervisor::Row;
+use std::cell::RefCell;
 
 /// The planes.
 pub struct Halfspaces {
@@ -19,6 +20,8 @@ pub struct Halfspaces {
     gamma: f64,
     on_joints: bool,
     prismatic: [bool; MAX_DOF],
+    /// The row being written, kept so that no tick builds one afresh.
+    scratch: RefCell<Row>,
 }
 
 /// The plugin's TOML table.
@@ -63,6 +66,7 @@ impl Constraint for Halfspaces {
             gamma: c.gamma,
             on_joints: ctx.supervised() == Supervised::Joints,
             prismatic: invar_sdk::kinematics::prismatic_joints(ctx.info()),
+            scratch: RefCell::new(Row::new1(0.0, &[], 0.0)),
         })
     }
 
@@ -76,12 +80,12 @@ impl Constraint for Halfspaces {
 
     fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), invar_sdk::Error> {
         let (p, v) = supervised_point(f, self.on_joints);
-        let zero = [[0.0; MAX_INPUTS]; MAX_INPUTS];
         let tool = self.on_joints.then(|| ToolOnJoints::new(f, &self.prismatic));
         let inputs = f.inputs as usize;
+        let mut row = self.scratch.try_borrow_mut().map_err(|_| "rows re-entered")?;
         for (o, (n, d)) in out.iter_mut().zip(&self.planes) {
             let y = n[0] * p[0] + n[1] * p[1] + n[2] * p[2] - d;
-            let row = Row::position(y, n, &zero, &v, self.gamma);
+            row.set_plane(y, n, &v, self.gamma);
             match &tool {
                 Some(tool) => tool.write_row(&row, o, inputs),
                 None => invar_supervisor::abi::row_into_abi(&row, o, inputs),
