@@ -8,6 +8,7 @@
 //! over the n × n Hessian it writes (3 products per entry, 3 more when ∇²h ≠ 0), not the O(9n²)
 //! of a Hessian built as J ᵀ∇²h J with the curvature rebuilt per row.
 
+use invar_sdk::kinematics::{cross, dot};
 use invar_sdk::{AbiRow, Frame, MAX_DOF, fields};
 use invar_supervisor::{MAX_INPUTS, Row};
 
@@ -46,18 +47,6 @@ pub struct ToolOnJoints {
     jdot_qdot: [f64; 3],
     /// Joint i's world axis, zero for a prismatic joint (it does not turn the columns).
     turning_axes: [[f64; 3]; MAX_INPUTS],
-}
-
-fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 impl ToolOnJoints {

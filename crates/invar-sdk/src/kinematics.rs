@@ -14,7 +14,8 @@ fn moving(frame: &Frame, body: usize) -> usize {
     body.min(frame.dof as usize).min(MAX_DOF)
 }
 
-fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+/// a × b.
+pub fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -22,7 +23,8 @@ fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     ]
 }
 
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+/// a · b.
+pub fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 

@@ -110,13 +110,14 @@ impl Scratch {
             ..
         } = self;
         let normals = &mut normals[p];
+        let (link_shapes, link_at) = (&shapes.bodies[pair.body], &placed[pair.body]);
         let link = |i: usize| {
-            let s = &shapes.bodies[pair.body][pair.shapes[i]];
+            let s = &link_shapes[pair.shapes[i]];
             Placed {
                 shape: &s.shape,
                 bound: &s.bound,
                 convex: s.convex.as_ref(),
-                at: &placed[pair.body][pair.shapes[i]],
+                at: &link_at[pair.shapes[i]],
             }
         };
         let other = |j: usize| match &pair.other {
@@ -137,21 +138,29 @@ impl Scratch {
             }
         };
         let (na, nb) = (pair.shapes.len(), pair.other_shapes());
+        // Combination k = i · nb + j: link shape i against the other side's shape j.
         let mut first = None;
-        for k in 0..na * nb {
-            let (a, b) = (link(k / nb), other(k % nb));
-            gaps[k] = gap(a.bound, a.at, b.bound, b.at);
-            if gaps[k] <= reach && first.is_none_or(|(_, best)| gaps[k] < best) {
-                first = Some((k, gaps[k]));
+        let mut k = 0;
+        for i in 0..na {
+            let a = link(i);
+            for j in 0..nb {
+                let b = other(j);
+                gaps[k] = gap(a.bound, a.at, b.bound, b.at);
+                if gaps[k] <= reach && first.is_none_or(|(_, _, best)| gaps[k] < best) {
+                    first = Some((i, j, gaps[k]));
+                }
+                k += 1;
             }
         }
-        let (first, _) = first?;
+        let (fi, fj, _) = first?;
         let mut nearest: Option<Witness> = None;
-        for k in std::iter::once(first).chain((0..na * nb).filter(|&k| k != first)) {
+        let all = (0..na).flat_map(|i| (0..nb).map(move |j| (i, j)));
+        for (i, j) in std::iter::once((fi, fj)).chain(all.filter(|&c| c != (fi, fj))) {
+            let k = i * nb + j;
             if gaps[k] > nearest.map_or(reach, |w| w.distance.min(reach)) {
                 continue;
             }
-            let (a, b) = (link(k / nb), other(k % nb));
+            let (a, b) = (link(i), other(j));
             let w = match (a.convex, b.convex) {
                 (Some(ca), Some(cb)) => closest_convex(ca, a.at, cb, b.at, reach, normals[k].as_ref()),
                 _ => closest(&*a.shape.0, a.at, &*b.shape.0, b.at, reach),

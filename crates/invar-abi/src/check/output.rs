@@ -99,7 +99,12 @@ fn row_fault(r: &AbiRow, i: usize, inputs: usize, limit: f64) -> Result<(), Stri
             r.gamma
         ));
     }
-    if r.has_hessian == 1 {
+    // The used block in one branch-free pass (every row, every tick); a failure is then located.
+    if r.has_hessian == 1
+        && !r.hessian[..inputs].iter().fold(true, |ok, h| {
+            h[..inputs].iter().fold(ok, |ok, &x| ok & inside(x, limit))
+        })
+    {
         for (k, h) in r.hessian[..inputs].iter().enumerate() {
             check(|| format!("row {i} hessian[{k}]"), &h[..inputs], limit, "row")?;
         }
