@@ -392,7 +392,8 @@ pub struct AbiRow {
 
 impl AbiRow {
     /// Copies from `src` what a supervisor of `inputs` inputs reads: every field but the
-    /// Hessian's rows from `inputs` on (a copy of a few hundred bytes instead of the whole row).
+    /// Hessian's rows from `inputs` on (a copy of a few hundred bytes instead of the whole row),
+    /// and no Hessian at all when `src` has none (`has_hessian == 0`: nothing reads it).
     #[inline]
     pub fn copy_used_from(&mut self, src: &AbiRow, inputs: usize) {
         let k = inputs.min(MAX_INPUTS);
@@ -405,6 +406,9 @@ impl AbiRow {
         self.a = src.a;
         self.b = src.b;
         self.scale = src.scale;
+        if src.has_hessian == 0 {
+            return;
+        }
         // Row by row under a condition, not `copy_from_slice` over `k` rows: that becomes a
         // memcpy call, which costs more than these few rows (called for every row every tick).
         for (i, (d, s)) in self.hessian.iter_mut().zip(&src.hessian).enumerate() {

@@ -78,9 +78,14 @@ fn row_words(r: &AbiRow) -> &[u64] {
 }
 
 /// The row entries a supervisor reads, for `inputs` inputs, compared bit for bit: everything
-/// before the Hessian and the Hessian's first `inputs` rows.
+/// before the Hessian (`has_hessian` among it) and, when the row has one, the Hessian's first
+/// `inputs` rows.
 fn same_row(a: &AbiRow, b: &AbiRow, inputs: usize) -> bool {
-    let used = ROW_PREFIX_WORDS + inputs.min(MAX_INPUTS) * MAX_INPUTS;
+    let used = if a.has_hessian == 0 {
+        ROW_PREFIX_WORDS
+    } else {
+        ROW_PREFIX_WORDS + inputs.min(MAX_INPUTS) * MAX_INPUTS
+    };
     !differ(&row_words(a)[..used], &row_words(b)[..used])
 }
 
