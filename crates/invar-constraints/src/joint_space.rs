@@ -6,7 +6,7 @@
 //! [`ToolOnJoints`] holds what every row of a tick shares (the tool's Jacobian columns, J̇q̇, the
 //! joint axes), computed once; mapping a row then costs O(n) for its gain and drift and one pass
 //! over the n × n Hessian it writes (3 products per entry, 3 more when ∇²h ≠ 0), not the O(9n²)
-//! of a Hessian built as J ᵀ∇²h J with the curvature rebuilt per row.
+//! of a Hessian built as Jᵀ∇²h J with the curvature rebuilt per row.
 
 use invar_sdk::kinematics::{cross, dot};
 use invar_sdk::{AbiRow, Frame, MAX_DOF, fields};

@@ -1,7 +1,8 @@
 //! Faster distance queries for the shapes collision rows use: a convex hull whose support
 //! point is found by hill climbing over its vertex graph (parry's visits every vertex), within
 //! one query from where the previous support point was, and a direct GJK call for each pair of
-//! supported kinds, started along the line between the shapes' centres.
+//! supported kinds, started along the normal the caller's previous query of the pair found, or
+//! else along the line between the shapes' centres.
 
 use crate::convert::{pose_to_parry, vec_from_parry};
 use crate::distance::Witness;

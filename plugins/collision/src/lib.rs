@@ -157,15 +157,7 @@ impl Constraint for Collision {
         if world.obstacles.is_empty() && !self_collision {
             return Err("the scene has no [[obstacles]] (and `self_collision` is not set)".into());
         }
-        let mut set = if world.obstacles.is_empty() {
-            pairs::Pairs {
-                pairs: Vec::new(),
-                names: Vec::new(),
-                obstacles: Vec::new(),
-            }
-        } else {
-            pairs::obstacle_pairs(&world, c.links.as_deref(), c.obstacles.as_deref())?
-        };
+        let mut set = pairs::obstacle_pairs(&world, c.links.as_deref(), c.obstacles.as_deref())?;
         if self_collision {
             for (pair, name) in pairs::self_pairs(&world)? {
                 set.pairs.push(pair);

@@ -3,7 +3,7 @@
 
 use crate::pairs::{Other, Pair};
 use invar_geometry::parry::shape::SharedShape;
-use invar_geometry::{BodyShapes, Bound, Convex, Obstacle, Witness, closest, closest_convex, gap};
+use invar_geometry::{BodyShape, BodyShapes, Bound, Convex, Obstacle, Witness, closest, closest_convex, gap};
 use invar_sdk::Frame;
 use invar_sdk::abi::MAX_BODIES;
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -34,6 +34,18 @@ struct Placed<'a> {
     bound: &'a Bound,
     convex: Option<&'a Convex>,
     at: &'a Isometry3<f64>,
+}
+
+impl<'a> Placed<'a> {
+    /// A body shape at `at`.
+    fn body(s: &'a BodyShape, at: &'a Isometry3<f64>) -> Placed<'a> {
+        Placed {
+            shape: &s.shape,
+            bound: &s.bound,
+            convex: s.convex.as_ref(),
+            at,
+        }
+    }
 }
 
 /// The world pose of body `b` from the frame.
@@ -111,15 +123,7 @@ impl Scratch {
         } = self;
         let normals = &mut normals[p];
         let (link_shapes, link_at) = (&shapes.bodies[pair.body], &placed[pair.body]);
-        let link = |i: usize| {
-            let s = &link_shapes[pair.shapes[i]];
-            Placed {
-                shape: &s.shape,
-                bound: &s.bound,
-                convex: s.convex.as_ref(),
-                at: &link_at[pair.shapes[i]],
-            }
-        };
+        let link = |i: usize| Placed::body(&link_shapes[pair.shapes[i]], &link_at[pair.shapes[i]]);
         let other = |j: usize| match &pair.other {
             Other::Obstacle(o) => Placed {
                 shape: &obstacles[*o].shape,
@@ -127,15 +131,7 @@ impl Scratch {
                 convex: obstacles[*o].convex.as_ref(),
                 at: &states[*o].0,
             },
-            Other::Link { body, shapes: idx } => {
-                let s = &shapes.bodies[*body][idx[j]];
-                Placed {
-                    shape: &s.shape,
-                    bound: &s.bound,
-                    convex: s.convex.as_ref(),
-                    at: &placed[*body][idx[j]],
-                }
-            }
+            Other::Link { body, shapes: idx } => Placed::body(&shapes.bodies[*body][idx[j]], &placed[*body][idx[j]]),
         };
         let (na, nb) = (pair.shapes.len(), pair.other_shapes());
         // Combination k = i · nb + j: link shape i against the other side's shape j.
