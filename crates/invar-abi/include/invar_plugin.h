@@ -65,12 +65,12 @@ extern "C" {
 /**
  * The ABI version; bumped on every change to a type in this crate.
  */
-#define INVAR_ABI_VERSION 4
+#define INVAR_ABI_VERSION 5
 
 /**
  * Joint capacity of the frame.
  */
-#define INVAR_MAX_DOF 8
+#define INVAR_MAX_DOF 16
 
 /**
  * Constraint-row capacity of the frame, over all constraint plugins of a scene.
@@ -80,7 +80,7 @@ extern "C" {
 /**
  * Input capacity of the supervised system (its state, its inputs, a row's gain and Hessian).
  */
-#define INVAR_MAX_INPUTS 8
+#define INVAR_MAX_INPUTS 16
 
 /**
  * Body capacity of the per-link kinematics: the base and one body per movable joint.
@@ -528,10 +528,6 @@ typedef struct InvarAbiRow {
    */
   double gamma;
   /**
-   * aᵢ.
-   */
-  double a[INVAR_MAX_INPUTS];
-  /**
    * bᵢ.
    */
   double b;
@@ -543,6 +539,11 @@ typedef struct InvarAbiRow {
    * joints, where a = Jᵀ∇h) and 1 for the others.
    */
   double scale;
+  /**
+   * aᵢ (`inputs` entries used). After the scalars, so that the used part of a row before
+   * its Hessian is one contiguous block.
+   */
+  double a[INVAR_MAX_INPUTS];
   /**
    * ∇²h over the supervised state (valid when `has_hessian == 1`).
    */

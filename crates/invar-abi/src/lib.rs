@@ -27,15 +27,15 @@ extern crate alloc;
 use core::ffi::{c_char, c_void};
 
 /// The ABI version; bumped on every change to a type in this crate.
-pub const ABI_VERSION: u32 = 4;
+pub const ABI_VERSION: u32 = 5;
 /// Name of the symbol every plugin library exports (NUL-terminated for `dlsym`).
 pub const DECLARATION_SYMBOL: &[u8] = b"invar_plugin_declaration\0";
 /// Joint capacity of the frame.
-pub const MAX_DOF: usize = 8;
+pub const MAX_DOF: usize = 16;
 /// Constraint-row capacity of the frame, over all constraint plugins of a scene.
 pub const MAX_ROWS: usize = 64;
 /// Input capacity of the supervised system (its state, its inputs, a row's gain and Hessian).
-pub const MAX_INPUTS: usize = 8;
+pub const MAX_INPUTS: usize = 16;
 /// Body capacity of the per-link kinematics: the base and one body per movable joint.
 pub const MAX_BODIES: usize = MAX_DOF + 1;
 /// Bytes of a row name, NUL included.
@@ -376,8 +376,6 @@ pub struct AbiRow {
     pub _reserved: u32,
     /// γ (0 for r = 1, negative otherwise).
     pub gamma: f64,
-    /// aᵢ.
-    pub a: [f64; MAX_INPUTS],
     /// bᵢ.
     pub b: f64,
     /// For reports: the factor that turns y into a first-order signed distance to the row's
@@ -386,14 +384,18 @@ pub struct AbiRow {
     /// 1/‖a‖ for rows with a Hessian (right on a Cartesian double integrator, not on the
     /// joints, where a = Jᵀ∇h) and 1 for the others.
     pub scale: f64,
+    /// aᵢ (`inputs` entries used). After the scalars, so that the used part of a row before
+    /// its Hessian is one contiguous block.
+    pub a: [f64; MAX_INPUTS],
     /// ∇²h over the supervised state (valid when `has_hessian == 1`).
     pub hessian: [[f64; MAX_INPUTS]; MAX_INPUTS],
 }
 
 impl AbiRow {
-    /// Copies from `src` what a supervisor of `inputs` inputs reads: every field but the
-    /// Hessian's rows from `inputs` on (a copy of a few hundred bytes instead of the whole row),
-    /// and no Hessian at all when `src` has none (`has_hessian == 0`: nothing reads it).
+    /// Copies from `src` what a supervisor of `inputs` inputs reads: the scalars, `a` and the
+    /// Hessian's first `inputs` rows (a copy that costs by the inputs, not the capacity, where
+    /// it matters), and no Hessian at all when `src` has none (`has_hessian == 0`: nothing
+    /// reads it).
     #[inline]
     pub fn copy_used_from(&mut self, src: &AbiRow, inputs: usize) {
         let k = inputs.min(MAX_INPUTS);
@@ -403,18 +405,31 @@ impl AbiRow {
         self.unit = src.unit;
         self._reserved = src._reserved;
         self.gamma = src.gamma;
-        self.a = src.a;
         self.b = src.b;
         self.scale = src.scale;
+        // The whole gradient: a fixed-size copy is a few moves, cheaper than any copy of `k`
+        // entries (`copy_from_slice` over `k` becomes a memcpy call; called for every row
+        // every tick).
+        self.a = src.a;
         if src.has_hessian == 0 {
             return;
         }
-        // Row by row under a condition, not `copy_from_slice` over `k` rows: that becomes a
-        // memcpy call, which costs more than these few rows (called for every row every tick).
-        for (i, (d, s)) in self.hessian.iter_mut().zip(&src.hessian).enumerate() {
-            if i < k {
-                *d = *s;
-            }
+        // The first `k` rows, each by a fixed-size prefix of at least `k` entries, under a
+        // condition: no memcpy call, and a copy that grows with the inputs, not the capacity.
+        match k {
+            0..=4 => copy_rows::<4>(&mut self.hessian, &src.hessian, k),
+            5..=8 => copy_rows::<8>(&mut self.hessian, &src.hessian, k),
+            _ => copy_rows::<MAX_INPUTS>(&mut self.hessian, &src.hessian, k),
+        }
+    }
+
+    /// The width of the Hessian's rows that [`AbiRow::copy_used_from`] copies for `inputs`
+    /// inputs (at least `inputs`): what a comparison of the used parts must cover.
+    pub const fn hessian_width(inputs: usize) -> usize {
+        match inputs {
+            0..=4 => 4,
+            5..=8 => 8,
+            _ => MAX_INPUTS,
         }
     }
 
@@ -438,6 +453,19 @@ impl AbiRow {
         scale: 0.0,
         hessian: [[0.0; MAX_INPUTS]; MAX_INPUTS],
     };
+}
+
+/// Rows `..k` of `src` into `dst`, the first `W` entries of each.
+#[inline(always)]
+fn copy_rows<const W: usize>(
+    dst: &mut [[f64; MAX_INPUTS]; MAX_INPUTS],
+    src: &[[f64; MAX_INPUTS]; MAX_INPUTS],
+    k: usize,
+) {
+    for (d, s) in dst.iter_mut().zip(src).take(k) {
+        // A copy of a constant length: a few moves, no memcpy call.
+        d[..W].copy_from_slice(&s[..W]);
+    }
 }
 
 /// One bound of what the actuators deliver, on the supervised input u:

@@ -241,14 +241,22 @@ impl Model {
         self.check(q, "q");
         self.check(qd, "qd");
         let n = self.n;
-        out.dof = n;
+        if out.dof != n {
+            // Every entry of the used blocks is written below; the rest stays zero (cleared
+            // here once, not every tick: filling the whole capacity would cost by it).
+            out.jacobian.fill(0.0);
+            out.angular_jacobian.fill(0.0);
+            out.mass_matrix.fill(0.0);
+            out.bias.fill(0.0);
+            out.gravity.fill(0.0);
+            out.dof = n;
+        }
         self.kinematics(q, &mut out.kin);
         let kin = &out.kin;
 
         // n(q, q̇) and J̇q̇ from one Newton–Euler pass at q̈ = 0 with the gravity trick.
         let mut tau = [0.0; MAX_DOF];
         let tool = self.newton_euler(kin, qd, None, -self.gravity, &mut tau);
-        out.bias.fill(0.0);
         out.bias.as_mut_slice()[..n].copy_from_slice(&tau[..n]);
         out.velocity = tool.velocity;
         out.jdot_qdot = tool.acceleration + self.gravity;
@@ -257,15 +265,12 @@ impl Model {
         out.angular_velocity = tool.angular_velocity;
         // Gravity enters the linear acceleration only.
         out.angular_jdot_qdot = tool.angular_acceleration;
-        out.angular_jacobian.fill(0.0);
         for k in 0..n {
-            if !self.prismatic[k] {
-                out.angular_jacobian.set_column(k, &kin.z[k]);
-            }
+            let w = if self.prismatic[k] { Vector3::zeros() } else { kin.z[k] };
+            out.angular_jacobian.set_column(k, &w);
         }
 
         // Jacobian of the tool point.
-        out.jacobian.fill(0.0);
         for k in 0..n {
             let z = kin.z[k];
             let col = if self.prismatic[k] {
@@ -278,8 +283,6 @@ impl Model {
 
         // Composite rigid bodies, from the tip: mass, first moment h = Σ m c, and inertia about
         // the world origin. Column i of M is the momentum rate needed for unit q̈_i.
-        out.mass_matrix.fill(0.0);
-        out.gravity.fill(0.0);
         let mut mass = 0.0;
         let mut h = Vector3::zeros();
         let mut inertia_o = Matrix3::zeros();

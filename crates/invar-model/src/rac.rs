@@ -34,7 +34,8 @@ impl Default for RacOptions {
     }
 }
 
-/// What [`resolve`] produced for one tick.
+/// What [`resolve`] produced for one tick. Entries beyond the model's joints are never written
+/// (zero from `Default`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RacOutput {
     /// Saturated joint torques (N·m).
@@ -66,7 +67,11 @@ pub fn resolve(
     let n = model.dof();
     let j = &dynamics.jacobian;
     let e = xdd - dynamics.jdot_qdot;
-    let jjt: Matrix3<f64> = j * j.transpose();
+    // Over the joints in use only (the matrices' capacity is MAX_DOF columns).
+    let jjt: Matrix3<f64> = (0..n).fold(Matrix3::zeros(), |acc, k| {
+        let c = j.fixed_columns::<1>(k);
+        acc + c * c.transpose()
+    });
     let sigma_min = min_eigenvalue(&jjt).max(0.0).sqrt();
     let eps = options.singular_threshold;
     out.sigma_min = sigma_min;
@@ -88,14 +93,20 @@ pub fn resolve(
         };
         let reg = jjt + Matrix3::identity() * lambda2.max(1e-12);
         let inv = reg.try_inverse().unwrap_or_else(Matrix3::zeros);
-        qdd = j.transpose() * (inv * e);
+        let w = inv * e;
+        for k in 0..n {
+            qdd[k] = j.fixed_columns::<1>(k).dot(&w);
+        }
         if n > 3 && options.null_space_damping > 0.0 {
-            let mut v = SVector::<f64, MAX_DOF>::zeros();
+            // v − Jᵀ (J Jᵀ + λ²)⁻¹ J v for v = −k_null q̇.
+            let mut jv = Vector3::zeros();
             for k in 0..n {
-                v[k] = -options.null_space_damping * qd[k];
+                jv += j.fixed_columns::<1>(k) * (-options.null_space_damping * qd[k]);
             }
-            let projected = v - j.transpose() * (inv * (j * v));
-            qdd += projected;
+            let w = inv * jv;
+            for k in 0..n {
+                qdd[k] += -options.null_space_damping * qd[k] - j.fixed_columns::<1>(k).dot(&w);
+            }
         }
     }
     torques(model, dynamics, qd, &qdd, force, options, out);
@@ -124,10 +135,12 @@ pub fn computed_torque(
 /// The model's forward dynamics at one state: the joint acceleration q̈ = M⁻¹(τ − n − D q̇)
 /// that a torque τ gives at the state evaluated in `dynamics`, with the model's viscous damping
 /// D where the options compensate it (so that the torques of [`resolve`] and
-/// [`computed_torque`] give back their q̈ unless they saturated). M is factorised once (Cholesky
-/// on the fixed-size matrix, allocation-free); each torque is then one solve.
+/// [`computed_torque`] give back their q̈ unless they saturated). M is factorised once, M = L Lᵀ
+/// (Cholesky over the joints in use, allocation-free: nalgebra's fixed-size factorisation would
+/// cost by the capacity, its dynamic one allocates); each torque is then two triangular solves.
 pub struct ForwardDynamics {
-    factor: nalgebra::Cholesky<f64, nalgebra::Const<MAX_DOF>>,
+    /// L, lower triangular (`dof` × `dof` used).
+    factor: [[f64; MAX_DOF]; MAX_DOF],
     /// n (zero beyond the joint count).
     bias: SVector<f64, MAX_DOF>,
     /// D q̇ where compensated, else zero.
@@ -140,9 +153,6 @@ impl ForwardDynamics {
     /// definite.
     pub fn new(model: &Model, dynamics: &Dynamics, qd: &[f64], options: &RacOptions) -> Option<ForwardDynamics> {
         let n = model.dof();
-        let mut m = SMatrix::<f64, MAX_DOF, MAX_DOF>::identity();
-        m.view_mut((0, 0), (n, n))
-            .copy_from(&dynamics.mass_matrix.view((0, 0), (n, n)));
         let (mut bias, mut damping) = (SVector::<f64, MAX_DOF>::zeros(), SVector::<f64, MAX_DOF>::zeros());
         for k in 0..n {
             bias[k] = dynamics.bias[k];
@@ -151,7 +161,7 @@ impl ForwardDynamics {
             }
         }
         Some(ForwardDynamics {
-            factor: m.cholesky()?,
+            factor: cholesky(&dynamics.mass_matrix, n)?,
             bias,
             damping,
             dof: n,
@@ -160,13 +170,38 @@ impl ForwardDynamics {
 
     /// q̈ for the torques `tau` (the joint count used); `None` if it is not finite.
     pub fn acceleration(&self, tau: &[f64]) -> Option<SVector<f64, MAX_DOF>> {
-        let mut rhs = SVector::<f64, MAX_DOF>::zeros();
-        for k in 0..self.dof {
-            rhs[k] = tau[k] - self.bias[k] - self.damping[k];
+        let (n, l) = (self.dof, &self.factor);
+        let mut x = SVector::<f64, MAX_DOF>::zeros();
+        // L y = τ − n − D q̇, then Lᵀ q̈ = y.
+        for i in 0..n {
+            let s = (0..i).fold(tau[i] - self.bias[i] - self.damping[i], |s, k| s - l[i][k] * x[k]);
+            x[i] = s / l[i][i];
         }
-        let qdd = self.factor.solve(&rhs);
-        qdd.iter().all(|v| v.is_finite()).then_some(qdd)
+        for i in (0..n).rev() {
+            // The dot product first, then one subtraction (nalgebra's order: the same bits).
+            let dot = (i + 1..n).fold(0.0, |s, k| s + l[k][i] * x[k]);
+            x[i] = (x[i] - dot) / l[i][i];
+        }
+        x.as_slice()[..n].iter().all(|v| v.is_finite()).then_some(x)
     }
+}
+
+/// The lower Cholesky factor L of the leading `n` × `n` block of `m` (M = L Lᵀ), or `None` if
+/// that block is not positive definite.
+fn cholesky(m: &SMatrix<f64, MAX_DOF, MAX_DOF>, n: usize) -> Option<[[f64; MAX_DOF]; MAX_DOF]> {
+    let mut l = [[0.0; MAX_DOF]; MAX_DOF];
+    for j in 0..n {
+        let d = (0..j).fold(m[(j, j)], |s, k| s - l[j][k] * l[j][k]);
+        if !(d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        let djj = d.sqrt();
+        l[j][j] = djj;
+        for i in j + 1..n {
+            l[i][j] = (0..j).fold(m[(i, j)], |s, k| s - l[i][k] * l[j][k]) / djj;
+        }
+    }
+    Some(l)
 }
 
 /// Relative excess over a torque limit below which [`RacOutput::saturated`] is not set (the
@@ -185,19 +220,23 @@ fn torques(
 ) {
     let n = model.dof();
     let j = &dynamics.jacobian;
-    let mut tau = dynamics.mass_matrix * qdd + dynamics.bias;
-    if let Some(f) = force {
-        tau -= j.transpose() * f;
-    }
     out.saturated = false;
-    for k in 0..MAX_DOF {
-        if k >= n {
-            out.tau[k] = 0.0;
-            out.tau_unsaturated[k] = 0.0;
-            out.qdd[k] = 0.0;
-            continue;
+    // M q̈ over the joints in use (the capacity is MAX_DOF), column by column as nalgebra's
+    // product sums (the same bits), so that it vectorises over the rows.
+    let mut mq = [0.0; MAX_DOF];
+    for i in 0..n {
+        let (col, qi) = (dynamics.mass_matrix.column(i), qdd[i]);
+        for (acc, m) in mq[..n].iter_mut().zip(col.iter()) {
+            *acc += m * qi;
         }
-        let mut t = tau[k];
+    }
+    // The entries beyond the joints in use stay as they are.
+    for k in 0..n {
+        // M q̈ + n − Jᵀ f
+        let mut t = mq[k] + dynamics.bias[k];
+        if let Some(f) = force {
+            t -= j.fixed_columns::<1>(k).dot(f);
+        }
         if options.compensate_damping {
             t += model.damping()[k] * qd[k];
         }
@@ -237,6 +276,50 @@ pub fn min_eigenvalue(a: &Matrix3<f64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The factorisation over the joints in use solves M q̈ = b as nalgebra's own Cholesky of
+    /// the same block does, for blocks of every size up to the capacity (the entries beyond it
+    /// left arbitrary), and refuses a block that is not positive definite.
+    #[test]
+    fn cholesky_of_the_used_block_agrees_with_nalgebra() {
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for n in 1..=MAX_DOF {
+            let a = SMatrix::<f64, MAX_DOF, MAX_DOF>::from_fn(|_, _| next());
+            // Positive definite in its leading block, garbage beyond it.
+            let mut m = a * a.transpose();
+            for i in 0..n {
+                m[(i, i)] += 0.5;
+            }
+            let l = cholesky(&m, n).expect("positive definite");
+            let block = nalgebra::DMatrix::from_fn(n, n, |i, j| m[(i, j)]);
+            let b = nalgebra::DVector::from_fn(n, |_, _| next());
+            let want = block.clone().cholesky().unwrap().solve(&b);
+            let f = ForwardDynamics {
+                factor: l,
+                bias: SVector::zeros(),
+                damping: SVector::zeros(),
+                dof: n,
+            };
+            let got = f.acceleration(b.as_slice()).unwrap();
+            for i in 0..n {
+                assert!(
+                    (got[i] - want[i]).abs() <= 1e-10 * (1.0 + want[i].abs()),
+                    "n = {n}, row {i}"
+                );
+            }
+            assert!(got.as_slice()[n..].iter().all(|&x| x == 0.0));
+            // Not positive definite: a negative pivot.
+            let mut bad = m;
+            bad[(n - 1, n - 1)] = -1.0 - m.row(n - 1).norm_squared();
+            assert!(cholesky(&bad, n).is_none(), "n = {n}");
+        }
+    }
 
     /// Agrees with nalgebra's iterative decomposition on random symmetric matrices (PSD ones
     /// like J Jᵀ, indefinite ones, and near-singular and repeated-eigenvalue ones).

@@ -14,7 +14,7 @@ pub enum ResolveError {
     /// `package://NAME` without a path after the name.
     #[error("a package URI needs a path after the package name")]
     NoPackagePath,
-    /// `package:///…`.
+    /// `package:////…`: no package name (after the one empty host `package:///` may have).
     #[error("the package name is empty")]
     EmptyPackage,
     /// No candidate directory of the package holds the file.
@@ -37,8 +37,9 @@ pub enum ResolveError {
 
 /// Resolves a URDF resource reference to a path that exists.
 ///
-/// - `package://NAME/rest`: `NAME` is looked for as a directory among the ancestors of `base`
-///   (the URDF's directory) and their children, then in each entry of `ROS_PACKAGE_PATH`.
+/// - `package://NAME/rest` (or `package:///NAME/rest`): `NAME` is looked for as a directory
+///   among the ancestors of `base` (the URDF's directory) and their children, then in each
+///   entry of `ROS_PACKAGE_PATH`.
 /// - `file:///abs/path` and absolute paths are taken as they are.
 /// - Relative paths are relative to `base` (or the working directory without one).
 ///
@@ -52,6 +53,9 @@ pub fn resolve_resource(uri: &str, base: Option<&Path>) -> Result<PathBuf, Resol
         }
     };
     if let Some(rest) = uri.strip_prefix("package://") {
+        // `package:///NAME/rest` (an empty host, as the published Talos writes it) is
+        // `package://NAME/rest`, as Pinocchio reads it.
+        let rest = rest.strip_prefix('/').unwrap_or(rest);
         let (package, inner) = rest.split_once('/').ok_or(ResolveError::NoPackagePath)?;
         if package.is_empty() {
             return Err(ResolveError::EmptyPackage);

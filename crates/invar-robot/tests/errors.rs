@@ -126,6 +126,18 @@ fn package_path_resolves_next_to_the_urdf() {
         }
         g => panic!("unexpected {g:?}"),
     }
+    // With an empty host (`package:///`, as the published Talos writes it): the same file. With
+    // no package name after it: an error naming why.
+    for (uri, want) in [
+        ("package:///my_robot/meshes/a.stl", Ok(pkg.join("meshes/a.stl"))),
+        ("package:////meshes/a.stl", Err("the package name is empty")),
+    ] {
+        let got = invar_robot::resolve_resource(uri, Some(&pkg.join("urdf")));
+        match want {
+            Ok(p) => assert_eq!(got.unwrap(), p, "{uri}"),
+            Err(e) => assert_eq!(got.unwrap_err().to_string(), e, "{uri}"),
+        }
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -76,14 +76,41 @@ pub fn row_into_abi(r: &Row, out: &mut AbiRow, inputs: usize) {
 }
 
 /// Overwrites `row` with the frame row `r`, as [`row_from_abi`] would, touching only the
-/// entries a frame row can set when `row` already has double-integrator terms: the rest of their
-/// Hessian and velocity (beyond `inputs`) is zero from the time they were made here, and
-/// rewriting it every tick would cost more than the supervisor's own work on the row.
+/// entries a frame row can set when `row` already has double-integrator terms, or neither has
+/// them: the rest of their Hessian and velocity (beyond `inputs`) is zero from the time they
+/// were made here, and rewriting it (or building a whole row, 2 KB) every tick would cost more
+/// than the supervisor's own work on the row.
 pub fn update_row_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; invar_abi::MAX_INPUTS], inputs: usize) {
-    if row.double_integrator.is_some() && r.has_hessian == 1 {
+    if row.double_integrator.is_some() == (r.has_hessian == 1) {
         set_from_abi(row, r, velocity, inputs);
     } else {
         *row = row_from_abi(r, velocity, inputs);
+    }
+}
+
+/// A position row h(p) ≤ 0 on the supervised double integrator, written straight into the
+/// frame row `out` as `row_to_abi(&Row::position(…))` would write it (the same bits), without
+/// building either row: y = [h, ∇hᵀv, 0], a = ∇h, b = vᵀ∇²h v, and the Hessian's
+/// `gradient.len()` × `gradient.len()` block. Entries beyond that, `unit` and `scale` are left
+/// as they are.
+pub fn position_into_abi(
+    out: &mut AbiRow,
+    h: f64,
+    gradient: &[f64],
+    hessian: &[[f64; MAX_INPUTS]; MAX_INPUTS],
+    velocity: &[f64],
+    gamma: f64,
+) {
+    let m = gradient.len().min(velocity.len()).min(MAX_INPUTS);
+    let (yd, b) = crate::row::position_rates(gradient, hessian, velocity, m);
+    out.y = [h, yd, 0.0];
+    out.degree = 2;
+    out.gamma = gamma;
+    copy_prefix(&mut out.a, gradient, m);
+    out.b = b;
+    out.has_hessian = 1;
+    for i in 0..m {
+        copy_prefix(&mut out.hessian[i], &hessian[i], m);
     }
 }
 

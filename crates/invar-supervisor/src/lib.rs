@@ -47,5 +47,6 @@ pub use warm_start::WarmStart;
 /// Largest number of inputs u (the QP's dimension) and of constraint rows per tick: the
 /// frame's capacities, defined once in `invar-abi`.
 pub use invar_abi::{MAX_INPUTS, MAX_ROWS};
-// `qp::solve` has one instance per dimension up to 8: a larger capacity needs more.
-const _: () = assert!(MAX_INPUTS == 8);
+// `qp::solve` and `Supervisor::step_within` have one instance per dimension up to 16: a larger
+// capacity needs more.
+const _: () = assert!(MAX_INPUTS == 16);

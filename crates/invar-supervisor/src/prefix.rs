@@ -1,14 +1,29 @@
 //! Copies of a few leading entries of small fixed arrays (a row's gradient, velocity and Hessian
-//! rows for `m` ≤ 6 inputs), written so that they stay inline: `copy_from_slice` over a
-//! variable length becomes a call to `memcpy`, which on these 24-byte copies cost more than the
-//! copy (about 50 such calls per tick for six rows).
+//! rows for `m` inputs), written so that they stay inline: `copy_from_slice` over a variable
+//! length becomes a call to `memcpy`, which on these short copies costs more than the copy
+//! (about 50 such calls per tick for six rows), and a loop over the whole capacity
+//! ([`crate::MAX_INPUTS`] = 16) costs by it.
 
-/// `dst[..m] = src[..m]` (`m` clamped to both lengths), entry by entry.
+/// `dst[..m] = src[..m]` (`m` clamped to both lengths), entry by entry: a conditional copy over
+/// the smallest of 4, 8 or `N` entries that holds `m`, so that it costs by `m`.
 #[inline(always)]
 pub(crate) fn copy_prefix<const N: usize>(dst: &mut [f64; N], src: &[f64], m: usize) {
-    for j in 0..N {
-        // A conditional store: the loop is unrolled over N, never turned into a memcpy call.
-        if j < m && j < src.len() {
+    let m = m.min(src.len()).min(N);
+    if m <= 4 {
+        copy_within::<N, 4>(dst, src, m);
+    } else if m <= 8 {
+        copy_within::<N, 8>(dst, src, m);
+    } else {
+        copy_within::<N, N>(dst, src, m);
+    }
+}
+
+/// `dst[..m] = src[..m]` for `m ≤ W` (and `m ≤ src.len()`), unrolled over `W`.
+#[inline(always)]
+fn copy_within<const N: usize, const W: usize>(dst: &mut [f64; N], src: &[f64], m: usize) {
+    for j in 0..W.min(N) {
+        // A conditional store: the loop is unrolled over W, never turned into a memcpy call.
+        if j < m {
             dst[j] = src[j];
         }
     }

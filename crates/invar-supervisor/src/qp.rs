@@ -105,13 +105,11 @@ impl Default for Solution {
 }
 
 /// The first `m` entries of `src` (it has at least that many), zero-padded to the capacity:
-/// a fixed-length select loop, which compiles to a few moves where a copy of `m` entries
-/// would be a call to `memcpy`.
+/// a zeroed array and an unrolled copy of the prefix ([`crate::prefix::copy_prefix`]), which
+/// compiles to a few moves where a copy of `m` entries would be a call to `memcpy`.
 pub(crate) fn prefix(src: &[f64], m: usize) -> [f64; MAX_INPUTS] {
     let mut out = [0.0; MAX_INPUTS];
-    for (j, (o, s)) in out.iter_mut().zip(src).enumerate() {
-        *o = if j < m { *s } else { 0.0 };
-    }
+    crate::prefix::copy_prefix(&mut out, src, m);
     out
 }
 
@@ -197,7 +195,9 @@ impl Basis {
         }
         self.r[k][k] = nz;
         self.inv_diag[k] = inv;
-        for i in k + 1..MAX_INPUTS {
+        // Below the diagonal within the dimension (nothing reads R there; kept clean for
+        // inspection), not over the capacity.
+        for i in k + 1..m {
             self.r[i][k] = 0.0;
         }
         self.rows[k] = row;
@@ -268,6 +268,14 @@ pub fn solve(p: &Problem, u0: &[f64], warm: u128, out: &mut Solution) {
         6 => solve_in::<6>(p, u0, warm, out),
         7 => solve_in::<7>(p, u0, warm, out),
         8 => solve_in::<8>(p, u0, warm, out),
+        9 => solve_in::<9>(p, u0, warm, out),
+        10 => solve_in::<10>(p, u0, warm, out),
+        11 => solve_in::<11>(p, u0, warm, out),
+        12 => solve_in::<12>(p, u0, warm, out),
+        13 => solve_in::<13>(p, u0, warm, out),
+        14 => solve_in::<14>(p, u0, warm, out),
+        15 => solve_in::<15>(p, u0, warm, out),
+        16 => solve_in::<16>(p, u0, warm, out),
         _ => {
             out.u = prefix(u0, MAX_INPUTS);
             out.lambda[..p.k.min(QP_ROWS)].fill(0.0);

@@ -33,6 +33,23 @@ pub struct DoubleIntegratorTerms {
     pub hessian: [[f64; MAX_INPUTS]; MAX_INPUTS],
 }
 
+/// ẏ = ∇hᵀv and b = vᵀ∇²h v of a position row over its first `m` inputs, in the one order
+/// every writer of such a row uses ([`Row::set_position`], `abi::position_into_abi`).
+pub(crate) fn position_rates(
+    gradient: &[f64],
+    hessian: &[[f64; MAX_INPUTS]; MAX_INPUTS],
+    velocity: &[f64],
+    m: usize,
+) -> (f64, f64) {
+    let (mut yd, mut b) = (0.0, 0.0);
+    for i in 0..m {
+        let vi = velocity[i];
+        yd += gradient[i] * vi;
+        b += (0..m).map(|j| vi * hessian[i][j] * velocity[j]).sum::<f64>();
+    }
+    (yd, b)
+}
+
 impl Row {
     fn gain(a: &[f64]) -> [f64; MAX_INPUTS] {
         let mut out = [0.0; MAX_INPUTS];
@@ -120,14 +137,11 @@ impl Row {
             velocity: [0.0; MAX_INPUTS],
             hessian: [[0.0; MAX_INPUTS]; MAX_INPUTS],
         });
-        let (mut yd, mut b) = (0.0, 0.0);
         for i in 0..m {
-            let vi = velocity[i];
-            di.velocity[i] = vi;
+            di.velocity[i] = velocity[i];
             copy_prefix(&mut di.hessian[i], &hessian[i], m);
-            yd += gradient[i] * vi;
-            b += (0..m).map(|j| vi * hessian[i][j] * velocity[j]).sum::<f64>();
         }
+        let (yd, b) = position_rates(gradient, hessian, velocity, m);
         self.y = [h, yd, 0.0];
         self.degree = 2;
         self.gamma = gamma;

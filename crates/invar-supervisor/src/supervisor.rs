@@ -411,7 +411,15 @@ impl Supervisor {
             5 => self.step_in::<5>(u_nom, rows, limits, u),
             6 => self.step_in::<6>(u_nom, rows, limits, u),
             7 => self.step_in::<7>(u_nom, rows, limits, u),
-            _ => self.step_in::<8>(u_nom, rows, limits, u),
+            8 => self.step_in::<8>(u_nom, rows, limits, u),
+            9 => self.step_in::<9>(u_nom, rows, limits, u),
+            10 => self.step_in::<10>(u_nom, rows, limits, u),
+            11 => self.step_in::<11>(u_nom, rows, limits, u),
+            12 => self.step_in::<12>(u_nom, rows, limits, u),
+            13 => self.step_in::<13>(u_nom, rows, limits, u),
+            14 => self.step_in::<14>(u_nom, rows, limits, u),
+            15 => self.step_in::<15>(u_nom, rows, limits, u),
+            _ => self.step_in::<16>(u_nom, rows, limits, u),
         }
     }
 

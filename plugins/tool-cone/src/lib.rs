@@ -15,7 +15,6 @@
 
 use invar_sdk::kinematics::{axis_gradient_hessian, prismatic_joints};
 use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, Supervised, fields};
-use invar_supervisor::Row;
 
 /// The cone.
 pub struct ToolCone {
@@ -87,8 +86,7 @@ impl Constraint for ToolCone {
         let d = &self.direction;
         let (grad, hess) = axis_gradient_hessian(f, n, &a, d, &self.prismatic);
         let y = self.cos_angle - (a[0] * d[0] + a[1] * d[1] + a[2] * d[2]);
-        let row = Row::position(y, &grad[..n], &hess, &f.qd[..n], self.gamma);
-        out[0] = invar_supervisor::abi::row_to_abi(&row);
+        invar_supervisor::abi::position_into_abi(&mut out[0], y, &grad[..n], &hess, &f.qd[..n], self.gamma);
         out[0].unit = invar_sdk::abi::units::RADIAN;
         out[0].scale = self.scale;
         Ok(())

@@ -15,13 +15,15 @@
 //! a write into a group nobody read afterwards is undone there too (so observers such as the
 //! recorder never see it) and reported without a culprit, since no per-call check covered it.
 //! The rows compared are the parts a supervisor reads (everything but the Hessian beyond
-//! `inputs` × `inputs`).
+//! `inputs` × `inputs`). Every comparison covers the entries in use at the frame's dimensions
+//! (`dof`, `bodies`, `inputs`), so that it costs by them and not by the capacity: the entries
+//! beyond are nobody's, neither read nor guarded by the host.
 
-use crate::{AbiRow, Frame, MAX_INPUTS, MAX_ROWS, PluginKind, RowSlot, fields};
+use crate::{AbiRow, Frame, InputLimit, MAX_BODIES, MAX_DOF, MAX_INPUTS, MAX_ROWS, PluginKind, RowSlot, fields};
 use alloc::boxed::Box;
+use alloc::format;
 use alloc::string::{String, ToString};
 use alloc::vec::Vec;
-use alloc::{format, vec};
 
 /// Groups the host itself reads from the frame after the plugins: the measured force
 /// (compensation), the reference (tracking), both inputs, the operator force, the supervisor's
@@ -32,8 +34,12 @@ const HOST_READS: u64 =
 /// The host's copy of what plugins may not change.
 #[derive(Clone)]
 pub struct FrameGuard {
-    /// Per plugin, in tick order: the byte ranges of the head compared after its call.
+    /// Per plugin, in tick order: the word ranges of the head compared after its call (the
+    /// used entries of the groups it must not change).
     watched: Vec<Vec<(usize, usize)>>,
+    /// The word ranges of every group's used entries and the header: what [`FrameGuard::finish`]
+    /// compares.
+    all: Vec<(usize, usize)>,
     shadow: Box<Frame>,
     /// Rows as the host last accepted them from each set (valid up to `row_count`).
     rows: Box<[AbiRow; MAX_ROWS]>,
@@ -61,14 +67,100 @@ fn words(frame: &Frame) -> &[u64] {
     unsafe { core::slice::from_raw_parts(frame as *const Frame as *const u64, Frame::HEAD_BYTES / 8) }
 }
 
+fn words_mut(frame: &mut Frame) -> &mut [u64] {
+    // SAFETY: as in `words`; every bit pattern is a valid value of the head's fields.
+    unsafe { core::slice::from_raw_parts_mut(frame as *mut Frame as *mut u64, Frame::HEAD_BYTES / 8) }
+}
+
 /// Whether two word slices differ (branch-free over the slice, so it vectorises).
 #[inline]
 fn differ(a: &[u64], b: &[u64]) -> bool {
     a.iter().zip(b).fold(0u64, |acc, (x, y)| acc | (x ^ y)) != 0
 }
 
-/// Words of a row before its Hessian (y … scale).
-const ROW_PREFIX_WORDS: usize = core::mem::offset_of!(AbiRow, hessian) / 8;
+/// Whether two heads differ in any of the word ranges `ranges`.
+#[inline]
+fn differ_in(now: &[u64], was: &[u64], ranges: &[(usize, usize)]) -> bool {
+    ranges.iter().any(|&(a, b)| differ(&now[a..b], &was[a..b]))
+}
+
+/// Unused words between two ranges below which [`used_words`] compares them as one.
+const MERGE_GAP_WORDS: usize = 16;
+
+/// The word ranges of a field group that hold data at the frame's dimensions (`dof` joints,
+/// `bodies` bodies, `inputs` inputs), appended to `out`, adjacent ranges merged: what the guard
+/// compares, so that the checks cost by the joints and inputs in use, not by the capacity. The
+/// entries beyond the dimensions are nobody's: the host neither reads nor guards them.
+fn used_words(frame: &Frame, group: u64, out: &mut Vec<(usize, usize)>) {
+    use core::mem::offset_of;
+    let dof = (frame.dof as usize).min(MAX_DOF);
+    let bodies = (frame.bodies as usize).min(MAX_BODIES);
+    let inputs = (frame.inputs as usize).min(MAX_INPUTS);
+    // A reference has its own dimension (3 for a tool path, whatever the inputs).
+    let reference = inputs.max(3);
+    let mut push = |byte: usize, words: usize| {
+        let (a, b) = (byte / 8, byte / 8 + words);
+        match out.last_mut() {
+            // Across a short gap, one range: comparing a few unused words costs less than
+            // starting another range.
+            Some(last) if words > 0 && a >= last.1 && a - last.1 <= MERGE_GAP_WORDS => last.1 = b,
+            _ if words > 0 => out.push((a, b)),
+            _ => {}
+        }
+    };
+    match group {
+        fields::ROBOT => {
+            push(offset_of!(Frame, q), dof);
+            push(offset_of!(Frame, qd), dof);
+            let tool = offset_of!(Frame, tool_position);
+            push(tool, (offset_of!(Frame, jacobian) - tool) / 8);
+            for r in 0..6 {
+                push(offset_of!(Frame, jacobian) + r * MAX_DOF * 8, dof);
+            }
+            push(offset_of!(Frame, jdot_qdot), 6);
+            push(offset_of!(Frame, body_position), 3 * bodies);
+            push(offset_of!(Frame, body_rotation), 9 * bodies);
+            push(offset_of!(Frame, joint_axis), 3 * dof);
+            push(offset_of!(Frame, joint_origin), 3 * dof);
+        }
+        fields::STATE => {
+            push(offset_of!(Frame, state_position), inputs);
+            push(offset_of!(Frame, state_velocity), inputs);
+        }
+        fields::ACTUATION => {
+            push(offset_of!(Frame, input_limit_count), 1);
+            // At most one bound per joint: its normal's used entries, then lower, upper, step.
+            let size = core::mem::size_of::<InputLimit>();
+            for k in 0..dof {
+                let at = offset_of!(Frame, input_limits) + k * size;
+                push(at, inputs);
+                push(at + offset_of!(InputLimit, lower), 3);
+            }
+        }
+        fields::REFERENCE => {
+            push(offset_of!(Frame, reference_position), reference);
+            push(offset_of!(Frame, reference_velocity), reference);
+            push(offset_of!(Frame, reference_acceleration), reference);
+        }
+        fields::U_NOMINAL => push(offset_of!(Frame, u_nominal), inputs),
+        fields::U_CORRECTED => {
+            push(offset_of!(Frame, u_corrected), inputs);
+            let status = offset_of!(Frame, supervisor);
+            push(status, core::mem::size_of::<crate::SupervisorStatus>() / 8);
+        }
+        // The header, the time, the force and the operator force: small, whole.
+        g => {
+            let (a, b) = Frame::group_bytes(g);
+            push(a, (b - a) / 8);
+        }
+    }
+}
+
+/// Words of a row before its gradient (y … scale).
+const ROW_SCALAR_WORDS: usize = core::mem::offset_of!(AbiRow, a) / 8;
+/// Words of a row before its Hessian.
+const ROW_HESSIAN_WORD: usize = core::mem::offset_of!(AbiRow, hessian) / 8;
+const _: () = assert!(ROW_HESSIAN_WORD == ROW_SCALAR_WORDS + MAX_INPUTS);
 
 /// A row as 8-byte words.
 fn row_words(r: &AbiRow) -> &[u64] {
@@ -77,41 +169,68 @@ fn row_words(r: &AbiRow) -> &[u64] {
     unsafe { core::slice::from_raw_parts(r as *const AbiRow as *const u64, core::mem::size_of::<AbiRow>() / 8) }
 }
 
-/// The row entries a supervisor reads, for `inputs` inputs, compared bit for bit: everything
-/// before the Hessian (`has_hessian` among it) and, when the row has one, the Hessian's first
-/// `inputs` rows.
+/// The row entries a supervisor reads, for `inputs` inputs, compared bit for bit: the scalars
+/// (`has_hessian` among them), the gradient's first entries and, when the row has a Hessian,
+/// its first `inputs` rows, each over [`AbiRow::hessian_width`] entries (as far as
+/// [`AbiRow::copy_used_from`] copies them; the gradient to the same width).
 fn same_row(a: &AbiRow, b: &AbiRow, inputs: usize) -> bool {
-    let used = if a.has_hessian == 0 {
-        ROW_PREFIX_WORDS
-    } else {
-        ROW_PREFIX_WORDS + inputs.min(MAX_INPUTS) * MAX_INPUTS
+    let k = inputs.min(MAX_INPUTS);
+    let (x, y) = (row_words(a), row_words(b));
+    let hessian = a.has_hessian != 0;
+    // One fixed width per size class, so that every comparison is unrolled.
+    let acc = match AbiRow::hessian_width(k) {
+        4 => row_xor::<4>(x, y, k, hessian),
+        8 => row_xor::<8>(x, y, k, hessian),
+        _ => row_xor::<MAX_INPUTS>(x, y, k, hessian),
     };
-    !differ(&row_words(a)[..used], &row_words(b)[..used])
+    acc == 0
+}
+
+/// The OR of the XORs of two rows' words: the scalars and the gradient's first `W` entries,
+/// and with `hessian` the first `W` entries of the Hessian's first `k` rows.
+#[inline(always)]
+fn row_xor<const W: usize>(x: &[u64], y: &[u64], k: usize, hessian: bool) -> u64 {
+    let xor = |s: usize| -> u64 {
+        match (x[s..].first_chunk::<W>(), y[s..].first_chunk::<W>()) {
+            (Some(p), Some(q)) => p.iter().zip(q).fold(0, |acc, (p, q)| acc | (p ^ q)),
+            _ => 1,
+        }
+    };
+    let mut acc = xor(ROW_SCALAR_WORDS);
+    for (p, q) in x[..ROW_SCALAR_WORDS].iter().zip(&y[..ROW_SCALAR_WORDS]) {
+        acc |= p ^ q;
+    }
+    if hessian {
+        for i in 0..k {
+            acc |= xor(ROW_HESSIAN_WORD + i * MAX_INPUTS);
+        }
+    }
+    acc
 }
 
 impl FrameGuard {
     /// A guard for a frame with `row_count` rows and `inputs` supervised inputs, for plugins
     /// of the given kinds and reads, in tick order.
     pub fn new(frame: &Frame, plugins: &[(PluginKind, u64)]) -> FrameGuard {
+        let ranges = |mask: u64| {
+            let mut out = Vec::new();
+            used_words(frame, 0, &mut out);
+            for (bit, _) in fields::NAMES {
+                if mask & bit != 0 && bit != fields::ROWS {
+                    used_words(frame, bit, &mut out);
+                }
+            }
+            out
+        };
         let watched = (0..plugins.len())
             .map(|s| {
                 let later = plugins[s + 1..].iter().fold(HOST_READS, |acc, (_, r)| acc | r);
-                let mask = later & !plugins[s].0.writes() & !fields::ROWS;
-                let mut ranges = vec![Frame::group_bytes(0)];
-                for (bit, _) in fields::NAMES {
-                    if mask & bit != 0 {
-                        let r = Frame::group_bytes(bit);
-                        match ranges.last_mut() {
-                            Some(last) if last.1 == r.0 => last.1 = r.1,
-                            _ => ranges.push(r),
-                        }
-                    }
-                }
-                ranges
+                ranges(later & !plugins[s].0.writes())
             })
             .collect();
         FrameGuard {
             watched,
+            all: ranges(!0),
             shadow: Box::new(*frame),
             rows: Box::new(frame.rows),
             row_count: (frame.row_count as usize).min(MAX_ROWS),
@@ -119,9 +238,13 @@ impl FrameGuard {
         }
     }
 
-    /// After the sense phase: the host's head is the reference.
+    /// After the sense phase: the host's head is the reference (its used entries: nothing
+    /// compares the rest).
     pub fn sensed(&mut self, frame: &Frame) {
-        head_mut(&mut self.shadow).copy_from_slice(head(frame));
+        let (now, was) = (words(frame), words_mut(&mut self.shadow));
+        for &(a, b) in &self.all {
+            was[a..b].copy_from_slice(&now[a..b]);
+        }
     }
 
     /// After a call of a plugin of `kind` with row slot `slot`: restores and names whatever it
@@ -133,14 +256,8 @@ impl FrameGuard {
             k => Frame::group_bytes(k.writes()),
         };
         let mut changed = 0u64;
-        {
-            let (now, was) = (words(frame), words(&self.shadow));
-            if self.watched[index]
-                .iter()
-                .any(|&(a, b)| differ(&now[a / 8..b / 8], &was[a / 8..b / 8]))
-            {
-                changed = changed_groups(head(frame), head(&self.shadow), start, end);
-            }
+        if differ_in(words(frame), words(&self.shadow), &self.watched[index]) {
+            changed = changed_groups(head(frame), head(&self.shadow), start, end);
         }
         let (o, c) = (slot.offset as usize, slot.count as usize);
         let own = |i: usize| kind == PluginKind::Constraint && (o..o + c).contains(&i);
@@ -182,7 +299,7 @@ impl FrameGuard {
     /// because nothing after the writer read that group, and returns the groups it undid
     /// (name them with [`group_names`]). Allocates nothing, even when the write repeats.
     pub fn finish(&mut self, frame: &mut Frame) -> Option<u64> {
-        if !differ(words(frame), words(&self.shadow)) {
+        if !differ_in(words(frame), words(&self.shadow), &self.all) {
             return None;
         }
         let changed = changed_groups(head(frame), head(&self.shadow), 0, 0);

@@ -143,7 +143,8 @@ fn joint_limit_rows_predict_the_joint_motion() {
     };
     set.validate().unwrap();
     let mut rows = [Row::new1(0.0, &[0.0], 0.0); 12];
-    let gain: [[f64; 8]; 3] = std::array::from_fn(|i| std::array::from_fn(|c| if c < 3 { jinv[i][c] } else { 0.0 }));
+    let gain: [[f64; invar_supervisor::MAX_INPUTS]; 3] =
+        std::array::from_fn(|i| std::array::from_fn(|c| if c < 3 { jinv[i][c] } else { 0.0 }));
     let drift = bias.map(|b| -b);
     set.rows(
         &q,
@@ -171,7 +172,8 @@ fn joint_limit_rows_predict_the_joint_motion() {
     // q₂ = 2.0 > upper − margin = 2.45? no; q₀ = 0.5 inside; q₁ = −1.0 below lower + margin.
     assert!(rows[4].y[0] < 0.0 && rows[5].y[0] > 0.0);
     // On the joints (q̈ = u): gains eᵢ, no drift; the position rows predict exactly (zero Hessian).
-    let eye: [[f64; 8]; 3] = std::array::from_fn(|i| std::array::from_fn(|c| f64::from(u8::from(c == i))));
+    let eye: [[f64; invar_supervisor::MAX_INPUTS]; 3] =
+        std::array::from_fn(|i| std::array::from_fn(|c| f64::from(u8::from(c == i))));
     set.rows(
         &q,
         &qd,

@@ -6,10 +6,19 @@
 use crate::common::{arm_urdf, scratch_dir};
 use invar_host::{RunOptions, run_scene};
 
-/// URDF, tool link, tool offset, initial q, the joint pulled past its upper limit, its target.
-type Arm = (&'static str, &'static str, &'static str, &'static [f64], usize, f64);
+/// URDF, tool link, tool offset, initial q, the joint pulled past its upper limit, its target,
+/// the bound on the rows' largest violation (rad: about 3× the measured figure).
+type Arm = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static [f64],
+    usize,
+    f64,
+    f64,
+);
 
-const ARMS: [Arm; 3] = [
+const ARMS: [Arm; 4] = [
     (
         "panda_description/urdf/panda.urdf",
         "panda_hand",
@@ -17,6 +26,7 @@ const ARMS: [Arm; 3] = [
         &[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
         0,
         3.5,
+        5e-13,
     ),
     (
         "ur_description/urdf/ur5_robot.urdf",
@@ -25,6 +35,7 @@ const ARMS: [Arm; 3] = [
         &[0.0, -1.57, 1.57, -1.57, -1.57, 0.0],
         2,
         3.6,
+        5e-13,
     ),
     (
         "so_arm_description/urdf/so101.urdf",
@@ -33,18 +44,83 @@ const ARMS: [Arm; 3] = [
         &[0.0, 0.0, 0.0, 0.0, 0.0],
         0,
         2.4,
+        5e-13,
+    ),
+    // The Talos from its base through the torso (2 joints) and the left arm (7) to the left
+    // gripper: 9 joints, the legs, head, right arm and grippers locked.
+    (
+        "talos_data/robots/talos_full_v2.urdf",
+        "gripper_left_base_link",
+        "[0.0, 0.0, -0.1]",
+        &[0.0, 0.0, 0.0, 0.3, 0.0, -0.5, 0.0, 0.0, 0.0],
+        0,
+        1.8,
+        TALOS_BOUND,
     ),
 ];
+
+/// The Talos's rows: measured 6.3e-11 rad, within 3×. Its URDF damps every joint with
+/// 1 N·m·s/rad (the Panda's 0.003), which the plant integrates implicitly within the step and
+/// the computed torque compensates as D q̇ at the tick's start; with the damping off in both the
+/// violation is 0 (`--set plant.damping=[0,…] --set model.damping_scale=0`).
+const TALOS_BOUND: f64 = 2e-10;
 
 #[test]
 fn each_published_arm_runs_supervised_on_its_joints() {
     let robots = format!("{}/../../robots/example-robot-data/robots", env!("CARGO_MANIFEST_DIR"));
-    for (urdf, tool, offset, q0, joint, target) in ARMS {
-        let mut goal = q0.to_vec();
-        goal[joint] = target;
-        let fmt = |v: &[f64]| format!("{v:?}");
-        let text = format!(
-            r#"robot = "{robots}/{urdf}"
+    for (urdf, tool, offset, q0, joint, target, bound) in ARMS {
+        supervised_on_its_joints(&format!("{robots}/{urdf}"), tool, offset, q0, joint, target, bound);
+    }
+}
+
+/// A serial chain of `n` revolute joints, alternating about z and y, 0.1 m links of 1 kg each:
+/// a URDF of the chain's capacity and beyond.
+fn long_chain_urdf(n: usize) -> String {
+    let mut out = String::from("<robot name=\"chain\">\n  <link name=\"l0\"/>\n");
+    for k in 1..=n {
+        let axis = if k % 2 == 1 { "0 0 1" } else { "0 1 0" };
+        out.push_str(&format!(
+            r#"  <link name="l{k}">
+    <inertial><origin xyz="0 0 0.05"/><mass value="1.0"/>
+      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.0005"/></inertial>
+  </link>
+  <joint name="j{k}" type="revolute">
+    <parent link="l{p}"/><child link="l{k}"/><origin xyz="0 0 0.1"/><axis xyz="{axis}"/>
+    <limit lower="-1.5" upper="1.5" effort="500" velocity="5"/>
+  </joint>
+"#,
+            p = k - 1
+        ));
+    }
+    out.push_str("</robot>\n");
+    out
+}
+
+#[test]
+fn a_chain_of_sixteen_joints_runs_supervised_and_seventeen_are_refused() {
+    let dir = scratch_dir();
+    let path = dir.join("chain16.urdf");
+    std::fs::write(&path, long_chain_urdf(16)).unwrap();
+    let q0 = [0.2; 16];
+    // Measured: 4.1e-13 rad; within 3×.
+    supervised_on_its_joints(path.to_str().unwrap(), "l16", "[0.0, 0.0, 0.0]", &q0, 3, 2.2, 1.5e-12);
+    // One joint more than the capacity: a located error, not a panic.
+    let path = dir.join("chain17.urdf");
+    std::fs::write(&path, long_chain_urdf(17)).unwrap();
+    let robot = invar_robot::Robot::from_urdf_file(&path).unwrap();
+    let e = robot.chain(&invar_robot::ChainSpec::default()).unwrap_err().to_string();
+    assert!(e.contains("17 movable joints") && e.contains("at most 16"), "{e}");
+}
+
+/// Runs the arm at `urdf` for 1.5 s with joint-space supervision of its joint limits while a
+/// joint PD pulls `joint` to `target`, past its upper limit; checks the limit holds, the rows
+/// within `bound` (rad).
+fn supervised_on_its_joints(urdf: &str, tool: &str, offset: &str, q0: &[f64], joint: usize, target: f64, bound: f64) {
+    let mut goal = q0.to_vec();
+    goal[joint] = target;
+    let fmt = |v: &[f64]| format!("{v:?}");
+    let text = format!(
+        r#"robot = "{urdf}"
 dt = 0.0005
 duration = 1.5
 initial_q = {q0}
@@ -74,32 +150,31 @@ path = "invar_plugin_invariance"
 mode = "sampled"
 discretization = "semi_implicit_euler"
 "#,
-            q0 = fmt(q0),
-            zeros = fmt(&vec![0.0; q0.len()]),
-            goal = fmt(&goal),
-        );
-        let path = scratch_dir().join(format!("arm-{}.toml", q0.len()));
-        std::fs::write(&path, text).unwrap();
-        let r = run_scene(&path, &RunOptions::default()).unwrap_or_else(|e| panic!("{urdf}: {e}"));
-        eprintln!("{urdf}: {}", r.summary().lines().nth(3).unwrap_or(""));
-        assert!(r.faults.is_empty(), "{urdf}: {:?}", r.faults);
-        // The pulled joint's upper-limit row binds and holds (joint-space supervision is exact
-        // on q̈ = u with the exact model and unsaturated computed torque).
-        let name = format!("/q{joint}_upper");
-        let upper = r.constraints.iter().find(|c| c.name.ends_with(&name)).unwrap();
-        assert!(upper.active_ticks > 100, "{urdf}: {} never bound", upper.name);
-        // Measured: 1.6e-13 rad (Panda) and below; within 3×.
-        assert!(
-            r.max_violation_rows_rad <= 5e-13,
-            "{urdf}: {} rad",
-            r.max_violation_rows_rad
-        );
-        // The host's own measurement against the URDF (no plugin involved) agrees: the pulled
-        // joint stops the row's margin (0.05 rad) short of its limit, and no joint passes one.
-        let ex = r.joint_limits[joint].max_position_excess.unwrap();
-        assert!((ex + 0.05).abs() < 1e-9, "{urdf}: joint {joint} margin {ex}");
-        assert_eq!(r.max_joint_excess_rad, 0.0, "{urdf}: {:?}", r.joint_limits);
-    }
+        q0 = fmt(q0),
+        zeros = fmt(&vec![0.0; q0.len()]),
+        goal = fmt(&goal),
+    );
+    let path = scratch_dir().join(format!("arm-{}.toml", q0.len()));
+    std::fs::write(&path, text).unwrap();
+    let r = run_scene(&path, &RunOptions::default()).unwrap_or_else(|e| panic!("{urdf}: {e}"));
+    eprintln!("{urdf}: {}", r.summary().lines().nth(3).unwrap_or(""));
+    assert!(r.faults.is_empty(), "{urdf}: {:?}", r.faults);
+    // The pulled joint's upper-limit row binds and holds (joint-space supervision is exact
+    // on q̈ = u with the exact model and unsaturated computed torque).
+    let name = format!("/q{joint}_upper");
+    let upper = r.constraints.iter().find(|c| c.name.ends_with(&name)).unwrap();
+    assert!(upper.active_ticks > 100, "{urdf}: {} never bound", upper.name);
+    // Measured: 1.6e-13 rad (Panda) and below; the Talos's see TALOS_BOUND.
+    assert!(
+        r.max_violation_rows_rad <= bound,
+        "{urdf}: {} rad",
+        r.max_violation_rows_rad
+    );
+    // The host's own measurement against the URDF (no plugin involved) agrees: the pulled
+    // joint stops the row's margin (0.05 rad) short of its limit, and no joint passes one.
+    let ex = r.joint_limits[joint].max_position_excess.unwrap();
+    assert!((ex + 0.05).abs() < 1e-9, "{urdf}: joint {joint} margin {ex}");
+    assert_eq!(r.max_joint_excess_rad, 0.0, "{urdf}: {:?}", r.joint_limits);
 }
 
 /// A shipped arm scene: its name, documented figures (box m, cone and joints rad) and its

@@ -1,4 +1,5 @@
-//! The published arms vendored under `robots/example-robot-data` (Franka Panda, UR5, SO-101):
+//! The published arms vendored under `robots/example-robot-data` (Franka Panda, UR5, SO-101,
+//! and the Talos humanoid from its base through the torso to a gripper):
 //! each loads unchanged from its URDF, its collision meshes become convex hulls in the plant,
 //! and the plant (rapier) agrees with the model (an independent computation) on every body's
 //! pose and on the joint-space inertia.
@@ -11,7 +12,7 @@ use sha2::{Digest, Sha256};
 
 /// (URDF under robots/example-robot-data/robots, tool link, SHA-256 of the file as published
 /// in example-robot-data 6.0.0; robots/example-robot-data/README.md lists the same).
-const ARMS: [(&str, &str, &str); 3] = [
+const ARMS: [(&str, &str, &str); 4] = [
     (
         "panda_description/urdf/panda.urdf",
         "panda_hand",
@@ -26,6 +27,12 @@ const ARMS: [(&str, &str, &str); 3] = [
         "so_arm_description/urdf/so101.urdf",
         "gripper_frame_link",
         "80dc2c1029838e94687580eab3c1308ce11a0af67fa383362d44564071bf8c34",
+    ),
+    // Base to the left gripper through the torso: 9 joints, the other 35 movable joints locked.
+    (
+        "talos_data/robots/talos_full_v2.urdf",
+        "gripper_left_base_link",
+        "324bbb822227358915ea22d469813834562eb7bd57dd556df90c4c9be5ea3361",
     ),
 ];
 
@@ -126,7 +133,8 @@ fn plant_and_model_agree_on_every_arm() {
             }
         }
         eprintln!("{urdf}: {n} DoF, poses within {worst_pose:.1e}, M within {worst_m:.1e} relative");
-        // Measured: poses within 2e-15 m (rad), M within 5e-15 relative, on all three (release).
+        // Measured: poses within 2e-15 m (rad), M within 5e-15 relative, on all four (release; the
+        // Talos 8.9e-16 and 3.5e-15 through its torso).
         assert!(worst_pose < 1e-12, "{urdf}: poses differ by {worst_pose}");
         assert!(worst_m < 1e-12, "{urdf}: M differs by {worst_m} relative");
     }

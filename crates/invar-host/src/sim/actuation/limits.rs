@@ -81,7 +81,8 @@ impl ActuatorLimits {
             out.step = self.rate[k] * self.dt;
             count += 1;
         }
-        for unused in &mut frame.input_limits[count..] {
+        // The rest of the joints' entries cleared (beyond them the capacity is nobody's).
+        for unused in &mut frame.input_limits[count..self.dof.max(count)] {
             *unused = InputLimit::NONE;
         }
         frame.input_limit_count = count as u32;
