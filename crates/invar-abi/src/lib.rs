@@ -392,10 +392,10 @@ pub struct AbiRow {
 }
 
 impl AbiRow {
-    /// Copies from `src` what a supervisor of `inputs` inputs reads: the scalars, `a` and the
-    /// Hessian's first `inputs` rows (a copy that costs by the inputs, not the capacity, where
-    /// it matters), and no Hessian at all when `src` has none (`has_hessian == 0`: nothing
-    /// reads it).
+    /// Copies from `src` what a supervisor of `inputs` inputs reads: the scalars, the gradient's
+    /// first entries and the Hessian's first `inputs` rows, each as far as
+    /// [`AbiRow::hessian_width`] (a copy that costs by the inputs, not the capacity), and no
+    /// Hessian at all when `src` has none (`has_hessian == 0`: nothing reads it).
     #[inline]
     pub fn copy_used_from(&mut self, src: &AbiRow, inputs: usize) {
         let k = inputs.min(MAX_INPUTS);
@@ -407,19 +407,27 @@ impl AbiRow {
         self.gamma = src.gamma;
         self.b = src.b;
         self.scale = src.scale;
-        // The whole gradient: a fixed-size copy is a few moves, cheaper than any copy of `k`
-        // entries (`copy_from_slice` over `k` becomes a memcpy call; called for every row
-        // every tick).
-        self.a = src.a;
-        if src.has_hessian == 0 {
-            return;
-        }
-        // The first `k` rows, each by a fixed-size prefix of at least `k` entries, under a
-        // condition: no memcpy call, and a copy that grows with the inputs, not the capacity.
+        // The gradient and the Hessian's first `k` rows, each by a fixed-size prefix of at
+        // least `k` entries: a few moves, no memcpy call (`copy_from_slice` over `k` would be
+        // one; called for every row every tick), and a copy that grows with the inputs, not
+        // the capacity (nor touches a cache line nobody reads).
+        let hessian = src.has_hessian != 0;
         match k {
-            0..=4 => copy_rows::<4>(&mut self.hessian, &src.hessian, k),
-            5..=8 => copy_rows::<8>(&mut self.hessian, &src.hessian, k),
-            _ => copy_rows::<MAX_INPUTS>(&mut self.hessian, &src.hessian, k),
+            0..=4 => self.copy_width::<4>(src, k, hessian),
+            5..=8 => self.copy_width::<8>(src, k, hessian),
+            _ => self.copy_width::<MAX_INPUTS>(src, k, hessian),
+        }
+    }
+
+    /// The first `W` entries of the gradient and, with `hessian`, of the Hessian's first `k`
+    /// rows.
+    #[inline(always)]
+    fn copy_width<const W: usize>(&mut self, src: &AbiRow, k: usize, hessian: bool) {
+        self.a[..W].copy_from_slice(&src.a[..W]);
+        if hessian {
+            for (d, s) in self.hessian.iter_mut().zip(&src.hessian).take(k) {
+                d[..W].copy_from_slice(&s[..W]);
+            }
         }
     }
 
@@ -453,19 +461,6 @@ impl AbiRow {
         scale: 0.0,
         hessian: [[0.0; MAX_INPUTS]; MAX_INPUTS],
     };
-}
-
-/// Rows `..k` of `src` into `dst`, the first `W` entries of each.
-#[inline(always)]
-fn copy_rows<const W: usize>(
-    dst: &mut [[f64; MAX_INPUTS]; MAX_INPUTS],
-    src: &[[f64; MAX_INPUTS]; MAX_INPUTS],
-    k: usize,
-) {
-    for (d, s) in dst.iter_mut().zip(src).take(k) {
-        // A copy of a constant length: a few moves, no memcpy call.
-        d[..W].copy_from_slice(&s[..W]);
-    }
 }
 
 /// One bound of what the actuators deliver, on the supervised input u:

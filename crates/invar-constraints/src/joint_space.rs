@@ -116,7 +116,8 @@ impl ToolOnJoints {
                 out.hessian[i][j] = v;
                 out.hessian[j][i] = v;
             }
-            for e in &mut out.hessian[i][k..] {
+            // Zeros to the width a reader's copy takes (`AbiRow::hessian_width`), not the capacity.
+            for e in &mut out.hessian[i][k..AbiRow::hessian_width(k)] {
                 *e = 0.0;
             }
         }

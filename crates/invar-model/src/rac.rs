@@ -224,10 +224,19 @@ fn torques(
     // M q̈ over the joints in use (the capacity is MAX_DOF), column by column as nalgebra's
     // product sums (the same bits), so that it vectorises over the rows.
     let mut mq = [0.0; MAX_DOF];
-    for i in 0..n {
-        let (col, qi) = (dynamics.mass_matrix.column(i), qdd[i]);
-        for (acc, m) in mq[..n].iter_mut().zip(col.iter()) {
-            *acc += m * qi;
+    if n <= 8 {
+        // Up to 8 joints: the leading 8 × 8 block at a constant size (unrolled; the entries
+        // beyond n are zero and add nothing).
+        let p = dynamics.mass_matrix.fixed_view::<8, 8>(0, 0) * qdd.fixed_rows::<8>(0);
+        mq[..8].copy_from_slice(p.as_slice());
+    } else {
+        let m = dynamics.mass_matrix.as_slice();
+        for i in 0..n {
+            // Column i, contiguous (nalgebra stores by columns).
+            let (col, qi) = (&m[i * MAX_DOF..i * MAX_DOF + n], qdd[i]);
+            for (acc, mk) in mq[..n].iter_mut().zip(col) {
+                *acc += mk * qi;
+            }
         }
     }
     // The entries beyond the joints in use stay as they are.

@@ -1,6 +1,6 @@
 //! Conversions between [`Row`]/[`StepReport`] and the plugin ABI's frame (feature `abi`).
 
-use crate::prefix::copy_prefix;
+use crate::prefix::{copy_prefix, copy_width};
 use crate::{DoubleIntegratorTerms, InputLimit, MAX_INPUTS, Row, StepReport};
 use invar_abi::{AbiRow, Frame, SupervisorStatus};
 
@@ -29,13 +29,15 @@ fn set_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; invar_abi::MAX_INPUT
     row.degree = r.degree as u8;
     row.gamma = r.gamma;
     let m = invar_abi::MAX_INPUTS.min(MAX_INPUTS);
-    row.a[..m].copy_from_slice(&r.a[..m]);
+    let k = inputs.min(m);
+    // The used entries by a fixed width (`copy_width`), not the whole capacity: a copy of all
+    // of it would touch cache lines nobody reads.
+    copy_width(&mut row.a, &r.a, k);
     row.b = r.b;
     if let Some(di) = &mut row.double_integrator {
-        let k = inputs.min(m);
-        copy_prefix(&mut di.velocity, velocity, k);
+        copy_width(&mut di.velocity, velocity, k);
         for i in 0..k {
-            copy_prefix(&mut di.hessian[i], &r.hessian[i], k);
+            copy_width(&mut di.hessian[i], &r.hessian[i], k);
         }
     }
 }
@@ -51,35 +53,33 @@ pub fn row_to_abi(r: &Row) -> AbiRow {
 }
 
 /// Writes `r` into the frame row `out` as [`row_to_abi`] would, for a supervised system of
-/// `inputs` inputs: only what a supervisor reads (the Hessian's first `inputs` rows), and the
-/// row's `unit` and `scale` are left for the caller.
+/// `inputs` inputs: only what a supervisor reads (the gradient's first `inputs` entries, the
+/// Hessian's `inputs` × `inputs` block), and the row's `unit` and `scale` are left for the
+/// caller.
 pub fn row_into_abi(r: &Row, out: &mut AbiRow, inputs: usize) {
     out.y = r.y;
     out.degree = r.degree as u32;
     out.gamma = r.gamma;
     let m = invar_abi::MAX_INPUTS.min(MAX_INPUTS);
-    out.a[..m].copy_from_slice(&r.a[..m]);
-    out.b = r.b;
     let k = inputs.min(m);
+    copy_width(&mut out.a, &r.a, k);
+    out.b = r.b;
     match &r.double_integrator {
         Some(di) => {
             out.has_hessian = 1;
-            for i in 0..m {
-                // Under a condition, so that the k rows do not become one memcpy call.
-                if i < k {
-                    out.hessian[i][..m].copy_from_slice(&di.hessian[i][..m]);
-                }
+            for i in 0..k {
+                copy_width(&mut out.hessian[i], &di.hessian[i], k);
             }
         }
         None => out.has_hessian = 0,
     }
 }
 
-/// Overwrites `row` with the frame row `r`, as [`row_from_abi`] would, touching only the
-/// entries a frame row can set when `row` already has double-integrator terms, or neither has
-/// them: the rest of their Hessian and velocity (beyond `inputs`) is zero from the time they
-/// were made here, and rewriting it (or building a whole row, 2 KB) every tick would cost more
-/// than the supervisor's own work on the row.
+/// Overwrites `row` with the frame row `r`, as [`row_from_abi`] would, for a reader of its
+/// first `inputs` entries, when `row` already has double-integrator terms, or neither has them:
+/// the entries beyond `inputs` are left as they are or copied up to a fixed width (every reader
+/// of an `inputs`-input row ignores them), since rewriting all of them (or building a whole
+/// row, 2 KB) every tick would cost more than the supervisor's own work on the row.
 pub fn update_row_from_abi(row: &mut Row, r: &AbiRow, velocity: &[f64; invar_abi::MAX_INPUTS], inputs: usize) {
     if row.double_integrator.is_some() == (r.has_hessian == 1) {
         set_from_abi(row, r, velocity, inputs);
@@ -136,9 +136,9 @@ pub fn input_limits_from_frame(frame: &Frame, out: &mut [InputLimit; crate::MAX_
     let n = (frame.input_limit_count as usize)
         .min(crate::MAX_LIMITS)
         .min(invar_abi::MAX_DOF);
-    let m = invar_abi::MAX_INPUTS.min(MAX_INPUTS);
+    let m = (frame.inputs as usize).min(invar_abi::MAX_INPUTS).min(MAX_INPUTS);
     for (o, l) in out.iter_mut().zip(&frame.input_limits).take(n) {
-        o.g[..m].copy_from_slice(&l.g[..m]);
+        copy_width(&mut o.g, &l.g, m);
         o.lower = l.lower;
         o.upper = l.upper;
         o.step = l.step;

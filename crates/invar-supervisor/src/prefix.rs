@@ -18,6 +18,20 @@ pub(crate) fn copy_prefix<const N: usize>(dst: &mut [f64; N], src: &[f64], m: us
     }
 }
 
+/// `dst[..m] = src[..m]` between two whole arrays, by the smallest of 4, 8 or `N` entries that
+/// holds `m`: a copy of a constant length (a few moves), which also copies the entries from `m`
+/// to that width (readers of an `m`-input row ignore them).
+#[inline(always)]
+pub(crate) fn copy_width<const N: usize>(dst: &mut [f64; N], src: &[f64; N], m: usize) {
+    if m <= 4 && N >= 4 {
+        dst[..4].copy_from_slice(&src[..4]);
+    } else if m <= 8 && N >= 8 {
+        dst[..8].copy_from_slice(&src[..8]);
+    } else {
+        *dst = *src;
+    }
+}
+
 /// `dst[..m] = src[..m]` for `m ≤ W` (and `m ≤ src.len()`), unrolled over `W`.
 #[inline(always)]
 fn copy_within<const N: usize, const W: usize>(dst: &mut [f64; N], src: &[f64], m: usize) {

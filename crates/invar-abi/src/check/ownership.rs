@@ -84,7 +84,8 @@ fn differ_in(now: &[u64], was: &[u64], ranges: &[(usize, usize)]) -> bool {
     ranges.iter().any(|&(a, b)| differ(&now[a..b], &was[a..b]))
 }
 
-/// Unused words between two ranges below which [`used_words`] compares them as one.
+/// Unused words between two ranges up to which [`used_words`] compares them as one: comparing
+/// a few unused words (two cache lines at most) costs less than starting another range.
 const MERGE_GAP_WORDS: usize = 16;
 
 /// The word ranges of a field group that hold data at the frame's dimensions (`dof` joints,
