@@ -58,6 +58,12 @@
 #include <stdint.h>
 #include <stdlib.h>
 
+#if defined(_MSC_VER)
+#define INVAR_ALIGNED(n) __declspec(align(n))
+#else
+#define INVAR_ALIGNED(n) __attribute__((aligned(n)))
+#endif
+
 #if defined(__cplusplus)
 extern "C" {
 #endif
@@ -502,7 +508,7 @@ typedef struct InvarSupervisorStatus {
  * (`inputs` × `inputs` used) for exact sampled prediction; its velocity is the frame's
  * `state_velocity`.
  */
-typedef struct InvarAbiRow {
+typedef struct INVAR_ALIGNED(64) InvarAbiRow {
   /**
    * y, ẏ, ÿ (first `degree` used).
    */
@@ -698,6 +704,11 @@ typedef struct InvarFrame {
    * External force the operator applies at the tool during the coming plant step.
    */
   double operator_force[3];
+  /**
+   * Padding (zero): the rows start on a 64-byte boundary, so that each row and each of its
+   * Hessian's rows begins a cache line (a row's used entries then touch the fewest).
+   */
+  uint64_t _align_rows[2];
   /**
    * Constraint rows (`row_count` used); each constraint plugin writes only its slot.
    */

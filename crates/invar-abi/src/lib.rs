@@ -361,7 +361,7 @@ pub struct CreateResult {
 /// supervised double integrator s̈ = u may attach its Hessian ∇²h over the supervised state
 /// (`inputs` × `inputs` used) for exact sampled prediction; its velocity is the frame's
 /// `state_velocity`.
-#[repr(C)]
+#[repr(C, align(64))]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AbiRow {
     /// y, ẏ, ÿ (first `degree` used).
@@ -595,6 +595,9 @@ pub struct Frame {
     pub supervisor: SupervisorStatus,
     /// External force the operator applies at the tool during the coming plant step.
     pub operator_force: [f64; 3],
+    /// Padding (zero): the rows start on a 64-byte boundary, so that each row and each of its
+    /// Hessian's rows begins a cache line (a row's used entries then touch the fewest).
+    pub _align_rows: [u64; 2],
     /// Constraint rows (`row_count` used); each constraint plugin writes only its slot.
     pub rows: [AbiRow; MAX_ROWS],
 }
@@ -645,12 +648,22 @@ impl Frame {
                 phi_max: 0.0,
             },
             operator_force: [0.0; 3],
+            _align_rows: [0; 2],
             rows: [AbiRow::EMPTY; MAX_ROWS],
         }
     }
 
     /// Bytes of the frame before [`Frame::rows`]: every field but the rows.
     pub const HEAD_BYTES: usize = core::mem::offset_of!(Frame, rows);
+    // No implicit padding anywhere: the rows start where the head ends, on a cache line, and
+    // a row is a whole number of lines (so C, which is not told the alignment, lays the frame
+    // out the same).
+    const _ALIGNED: () = assert!(
+        Frame::HEAD_BYTES.is_multiple_of(64)
+            && core::mem::size_of::<AbiRow>().is_multiple_of(64)
+            && core::mem::offset_of!(AbiRow, hessian).is_multiple_of(64)
+            && core::mem::size_of::<Frame>() == Frame::HEAD_BYTES + MAX_ROWS * core::mem::size_of::<AbiRow>()
+    );
 
     /// Copies every field but the rows from `other` (the rows stay as they are).
     pub fn clone_from_head(&mut self, other: &Frame) {

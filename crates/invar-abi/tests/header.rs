@@ -85,7 +85,13 @@ fn c_header_is_current() {
             "{}\n\n#ifndef INVAR_PLUGIN_H\n#define INVAR_PLUGIN_H",
             read("preamble.txt").trim_end()
         )),
-        after_includes: Some("\n#if defined(__cplusplus)\nextern \"C\" {\n#endif".into()),
+        // The rows' 64-byte alignment (`#[repr(align(64))]`), for GCC, Clang and MSVC.
+        after_includes: Some(
+            "\n#if defined(_MSC_VER)\n#define INVAR_ALIGNED(n) __declspec(align(n))\n#else\n\
+             #define INVAR_ALIGNED(n) __attribute__((aligned(n)))\n#endif\n\n\
+             #if defined(__cplusplus)\nextern \"C\" {\n#endif"
+                .into(),
+        ),
         trailer: Some(format!(
             "{}\n\n#endif  /* INVAR_PLUGIN_H */",
             read("trailer.txt").trim_end()
@@ -123,6 +129,7 @@ fn c_header_is_current() {
     // The host's checks (`check`, feature `check`) are Rust only, not ABI.
     config.export.exclude = vec!["OutputLimits".into()];
     config.export.prefix = Some("Invar".into());
+    config.layout.aligned_n = Some("INVAR_ALIGNED".into());
     let renames = renames();
     config.export.rename = renames.clone();
     config.export.renaming_overrides_prefixing = true;

@@ -24,7 +24,10 @@ pub struct Row {
 }
 
 /// Second-order data of a double-integrator position constraint y = h(p): ẏ = ∇hᵀv,
-/// ÿ = ∇hᵀu + vᵀ∇²h v.
+/// ÿ = ∇hᵀu + vᵀ∇²h v. Aligned to a cache line, the velocity first (2 lines), so that each of
+/// the Hessian's rows begins a line: a row's first entries (all an `m`-input reader uses) then
+/// touch the fewest lines.
+#[repr(C, align(64))]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DoubleIntegratorTerms {
     /// The velocity v of the supervised double integrator.
