@@ -38,6 +38,7 @@ fn shipped_plugin_dirs() -> Vec<std::path::PathBuf> {
     dirs
 }
 mod gamma_cmd;
+mod plant_server_cmd;
 mod plugin_cmd;
 mod robot_cmd;
 mod run_cmd;
@@ -80,6 +81,9 @@ enum Command {
     /// Create a plugin of your own (Rust or C) with a scene and a test: `invar new plugin NAME --kind KIND`.
     #[command(subcommand)]
     New(new_cmd::NewCommand),
+    /// Serve a scene's plant to one host over the external-plant protocol
+    /// (`docs/external-plant.md`): `invar plant-server SCENE --listen unix:PATH`.
+    PlantServer(plant_server_cmd::PlantServerArgs),
     /// Serve one process-isolated plugin to a host over stdin/stdout (started by the host).
     #[command(hide = true)]
     PluginWorker,
@@ -112,6 +116,7 @@ fn main() -> ExitCode {
         Command::Plugin(cmd) => plugin_cmd::run(cmd),
         Command::New(cmd) => new_cmd::run(cmd),
         Command::Sweep(args) => sweep::run(args),
+        Command::PlantServer(args) => plant_server_cmd::run(args),
         Command::PluginWorker => Ok(()), // served above, before logging
     };
     match result {

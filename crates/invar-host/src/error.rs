@@ -92,6 +92,14 @@ pub enum HostError {
         /// The underlying error.
         message: String,
     },
+    /// The external-plant link failed or the other side broke the protocol.
+    #[error("plant link {address}: {message}")]
+    Link {
+        /// The endpoint (`unix:…`, `udp:…`).
+        address: String,
+        /// What went wrong.
+        message: String,
+    },
     /// A snapshot could not be taken or restored.
     #[error("snapshot: {}{message}", if plugin.is_empty() { String::new() } else { format!("plugin '{plugin}': ") })]
     Snapshot {

@@ -38,6 +38,7 @@ pub use scene::{
     VelocitySensing, library_file_name, plugin_candidates,
 };
 pub use sim::braking::{Braking, RowBraking};
+pub use sim::plant_server::{ServeOptions, Served, serve_plant};
 pub use sim::snapshot::Snapshot;
 pub use sim::{
     BRAKE_TIME_CONSTANT, ConstraintSet, PLUGIN_PATH_VAR, RunOptions, Simulation, check_scene, check_scene_with,

@@ -2,6 +2,7 @@
 
 mod common;
 mod new_plugin;
+mod plant_server_cli;
 mod plugin_cli;
 mod robot_cli;
 mod run_cli;

@@ -11,6 +11,7 @@ pub(crate) mod build;
 pub(crate) mod delay;
 pub(crate) mod fault;
 pub(crate) mod pacing;
+pub(crate) mod plant_server;
 pub(crate) mod snapshot;
 pub(crate) mod summary;
 pub(crate) mod tick;

@@ -13,6 +13,7 @@ mod imports;
 mod joints;
 mod limits;
 mod obstacles;
+mod plant_server;
 mod redundant;
 mod robustness;
 mod scene_errors;

@@ -18,6 +18,16 @@ use crate::sim::{RunOptions, Simulation};
 use invar_abi::Frame;
 use invar_model::rac::RacOptions;
 
+/// The plant alone, at the scene's initial state, with its steps per tick and joint count: the
+/// first three stages of a run, for a plant served to a host elsewhere (`plant_server.rs`).
+pub(super) fn plant(scene: &Scene) -> Result<(invar_plant::Plant, u32, usize), HostError> {
+    scene.check_values()?;
+    let arm = robot::load(scene)?;
+    let initial = state::initial(scene, &arm.joints)?;
+    let bodies = bodies::build(scene, &arm, &initial)?;
+    Ok((bodies.plant, bodies.substeps, arm.joints.len()))
+}
+
 impl Simulation {
     /// Builds robot, model, plant and plugins from a scene, checking the wiring.
     pub fn new(scene: &Scene, options: &RunOptions) -> Result<Simulation, HostError> {

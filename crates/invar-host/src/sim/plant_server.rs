@@ -1,0 +1,187 @@
+//! A scene's plant served over the external-plant protocol (`docs/external-plant.md`): what
+//! `invar plant-server SCENE` runs. The plant is built as a run builds it (the robot and chain,
+//! the initial state, `[plant]` and the obstacles, stepped `substeps` times per tick); the
+//! scene's plugins, sensors and measurements are the host's side and are not run here.
+//!
+//! One session: the host's Hello (its joint count, tick and command mode must match the scene),
+//! this side's Welcome, then the state at seq 0; each command for the current state's seq is
+//! applied over one tick, and the next state sent; a Bye ends the session.
+
+use super::build;
+use crate::error::HostError;
+use crate::scene::{Kind, Scene};
+use invar_plant::Plant;
+use invar_plant_link::{Command, CommandMode, Endpoint, MAX_JOINTS, Message, State, TransportError, Welcome, carries};
+use std::time::Duration;
+
+/// How long a server waits for the host.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServeOptions {
+    /// The longest wait for the host's Hello, and then for each command, before the session
+    /// ends with an error.
+    pub idle: Duration,
+}
+
+impl Default for ServeOptions {
+    fn default() -> ServeOptions {
+        ServeOptions {
+            idle: Duration::from_secs(30),
+        }
+    }
+}
+
+/// What a session did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Served {
+    /// Ticks stepped (commands applied).
+    pub ticks: u64,
+    /// The plant's time at the last state sent (s).
+    pub time: f64,
+    /// Commands for an earlier state than the current one, dropped.
+    pub stale_commands: u64,
+}
+
+fn link(endpoint: &Endpoint, message: impl Into<String>) -> HostError {
+    HostError::Link {
+        address: endpoint.address().to_string(),
+        message: message.into(),
+    }
+}
+
+fn transport(endpoint: &Endpoint, e: TransportError) -> HostError {
+    link(endpoint, e.to_string())
+}
+
+/// The plant's state as a message: positions, velocities and every body's pose.
+fn state_of(plant: &Plant, n: usize, seq: u64) -> State {
+    let mut s = State {
+        seq,
+        time: plant.time(),
+        joints: n,
+        q: [0.0; MAX_JOINTS],
+        qd: Some([0.0; MAX_JOINTS]),
+        effort: None,
+        force: None,
+        poses: Some([[0.0; 7]; MAX_JOINTS + 1]),
+    };
+    s.q[..n].copy_from_slice(&plant.q()[..n]);
+    if let Some(qd) = &mut s.qd {
+        qd[..n].copy_from_slice(&plant.qd()[..n]);
+    }
+    if let Some(poses) = &mut s.poses {
+        for (b, p) in poses.iter_mut().enumerate().take(n + 1) {
+            let pose = plant.body_pose(b);
+            let (t, r) = (pose.translation.vector, pose.rotation);
+            *p = [t.x, t.y, t.z, r.w, r.i, r.j, r.k];
+        }
+    }
+    s
+}
+
+/// Serves the plant of `scene` to one host over `endpoint` (bound by the caller), until the
+/// host's Bye. Refuses a scene with operator plugins (they act on the plant between its steps,
+/// which the protocol does not carry yet) and a host whose joint count, tick or command mode
+/// differs from the scene's; ends with an error when the host is silent for `options.idle`.
+pub fn serve_plant(scene: &Scene, endpoint: &mut Endpoint, options: &ServeOptions) -> Result<Served, HostError> {
+    let f = &scene.file;
+    if f.plugins.iter().any(|p| p.kind.get_ref().0 == Kind::Operator) {
+        return Err(link(
+            endpoint,
+            "the scene has operator plugins, which act on the plant between its steps: plant-server does not run them",
+        ));
+    }
+    let (mut plant, substeps, n) = build::plant(scene)?;
+    let wait = Some(options.idle);
+
+    let hello = match endpoint.recv(wait).map_err(|e| transport(endpoint, e))? {
+        Some(Message::Hello(h)) => h,
+        Some(m) => return Err(link(endpoint, format!("a Hello expected first, got a {:?}", m.kind()))),
+        None => {
+            return Err(link(
+                endpoint,
+                format!("no Hello from the host within {:?}", options.idle),
+            ));
+        }
+    };
+    let refuse = |endpoint: &mut Endpoint, why: String| {
+        let _ = endpoint.send(&Message::Bye { seq: 0 });
+        Err(link(endpoint, why))
+    };
+    if hello.joints != n {
+        return refuse(
+            endpoint,
+            format!("the host has {} joints, the scene's chain {n}", hello.joints),
+        );
+    }
+    if (hello.dt - f.dt).abs() > 1e-12 * f.dt {
+        return refuse(
+            endpoint,
+            format!("the host ticks every {} s, the scene every {} s", hello.dt, f.dt),
+        );
+    }
+    if hello.mode != CommandMode::Torque {
+        return refuse(
+            endpoint,
+            format!("{:?} commands: plant-server takes torques", hello.mode),
+        );
+    }
+    let welcome = Welcome {
+        joints: n,
+        dt: f.dt,
+        carries: carries::VELOCITY | carries::POSES,
+    };
+    endpoint
+        .send(&Message::Welcome(welcome))
+        .map_err(|e| transport(endpoint, e))?;
+
+    let plant = &mut plant;
+    let mut served = Served {
+        ticks: 0,
+        time: plant.time(),
+        stale_commands: 0,
+    };
+    let mut seq = 0u64;
+    endpoint
+        .send(&Message::State(state_of(plant, n, seq)))
+        .map_err(|e| transport(endpoint, e))?;
+    loop {
+        match endpoint.recv(wait).map_err(|e| transport(endpoint, e))? {
+            Some(Message::Command(Command { seq: s, .. })) if s < seq => served.stale_commands += 1,
+            Some(Message::Command(c)) if c.seq == seq => {
+                if c.joints != n || c.mode != CommandMode::Torque {
+                    return Err(link(
+                        endpoint,
+                        format!(
+                            "a {:?} command for {} joints; torques for {n} expected",
+                            c.mode, c.joints
+                        ),
+                    ));
+                }
+                plant.set_torques(&c.values[..n]);
+                for _ in 0..substeps {
+                    plant.step();
+                }
+                seq += 1;
+                served.ticks += 1;
+                served.time = plant.time();
+                endpoint
+                    .send(&Message::State(state_of(plant, n, seq)))
+                    .map_err(|e| transport(endpoint, e))?;
+            }
+            Some(Message::Command(c)) => {
+                return Err(link(
+                    endpoint,
+                    format!("a command for state {}, ahead of the last state sent ({seq})", c.seq),
+                ));
+            }
+            Some(Message::Bye { .. }) => return Ok(served),
+            Some(m) => return Err(link(endpoint, format!("a {:?} in a session", m.kind()))),
+            None => {
+                return Err(link(
+                    endpoint,
+                    format!("no command for state {seq} within {:?}", options.idle),
+                ));
+            }
+        }
+    }
+}
