@@ -4,31 +4,30 @@
 //! (about 50 such calls per tick for six rows), and a loop over the whole capacity
 //! ([`crate::MAX_INPUTS`] = 16) costs by it.
 
+use invar_abi::AbiRow;
+
 /// `dst[..m] = src[..m]` (`m` clamped to both lengths), entry by entry: a conditional copy over
-/// the smallest of 4, 8 or `N` entries that holds `m`, so that it costs by `m`.
+/// the width that holds `m` ([`AbiRow::hessian_width`]: 4, 8 or the capacity, the one rule the
+/// frame's copies and checks use), so that it costs by `m`.
 #[inline(always)]
 pub(crate) fn copy_prefix<const N: usize>(dst: &mut [f64; N], src: &[f64], m: usize) {
     let m = m.min(src.len()).min(N);
-    if m <= 4 {
-        copy_within::<N, 4>(dst, src, m);
-    } else if m <= 8 {
-        copy_within::<N, 8>(dst, src, m);
-    } else {
-        copy_within::<N, N>(dst, src, m);
+    match AbiRow::hessian_width(m) {
+        4 => copy_within::<N, 4>(dst, src, m),
+        8 => copy_within::<N, 8>(dst, src, m),
+        _ => copy_within::<N, N>(dst, src, m),
     }
 }
 
-/// `dst[..m] = src[..m]` between two whole arrays, by the smallest of 4, 8 or `N` entries that
-/// holds `m`: a copy of a constant length (a few moves), which also copies the entries from `m`
-/// to that width (readers of an `m`-input row ignore them).
+/// `dst[..m] = src[..m]` between two whole arrays, over the width that holds `m`
+/// ([`AbiRow::hessian_width`]): a copy of a constant length (a few moves), which also copies
+/// the entries from `m` to that width (readers of an `m`-input row ignore them).
 #[inline(always)]
 pub(crate) fn copy_width<const N: usize>(dst: &mut [f64; N], src: &[f64; N], m: usize) {
-    if m <= 4 && N >= 4 {
-        dst[..4].copy_from_slice(&src[..4]);
-    } else if m <= 8 && N >= 8 {
-        dst[..8].copy_from_slice(&src[..8]);
-    } else {
-        *dst = *src;
+    match AbiRow::hessian_width(m) {
+        4 if N >= 4 => dst[..4].copy_from_slice(&src[..4]),
+        8 if N >= 8 => dst[..8].copy_from_slice(&src[..8]),
+        _ => *dst = *src,
     }
 }
 

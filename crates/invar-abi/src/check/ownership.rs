@@ -40,6 +40,9 @@ pub struct FrameGuard {
     /// The word ranges of every group's used entries and the header: what [`FrameGuard::finish`]
     /// compares.
     all: Vec<(usize, usize)>,
+    /// Each group's (and the header's, as [`HEADER`]) used word ranges: what a change is
+    /// named by.
+    groups: Vec<(u64, Vec<(usize, usize)>)>,
     shadow: Box<Frame>,
     /// Rows as the host last accepted them from each set (valid up to `row_count`).
     rows: Box<[AbiRow; MAX_ROWS]>,
@@ -223,6 +226,19 @@ impl FrameGuard {
             }
             out
         };
+        let one = |group: u64| {
+            let mut out = Vec::new();
+            used_words(frame, group, &mut out);
+            out
+        };
+        let groups = core::iter::once((HEADER, one(0)))
+            .chain(
+                fields::NAMES
+                    .iter()
+                    .filter(|(bit, _)| *bit != fields::ROWS)
+                    .map(|&(bit, _)| (bit, one(bit))),
+            )
+            .collect();
         let watched = (0..plugins.len())
             .map(|s| {
                 let later = plugins[s + 1..].iter().fold(HOST_READS, |acc, (_, r)| acc | r);
@@ -232,6 +248,7 @@ impl FrameGuard {
         FrameGuard {
             watched,
             all: ranges(!0),
+            groups,
             shadow: Box::new(*frame),
             rows: Box::new(frame.rows),
             row_count: (frame.row_count as usize).min(MAX_ROWS),
@@ -258,7 +275,7 @@ impl FrameGuard {
         };
         let mut changed = 0u64;
         if differ_in(words(frame), words(&self.shadow), &self.watched[index]) {
-            changed = changed_groups(head(frame), head(&self.shadow), start, end);
+            changed = self.changed_groups(frame, start, end);
         }
         let (o, c) = (slot.offset as usize, slot.count as usize);
         let own = |i: usize| kind == PluginKind::Constraint && (o..o + c).contains(&i);
@@ -303,7 +320,7 @@ impl FrameGuard {
         if !differ_in(words(frame), words(&self.shadow), &self.all) {
             return None;
         }
-        let changed = changed_groups(head(frame), head(&self.shadow), 0, 0);
+        let changed = self.changed_groups(frame, 0, 0);
         head_mut(frame).copy_from_slice(head(&self.shadow));
         Some(changed)
     }
@@ -320,6 +337,19 @@ impl FrameGuard {
             let (shadow, now) = (head_mut(&mut self.shadow), head(frame));
             shadow[start..end].copy_from_slice(&now[start..end]);
         }
+    }
+
+    /// The groups (and [`HEADER`]) whose used entries differ from the shadow's outside the
+    /// bytes `start..end` (a plugin's own output). Allocates nothing.
+    fn changed_groups(&self, frame: &Frame, start: usize, end: usize) -> u64 {
+        let (now, was) = (words(frame), words(&self.shadow));
+        let (start, end) = (start / 8, end / 8);
+        let differs = |a: usize, b: usize| a < b && differ(&now[a..b], &was[a..b]);
+        let outside = |&(a, b): &(usize, usize)| differs(a, b.min(start)) || differs(a.max(end), b);
+        self.groups
+            .iter()
+            .filter(|(_, ranges)| ranges.iter().any(outside))
+            .fold(0, |acc, (bit, _)| acc | bit)
     }
 
     /// A faulted set's safe output: its last accepted rows back into its slot.
@@ -350,23 +380,5 @@ pub fn group_names(bits: u64) -> String {
     out.join(", ")
 }
 
-/// Bit for "the header" in [`changed_groups`] (no field group of its own).
+/// Bit for "the header" in [`FrameGuard::changed_groups`] (no field group of its own).
 const HEADER: u64 = 1 << 63;
-
-/// The groups (and [`HEADER`]) whose bytes differ outside `start..end`.
-fn changed_groups(now: &[u8], was: &[u8], start: usize, end: usize) -> u64 {
-    let mut out = 0;
-    let outside = |(s, e): (usize, usize)| {
-        let differs = |a: usize, b: usize| a < b && now[a..b] != was[a..b];
-        differs(s, e.min(start)) || differs(s.max(end), e)
-    };
-    if outside(Frame::group_bytes(0)) {
-        out |= HEADER;
-    }
-    for (bit, _) in fields::NAMES {
-        if bit != fields::ROWS && outside(Frame::group_bytes(bit)) {
-            out |= bit;
-        }
-    }
-    out
-}
