@@ -18,6 +18,11 @@ pub struct PlantServerArgs {
     /// Seconds to wait for the host's hello, and then for each command, before giving up.
     #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
     pub idle: f64,
+    /// Send no state from number FROM for COUNT states, stepping through them under the last
+    /// command held, one per tick of wall-clock time: a plant that stops answering, to test
+    /// a host's deadline and braking.
+    #[arg(long, value_name = "FROM:COUNT", value_parser = silent_range)]
+    pub silent: Option<(u64, u64)>,
     /// Override a scene value, as for `invar run`.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub set: Vec<invar_host::Override>,
@@ -37,11 +42,20 @@ pub fn run(args: PlantServerArgs) -> Result<()> {
     );
     let options = invar_host::ServeOptions {
         idle: Duration::from_secs_f64(args.idle),
+        silent: args.silent,
     };
     let served = invar_host::serve_plant(&scene, &mut endpoint, &options)?;
     println!(
-        "served {} ticks to t = {:.6} s ({} stale commands dropped)",
-        served.ticks, served.time, served.stale_commands
+        "served {} ticks to t = {:.6} s ({} stale commands dropped, {} states not sent)",
+        served.ticks, served.time, served.stale_commands, served.silent_states
     );
     Ok(())
+}
+
+/// `FROM:COUNT`, two integers.
+fn silent_range(s: &str) -> Result<(u64, u64), String> {
+    let expected = || format!("`{s}`: `FROM:COUNT` expected (two integers, e.g. 2000:400)");
+    let (from, count) = s.split_once(':').ok_or_else(expected)?;
+    let int = |v: &str| v.trim().parse::<u64>().map_err(|_| expected());
+    Ok((int(from)?, int(count)?))
 }

@@ -12,6 +12,7 @@
 // "The host's folders"; `tests/host/imports.rs` checks it).
 mod error;
 mod measure;
+mod plant;
 mod plugin;
 mod report;
 mod scene;
@@ -21,20 +22,21 @@ pub use error::{HostError, Location};
 pub use invar_abi::check::group_names;
 pub use measure::histogram::Histogram;
 pub use measure::unit::in_units;
+pub use plant::{External, Plant};
 pub use plugin::isolation::worker::serve as serve_plugin_worker;
 pub use plugin::watchdog::{Call, Hang, Watchdog};
 pub use plugin::{CallError, CreateError, Declaration, Instance, Isolated, LoadError, load_declaration};
 pub use report::Granted;
 pub use report::{
-    ClearanceReport, ConstraintReport, CorrectiveWork, Fault, Fidelity, JointLimitReport, LatenessBin, PaperComparison,
-    Percentiles, PluginReport, RealtimeReport, Report, Unmeasured,
+    ClearanceReport, ConstraintReport, CorrectiveWork, ExternalPlantReport, Fault, Fidelity, JointLimitReport,
+    LatenessBin, PaperComparison, Percentiles, PluginReport, RealtimeReport, Report, Unmeasured,
 };
 pub use scene::config_text::flat_toml;
 pub use scene::overrides::{Override, OverrideError};
 pub use scene::validate::{MAX_DELAY_TICKS, MAX_DT, MAX_LIMIT, MAX_SOLVER_ITERATIONS, MAX_SUBSTEPS, MAX_TICKS};
 pub use scene::{
     ChainSection, ConstraintFault, ControlSection, FaultsSection, Isolation, Kind, Limits, ModelSection, PaperSection,
-    PlantSection, PluginEntry, RecordingSection, Scene, SceneFile, SceneKind, SensorSection, Supervised,
+    PlantKind, PlantSection, PluginEntry, RecordingSection, Scene, SceneFile, SceneKind, SensorSection, Supervised,
     VelocitySensing, library_file_name, plugin_candidates,
 };
 pub use sim::braking::{Braking, RowBraking};

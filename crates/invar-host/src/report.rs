@@ -302,6 +302,9 @@ pub struct Report {
     pub corrective_work: Option<CorrectiveWork>,
     /// Pacing, for `--realtime` runs.
     pub realtime: Option<RealtimeReport>,
+    /// The session with an external plant (`[plant] kind = "external"`); `None` for rapier in
+    /// the host's process.
+    pub plant: Option<ExternalPlantReport>,
     /// With `[[obstacles]]`: per chain body (named by its first link with collision shapes)
     /// and obstacle, the minimum distance over the run, measured on the plant's true poses
     /// after every plant step (parry3d; negative when they penetrated).
@@ -314,6 +317,36 @@ pub struct Report {
     pub contact_steps: u64,
     /// The deepest link–obstacle penetration rapier reported (m), if any contact.
     pub max_penetration_m: Option<f64>,
+}
+
+/// A run's session with an external plant: what arrived, what did not, how long a round
+/// took. `round_trip_us` and `waits` are timings; the rest holds for any run of the session.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExternalPlantReport {
+    /// The plant's address (`unix:…`, `udp:…`).
+    pub address: String,
+    /// What its states carry besides q (`velocity`, `effort`, `force`, `poses`); poses it does
+    /// not send are the URDF's at its q.
+    pub carries: Vec<String>,
+    /// States received, the first included.
+    pub states: u64,
+    /// States the plant sent that never arrived (its sequence numbers jumped).
+    pub missed_states: u64,
+    /// Deadlines (`deadline_ms`) that passed while the host waited for a state.
+    pub waits: u64,
+    /// States older than the last one received, dropped.
+    pub stale_states: u64,
+    /// The deadline on each state (ms).
+    pub deadline_ms: f64,
+    /// From sending a command to receiving the next state (µs).
+    pub round_trip_us: Percentiles,
+    /// The largest difference between the plant's first joint positions and the scene's
+    /// `initial_q` (rad or m); the run starts where the plant is.
+    pub start_offset: f64,
+    /// The tick from which the host braked for missed states, if it did.
+    pub braked_from_tick: Option<u64>,
+    /// Why the session ended before the run's duration, if it did.
+    pub ended: Option<String>,
 }
 
 /// One robot body against one obstacle.
@@ -435,6 +468,13 @@ impl Report {
             "tick p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs; supervisor p50 {:.2} µs, p99 {:.2} µs\n",
             self.tick_us.p50, self.tick_us.p99, self.tick_us.max, self.supervisor_us.p50, self.supervisor_us.p99
         );
+        if let Some(p) = &self.plant {
+            s += &format!(
+                "plant: external at {}, {} states ({} missed, {} deadlines of {} ms passed), round trip p50 {:.1} µs, \
+                 p99 {:.1} µs (in the tick's time)\n",
+                p.address, p.states, p.missed_states, p.waits, p.deadline_ms, p.round_trip_us.p50, p.round_trip_us.p99
+            );
+        }
         if !self.overrides.is_empty() {
             s += &format!("overrides: {}\n", self.overrides.join(", "));
         }

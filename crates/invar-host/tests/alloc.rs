@@ -5,22 +5,28 @@
 use invar_host::{RunOptions, Scene, Simulation};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 struct Counting;
-static HOST_ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
 
 thread_local! {
-    /// Whether this thread's allocations count: only the simulating test thread's do, so that
+    /// Whether this thread's allocations count: only the simulating test threads' do, so that
     /// the test harness's own (its "running for over 60 seconds" notice on a loaded machine)
     /// cannot be blamed on the tick.
     static COUNTED: Cell<bool> = const { Cell::new(false) };
+    /// This thread's allocations while counted: each test its own, so that tests running side
+    /// by side (and a plant served by another thread) never count into each other's.
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
 }
 
 fn count() {
     if COUNTED.with(Cell::get) {
-        HOST_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        ALLOCATIONS.with(|a| a.set(a.get() + 1));
     }
+}
+
+/// This thread's allocations so far.
+fn allocations() -> u64 {
+    ALLOCATIONS.with(Cell::get)
 }
 
 // SAFETY: forwards every call unchanged to the system allocator.
@@ -63,6 +69,52 @@ fn control_phase_does_not_allocate_after_warm_up() {
     check("panda_obstacles.toml", 6_000, 1, 3);
 }
 
+/// Against an external plant (served by a thread of this test, whose allocations, rapier's
+/// among them, do not count) the whole tick allocates nothing: the command sent and the state
+/// received go through fixed buffers.
+#[test]
+fn a_tick_against_an_external_plant_does_not_allocate() {
+    let path = format!(
+        "{}/../../scenes/trajectory_supervision.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let socket = std::env::temp_dir().join(format!("invar-alloc-{}.sock", std::process::id()));
+    let address = invar_plant_link::EndpointAddress::Unix(socket);
+    let mut endpoint = invar_plant_link::Endpoint::bind(&address).unwrap();
+    let served = Scene::load(&path).unwrap();
+    let server = std::thread::spawn(move || {
+        invar_host::serve_plant(&served, &mut endpoint, &Default::default()).map_err(|e| e.to_string())
+    });
+    COUNTED.with(|c| c.set(true));
+    let overrides: Vec<invar_host::Override> = [
+        "plant.kind=\"external\"".to_string(),
+        format!("plant.address=\"{address}\""),
+        "plant.deadline_ms=2000".into(),
+        "plant.timeout_s=60".into(),
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    let scene = Scene::load_with(&path, &overrides).unwrap();
+    let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
+    for _ in 0..200 {
+        sim.step();
+    }
+    let before = allocations();
+    for _ in 0..10_000 {
+        sim.step();
+    }
+    let allocated = allocations() - before;
+    assert_eq!(sim.plant().external().unwrap().missed(), 0);
+    drop(sim);
+    COUNTED.with(|c| c.set(false));
+    server.join().unwrap().unwrap();
+    assert_eq!(
+        allocated, 0,
+        "10 000 ticks against an external plant allocated {allocated} times"
+    );
+}
+
 /// Runs `ticks` of scene `name` and counts allocations per phase; rapier may allocate its own
 /// per step, and `contacts` more per step when the scene has colliders.
 fn check(name: &str, ticks: u64, substeps: u64, contacts: u64) {
@@ -79,15 +131,15 @@ fn check(name: &str, ticks: u64, substeps: u64, contacts: u64) {
     // 10 s of the scene (the first 2 s of the realistic ones): walls, edges and corners are
     // reached.
     for _ in 0..ticks {
-        let h0 = HOST_ALLOCATIONS.load(Ordering::Relaxed);
+        let h0 = allocations();
         let p0 = sim.plugin_allocations().expect("SDK plugins count allocations");
         sim.control_phase();
-        host += HOST_ALLOCATIONS.load(Ordering::Relaxed) - h0;
+        host += allocations() - h0;
         plugins += sim.plugin_allocations().unwrap() - p0;
-        let r0 = HOST_ALLOCATIONS.load(Ordering::Relaxed);
+        let r0 = allocations();
         let p0 = sim.plugin_allocations().unwrap();
         sim.plant_phase();
-        plant += HOST_ALLOCATIONS.load(Ordering::Relaxed) - r0;
+        plant += allocations() - r0;
         measuring += sim.plugin_allocations().unwrap() - p0;
     }
     eprintln!(

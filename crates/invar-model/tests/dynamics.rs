@@ -299,3 +299,34 @@ fn perturbed_model_scales_mass() {
     );
     assert!(bad.unwrap_err().to_string().contains("nope"));
 }
+
+/// The chain's own forward kinematics (`SerialChain::body_poses`, the host's poses for an
+/// external plant that sends none) agrees with the model's, a separate computation (rotation
+/// matrices by Rodrigues), on the generic chain with its prismatic and tilted joints.
+#[test]
+fn chain_body_poses_match_the_model() {
+    let robot = Robot::from_urdf_str(GENERIC, None).expect("generic URDF loads");
+    let chain = robot.serial_chain(None).expect("a chain");
+    let model = Model::from_chain(&robot, &chain, &ModelOptions::default()).expect("model builds");
+    let mut d = Dynamics::default();
+    let mut poses = [nalgebra::Isometry3::identity(); MAX_DOF + 1];
+    let mut worst = 0.0f64;
+    for i in 0..50 {
+        let t = i as f64 * 0.37;
+        let q = [
+            t.sin() * 2.5,
+            (1.3 * t).cos() * 2.0,
+            0.15 * (0.7 * t).sin(),
+            4.0 * t.cos(),
+            1.5 * (2.1 * t).sin(),
+        ];
+        model.evaluate(&q, &[0.0; 5], &mut d);
+        chain.body_poses(&robot, &q, &mut poses);
+        for (b, pose) in poses.iter().enumerate().take(6) {
+            let m = d.body_pose(b);
+            worst = worst.max((pose.translation.vector - m.translation.vector).norm());
+            worst = worst.max(pose.rotation.angle_to(&m.rotation));
+        }
+    }
+    assert!(worst < 1e-13, "poses differ by {worst:e}");
+}

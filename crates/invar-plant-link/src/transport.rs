@@ -4,6 +4,7 @@
 
 use crate::message::{LinkError, MAX_MESSAGE, Message};
 use std::net::{SocketAddr, UdpSocket};
+use std::os::fd::{AsRawFd, RawFd};
 use std::os::unix::net::UnixDatagram;
 use std::path::PathBuf;
 use std::str::FromStr;
@@ -107,7 +108,6 @@ pub struct Endpoint {
     address: String,
     /// A path this endpoint bound and removes when dropped.
     owned_path: Option<PathBuf>,
-    timeout: Option<Duration>,
     buf: [u8; MAX_MESSAGE],
 }
 
@@ -126,7 +126,6 @@ impl Endpoint {
             peer,
             address,
             owned_path,
-            timeout: None,
             buf: [0; MAX_MESSAGE],
         }
     }
@@ -199,16 +198,14 @@ impl Endpoint {
         sent.map(|_| ()).map_err(io)
     }
 
-    /// Waits for one message, at most `timeout` (`None`: without limit); `Ok(None)` when the
-    /// time passed with nothing. A bound endpoint's peer becomes the sender.
+    /// Waits for one message, at most `timeout` (`None`: without limit; the wait is
+    /// `poll(2)`'s, to about the microsecond, not a socket timeout's kernel ticks); `Ok(None)`
+    /// when the time passed with nothing. A bound endpoint's peer becomes the sender.
     pub fn recv(&mut self, timeout: Option<Duration>) -> Result<Option<Message>, TransportError> {
-        if timeout != self.timeout {
-            let set = match &self.socket {
-                Socket::Unix(s) => s.set_read_timeout(timeout),
-                Socket::Udp(s) => s.set_read_timeout(timeout),
-            };
-            set.map_err(Endpoint::io("setting the read timeout of", &self.address))?;
-            self.timeout = timeout;
+        if let Some(t) = timeout
+            && !self.readable(t)?
+        {
+            return Ok(None);
         }
         let got = match &self.socket {
             Socket::Unix(s) => s.recv_from(&mut self.buf).map(|(n, from)| {
@@ -226,13 +223,7 @@ impl Endpoint {
                 n
             }),
         };
-        let n = match got {
-            Ok(n) => n,
-            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {
-                return Ok(None);
-            }
-            Err(e) => return Err(Endpoint::io("receiving from", &self.address)(e)),
-        };
+        let n = got.map_err(Endpoint::io("receiving from", &self.address))?;
         Message::decode(&self.buf[..n])
             .map(Some)
             .map_err(|source| TransportError::Message {
@@ -240,6 +231,56 @@ impl Endpoint {
                 source,
             })
     }
+}
+
+impl Endpoint {
+    /// Whether a datagram is waiting or arrives within `timeout`.
+    fn readable(&self, timeout: Duration) -> Result<bool, TransportError> {
+        let fd: RawFd = match &self.socket {
+            Socket::Unix(s) => s.as_raw_fd(),
+            Socket::Udp(s) => s.as_raw_fd(),
+        };
+        let deadline = std::time::Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            let mut pfd = libc::pollfd {
+                fd,
+                events: libc::POLLIN,
+                revents: 0,
+            };
+            match poll(&mut pfd, left) {
+                0 => return Ok(false),
+                r if r > 0 => return Ok(true),
+                _ => {
+                    let e = std::io::Error::last_os_error();
+                    if e.kind() != std::io::ErrorKind::Interrupted {
+                        return Err(Endpoint::io("waiting on", &self.address)(e));
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// `ppoll(2)` on one descriptor for at most `left`, to the nanosecond.
+#[cfg(any(target_os = "linux", target_os = "android"))]
+fn poll(pfd: &mut libc::pollfd, left: Duration) -> libc::c_int {
+    let ts = libc::timespec {
+        tv_sec: left.as_secs().min(i32::MAX as u64) as libc::time_t,
+        tv_nsec: left.subsec_nanos() as libc::c_long,
+    };
+    // SAFETY: `pfd` is one valid pollfd for a descriptor the caller owns and keeps open for
+    // the call, `ts` a valid timespec; the null signal mask leaves the thread's as it is.
+    unsafe { libc::ppoll(pfd, 1, &ts, std::ptr::null()) }
+}
+
+/// `poll(2)` on one descriptor for at most `left`, in whole milliseconds rounded up.
+#[cfg(not(any(target_os = "linux", target_os = "android")))]
+fn poll(pfd: &mut libc::pollfd, left: Duration) -> libc::c_int {
+    let ms = left.as_micros().div_ceil(1000).min(i32::MAX as u128) as libc::c_int;
+    // SAFETY: `pfd` is one valid pollfd for a descriptor the caller owns and keeps open for
+    // the call.
+    unsafe { libc::poll(pfd, 1, ms) }
 }
 
 impl Drop for Endpoint {

@@ -86,12 +86,17 @@ impl Default for ChainSpec {
 
 /// The child frame of joint `j` at position `q` in its parent link's frame.
 fn joint_pose(j: &Joint, q: f64) -> Isometry3<f64> {
-    let motion = if j.kind.is_rotational() {
+    j.origin * joint_motion(j, q)
+}
+
+/// Joint `j`'s motion at position `q` in its own frame: a rotation about its axis, or a
+/// translation along it.
+fn joint_motion(j: &Joint, q: f64) -> Isometry3<f64> {
+    if j.kind.is_rotational() {
         Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&j.axis, q))
     } else {
         Isometry3::from_parts(Translation3::from(j.axis.into_inner() * q), UnitQuaternion::identity())
-    };
-    j.origin * motion
+    }
 }
 
 impl SerialChain {
@@ -143,6 +148,30 @@ impl SerialChain {
             }
         }
         out
+    }
+
+    /// Every body's world pose at joint positions `q` (`out[0]` the base, `out[k + 1]` the body
+    /// joint `k` moves; `out` holds at least `dof() + 1`): the chain's forward kinematics from
+    /// the URDF alone, for poses a plant does not report. Allocates nothing.
+    ///
+    /// ```
+    /// # let urdf = r#"<robot name="r"><link name="a"/><link name="b"/>
+    /// #   <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+    /// #   <origin xyz="0 0 1"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#;
+    /// let robot = invar_robot::Robot::from_urdf_str(urdf, None).unwrap();
+    /// let chain = robot.serial_chain(None).unwrap();
+    /// let mut poses = [nalgebra::Isometry3::identity(); 2];
+    /// chain.body_poses(&robot, &[0.5], &mut poses);
+    /// assert_eq!(poses[1].translation.vector.z, 1.0);
+    /// assert!((poses[1].rotation.angle() - 0.5).abs() < 1e-15);
+    /// ```
+    pub fn body_poses(&self, robot: &Robot, q: &[f64], out: &mut [Isometry3<f64>]) {
+        let n = self.dof();
+        assert!(q.len() >= n && out.len() > n, "q for {n} joints and {} poses", n + 1);
+        out[0] = Isometry3::identity();
+        for k in 0..n {
+            out[k + 1] = out[k] * self.joint_origins[k] * joint_motion(&robot.joints[self.joints[k]], q[k]);
+        }
     }
 
     /// The links of body `b`, with their poses in the body frame.

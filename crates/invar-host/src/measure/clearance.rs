@@ -1,10 +1,10 @@
 //! The distance between the robot and the scene's obstacles, and between the arm's own links
 //! (`[self_collision]`), measured on the plant's true link poses after every plant step with
 //! parry3d, independently of any constraint plugin: per chain body and obstacle, and per pair
-//! of links, its minimum over the run; and the deepest contact rapier found.
+//! of links, its minimum over the run; and the deepest contact rapier found. The plant is given
+//! as what is measured of it: its time, its bodies' poses and its deepest contact.
 
 use invar_geometry::{BodyShapes, Obstacle, SelfPair, closest, gap};
-use invar_plant::Plant;
 use nalgebra::Isometry3;
 
 /// The geometry measured: the bodies with collision shapes, the obstacles, the arm's pairs.
@@ -68,11 +68,17 @@ impl Clearance {
         ))
     }
 
-    /// Measures the plant as it is now (after a step).
-    pub(crate) fn measure(&self, plant: &Plant, stats: &mut ClearanceStats) {
-        let t = plant.time();
+    /// Measures the plant as it is now (after a step): at time `t`, chain body `b` at
+    /// `body_pose(b)`, its deepest contact with an obstacle `penetration` (if it has one).
+    pub(crate) fn measure(
+        &self,
+        t: f64,
+        body_pose: impl Fn(usize) -> Isometry3<f64>,
+        penetration: Option<f64>,
+        stats: &mut ClearanceStats,
+    ) {
         for (p, (b, o, _)) in self.pairs.iter().enumerate() {
-            let body = plant.body_pose(*b);
+            let body = body_pose(*b);
             let (pose, _, _) = self.obstacles[*o].at(t);
             let obstacle = &self.obstacles[*o];
             for s in &self.bodies.bodies[*b] {
@@ -84,8 +90,8 @@ impl Clearance {
                 }
             }
         }
-        self.measure_self(plant, stats);
-        if let Some(depth) = plant.penetration() {
+        self.measure_self(t, &body_pose, stats);
+        if let Some(depth) = penetration {
             stats.contact_steps += 1;
             stats.max_penetration = Some(stats.max_penetration.map_or(depth, |d| d.max(depth)));
         }
@@ -93,13 +99,12 @@ impl Clearance {
 
     /// The arm's own pairs, on the plant's poses now: a pair of shapes whose bounds are no
     /// nearer than the pair's minimum so far cannot lower it and is not queried.
-    fn measure_self(&self, plant: &Plant, stats: &mut ClearanceStats) {
+    fn measure_self(&self, t: f64, body_pose: &impl Fn(usize) -> Isometry3<f64>, stats: &mut ClearanceStats) {
         if self.self_pairs.is_empty() {
             return;
         }
-        let t = plant.time();
         let mut poses: [Option<Isometry3<f64>>; invar_abi::MAX_BODIES] = [None; invar_abi::MAX_BODIES];
-        let mut pose = |b: usize| *poses[b].get_or_insert_with(|| plant.body_pose(b));
+        let mut pose = |b: usize| *poses[b].get_or_insert_with(|| body_pose(b));
         for (pair, min) in self.self_pairs.iter().zip(stats.self_min.iter_mut()) {
             let [ba, bb] = pair.bodies;
             let (pa, pb) = (pose(ba), pose(bb));

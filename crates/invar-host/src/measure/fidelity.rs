@@ -2,7 +2,7 @@
 //! the label of every figure it prints), read from the scene as the host builds it.
 
 use crate::report::Fidelity;
-use crate::scene::{SceneFile, VelocitySensing};
+use crate::scene::{PlantKind, SceneFile, VelocitySensing};
 
 /// The loop of scene `f`, built with `velocity` sensing; `operator`: an operator plugin acts
 /// on the arm.
@@ -20,6 +20,7 @@ pub(crate) fn fidelity(f: &SceneFile, velocity: VelocitySensing, urdf_friction: 
         .filter(|(_, s)| *s != 1.0)
         .map(|(what, s)| format!("model {what} ×{s}"))
         .collect();
+    let model_factors = errors.join(", ");
     let friction = f.plant.friction.as_deref().unwrap_or(urdf_friction);
     if let Some(worst) = friction.iter().copied().reduce(f64::max).filter(|v| *v > 0.0) {
         errors.push(format!("dry friction up to {worst} N·m not in the model"));
@@ -30,7 +31,19 @@ pub(crate) fn fidelity(f: &SceneFile, velocity: VelocitySensing, urdf_friction: 
     if m.armature.is_some() && m.armature != f.plant.armature {
         errors.push("armature differs from the model's".into());
     }
-    if errors.is_empty() {
+    let external = f.plant.kind == PlantKind::External;
+    if external {
+        // Nothing is known of another plant's dynamics: no claim of an exact model.
+        modelled.push(format!(
+            "an external plant at {}: its dynamics, integrator and contacts are its own, the model's error unknown{}",
+            f.plant.address.as_deref().unwrap_or("?"),
+            if model_factors.is_empty() {
+                String::new()
+            } else {
+                format!(" (the model's own: {model_factors})")
+            }
+        ));
+    } else if errors.is_empty() {
         idealisations.push("exact model".to_string());
     } else {
         modelled.push(errors.join(", "));
@@ -61,6 +74,8 @@ pub(crate) fn fidelity(f: &SceneFile, velocity: VelocitySensing, urdf_friction: 
         )),
     }
     match f.plant.substeps.unwrap_or(1) {
+        _ if external => modelled
+            .push("the true state as the plant reports it, at its states only (nothing measured between)".into()),
         1 => idealisations.push(
             "plant stepped once per tick (a prediction can copy its integrator; nothing measured between samples)"
                 .into(),

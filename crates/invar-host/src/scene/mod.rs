@@ -145,6 +145,33 @@ pub struct PlantSection {
     /// held (zero-order hold); violations are measured on the true state after every one
     /// (default 1).
     pub substeps: Option<u32>,
+    /// Which plant the run drives: rapier in the host's process (the default), or a plant in
+    /// another process reached over the external-plant protocol at `address`
+    /// (`docs/external-plant.md`). The rapier keys above then describe the plant only to
+    /// `invar plant-server`.
+    #[serde(default)]
+    pub kind: PlantKind,
+    /// The external plant's address: `unix:PATH` or `udp:HOST:PORT` (with `kind = "external"`).
+    pub address: Option<String>,
+    /// How long the host waits for the external plant's next state before counting it missed
+    /// (ms; default 10 ticks).
+    pub deadline_ms: Option<f64>,
+    /// Missed states in a row after which the host brakes the arm for the rest of the run
+    /// (default 3).
+    pub max_missed: Option<u32>,
+    /// Silence after which the run ends (s; default 1): the plant stopped answering.
+    pub timeout_s: Option<f64>,
+}
+
+/// `[plant] kind`: the plant a run drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantKind {
+    /// The scene's arm simulated in rapier, in the host's process.
+    #[default]
+    Rapier,
+    /// A plant in another process or a real arm, over the external-plant protocol.
+    External,
 }
 
 /// `[model]`.

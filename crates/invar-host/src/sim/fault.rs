@@ -12,6 +12,12 @@
 //! | constraint | its last valid rows, carried                  | braked (`brake`) or goes on (`hold`), supervised |
 //! | supervisor | the built-in supervisor on braking            | braked within the rows         |
 //! | operator   | zero force                                    | goes on                        |
+//!
+//! An external plant's states are the host's input: when `[plant] max_missed` of them in a
+//! row are missed or late ([`Simulation::plant_missed`]), the host brakes the arm to rest
+//! within the rows for the rest of the run, as for a failed constraint set (the supervisor
+//! on the braking nominal); when the plant stops answering beyond `[plant] timeout_s` the run
+//! ends there. Both are faults of `plant` in the report.
 
 mod fallback;
 mod held;
@@ -19,6 +25,7 @@ mod held;
 pub(crate) use fallback::Fallback;
 pub(crate) use held::State;
 
+use crate::plant::Exchange;
 use crate::scene::{ConstraintFault, Kind};
 use crate::sim::{BRAKE_TIME_CONSTANT, Simulation};
 use invar_abi::MAX_INPUTS;
@@ -85,6 +92,42 @@ impl Simulation {
             tick: self.frame.tick,
             plugin: slot.name.clone(),
             message: format!("{message}; {action}"),
+        });
+    }
+
+    /// An external plant's step brought a late state, missed ones, or none
+    /// (`exchange`): from `[plant] max_missed` in a row on, the host brakes the arm to rest
+    /// within the rows for the rest of the run; a session that ended ends the run. Each is one
+    /// fault of `plant` in the report.
+    pub(crate) fn plant_missed(&mut self, exchange: Exchange) {
+        let Some(e) = self.plant.external() else {
+            return;
+        };
+        let tick = self.frame.tick;
+        let message = match exchange {
+            Exchange::Ended => format!(
+                "{}: the run ends at tick {tick}",
+                e.ended().unwrap_or("the session ended")
+            ),
+            Exchange::Next { missed, waits } if e.in_row() >= e.max_missed() && self.run.plant_braking.is_none() => {
+                self.run.plant_braking = Some(tick);
+                self.run.braking = true;
+                format!(
+                    "{} states missed or late in a row (max_missed {}; before state {}: {missed} missed, \
+                     {waits} deadlines of {:.3} ms passed); the host brakes the arm to rest within the rows",
+                    e.in_row(),
+                    e.max_missed(),
+                    e.seq(),
+                    e.deadline().as_secs_f64() * 1e3
+                )
+            }
+            Exchange::Next { .. } => return,
+        };
+        tracing::error!(tick, "plant: {message}");
+        self.run.faults.push(crate::report::Fault {
+            tick,
+            plugin: "plant".into(),
+            message,
         });
     }
 

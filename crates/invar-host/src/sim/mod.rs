@@ -19,6 +19,7 @@ pub(crate) mod truth;
 
 use crate::error::HostError;
 use crate::measure::rows::RowStats;
+use crate::plant::Plant;
 use crate::plugin::Instance;
 use crate::report::Fidelity;
 use crate::report::{PluginReport, Report};
@@ -29,7 +30,6 @@ use invar_abi::check::FrameGuard;
 use invar_abi::{AbiRow, Frame, MAX_ROWS};
 use invar_model::rac::{RacOptions, RacOutput};
 use invar_model::{Dynamics, Model};
-use invar_plant::Plant;
 use invar_plant::sensors::{Encoder, ForceSensor, JointVelocity};
 use invar_robot::Robot;
 use nalgebra::Vector3;
@@ -153,8 +153,11 @@ pub(crate) struct RunState {
     pub(crate) faults: Vec<crate::report::Fault>,
     /// Whether a write no per-call check covered was reported (once per run).
     pub(crate) unattributed_reported: bool,
-    /// The host brakes the arm (a constraint set failed under [`ConstraintFault::Brake`]).
+    /// The host brakes the arm (a constraint set failed under [`ConstraintFault::Brake`], or
+    /// an external plant's states were missed).
     pub(crate) braking: bool,
+    /// The tick from which the host brakes for an external plant's missed states.
+    pub(crate) plant_braking: Option<u64>,
     /// The sense phase writes the actuators' bounds on u: some plugin reads
     /// [`invar_abi::fields::ACTUATION`], or the built-in supervisor stands in. Run state, so
     /// that a snapshot from before a supervisor's fault restores it.
@@ -309,7 +312,7 @@ impl Simulation {
         &self.frame
     }
 
-    /// The plant.
+    /// The plant the run drives (rapier in this process, or an external plant's last state).
     pub fn plant(&self) -> &Plant {
         &self.plant
     }
@@ -399,10 +402,25 @@ impl Simulation {
             if k % 1000 == 999 {
                 progress(k + 1, self.ticks_total);
             }
+            if self.plant_done() {
+                break;
+            }
         }
+        self.plant.finish();
         let wall = start.elapsed().as_secs_f64();
         drop(pacer);
         self.report(wall)
+    }
+}
+
+impl Simulation {
+    /// Whether an external plant has ended the run: its session ended, or its time (its
+    /// states' count) reached the scene's duration, ahead of the host's ticks when states were
+    /// missed. Never for rapier, whose ticks are the run's.
+    fn plant_done(&self) -> bool {
+        self.plant
+            .external()
+            .is_some_and(|e| e.ended().is_some() || e.seq() >= self.ticks_total)
     }
 }
 

@@ -20,12 +20,18 @@ pub struct ServeOptions {
     /// The longest wait for the host's Hello, and then for each command, before the session
     /// ends with an error.
     pub idle: Duration,
+    /// States not sent, to test a host against a plant that stops answering: `(from, count)`
+    /// skips the states numbered `from` to `from + count − 1`; the plant steps through them
+    /// under the last command held, one per tick of wall-clock time, as a real arm's driver
+    /// goes on stepping on its own clock (a Bye meanwhile ends the session).
+    pub silent: Option<(u64, u64)>,
 }
 
 impl Default for ServeOptions {
     fn default() -> ServeOptions {
         ServeOptions {
             idle: Duration::from_secs(30),
+            silent: None,
         }
     }
 }
@@ -39,6 +45,8 @@ pub struct Served {
     pub time: f64,
     /// Commands for an earlier state than the current one, dropped.
     pub stale_commands: u64,
+    /// States not sent ([`ServeOptions::silent`]).
+    pub silent_states: u64,
 }
 
 fn link(endpoint: &Endpoint, message: impl Into<String>) -> HostError {
@@ -139,7 +147,14 @@ pub fn serve_plant(scene: &Scene, endpoint: &mut Endpoint, options: &ServeOption
         ticks: 0,
         time: plant.time(),
         stale_commands: 0,
+        silent_states: 0,
     };
+    let silent = |seq: u64| {
+        options
+            .silent
+            .is_some_and(|(from, count)| seq >= from && seq - from < count)
+    };
+    let tick = Duration::from_secs_f64(f.dt);
     let mut seq = 0u64;
     endpoint
         .send(&Message::State(state_of(plant, n, seq)))
@@ -163,6 +178,20 @@ pub fn serve_plant(scene: &Scene, endpoint: &mut Endpoint, options: &ServeOption
                 }
                 seq += 1;
                 served.ticks += 1;
+                while silent(seq) {
+                    // A tick of wall-clock time per state not sent; a Bye still ends it.
+                    match endpoint.recv(Some(tick)).map_err(|e| transport(endpoint, e))? {
+                        Some(Message::Bye { .. }) => return Ok(served),
+                        Some(Message::Command(_)) => served.stale_commands += 1,
+                        Some(m) => return Err(link(endpoint, format!("a {:?} in a session", m.kind()))),
+                        None => {}
+                    }
+                    for _ in 0..substeps {
+                        plant.step();
+                    }
+                    seq += 1;
+                    served.silent_states += 1;
+                }
                 served.time = plant.time();
                 endpoint
                     .send(&Message::State(state_of(plant, n, seq)))

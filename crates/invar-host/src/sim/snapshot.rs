@@ -35,6 +35,10 @@ impl Simulation {
     /// Saves the whole state between two ticks: plant, host, and every plugin's own state
     /// (through its `save_state`). Fails, naming the plugin, if a plugin cannot save its state.
     pub fn snapshot(&mut self) -> Result<Snapshot, HostError> {
+        let plant = self.plant.save().map_err(|message| HostError::Snapshot {
+            plugin: String::new(),
+            message,
+        })?;
         let mut slots = Vec::with_capacity(self.slots.len());
         for s in &mut self.slots {
             let plugin = if s.faulted {
@@ -52,7 +56,7 @@ impl Simulation {
             });
         }
         Ok(Snapshot {
-            plant: self.plant.state(),
+            plant,
             frame: *self.frame,
             scratch: *self.scratch,
             run: self.run.clone(),
@@ -79,9 +83,9 @@ impl Simulation {
             s.faulted = saved.faulted;
             s.backup_reference = saved.backup_reference;
         }
-        self.plant.restore(&snap.plant).map_err(|e| HostError::Snapshot {
+        self.plant.restore(&snap.plant).map_err(|message| HostError::Snapshot {
             plugin: String::new(),
-            message: e.to_string(),
+            message,
         })?;
         *self.frame = snap.frame;
         *self.scratch = snap.scratch;

@@ -2,7 +2,9 @@
 
 use crate::measure::rows::RowStats;
 use crate::measure::unit::RowUnit;
-use crate::report::{ConstraintReport, CorrectiveWork, RealtimeReport, Report, SENSED, TRUE_STATE, UNMEASURED};
+use crate::report::{
+    ConstraintReport, CorrectiveWork, ExternalPlantReport, RealtimeReport, Report, SENSED, TRUE_STATE, UNMEASURED,
+};
 use crate::scene::Supervised;
 use crate::sim::Simulation;
 
@@ -100,7 +102,10 @@ impl Simulation {
     /// The report of the ticks run so far.
     pub fn report(&self, wall_time_s: f64) -> Report {
         let ticks = self.frame.tick;
-        let sim = ticks as f64 * self.dt;
+        // An external plant's time is its steps: more than the host's ticks when states went
+        // unanswered.
+        let steps = self.plant.external().map_or(ticks, |e| e.seq());
+        let sim = steps as f64 * self.dt;
         let reference_mode = self.supervised == Supervised::Reference;
         let between = self.substeps > 1;
         let (constraints, sensed_rows) = self.constraint_reports();
@@ -191,6 +196,19 @@ impl Simulation {
                 positive_j: self.run.reference.work_positive,
             }),
             realtime: self.realtime.then(|| self.realtime_report()),
+            plant: self.plant.external().map(|e| ExternalPlantReport {
+                address: e.address().to_string(),
+                carries: e.carries().into_iter().map(String::from).collect(),
+                states: e.states(),
+                missed_states: e.missed(),
+                waits: e.waits(),
+                stale_states: e.stale(),
+                deadline_ms: e.deadline().as_secs_f64() * 1e3,
+                round_trip_us: e.round_trip_us().percentiles(),
+                start_offset: e.start_offset(),
+                braked_from_tick: self.run.plant_braking,
+                ended: e.ended().map(String::from),
+            }),
             clearance: self
                 .clearance
                 .as_ref()

@@ -2,6 +2,7 @@
 //! faulty plugins isolated), statistics, actuation, then the plant steps, each after the
 //! operators' force on the true state (they act on the world). Nothing here allocates.
 
+use crate::plant::Exchange;
 use crate::scene::{Kind, Supervised};
 use crate::sim::Simulation;
 use crate::sim::actuation::Command;
@@ -39,10 +40,12 @@ impl Simulation {
 
     /// The plant part of a tick: `[plant] substeps` rapier steps under the torques and force
     /// set by [`Simulation::control_phase`] (held: zero-order hold), the operators' force on the
-    /// plant's true state before each (`Simulation::operators_on_truth`); after each, the host's own
-    /// figures on the true state: the obstacle clearance, the URDF joint limits, and the rows
-    /// when the tick's are not on the true state or a set has faulted
-    /// (`Simulation::measure`). Returns the time the measurement took.
+    /// plant's true state before each (`Simulation::operators_on_truth`), or an external
+    /// plant's next state in exchange for the torques (a late or missing one goes to the fault
+    /// policy, `Simulation::plant_missed`); after each, the host's own figures on the true
+    /// state: the obstacle clearance, the URDF joint limits, and the rows when the tick's are
+    /// not on the true state or a set has faulted (`Simulation::measure`). Returns the time
+    /// the measurement took.
     pub fn plant_phase(&mut self) -> Duration {
         let k = self.substeps;
         let mut measuring = Duration::ZERO;
@@ -50,10 +53,17 @@ impl Simulation {
             if self.has_operator {
                 self.operators_on_truth(j == 1);
             }
-            self.plant.step();
+            let exchange = self.plant.step();
+            if exchange != Exchange::ON_TIME {
+                self.plant_missed(exchange);
+            }
+            if exchange == Exchange::Ended {
+                return measuring;
+            }
             if let Some(c) = &self.clearance {
                 let t = Instant::now();
-                c.measure(&self.plant, &mut self.run.clearance);
+                let p = &self.plant;
+                c.measure(p.time(), |b| p.body_pose(b), p.penetration(), &mut self.run.clearance);
                 measuring += t.elapsed();
             }
             let t = Instant::now();

@@ -5,6 +5,7 @@ mod arms;
 mod c_plugin;
 mod common;
 mod external;
+mod external_plant;
 mod faults;
 mod fuzz;
 mod gamma;

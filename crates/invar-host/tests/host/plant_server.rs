@@ -50,7 +50,17 @@ fn socket() -> EndpointAddress {
 /// Binds `address` and serves `scene` on it in a thread.
 fn serve(scene: Scene, address: &EndpointAddress, idle: Duration) -> JoinHandle<Result<Served, String>> {
     let mut endpoint = Endpoint::bind(address).unwrap();
-    std::thread::spawn(move || serve_plant(&scene, &mut endpoint, &ServeOptions { idle }).map_err(|e| e.to_string()))
+    std::thread::spawn(move || {
+        serve_plant(
+            &scene,
+            &mut endpoint,
+            &ServeOptions {
+                idle,
+                ..ServeOptions::default()
+            },
+        )
+        .map_err(|e| e.to_string())
+    })
 }
 
 fn hello(joints: usize) -> Message {

@@ -1,14 +1,16 @@
-//! The two bodies built from the robot: the plant (with the scene's obstacles, and the
-//! clearance the host measures to them and between the arm's own links) and the controller's
-//! model.
+//! The two bodies built from the robot: the plant (rapier with the scene's obstacles, or the
+//! session with an external plant; and the clearance the host measures to the obstacles and
+//! between the arm's own links) and the controller's model.
 
 use super::robot::Arm;
 use super::state::Start;
 use crate::error::{HostError, Location};
 use crate::measure::clearance::{Clearance, ClearanceStats};
-use crate::scene::Scene;
+use crate::plant::{Connect, External, Plant};
+use crate::scene::{PlantKind, Scene};
 use invar_model::{Model, ModelError, ModelOptions};
-use invar_plant::{Plant, PlantError, PlantOptions};
+use invar_plant::{PlantError, PlantOptions};
+use std::time::Duration;
 
 /// The plant, at the initial state, and what measures it.
 pub(super) struct Bodies {
@@ -20,9 +22,10 @@ pub(super) struct Bodies {
     pub(super) model: Model,
 }
 
-/// Builds the plant (`[plant]`, `[[obstacles]]`) at `start`, and the model (`[model]`; its
-/// armature defaults to the plant's).
-pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start) -> Result<Bodies, HostError> {
+/// Builds the plant of `kind` (rapier from `[plant]` and `[[obstacles]]` at `start`, or the
+/// session with the external plant at `[plant] address`, at its own first state), the
+/// clearance measured on it, and the model (`[model]`; its armature defaults to the plant's).
+pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start, kind: PlantKind) -> Result<Bodies, HostError> {
     let f = &scene.file;
     let substeps = f.plant.substeps.unwrap_or(1);
     let plant_options = PlantOptions {
@@ -34,13 +37,6 @@ pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start) -> Result<Bodies, H
         joint_limits: f.plant.joint_limits.unwrap_or(true),
         ..PlantOptions::default()
     };
-    let mut plant = Plant::from_chain(&arm.robot, &arm.chain, &plant_options).map_err(|e| HostError::Scene {
-        at: match &e {
-            PlantError::Option { option, .. } => scene.locate(&["plant", option]),
-            _ => Location::file(&scene.path),
-        },
-        message: format!("[plant]: {e}"),
-    })?;
     let obstacles = invar_geometry::World::obstacles(&f.obstacles, &scene.dir()).map_err(|e| {
         let key: Vec<&str> = e.key.iter().map(String::as_str).collect();
         HostError::Scene {
@@ -56,7 +52,10 @@ pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start) -> Result<Bodies, H
             message: e.to_string(),
         })?
     };
-    plant.add_obstacles(&body_shapes, &obstacles);
+    let plant = match kind {
+        PlantKind::Rapier => Plant::Rapier(rapier(scene, arm, start, &plant_options, &body_shapes, &obstacles)?),
+        PlantKind::External => Plant::External(Box::new(connect(scene, arm)?)),
+    };
     let self_pairs = match &f.self_collision {
         Some(spec) => invar_geometry::self_pairs(&body_shapes, spec).map_err(|e| {
             let key: Vec<&str> = e.key.iter().map(String::as_str).collect();
@@ -71,10 +70,6 @@ pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start) -> Result<Bodies, H
         Some((c, s)) => (Some(c), s),
         None => (None, Default::default()),
     };
-    plant.set_state(&start.q, &start.qd).map_err(|e| HostError::Scene {
-        at: start.at.clone(),
-        message: e.to_string(),
-    })?;
     let model_options = ModelOptions {
         armature: f
             .model
@@ -100,4 +95,45 @@ pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start) -> Result<Bodies, H
         clearance_stats,
         model,
     })
+}
+
+/// The session with the scene's external plant (`[plant] address`, `deadline_ms`, `max_missed`,
+/// `timeout_s`; checked at load).
+fn connect(scene: &Scene, arm: &Arm) -> Result<External, HostError> {
+    let f = &scene.file;
+    let p = &f.plant;
+    let address = p.address.as_deref().unwrap_or_default();
+    External::connect(&Connect {
+        address,
+        robot: &arm.robot,
+        chain: &arm.chain,
+        dt: f.dt,
+        deadline: Duration::from_secs_f64(p.deadline_ms.map_or(10.0 * f.dt, |ms| ms * 1e-3)),
+        timeout: Duration::from_secs_f64(p.timeout_s.unwrap_or(1.0)),
+        max_missed: p.max_missed.unwrap_or(3).into(),
+    })
+}
+
+/// The scene's arm in rapier (`[plant]`), with its obstacles, at `start`.
+fn rapier(
+    scene: &Scene,
+    arm: &Arm,
+    start: &Start,
+    options: &PlantOptions,
+    body_shapes: &invar_geometry::BodyShapes,
+    obstacles: &[invar_geometry::Obstacle],
+) -> Result<invar_plant::Plant, HostError> {
+    let mut plant = invar_plant::Plant::from_chain(&arm.robot, &arm.chain, options).map_err(|e| HostError::Scene {
+        at: match &e {
+            PlantError::Option { option, .. } => scene.locate(&["plant", option]),
+            _ => Location::file(&scene.path),
+        },
+        message: format!("[plant]: {e}"),
+    })?;
+    plant.add_obstacles(body_shapes, obstacles);
+    plant.set_state(&start.q, &start.qd).map_err(|e| HostError::Scene {
+        at: start.at.clone(),
+        message: e.to_string(),
+    })?;
+    Ok(plant)
 }

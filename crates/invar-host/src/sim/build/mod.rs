@@ -12,7 +12,8 @@ mod start;
 mod state;
 
 use crate::error::{HostError, Location};
-use crate::scene::{Kind, Scene, Supervised};
+use crate::plant::Plant;
+use crate::scene::{Kind, PlantKind, Scene, Supervised};
 use crate::sim::actuation::Actuation;
 use crate::sim::{RunOptions, Simulation};
 use invar_abi::Frame;
@@ -24,8 +25,11 @@ pub(super) fn plant(scene: &Scene) -> Result<(invar_plant::Plant, u32, usize), H
     scene.check_values()?;
     let arm = robot::load(scene)?;
     let initial = state::initial(scene, &arm.joints)?;
-    let bodies = bodies::build(scene, &arm, &initial)?;
-    Ok((bodies.plant, bodies.substeps, arm.joints.len()))
+    let bodies = bodies::build(scene, &arm, &initial, PlantKind::Rapier)?;
+    let Plant::Rapier(plant) = bodies.plant else {
+        unreachable!("a rapier plant asked for")
+    };
+    Ok((plant, bodies.substeps, arm.joints.len()))
 }
 
 impl Simulation {
@@ -38,9 +42,22 @@ impl Simulation {
         let duration = duration(scene, options)?;
         let arm = robot::load(scene)?;
         let n = arm.joints.len();
-        let initial = state::initial(scene, &arm.joints)?;
+        let mut initial = state::initial(scene, &arm.joints)?;
         let (torque_limits, actuator_limits) = state::actuators(scene, &arm.joints)?;
-        let bodies = bodies::build(scene, &arm, &initial)?;
+        check_external(scene, options)?;
+        let mut bodies = bodies::build(scene, &arm, &initial, f.plant.kind)?;
+        if let Plant::External(e) = &mut bodies.plant {
+            // The plant owns its state: the run starts where it is.
+            let offset = e.started_from(&initial.q);
+            if offset > 1e-6 {
+                tracing::warn!(
+                    "the plant at {} starts {offset:.3e} (rad or m) from the scene's initial_q; the run starts from the plant's state",
+                    e.address()
+                );
+            }
+            initial.q = e.q().to_vec();
+            initial.qd = e.qd().to_vec();
+        }
         let mut rac = RacOptions::default();
         rac.torque_limits[..n].copy_from_slice(&torque_limits[..n]);
         let sensors = sensors::build(scene, &initial)?;
@@ -62,9 +79,14 @@ impl Simulation {
         let mut frame = Box::new(Frame::new(n as u32, inputs as u32, supervised, f.dt));
         frame.row_count = plugins.row_count;
         let delay_ticks = f.control.delay_ticks.unwrap_or(0);
+        // An external plant's substeps are its own: the host sees its states only.
+        let substeps = match f.plant.kind {
+            PlantKind::Rapier => bodies.substeps,
+            PlantKind::External => 1,
+        };
         let measures_truth = sensors.encoder.is_some()
             || sensors.velocity.is_some()
-            || bodies.substeps > 1
+            || substeps > 1
             || (f.control.predict_delay && delay_ticks > 0);
         let mut run = start::run_state(scene, &initial, &bodies.model, &plugins, &frame, measures_truth)?;
         run.force_sensor = sensors.force;
@@ -83,7 +105,7 @@ impl Simulation {
             scratch: frame.clone(),
             frame,
             truth: Default::default(),
-            substeps: bodies.substeps,
+            substeps,
             measures_truth,
             predict_delay: f.control.predict_delay && delay_ticks > 0,
             fidelity,
@@ -150,4 +172,30 @@ fn check_prediction(scene: &Scene) -> Result<(), HostError> {
         at: scene.locate(&["control", "predict_delay"]),
         message: format!("predict_delay works on supervised = \"tool\" only (here \"{name}\": {why})"),
     })
+}
+
+/// What an external plant cannot take: operators (they act on the plant between its steps,
+/// which the protocol does not carry) and `--realtime` (the plant paces the loop).
+fn check_external(scene: &Scene, options: &RunOptions) -> Result<(), HostError> {
+    let f = &scene.file;
+    if f.plant.kind != PlantKind::External {
+        return Ok(());
+    }
+    if let Some(p) = f.plugins.iter().find(|p| p.kind.get_ref().0 == Kind::Operator) {
+        return Err(HostError::Scene {
+            at: scene.location(p.kind.span().start),
+            message: format!(
+                "operator plugin `{}`: an operator acts on the plant between its steps, which the \
+                 external-plant protocol does not carry; run it on plant.kind = \"rapier\"",
+                p.name.as_deref().unwrap_or(p.path.get_ref())
+            ),
+        });
+    }
+    if options.realtime {
+        return Err(HostError::Scene {
+            at: scene.locate(&["plant", "kind"]),
+            message: "--realtime paces the in-process plant; an external plant paces the loop itself".into(),
+        });
+    }
+    Ok(())
 }

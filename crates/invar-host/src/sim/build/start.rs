@@ -78,6 +78,7 @@ pub(super) fn run_state(
         max_active: 0,
         faults: Vec::new(),
         unattributed_reported: false,
+        plant_braking: None,
         braking: false,
         // The actuation bounds cost a torque map per tick: only for a plugin that reads them.
         writes_actuation: slots.iter().any(|s| s.instance.reads & fields::ACTUATION != 0),

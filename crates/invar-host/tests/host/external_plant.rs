@@ -1,0 +1,267 @@
+//! `[plant] kind = "external"`: a scene run against a plant served in a thread of this process
+//! (`invar_host::serve_plant`; the separate process is `invar-cli`'s `plant_server_cli.rs`).
+//! After missed states the host brakes the arm to rest; poses a plant does not send come from
+//! the URDF and give the in-process clearance; a plant that does not match the scene, or is
+//! not there, is refused with why, as are keys and plugins an external plant cannot take.
+
+use crate::common::scratch_dir;
+use invar_host::{Override, RunOptions, Scene, ServeOptions, Served, Simulation, serve_plant};
+use invar_plant_link::{Endpoint, EndpointAddress, Message, Welcome, carries};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+fn shipped(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.toml"))
+}
+
+/// A socket address short enough for a Unix address (108 bytes), one per call.
+fn socket() -> EndpointAddress {
+    static NEXT: AtomicUsize = AtomicUsize::new(0);
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    EndpointAddress::Unix(std::env::temp_dir().join(format!("invar-ep-{}-{n}.sock", std::process::id())))
+}
+
+/// Binds `address` and serves `scene`'s plant on it in a thread.
+fn serve(scene: &Path, address: &EndpointAddress, silent: Option<(u64, u64)>) -> JoinHandle<Result<Served, String>> {
+    let scene = Scene::load(scene).unwrap();
+    let mut endpoint = Endpoint::bind(address).unwrap();
+    let options = ServeOptions {
+        idle: Duration::from_secs(60),
+        silent,
+    };
+    std::thread::spawn(move || serve_plant(&scene, &mut endpoint, &options).map_err(|e| e.to_string()))
+}
+
+/// `scene` with the overrides that run it against the plant at `address`, and `more`.
+fn against(scene: &Path, address: &EndpointAddress, more: &[&str]) -> Result<Scene, invar_host::HostError> {
+    let mut sets = vec![
+        "plant.kind=\"external\"".to_string(),
+        format!("plant.address=\"{address}\""),
+    ];
+    sets.extend(more.iter().map(|s| s.to_string()));
+    let overrides: Vec<Override> = sets.iter().map(|s| s.parse().unwrap()).collect();
+    Scene::load_with(scene, &overrides)
+}
+
+fn options() -> RunOptions {
+    RunOptions::default()
+}
+
+/// The tool's speed after every tick of a run of `scene`.
+fn speeds(sim: Simulation) -> (Vec<f64>, invar_host::Report) {
+    let mut v = Vec::new();
+    let report = sim.run_observed(
+        |_, _| {},
+        |s| {
+            let t = s.frame().tool_velocity;
+            v.push((t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt());
+        },
+    );
+    (v, report)
+}
+
+#[test]
+fn after_missed_states_the_host_brakes_the_arm_to_rest() {
+    let path = shipped("trajectory_supervision");
+    // In process: the arm still moves a second after tick 4000.
+    let (free, _) = speeds(Simulation::new(&Scene::load(&path).unwrap(), &options()).unwrap());
+    // Against a plant that sends no state for states 4000 to 4199 (stepping them under the
+    // last torques held), with a deadline of 5 ms and three misses allowed.
+    let address = socket();
+    let server = serve(&path, &address, Some((4000, 200)));
+    let scene = against(&path, &address, &["plant.deadline_ms=5", "plant.timeout_s=60"]).unwrap();
+    let (braked, report) = speeds(Simulation::new(&scene, &options()).unwrap());
+    let served = server.join().unwrap().unwrap();
+    assert_eq!(served.silent_states, 200);
+    let session = report.plant.as_ref().unwrap();
+    assert_eq!((session.missed_states, session.braked_from_tick), (200, Some(3999)));
+    assert_eq!(report.faults.len(), 1);
+    assert_eq!(report.faults[0].plugin, "plant");
+    // Up to the silence the two runs are one (the same plant, the same torques).
+    assert_eq!(free[..3999], braked[..3999]);
+    // Braking at −ẋ/0.1 s from the first state after it: a second later (tick 3999 + 2000,
+    // ten time constants) the tool is at rest to about e⁻¹⁰ (4.5e-5) of its speed before the
+    // silence (measured 5.8e-5), while the free run is still moving; and it stays at rest.
+    let (at_brake, later) = (braked[3999], braked[3999 + 2000]);
+    assert!(at_brake > 1e-2, "{at_brake}");
+    assert!(
+        later < 2e-4 * at_brake,
+        "{later} m/s a second after braking from {at_brake} m/s"
+    );
+    assert!(free[3999 + 200 + 2000] > 0.1 * at_brake, "{}", free[3999 + 200 + 2000]);
+    assert!(braked.last().unwrap() < &1e-6, "{:?}", braked.last());
+    // Within the rows all the while.
+    assert!(report.max_violation_m < 1e-6, "{}", report.max_violation_m);
+}
+
+/// A plant between the host and `server` that passes everything on but the poses: the host
+/// then takes every body's pose from the URDF at the plant's q.
+fn strip_poses(front: EndpointAddress, server: EndpointAddress) -> JoinHandle<()> {
+    let mut host = Endpoint::bind(&front).unwrap();
+    std::thread::spawn(move || {
+        let wait = Some(Duration::from_secs(60));
+        let mut plant = Endpoint::connect(&server).unwrap();
+        loop {
+            match host.recv(wait).unwrap() {
+                Some(m @ Message::Bye { .. }) => {
+                    plant.send(&m).unwrap();
+                    return;
+                }
+                Some(m) => plant.send(&m).unwrap(),
+                None => return,
+            }
+            let answer = match plant.recv(wait).unwrap() {
+                Some(Message::Welcome(w)) => Message::Welcome(Welcome {
+                    carries: w.carries & !carries::POSES,
+                    ..w
+                }),
+                Some(Message::State(mut s)) => {
+                    s.poses = None;
+                    Message::State(s)
+                }
+                Some(m) => m,
+                None => return,
+            };
+            host.send(&answer).unwrap();
+            // The first state follows the Welcome unasked.
+            if let Message::Welcome(_) = answer {
+                let Some(Message::State(mut s)) = plant.recv(wait).unwrap() else {
+                    panic!("no first state")
+                };
+                s.poses = None;
+                host.send(&Message::State(s)).unwrap();
+            }
+        }
+    })
+}
+
+#[test]
+fn poses_the_plant_does_not_send_come_from_the_urdf_and_give_the_same_clearance() {
+    let path = shipped("panda_obstacles");
+    let inside = invar_host::run_scene(&path, &options()).unwrap();
+    let (front, back) = (socket(), socket());
+    let server = serve(&path, &back, None);
+    let proxy = strip_poses(front.clone(), back);
+    let scene = against(&path, &front, &["plant.deadline_ms=2000", "plant.timeout_s=60"]).unwrap();
+    let outside = Simulation::new(&scene, &options()).unwrap().run(|_, _| {});
+    proxy.join().unwrap();
+    server.join().unwrap().unwrap();
+    assert_eq!(outside.plant.as_ref().unwrap().carries, ["velocity"]);
+    // The same motion (q and q̇ pass unchanged): the rows agree to the bit.
+    assert_eq!(inside.constraints, outside.constraints);
+    assert_eq!(inside.joint_limits, outside.joint_limits);
+    // The clearance on the URDF's poses: the same pairs and minima to rounding.
+    assert_eq!(inside.clearance.len(), outside.clearance.len());
+    assert!(!inside.clearance.is_empty());
+    for (a, b) in inside.clearance.iter().zip(&outside.clearance) {
+        assert_eq!((&a.link, &a.obstacle), (&b.link, &b.obstacle));
+        assert!((a.min_distance_m - b.min_distance_m).abs() < 1e-12, "{a:?} {b:?}");
+    }
+    let (a, b) = (inside.min_clearance_m.unwrap(), outside.min_clearance_m.unwrap());
+    assert!((a - b).abs() < 1e-12, "{a} {b}");
+    // rapier's contacts are the in-process plant's alone.
+    assert_eq!(outside.contact_steps, 0);
+    assert!(outside.max_penetration_m.is_none());
+}
+
+/// A plant that answers a Hello with `welcome` (and then nothing).
+fn fake_plant(address: &EndpointAddress, welcome: Welcome) -> JoinHandle<()> {
+    let mut plant = Endpoint::bind(address).unwrap();
+    std::thread::spawn(move || {
+        if let Ok(Some(Message::Hello(_))) = plant.recv(Some(Duration::from_secs(60))) {
+            let _ = plant.send(&Message::Welcome(welcome));
+            let _ = plant.recv(Some(Duration::from_secs(5)));
+        }
+    })
+}
+
+fn refusal(scene: &Scene) -> String {
+    match Simulation::new(scene, &options()) {
+        Ok(_) => panic!("the scene ran"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn a_plant_that_does_not_match_the_scene_is_refused_with_why() {
+    let path = shipped("trajectory_supervision");
+    let good = Welcome {
+        joints: 3,
+        dt: 0.0005,
+        carries: carries::VELOCITY,
+    };
+    for (welcome, why) in [
+        (
+            Welcome { joints: 2, ..good },
+            "the plant has 2 joints, the scene's chain 3",
+        ),
+        (
+            Welcome { dt: 0.001, ..good },
+            "the plant steps 0.001 s between states, the scene ticks every 0.0005 s",
+        ),
+        (Welcome { carries: 0, ..good }, "carry no joint velocities"),
+    ] {
+        let address = socket();
+        let plant = fake_plant(&address, welcome);
+        let message = refusal(&against(&path, &address, &["plant.timeout_s=10"]).unwrap());
+        plant.join().unwrap();
+        assert!(message.contains(why), "{message}");
+        assert!(message.contains(&address.to_string()), "{message}");
+    }
+    // Nobody there.
+    let address = socket();
+    let message = refusal(&against(&path, &address, &[]).unwrap());
+    assert!(message.contains("connecting to"), "{message}");
+}
+
+#[test]
+fn what_an_external_plant_cannot_take_is_refused_where_it_is_written() {
+    let address = socket();
+    // An operator acts on the plant between its steps: not over the protocol.
+    let message = refusal(&against(&shipped("haptic_rendering"), &address, &[]).unwrap());
+    assert!(
+        message.contains("operator plugin") && message.contains("plant.kind = \"rapier\""),
+        "{message}"
+    );
+    // --realtime paces the in-process plant only.
+    let scene = against(&shipped("trajectory_supervision"), &address, &[]).unwrap();
+    let realtime = RunOptions {
+        realtime: true,
+        ..options()
+    };
+    let message = Simulation::new(&scene, &realtime).err().unwrap().to_string();
+    assert!(message.contains("--realtime"), "{message}");
+
+    let dir = scratch_dir();
+    let path = dir.join("external.toml");
+    let write = |plant: &str| {
+        std::fs::write(
+            &path,
+            format!(
+                "robot = \"{}\"\ndt = 0.0005\nduration = 1.0\ninitial_q = [0.7, 0.8, -1.8]\n[plant]\n{plant}\n",
+                crate::common::urdf()
+            ),
+        )
+        .unwrap();
+        Scene::load(&path).err().map(|e| e.to_string()).unwrap_or_default()
+    };
+    let missing = write("kind = \"external\"");
+    assert!(
+        missing.contains("needs plant.address") && missing.contains(":6:"),
+        "{missing}"
+    );
+    let bad = write("kind = \"external\"\naddress = \"tcp:1.2.3.4:5\"");
+    assert!(
+        bad.contains("plant.address") && bad.contains("`unix:PATH` or `udp:HOST:PORT`") && bad.contains(":7:"),
+        "{bad}"
+    );
+    let stray = write("deadline_ms = 5.0");
+    assert!(
+        stray.contains("is for an external plant") && stray.contains(":6:"),
+        "{stray}"
+    );
+    let zero = write("kind = \"external\"\naddress = \"unix:/tmp/x\"\nmax_missed = 0");
+    assert!(zero.contains("plant.max_missed") && zero.contains(":8:"), "{zero}");
+}
