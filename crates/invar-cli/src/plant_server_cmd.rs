@@ -23,6 +23,11 @@ pub struct PlantServerArgs {
     /// a host's deadline and braking.
     #[arg(long, value_name = "FROM:COUNT", value_parser = silent_range)]
     pub silent: Option<(u64, u64)>,
+    /// Step on the plant's own clock, one step per tick of wall-clock time, as a real arm: a
+    /// command not there by its step is late and the last one is held (default: each step
+    /// waits for its command).
+    #[arg(long)]
+    pub paced: bool,
     /// Override a scene value, as for `invar run`.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub set: Vec<invar_host::Override>,
@@ -43,11 +48,12 @@ pub fn run(args: PlantServerArgs) -> Result<()> {
     let options = invar_host::ServeOptions {
         idle: Duration::from_secs_f64(args.idle),
         silent: args.silent,
+        paced: args.paced,
     };
     let served = invar_host::serve_plant(&scene, &mut endpoint, &options)?;
     println!(
-        "served {} ticks to t = {:.6} s ({} stale commands dropped, {} states not sent)",
-        served.ticks, served.time, served.stale_commands, served.silent_states
+        "served {} ticks to t = {:.6} s ({} stale commands dropped, {} states not sent, {} commands late)",
+        served.ticks, served.time, served.stale_commands, served.silent_states, served.late_commands
     );
     Ok(())
 }

@@ -340,6 +340,9 @@ pub struct ExternalPlantReport {
     pub deadline_ms: f64,
     /// From sending a command to receiving the next state (µs).
     pub round_trip_us: Percentiles,
+    /// From a state received to the command answering it sent: the host's own part of a
+    /// tick (µs).
+    pub response_us: Percentiles,
     /// The largest difference between the plant's first joint positions and the scene's
     /// `initial_q` (rad or m); the run starts where the plant is.
     pub start_offset: f64,
@@ -470,9 +473,17 @@ impl Report {
         );
         if let Some(p) = &self.plant {
             s += &format!(
-                "plant: external at {}, {} states ({} missed, {} deadlines of {} ms passed), round trip p50 {:.1} µs, \
-                 p99 {:.1} µs (in the tick's time)\n",
-                p.address, p.states, p.missed_states, p.waits, p.deadline_ms, p.round_trip_us.p50, p.round_trip_us.p99
+                "plant: external at {}, {} states ({} missed, {} deadlines of {} ms passed); round trip p50 {:.1} µs, \
+                 p99 {:.1} µs (in the tick's time); the host's response p50 {:.1} µs, p99 {:.1} µs\n",
+                p.address,
+                p.states,
+                p.missed_states,
+                p.waits,
+                p.deadline_ms,
+                p.round_trip_us.p50,
+                p.round_trip_us.p99,
+                p.response_us.p50,
+                p.response_us.p99
             );
         }
         if !self.overrides.is_empty() {

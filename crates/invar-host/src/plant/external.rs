@@ -75,6 +75,9 @@ pub struct External {
     /// Missed states and passed deadlines since the last state on time.
     in_row: u64,
     round_trip_us: Histogram,
+    /// When the last state came.
+    received: Instant,
+    response_us: Histogram,
     ended: Option<String>,
     said_bye: bool,
 }
@@ -158,6 +161,8 @@ impl External {
             stale: 0,
             in_row: 0,
             round_trip_us: Histogram::new(),
+            received: Instant::now(),
+            response_us: Histogram::new(),
             ended: None,
             said_bye: false,
         };
@@ -217,15 +222,25 @@ impl External {
             return self.end(e.to_string());
         }
         let sent = Instant::now();
+        self.response_us
+            .record(sent.saturating_duration_since(self.received).as_secs_f64() * 1e6);
         let mut waits = 0;
         loop {
             match self.endpoint.recv(Some(self.deadline)) {
                 Ok(Some(Message::State(s))) if s.seq > self.state.seq => {
-                    let missed = s.seq - self.state.seq - 1;
+                    let last = self.state.seq;
                     if let Err(why) = self.accept(s) {
                         return self.end(why);
                     }
-                    self.round_trip_us.record(sent.elapsed().as_secs_f64() * 1e6);
+                    self.received = Instant::now();
+                    self.round_trip_us
+                        .record(self.received.saturating_duration_since(sent).as_secs_f64() * 1e6);
+                    // A plant on its own clock may have sent more while the host was late:
+                    // the newest is answered, the ones before it are missed.
+                    if let Some(ended) = self.newest() {
+                        return ended;
+                    }
+                    let missed = self.state.seq - last - 1;
                     self.states += 1;
                     self.missed += missed;
                     self.waits += waits;
@@ -257,6 +272,31 @@ impl External {
                     }
                 }
                 Err(e) => return self.end(e.to_string()),
+            }
+        }
+    }
+
+    /// Takes the newest of the states already waiting, if any; `Some(Ended)` when a Bye or a
+    /// broken message was among them.
+    fn newest(&mut self) -> Option<Exchange> {
+        loop {
+            match self.endpoint.recv(Some(Duration::ZERO)) {
+                Ok(None) => return None,
+                Ok(Some(Message::State(s))) if s.seq > self.state.seq => {
+                    if let Err(why) = self.accept(s) {
+                        return Some(self.end(why));
+                    }
+                }
+                Ok(Some(Message::State(_))) => self.stale += 1,
+                Ok(Some(Message::Bye { .. })) => {
+                    self.said_bye = true;
+                    return Some(self.end(format!(
+                        "the plant ended the session (Bye) after state {}",
+                        self.state.seq
+                    )));
+                }
+                Ok(Some(m)) => return Some(self.end(format!("a {:?} from the plant in a session", m.kind()))),
+                Err(e) => return Some(self.end(e.to_string())),
             }
         }
     }
@@ -405,6 +445,11 @@ impl External {
     /// From sending a command to receiving the next state (µs).
     pub fn round_trip_us(&self) -> &Histogram {
         &self.round_trip_us
+    }
+
+    /// From receiving a state to sending the command answering it: the host's tick (µs).
+    pub fn response_us(&self) -> &Histogram {
+        &self.response_us
     }
 
     /// Why the session ended early, if it did.

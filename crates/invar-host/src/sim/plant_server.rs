@@ -5,14 +5,16 @@
 //!
 //! One session: the host's Hello (its joint count, tick and command mode must match the scene),
 //! this side's Welcome, then the state at seq 0; each command for the current state's seq is
-//! applied over one tick, and the next state sent; a Bye ends the session.
+//! applied over one tick, and the next state sent; a Bye ends the session. In lockstep (the
+//! default) each step waits for its command; paced, the plant steps on its own clock and holds
+//! the last command when the next is late, as a real arm's driver does.
 
 use super::build;
 use crate::error::HostError;
 use crate::scene::{Kind, Scene};
 use invar_plant::Plant;
-use invar_plant_link::{Command, CommandMode, Endpoint, MAX_JOINTS, Message, State, TransportError, Welcome, carries};
-use std::time::Duration;
+use invar_plant_link::{CommandMode, Endpoint, MAX_JOINTS, Message, State, TransportError, Welcome, carries};
+use std::time::{Duration, Instant};
 
 /// How long a server waits for the host.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -25,6 +27,10 @@ pub struct ServeOptions {
     /// under the last command held, one per tick of wall-clock time, as a real arm's driver
     /// goes on stepping on its own clock (a Bye meanwhile ends the session).
     pub silent: Option<(u64, u64)>,
+    /// Steps on the plant's own clock, one per tick of wall-clock time from the first state,
+    /// as a real arm: a command that has not come by its step is late, and the last one is
+    /// held. Otherwise (lockstep) each step waits for its command.
+    pub paced: bool,
 }
 
 impl Default for ServeOptions {
@@ -32,6 +38,7 @@ impl Default for ServeOptions {
         ServeOptions {
             idle: Duration::from_secs(30),
             silent: None,
+            paced: false,
         }
     }
 }
@@ -47,6 +54,8 @@ pub struct Served {
     pub stale_commands: u64,
     /// States not sent ([`ServeOptions::silent`]).
     pub silent_states: u64,
+    /// Paced: steps taken before the command for their state came, under the last one held.
+    pub late_commands: u64,
 }
 
 fn link(endpoint: &Endpoint, message: impl Into<String>) -> HostError {
@@ -148,6 +157,7 @@ pub fn serve_plant(scene: &Scene, endpoint: &mut Endpoint, options: &ServeOption
         time: plant.time(),
         stale_commands: 0,
         silent_states: 0,
+        late_commands: 0,
     };
     let silent = |seq: u64| {
         options
@@ -155,62 +165,81 @@ pub fn serve_plant(scene: &Scene, endpoint: &mut Endpoint, options: &ServeOption
             .is_some_and(|(from, count)| seq >= from && seq - from < count)
     };
     let tick = Duration::from_secs_f64(f.dt);
+    let start = Instant::now();
+    let mut heard = Instant::now();
     let mut seq = 0u64;
-    endpoint
-        .send(&Message::State(state_of(plant, n, seq)))
-        .map_err(|e| transport(endpoint, e))?;
     loop {
-        match endpoint.recv(wait).map_err(|e| transport(endpoint, e))? {
-            Some(Message::Command(Command { seq: s, .. })) if s < seq => served.stale_commands += 1,
-            Some(Message::Command(c)) if c.seq == seq => {
-                if c.joints != n || c.mode != CommandMode::Torque {
+        let sent = !silent(seq);
+        if sent {
+            endpoint
+                .send(&Message::State(state_of(plant, n, seq)))
+                .map_err(|e| transport(endpoint, e))?;
+        }
+        // When the next step is taken: on the plant's own clock (paced), else when the command
+        // comes (a state not sent: a tick of wall-clock time later).
+        let step_at = if options.paced {
+            Some(start + Duration::from_secs_f64(f.dt * (seq + 1) as f64))
+        } else {
+            (!sent).then(|| Instant::now() + tick)
+        };
+        let mut command = None;
+        loop {
+            let wait = step_at.map_or(options.idle, |at| at.saturating_duration_since(Instant::now()));
+            match endpoint.recv(Some(wait)).map_err(|e| transport(endpoint, e))? {
+                Some(Message::Command(c)) if c.seq < seq || (c.seq == seq && !sent) => {
+                    served.stale_commands += 1;
+                    heard = Instant::now();
+                }
+                Some(Message::Command(c)) if c.seq == seq => {
+                    if c.joints != n || c.mode != CommandMode::Torque {
+                        return Err(link(
+                            endpoint,
+                            format!(
+                                "a {:?} command for {} joints; torques for {n} expected",
+                                c.mode, c.joints
+                            ),
+                        ));
+                    }
+                    command = Some(c.values);
+                    heard = Instant::now();
+                    if step_at.is_none() {
+                        break;
+                    }
+                }
+                Some(Message::Command(c)) => {
                     return Err(link(
                         endpoint,
-                        format!(
-                            "a {:?} command for {} joints; torques for {n} expected",
-                            c.mode, c.joints
-                        ),
+                        format!("a command for state {}, ahead of the last state sent ({seq})", c.seq),
                     ));
                 }
-                plant.set_torques(&c.values[..n]);
-                for _ in 0..substeps {
-                    plant.step();
-                }
-                seq += 1;
-                served.ticks += 1;
-                while silent(seq) {
-                    // A tick of wall-clock time per state not sent; a Bye still ends it.
-                    match endpoint.recv(Some(tick)).map_err(|e| transport(endpoint, e))? {
-                        Some(Message::Bye { .. }) => return Ok(served),
-                        Some(Message::Command(_)) => served.stale_commands += 1,
-                        Some(m) => return Err(link(endpoint, format!("a {:?} in a session", m.kind()))),
-                        None => {}
-                    }
-                    for _ in 0..substeps {
-                        plant.step();
-                    }
-                    seq += 1;
-                    served.silent_states += 1;
-                }
-                served.time = plant.time();
-                endpoint
-                    .send(&Message::State(state_of(plant, n, seq)))
-                    .map_err(|e| transport(endpoint, e))?;
+                Some(Message::Bye { .. }) => return Ok(served),
+                Some(m) => return Err(link(endpoint, format!("a {:?} in a session", m.kind()))),
+                None if step_at.is_some() => break,
+                None => {}
             }
-            Some(Message::Command(c)) => {
-                return Err(link(
-                    endpoint,
-                    format!("a command for state {}, ahead of the last state sent ({seq})", c.seq),
-                ));
-            }
-            Some(Message::Bye { .. }) => return Ok(served),
-            Some(m) => return Err(link(endpoint, format!("a {:?} in a session", m.kind()))),
-            None => {
+            if heard.elapsed() >= options.idle {
                 return Err(link(
                     endpoint,
                     format!("no command for state {seq} within {:?}", options.idle),
                 ));
             }
+            if step_at.is_some_and(|at| Instant::now() >= at) {
+                break;
+            }
         }
+        match command {
+            Some(values) => {
+                plant.set_torques(&values[..n]);
+                served.ticks += 1;
+            }
+            // The last torques held, as a real arm's driver holds them.
+            None if sent => served.late_commands += 1,
+            None => served.silent_states += 1,
+        }
+        for _ in 0..substeps {
+            plant.step();
+        }
+        seq += 1;
+        served.time = plant.time();
     }
 }

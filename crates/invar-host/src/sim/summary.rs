@@ -205,6 +205,7 @@ impl Simulation {
                 stale_states: e.stale(),
                 deadline_ms: e.deadline().as_secs_f64() * 1e3,
                 round_trip_us: e.round_trip_us().percentiles(),
+                response_us: e.response_us().percentiles(),
                 start_offset: e.start_offset(),
                 braked_from_tick: self.run.plant_braking,
                 ended: e.ended().map(String::from),

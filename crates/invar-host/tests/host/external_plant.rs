@@ -30,6 +30,7 @@ fn serve(scene: &Path, address: &EndpointAddress, silent: Option<(u64, u64)>) ->
     let options = ServeOptions {
         idle: Duration::from_secs(60),
         silent,
+        ..ServeOptions::default()
     };
     std::thread::spawn(move || serve_plant(&scene, &mut endpoint, &options).map_err(|e| e.to_string()))
 }

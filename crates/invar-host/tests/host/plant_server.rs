@@ -212,3 +212,44 @@ fn a_scene_with_an_operator_is_refused() {
     let e = server.join().unwrap().unwrap_err();
     assert!(e.contains("operator plugins"), "{e}");
 }
+
+#[test]
+fn a_paced_plant_steps_on_its_own_clock_and_holds_the_last_command() {
+    let address = socket();
+    let mut endpoint = Endpoint::bind(&address).unwrap();
+    let options = ServeOptions {
+        idle: Duration::from_secs(10),
+        paced: true,
+        ..ServeOptions::default()
+    };
+    let scene = scene();
+    let server = std::thread::spawn(move || serve_plant(&scene, &mut endpoint, &options).map_err(|e| e.to_string()));
+    let mut host = Endpoint::connect(&address).unwrap();
+    host.send(&hello(3)).unwrap();
+    assert!(matches!(host.recv(WAIT).unwrap(), Some(Message::Welcome(_))));
+    let start = std::time::Instant::now();
+    // Every state arrives, numbered in order, though only the even ones are answered: the
+    // plant does not wait for a command.
+    for tick in 0..=200u64 {
+        let s = next_state(&mut host);
+        assert_eq!(s.seq, tick);
+        if tick % 2 == 0 {
+            host.send(&Message::Command(Command {
+                seq: s.seq,
+                time: s.time,
+                mode: CommandMode::Torque,
+                joints: 3,
+                values: [0.1; MAX_JOINTS],
+            }))
+            .unwrap();
+        }
+    }
+    // 200 steps of 0.5 ms on the plant's clock: never faster than the wall clock.
+    assert!(start.elapsed() >= Duration::from_millis(99), "{:?}", start.elapsed());
+    host.send(&Message::Bye { seq: 200 }).unwrap();
+    let served = server.join().unwrap().unwrap();
+    // The 100 odd states had no command by their step (the last one held); an even one's may
+    // have come late on a loaded machine.
+    assert!(served.late_commands >= 100, "{served:?}");
+    assert_eq!(served.ticks + served.late_commands, 200, "{served:?}");
+}

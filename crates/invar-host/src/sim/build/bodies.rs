@@ -6,7 +6,7 @@ use super::robot::Arm;
 use super::state::Start;
 use crate::error::{HostError, Location};
 use crate::measure::clearance::{Clearance, ClearanceStats};
-use crate::plant::{Connect, External, Plant};
+use crate::plant::{Connect, External};
 use crate::scene::{PlantKind, Scene};
 use invar_model::{Model, ModelError, ModelOptions};
 use invar_plant::{PlantError, PlantOptions};
@@ -14,7 +14,8 @@ use std::time::Duration;
 
 /// The plant, at the initial state, and what measures it.
 pub(super) struct Bodies {
-    pub(super) plant: Plant,
+    /// The rapier plant; `None` for an external one, connected last ([`connect`]).
+    pub(super) rapier: Option<invar_plant::Plant>,
     /// Plant steps per tick (`[plant] substeps`).
     pub(super) substeps: u32,
     pub(super) clearance: Option<Clearance>,
@@ -53,8 +54,8 @@ pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start, kind: PlantKind) ->
         })?
     };
     let plant = match kind {
-        PlantKind::Rapier => Plant::Rapier(rapier(scene, arm, start, &plant_options, &body_shapes, &obstacles)?),
-        PlantKind::External => Plant::External(Box::new(connect(scene, arm)?)),
+        PlantKind::Rapier => Some(rapier(scene, arm, start, &plant_options, &body_shapes, &obstacles)?),
+        PlantKind::External => None,
     };
     let self_pairs = match &f.self_collision {
         Some(spec) => invar_geometry::self_pairs(&body_shapes, spec).map_err(|e| {
@@ -89,7 +90,7 @@ pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start, kind: PlantKind) ->
         message: format!("[model]: {e}"),
     })?;
     Ok(Bodies {
-        plant,
+        rapier: plant,
         substeps,
         clearance,
         clearance_stats,
@@ -99,7 +100,7 @@ pub(super) fn build(scene: &Scene, arm: &Arm, start: &Start, kind: PlantKind) ->
 
 /// The session with the scene's external plant (`[plant] address`, `deadline_ms`, `max_missed`,
 /// `timeout_s`; checked at load).
-fn connect(scene: &Scene, arm: &Arm) -> Result<External, HostError> {
+pub(super) fn connect(scene: &Scene, arm: &Arm) -> Result<External, HostError> {
     let f = &scene.file;
     let p = &f.plant;
     let address = p.address.as_deref().unwrap_or_default();

@@ -26,9 +26,7 @@ pub(super) fn plant(scene: &Scene) -> Result<(invar_plant::Plant, u32, usize), H
     let arm = robot::load(scene)?;
     let initial = state::initial(scene, &arm.joints)?;
     let bodies = bodies::build(scene, &arm, &initial, PlantKind::Rapier)?;
-    let Plant::Rapier(plant) = bodies.plant else {
-        unreachable!("a rapier plant asked for")
-    };
+    let plant = bodies.rapier.expect("a rapier plant asked for");
     Ok((plant, bodies.substeps, arm.joints.len()))
 }
 
@@ -46,21 +44,9 @@ impl Simulation {
         let (torque_limits, actuator_limits) = state::actuators(scene, &arm.joints)?;
         check_external(scene, options)?;
         let mut bodies = bodies::build(scene, &arm, &initial, f.plant.kind)?;
-        if let Plant::External(e) = &mut bodies.plant {
-            // The plant owns its state: the run starts where it is.
-            let offset = e.started_from(&initial.q);
-            if offset > 1e-6 {
-                tracing::warn!(
-                    "the plant at {} starts {offset:.3e} (rad or m) from the scene's initial_q; the run starts from the plant's state",
-                    e.address()
-                );
-            }
-            initial.q = e.q().to_vec();
-            initial.qd = e.qd().to_vec();
-        }
         let mut rac = RacOptions::default();
         rac.torque_limits[..n].copy_from_slice(&torque_limits[..n]);
-        let sensors = sensors::build(scene, &initial)?;
+        let mut sensors = sensors::build(scene, &initial)?;
         check_prediction(scene)?;
         let urdf_friction: Vec<f64> = arm.joints.iter().map(|j| j.friction).collect();
         let fidelity = crate::measure::fidelity::fidelity(
@@ -70,6 +56,25 @@ impl Simulation {
             f.plugins.iter().any(|p| p.kind.get_ref().0 == Kind::Operator),
         );
         let plugins = plugins::load(scene, options, &arm.joints, &torque_limits)?;
+        let plant = match bodies.rapier.take() {
+            Some(p) => Plant::Rapier(p),
+            None => {
+                // Last before the first tick: a plant on its own clock starts it with its
+                // first state, and the run starts where the plant is.
+                let mut e = bodies::connect(scene, &arm)?;
+                let offset = e.started_from(&initial.q);
+                if offset > 1e-6 {
+                    tracing::warn!(
+                        "the plant at {} starts {offset:.3e} (rad or m) from the scene's initial_q; the run starts from the plant's state",
+                        e.address()
+                    );
+                }
+                initial.q = e.q().to_vec();
+                initial.qd = e.qd().to_vec();
+                sensors = sensors::build(scene, &initial)?;
+                Plant::External(Box::new(e))
+            }
+        };
 
         let supervised = f.control.supervised;
         let inputs = supervised.inputs(n);
@@ -100,7 +105,7 @@ impl Simulation {
             dt: f.dt,
             ticks_total: (duration / f.dt).round() as u64,
             model: bodies.model,
-            plant: bodies.plant,
+            plant,
             rac,
             scratch: frame.clone(),
             frame,
