@@ -97,13 +97,15 @@ def chain_urdf(scene, scene_dir, tmp):
         parents = {j.find("parent").get("link") for j in joints.values()}
         leaves = [l for l in links if l not in parents]
         tool = max(leaves, key=depth)
-    on_path, link = set(), tool
+    path_up, link = [], tool
     while link in parent_of:
         j = parent_of[link]
-        on_path.add(j.get("name"))
+        path_up.append(j.get("name"))
         link = j.find("parent").get("link")
+    on_path = set(path_up)
     movable = [n for n, j in joints.items() if j.get("type") in ("revolute", "continuous", "prismatic")]
-    names = [n for n in movable if n in on_path]
+    # Root to tool, as Invar numbers the chain's joints (not the file's order).
+    names = [n for n in reversed(path_up) if n in movable]
     locks = dict(chain.get("lock", {}))
 
     def lock_at(name):
@@ -138,24 +140,37 @@ def chain_urdf(scene, scene_dir, tmp):
         for tag in ("mimic", "limit", "axis", "dynamics"):
             for e in j.findall(tag):
                 j.remove(e)
-    meshdir = os.path.dirname(urdf)
-    if "package://" in ET.tostring(robot, encoding="unicode"):
-        # The collision meshes beside the URDF's folder (example-robot-data's layout).
-        meshdir = os.path.join(os.path.dirname(os.path.dirname(urdf)), "meshes", "collision")
+    # Visuals dropped, collision meshes named by absolute paths (package://NAME/… found in an
+    # ancestor folder of the URDF named NAME, or holding NAME, as Invar resolves them).
+    for link in robot.findall("link"):
+        for v in link.findall("visual"):
+            link.remove(v)
+    for mesh in robot.iter("mesh"):
+        mesh.set("filename", resolve(mesh.get("filename"), os.path.dirname(urdf)))
     compiler = ET.Element("mujoco")
-    ET.SubElement(
-        compiler,
-        "compiler",
-        meshdir=meshdir,
-        strippath="true",
-        discardvisual="true",
-        balanceinertia="true",
-        fusestatic="false",
-    )
+    ET.SubElement(compiler, "compiler", strippath="false", balanceinertia="true", fusestatic="false")
     robot.insert(0, compiler)
     path = os.path.join(tmp, "plant.urdf")
     tree.write(path)
     return path, names
+
+
+def resolve(name, base):
+    """A URDF resource as an absolute path."""
+    if name.startswith("file://"):
+        return name[len("file://"):]
+    if name.startswith("package://"):
+        package, _, rest = name[len("package://"):].lstrip("/").partition("/")
+        d = base
+        while True:
+            if os.path.basename(d) == package:
+                return os.path.join(d, rest)
+            if os.path.isdir(os.path.join(d, package)):
+                return os.path.join(d, package, rest)
+            if os.path.dirname(d) == d:
+                sys.exit(f"mujoco_plant.py: {name}: no folder {package} above {base}")
+            d = os.path.dirname(d)
+    return os.path.join(base, name)
 
 
 def rotate(rpy, v):

@@ -36,7 +36,9 @@ pub fn gamma(args: GammaArgs) -> Result<()> {
     if !(args.spread.is_finite() && args.spread >= 0.0) || args.samples == 0 {
         bail!("--spread must be finite and non-negative, --samples positive");
     }
-    let scene = Scene::load_with(&args.scene, &args.set)?;
+    let mut scene = Scene::load_with(&args.scene, &args.set)?;
+    // The samples are the model's and an in-process plant's: never a session with a real arm.
+    scene.file.plant.kind = invar_host::PlantKind::Rapier;
     let mut sim = Simulation::new(&scene, &crate::run_cmd::options(&args.plugin_dir, None, false))
         .with_context(|| format!("building {}", args.scene.display()))?;
     let Some(b) = sim.braking(args.samples, args.spread, args.fraction) else {

@@ -223,23 +223,22 @@ fn check_plant(c: &Checker<'_>, f: &SceneFile) -> Result<(), HostError> {
     check_external(c, f)
 }
 
-/// `[plant]`'s external-plant keys: an address of the protocol's form with `kind =
-/// "external"`, the deadline, misses and timeout in range; none of them without it.
+/// `[plant]`'s external-plant keys: with `kind = "external"` an address of the protocol's form;
+/// the deadline, misses and timeout in range whatever the kind (with `"rapier"` they are not
+/// used, so that a scene written for an external plant runs in process by `--set
+/// plant.kind="rapier"` alone; the build says so).
 fn check_external(c: &Checker<'_>, f: &SceneFile) -> Result<(), HostError> {
     let p = &f.plant;
+    if let Some(v) = p.deadline_ms {
+        c.value(&["plant", "deadline_ms"], v, above(0.0, 1e4), "a time in (0, 10000] ms")?;
+    }
+    if let Some(n) = p.max_missed {
+        c.integer(&["plant", "max_missed"], n.into(), 1, 1_000_000)?;
+    }
+    if let Some(v) = p.timeout_s {
+        c.value(&["plant", "timeout_s"], v, above(0.0, 3600.0), "a time in (0, 3600] s")?;
+    }
     if p.kind == PlantKind::Rapier {
-        let given = [
-            ("address", p.address.is_some()),
-            ("deadline_ms", p.deadline_ms.is_some()),
-            ("max_missed", p.max_missed.is_some()),
-            ("timeout_s", p.timeout_s.is_some()),
-        ];
-        if let Some((key, _)) = given.iter().find(|(_, g)| *g) {
-            return Err(HostError::Scene {
-                at: c.at(&["plant", key]),
-                message: format!("plant.{key} is for an external plant: set plant.kind = \"external\""),
-            });
-        }
         return Ok(());
     }
     match &p.address {
@@ -257,15 +256,6 @@ fn check_external(c: &Checker<'_>, f: &SceneFile) -> Result<(), HostError> {
                 });
             }
         }
-    }
-    if let Some(v) = p.deadline_ms {
-        c.value(&["plant", "deadline_ms"], v, above(0.0, 1e4), "a time in (0, 10000] ms")?;
-    }
-    if let Some(n) = p.max_missed {
-        c.integer(&["plant", "max_missed"], n.into(), 1, 1_000_000)?;
-    }
-    if let Some(v) = p.timeout_s {
-        c.value(&["plant", "timeout_s"], v, above(0.0, 3600.0), "a time in (0, 3600] s")?;
     }
     Ok(())
 }

@@ -258,11 +258,11 @@ fn what_an_external_plant_cannot_take_is_refused_where_it_is_written() {
         bad.contains("plant.address") && bad.contains("`unix:PATH` or `udp:HOST:PORT`") && bad.contains(":7:"),
         "{bad}"
     );
-    let stray = write("deadline_ms = 5.0");
-    assert!(
-        stray.contains("is for an external plant") && stray.contains(":6:"),
-        "{stray}"
-    );
+    // The external keys are range-checked whatever the kind (with rapier they are not used,
+    // so that `--set plant.kind="rapier"` alone runs a scene written for an external plant).
+    let stray = write("deadline_ms = -5.0");
+    assert!(stray.contains("plant.deadline_ms") && stray.contains(":6:"), "{stray}");
+    assert_eq!(write("address = \"unix:/tmp/x\"\ndeadline_ms = 5.0"), "");
     let zero = write("kind = \"external\"\naddress = \"unix:/tmp/x\"\nmax_missed = 0");
     assert!(zero.contains("plant.max_missed") && zero.contains(":8:"), "{zero}");
 }

@@ -183,7 +183,20 @@ fn check_prediction(scene: &Scene) -> Result<(), HostError> {
 /// which the protocol does not carry) and `--realtime` (the plant paces the loop).
 fn check_external(scene: &Scene, options: &RunOptions) -> Result<(), HostError> {
     let f = &scene.file;
-    if f.plant.kind != PlantKind::External {
+    let p = &f.plant;
+    if p.kind != PlantKind::External {
+        let unused = [
+            ("address", p.address.is_some()),
+            ("deadline_ms", p.deadline_ms.is_some()),
+            ("max_missed", p.max_missed.is_some()),
+            ("timeout_s", p.timeout_s.is_some()),
+        ];
+        for (key, _) in unused.iter().filter(|(_, given)| *given) {
+            tracing::warn!(
+                "{}: plant.{key} is for an external plant; not used with plant.kind = \"rapier\"",
+                scene.locate(&["plant", key])
+            );
+        }
         return Ok(());
     }
     if let Some(p) = f.plugins.iter().find(|p| p.kind.get_ref().0 == Kind::Operator) {
