@@ -36,8 +36,8 @@ pub use scene::overrides::{Override, OverrideError};
 pub use scene::validate::{MAX_DELAY_TICKS, MAX_DT, MAX_LIMIT, MAX_SOLVER_ITERATIONS, MAX_SUBSTEPS, MAX_TICKS};
 pub use scene::{
     ChainSection, ConstraintFault, ControlSection, FaultsSection, Isolation, Kind, Limits, ModelSection, PaperSection,
-    PlantKind, PlantSection, PluginEntry, RecordingSection, Scene, SceneFile, SceneKind, SensorSection, Supervised,
-    VelocitySensing, library_file_name, plugin_candidates,
+    PlantCommand, PlantKind, PlantSection, PluginEntry, RecordingSection, Scene, SceneFile, SceneKind, SensorSection,
+    Supervised, VelocitySensing, library_file_name, plugin_candidates,
 };
 pub use sim::braking::{Braking, RowBraking};
 pub use sim::plant_server::{ServeOptions, Served, serve_plant};

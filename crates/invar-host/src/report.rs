@@ -325,6 +325,9 @@ pub struct Report {
 pub struct ExternalPlantReport {
     /// The plant's address (`unix:…`, `udp:…`).
     pub address: String,
+    /// What the host sent it: `torque`, `position` or `velocity` (the last two integrated
+    /// from the torques through the model over one tick).
+    pub command: String,
     /// What its states carry besides q (`velocity`, `effort`, `force`, `poses`); poses it does
     /// not send are the URDF's at its q.
     pub carries: Vec<String>,

@@ -2,7 +2,7 @@
 //! the label of every figure it prints), read from the scene as the host builds it.
 
 use crate::report::Fidelity;
-use crate::scene::{PlantKind, SceneFile, VelocitySensing};
+use crate::scene::{PlantCommand, PlantKind, SceneFile, VelocitySensing};
 
 /// The loop of scene `f`, built with `velocity` sensing; `operator`: an operator plugin acts
 /// on the arm.
@@ -32,6 +32,16 @@ pub(crate) fn fidelity(f: &SceneFile, velocity: VelocitySensing, urdf_friction: 
         errors.push("armature differs from the model's".into());
     }
     let external = f.plant.kind == PlantKind::External;
+    if external && let Some(c @ (PlantCommand::Position | PlantCommand::Velocity)) = f.plant.command {
+        modelled.push(format!(
+            "{} commands: the torques integrated over one tick through the model (semi-implicit Euler)",
+            if c == PlantCommand::Position {
+                "position"
+            } else {
+                "velocity"
+            }
+        ));
+    }
     if external {
         // Nothing is known of another plant's dynamics: no claim of an exact model.
         modelled.push(format!(

@@ -32,6 +32,8 @@ pub(crate) struct Connect<'a> {
     /// Missed states in a row after which the host brakes (`[plant] max_missed`; the fault
     /// policy reads it).
     pub(crate) max_missed: u64,
+    /// What the commands carry.
+    pub(crate) mode: CommandMode,
 }
 
 /// What one step brought.
@@ -62,7 +64,9 @@ pub struct External {
     poses: [Isometry3<f64>; MAX_DOF + 1],
     robot: Robot,
     chain: SerialChain,
-    tau: [f64; MAX_JOINTS],
+    /// The next command's values, in `mode`.
+    values: [f64; MAX_JOINTS],
+    mode: CommandMode,
     deadline: Duration,
     timeout: Duration,
     max_missed: u64,
@@ -83,7 +87,7 @@ pub struct External {
 }
 
 impl External {
-    /// Connects, says Hello (the chain's joint count, `dt`, torque commands), checks the
+    /// Connects, says Hello (the chain's joint count, `dt`, the command mode), checks the
     /// plant's Welcome (the same joint count and step, velocities in its states) and waits for
     /// its first state.
     pub(crate) fn connect(c: &Connect<'_>) -> Result<External, HostError> {
@@ -101,7 +105,7 @@ impl External {
             .send(&Message::Hello(Hello {
                 joints: n,
                 dt: c.dt,
-                mode: CommandMode::Torque,
+                mode: c.mode,
             }))
             .map_err(|e| link(e.to_string()))?;
         let welcome = match endpoint.recv(Some(c.timeout)).map_err(|e| link(e.to_string()))? {
@@ -150,7 +154,8 @@ impl External {
             poses: [Isometry3::identity(); MAX_DOF + 1],
             robot: c.robot.clone(),
             chain: c.chain.clone(),
-            tau: [0.0; MAX_JOINTS],
+            values: [0.0; MAX_JOINTS],
+            mode: c.mode,
             deadline: c.deadline,
             timeout: c.timeout,
             max_missed: c.max_missed,
@@ -214,9 +219,9 @@ impl External {
         let command = Message::Command(Command {
             seq: self.state.seq,
             time: self.state.time,
-            mode: CommandMode::Torque,
+            mode: self.mode,
             joints: self.n,
-            values: self.tau,
+            values: self.values,
         });
         if let Err(e) = self.endpoint.send(&command) {
             return self.end(e.to_string());
@@ -314,9 +319,27 @@ impl External {
         }
     }
 
-    /// The torques the next command carries.
+    /// The torques the next command carries (torque mode).
     pub(crate) fn set_torques(&mut self, tau: &[f64]) {
-        self.tau[..self.n].copy_from_slice(&tau[..self.n]);
+        self.values[..self.n].copy_from_slice(&tau[..self.n]);
+    }
+
+    /// The next command of a position or velocity mode: from the sensed (`q`, `q̇`) and the
+    /// acceleration `qdd` the torques give, one tick of semi-implicit Euler (q̇ + q̈ dt, then
+    /// q + that · dt).
+    pub(crate) fn set_motion(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], dt: f64) {
+        for k in 0..self.n {
+            let v = qd[k] + qdd[k] * dt;
+            self.values[k] = match self.mode {
+                CommandMode::Velocity => v,
+                _ => q[k] + v * dt,
+            };
+        }
+    }
+
+    /// What the commands carry.
+    pub fn mode(&self) -> CommandMode {
+        self.mode
     }
 
     /// The plant's address.

@@ -10,6 +10,7 @@ mod external;
 pub use external::External;
 pub(crate) use external::{Connect, Exchange};
 
+use invar_plant_link::CommandMode;
 use nalgebra::{Isometry3, Vector3};
 
 /// The plant a run drives.
@@ -128,6 +129,23 @@ impl Plant {
         match self {
             Plant::Rapier(p) => p.set_torques(tau),
             Plant::External(e) => e.set_torques(tau),
+        }
+    }
+
+    /// What the plant takes: torques (rapier, and an external plant by default), or joint
+    /// positions or velocities ([`Plant::set_motion`]).
+    pub(crate) fn command_mode(&self) -> CommandMode {
+        match self {
+            Plant::Rapier(_) => CommandMode::Torque,
+            Plant::External(e) => e.mode(),
+        }
+    }
+
+    /// An external plant's next position or velocity command, from the sensed state and the
+    /// acceleration the tick's torques give through the model.
+    pub(crate) fn set_motion(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], dt: f64) {
+        if let Plant::External(e) = self {
+            e.set_motion(q, qd, qdd, dt);
         }
     }
 

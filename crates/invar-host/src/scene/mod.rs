@@ -161,6 +161,22 @@ pub struct PlantSection {
     pub max_missed: Option<u32>,
     /// Silence after which the run ends (s; default 1): the plant stopped answering.
     pub timeout_s: Option<f64>,
+    /// What the host sends an external plant (default torques): for an arm that takes joint
+    /// positions or velocities, the tick's torques integrated over one tick through the
+    /// controller's model.
+    pub command: Option<PlantCommand>,
+}
+
+/// `[plant] command`: what the host sends an external plant each tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantCommand {
+    /// Joint torques, held over the step.
+    Torque,
+    /// Joint positions to reach by the next state.
+    Position,
+    /// Joint velocities to hold until the next state.
+    Velocity,
 }
 
 /// `[plant] kind`: the plant a run drives.

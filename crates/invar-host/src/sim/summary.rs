@@ -198,6 +198,7 @@ impl Simulation {
             realtime: self.realtime.then(|| self.realtime_report()),
             plant: self.plant.external().map(|e| ExternalPlantReport {
                 address: e.address().to_string(),
+                command: format!("{:?}", e.mode()).to_lowercase(),
                 carries: e.carries().into_iter().map(String::from).collect(),
                 states: e.states(),
                 missed_states: e.missed(),

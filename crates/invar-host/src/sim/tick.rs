@@ -10,6 +10,7 @@ use invar_abi::check::group_names;
 use invar_abi::{Frame, MAX_DOF, MAX_INPUTS};
 use invar_model::Dynamics;
 use invar_model::rac::ForwardDynamics;
+use invar_plant_link::CommandMode;
 use nalgebra::Vector3;
 use std::time::{Duration, Instant};
 
@@ -335,7 +336,20 @@ impl Simulation {
                 observer.expect(&a.as_slice()[..n]);
             }
         }
-        self.plant.set_torques(&applied[..n]);
+        match self.plant.command_mode() {
+            CommandMode::Torque => self.plant.set_torques(&applied[..n]),
+            _ => {
+                // An arm that takes positions or velocities: the torques integrated over one
+                // tick through the controller's model at the sensed state.
+                let forward = ForwardDynamics::new(&self.model, &self.run.dynamics, &qd[..n], &self.rac);
+                let qdd = forward
+                    .as_ref()
+                    .and_then(|f| f.acceleration(&applied[..n]))
+                    .unwrap_or_default();
+                let q = self.frame.q;
+                self.plant.set_motion(&q[..n], &qd[..n], &qdd.as_slice()[..n], self.dt);
+            }
+        }
     }
 }
 

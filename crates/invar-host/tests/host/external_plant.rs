@@ -266,3 +266,99 @@ fn what_an_external_plant_cannot_take_is_refused_where_it_is_written() {
     let zero = write("kind = \"external\"\naddress = \"unix:/tmp/x\"\nmax_missed = 0");
     assert!(zero.contains("plant.max_missed") && zero.contains(":8:"), "{zero}");
 }
+
+/// An ideal position- or velocity-controlled arm of `n` joints from `q0`: it reaches each
+/// commanded position (or moves at each commanded velocity) exactly by its next state.
+fn ideal_motion_plant(address: &EndpointAddress, q0: [f64; 3], dt: f64) -> JoinHandle<u64> {
+    use invar_plant_link::{CommandMode, MAX_JOINTS, State};
+    let mut plant = Endpoint::bind(address).unwrap();
+    std::thread::spawn(move || {
+        let wait = Some(Duration::from_secs(60));
+        let Some(Message::Hello(hello)) = plant.recv(wait).unwrap() else {
+            panic!("no Hello")
+        };
+        let n = hello.joints;
+        plant
+            .send(&Message::Welcome(Welcome {
+                joints: n,
+                dt,
+                carries: carries::VELOCITY,
+            }))
+            .unwrap();
+        let mut s = State {
+            seq: 0,
+            time: 0.0,
+            joints: n,
+            q: [0.0; MAX_JOINTS],
+            qd: Some([0.0; MAX_JOINTS]),
+            effort: None,
+            force: None,
+            poses: None,
+        };
+        s.q[..3].copy_from_slice(&q0);
+        plant.send(&Message::State(s)).unwrap();
+        loop {
+            match plant.recv(wait).unwrap() {
+                Some(Message::Command(c)) => {
+                    assert_eq!((c.mode, c.seq), (hello.mode, s.seq));
+                    let qd = s.qd.as_mut().unwrap();
+                    for k in 0..n {
+                        let (q, v) = match c.mode {
+                            CommandMode::Position => (c.values[k], (c.values[k] - s.q[k]) / dt),
+                            _ => (s.q[k] + c.values[k] * dt, c.values[k]),
+                        };
+                        s.q[k] = q;
+                        qd[k] = v;
+                    }
+                    s.seq += 1;
+                    s.time = s.seq as f64 * dt;
+                    plant.send(&Message::State(s)).unwrap();
+                }
+                Some(Message::Bye { .. }) => return s.seq,
+                m => panic!("{m:?}"),
+            }
+        }
+    })
+}
+
+#[test]
+fn an_arm_that_takes_positions_or_velocities_is_supervised_through_the_model() {
+    for command in ["position", "velocity"] {
+        let mode = format!("plant.command=\"{command}\"");
+        let run = |name: &str| {
+            let address = socket();
+            let plant = ideal_motion_plant(&address, [0.7, 0.8, -1.8], 0.0005);
+            let scene = against(
+                &shipped(name),
+                &address,
+                &[&mode, "plant.deadline_ms=2000", "plant.timeout_s=60"],
+            )
+            .unwrap();
+            let report = Simulation::new(&scene, &options()).unwrap().run(|_, _| {});
+            assert_eq!(plant.join().unwrap(), 30_000);
+            report
+        };
+        let supervised = run("trajectory_supervision");
+        let free = run("trajectory_passthrough");
+        assert_eq!(supervised.plant.as_ref().unwrap().command, command);
+        assert!(
+            supervised
+                .fidelity
+                .modelled
+                .iter()
+                .any(|m| m.starts_with(&format!("{command} commands"))),
+            "{:?}",
+            supervised.fidelity
+        );
+        // The arm follows the integrated command exactly, as the model predicts: the sector holds
+        // as in process (measured 1.63e-9 m in both modes), where the unsupervised run leaves it
+        // by 6 cm.
+        assert!(
+            supervised.max_violation_m < 5e-9,
+            "{command}: {}",
+            supervised.max_violation_m
+        );
+        assert!(free.max_violation_m > 0.05, "{command}: {}", free.max_violation_m);
+        assert!(supervised.faults.is_empty(), "{:?}", supervised.faults);
+    }
+}

@@ -7,9 +7,10 @@ use super::state::Start;
 use crate::error::{HostError, Location};
 use crate::measure::clearance::{Clearance, ClearanceStats};
 use crate::plant::{Connect, External};
-use crate::scene::{PlantKind, Scene};
+use crate::scene::{PlantCommand, PlantKind, Scene};
 use invar_model::{Model, ModelError, ModelOptions};
 use invar_plant::{PlantError, PlantOptions};
+use invar_plant_link::CommandMode;
 use std::time::Duration;
 
 /// The plant, at the initial state, and what measures it.
@@ -112,6 +113,11 @@ pub(super) fn connect(scene: &Scene, arm: &Arm) -> Result<External, HostError> {
         deadline: Duration::from_secs_f64(p.deadline_ms.map_or(10.0 * f.dt, |ms| ms * 1e-3)),
         timeout: Duration::from_secs_f64(p.timeout_s.unwrap_or(1.0)),
         max_missed: p.max_missed.unwrap_or(3).into(),
+        mode: match p.command.unwrap_or(PlantCommand::Torque) {
+            PlantCommand::Torque => CommandMode::Torque,
+            PlantCommand::Position => CommandMode::Position,
+            PlantCommand::Velocity => CommandMode::Velocity,
+        },
     })
 }
 

@@ -190,6 +190,7 @@ fn check_external(scene: &Scene, options: &RunOptions) -> Result<(), HostError> 
             ("deadline_ms", p.deadline_ms.is_some()),
             ("max_missed", p.max_missed.is_some()),
             ("timeout_s", p.timeout_s.is_some()),
+            ("command", p.command.is_some()),
         ];
         for (key, _) in unused.iter().filter(|(_, given)| *given) {
             tracing::warn!(
