@@ -15,7 +15,9 @@ python="$root/tools/.venv-mujoco/bin/python"
 [[ -x "$bin" ]] || { echo "$bin not found: cargo build --release first" >&2; exit 1; }
 scenes=("$@")
 if [[ ${#scenes[@]} -eq 0 ]]; then
-  scenes=(trajectory_supervision trajectory_passthrough trajectory_model_error panda_workspace panda_passthrough)
+  scenes=(trajectory_supervision trajectory_passthrough trajectory_model_error trajectory_realistic trajectory_cbf
+    joints_supervision haptic_rendering haptic_model_error haptic_realistic panda_workspace panda_passthrough
+    ur5_workspace so101_workspace)
 fi
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
@@ -36,15 +38,23 @@ for name in "${scenes[@]}"; do
   rows+=("$(python3 - "$name" "$tmp/rapier.json" "$tmp/mujoco.json" <<'EOF'
 import json, sys
 name, a, b = sys.argv[1], json.load(open(sys.argv[2])), json.load(open(sys.argv[3]))
+def derived(r):
+    # Fig. 6 scenes supervise a reference: its own rows' largest value, and the inner loop's
+    # error instead of the tracking error.
+    refs = [c["max_y_reference"] for c in r["constraints"] if c["max_y_reference"] is not None]
+    r["reference_m"] = max(refs) if refs else None
+    r["rmse_m"] = r["tracking_rmse_m"] if r["tracking_rmse_m"] is not None else r["inner_loop_rmse_m"]
+    return r
+a, b = derived(a), derived(b)
 def f(r, k):
     v = r.get(k)
     return "–" if v is None else (f"{v:.2e}" if isinstance(v, float) else str(v))
-cells = [f"{f(a, k)} / {f(b, k)}" for k in ("max_violation_m", "max_violation_rad", "tracking_rmse_m", "max_joint_speed_fraction", "saturated_ticks", "infeasible_ticks")]
+cells = [f"{f(a, k)} / {f(b, k)}" for k in ("max_violation_m", "reference_m", "max_violation_rad", "rmse_m", "max_joint_speed_fraction", "saturated_ticks", "infeasible_ticks")]
 print(f"| `{name}` | " + " | ".join(cells) + f" | {len(a['faults'])} / {len(b['faults'])} |")
 EOF
 )")
   rm -f "$tmp/mj.sock"
 done
-echo "| scene (rapier / MuJoCo) | max violation m | max violation rad | tracking RMSE m | joint speed / limit | saturated ticks | infeasible ticks | faults |"
-echo "|---|---|---|---|---|---|---|---|"
+echo "| scene (rapier / MuJoCo) | max violation m | on the reference m | max violation rad | RMSE m (tracking; inner loop) | joint speed / limit | saturated ticks | infeasible ticks | faults |"
+echo "|---|---|---|---|---|---|---|---|---|"
 printf '%s\n' "${rows[@]}"

@@ -7,6 +7,9 @@ else 0 clamped into the limits, as Invar locks them), binds ADDRESS and serves o
 Hello checked (joint count, tick, torque commands), Welcome (its states carry velocities; the
 host takes poses from the URDF), then one state per command, until the host's Bye.
 
+A command's force on the tool (the host's operators, in a haptic scene) is applied at the
+tool point (`[chain] tool_offset` in the tool link's frame) over the step.
+
 MuJoCo's physics are its own: its integrator (Euler, joint damping implicit, by default), its
 joint limits (soft constraints), its contacts (off unless --contacts; the scene's obstacles are
 not added). The scene's `[plant] damping`, `friction` and `armature` are applied when given.
@@ -39,6 +42,8 @@ HEADER = struct.Struct("<4sHHIHHQd")  # magic, version, kind, length, joints, fl
 MAX_JOINTS = 16
 VELOCITY = 1 << 0
 TORQUE = 0
+MODE_BITS = 0x00FF
+TOOL_FORCE = 0x0100  # a Hello's and a Command's flags: the commands carry a force on the tool
 
 
 class ProtocolError(Exception):
@@ -61,7 +66,9 @@ def decode(data):
         raise ProtocolError(f"version {version}, this plant speaks {VERSION}")
     if joints > MAX_JOINTS:
         raise ProtocolError(f"{joints} joints, at most {MAX_JOINTS}")
-    expected = {HELLO: 1, COMMAND: joints, BYE: 0}
+    if kind in (HELLO, COMMAND) and flags & ~(MODE_BITS | TOOL_FORCE):
+        raise ProtocolError(f"command flags {flags:#06x} with undefined bits")
+    expected = {HELLO: 1, COMMAND: joints + (3 if flags & TOOL_FORCE else 0), BYE: 0}
     if kind not in expected:
         raise ProtocolError(f"a message of kind {kind} from the host")
     if length != len(data) or length != HEADER.size + 8 * expected[kind]:
@@ -103,6 +110,7 @@ def chain_urdf(scene, scene_dir, tmp):
         path_up.append(j.get("name"))
         link = j.find("parent").get("link")
     on_path = set(path_up)
+    tool_link = tool
     movable = [n for n, j in joints.items() if j.get("type") in ("revolute", "continuous", "prismatic")]
     # Root to tool, as Invar numbers the chain's joints (not the file's order).
     names = [n for n in reversed(path_up) if n in movable]
@@ -152,7 +160,7 @@ def chain_urdf(scene, scene_dir, tmp):
     robot.insert(0, compiler)
     path = os.path.join(tmp, "plant.urdf")
     tree.write(path)
-    return path, names
+    return path, names, tool_link
 
 
 def resolve(name, base):
@@ -200,7 +208,7 @@ def main():
         scene = tomllib.load(f)
     dt = float(scene["dt"])
     with tempfile.TemporaryDirectory() as tmp:
-        path, names = chain_urdf(scene, os.path.dirname(os.path.abspath(a.scene)), tmp)
+        path, names, tool_link = chain_urdf(scene, os.path.dirname(os.path.abspath(a.scene)), tmp)
         model = mujoco.MjModel.from_xml_path(path)
     n = len(names)
     if model.nv != n:
@@ -216,6 +224,8 @@ def main():
         if key in plant:
             for k, v in enumerate(plant[key]):
                 getattr(model, field)[vadr[k]] = v
+    tool_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, tool_link)
+    tool_offset = [float(v) for v in scene.get("chain", {}).get("tool_offset", [0.0, 0.0, 0.0])]
     data = mujoco.MjData(model)
     for k, v in enumerate(scene["initial_q"]):
         data.qpos[qadr[k]] = v
@@ -245,9 +255,12 @@ def main():
             sys.exit(f"mujoco_plant.py: the host was silent for {a.idle} s")
         return decode(data_), peer_
 
-    (kind, joints, mode, _, _, values), peer = receive()
+    (kind, joints, flags, _, _, values), peer = receive()
     if kind != HELLO:
         sys.exit(f"mujoco_plant.py: a Hello expected first, got kind {kind}")
+    mode = flags & MODE_BITS
+    if flags & TOOL_FORCE and tool_body < 0:
+        sys.exit(f"mujoco_plant.py: the host pushes on the tool, and MuJoCo has no body {tool_link}")
     if joints != n or abs(values[0] - dt) > 1e-12 * dt or mode != TORQUE:
         sock.sendto(encode(BYE, 0, 0, 0, 0.0, []), peer)
         sys.exit(f"mujoco_plant.py: the host has {joints} joints, tick {values[0]} s, mode {mode}; the scene {n}, {dt} s, torques")
@@ -261,7 +274,8 @@ def main():
 
     state()
     while True:
-        (kind, joints, mode, cseq, _, values), peer = receive()
+        (kind, joints, flags, cseq, _, values), peer = receive()
+        mode = flags & MODE_BITS
         if kind == BYE:
             print(f"served {seq} ticks to t = {t:.6f} s", file=sys.stderr)
             return
@@ -272,8 +286,15 @@ def main():
         if cseq > seq:
             sys.exit(f"mujoco_plant.py: a command for state {cseq}, ahead of the last sent ({seq})")
         data.qfrc_applied[:] = 0.0
-        for k, v in enumerate(values):
+        for k, v in enumerate(values[:n]):
             data.qfrc_applied[vadr[k]] = v
+        if flags & TOOL_FORCE:
+            # The force at the tool point (the tool link's frame at its offset), as a generalised
+            # force through the tool body's Jacobian at this state.
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_comPos(model, data)
+            point = data.xpos[tool_body] + data.xmat[tool_body].reshape(3, 3) @ tool_offset
+            mujoco.mj_applyFT(model, data, list(values[n:]), [0.0, 0.0, 0.0], point, tool_body, data.qfrc_applied)
         for _ in range(a.substeps):
             mujoco.mj_step(model, data)
         seq += 1

@@ -53,10 +53,13 @@ extern "C" {
 #define INVAR_LINK_CARRIES_POSES 0x8
 #define INVAR_LINK_CARRIES_ALL 0xf
 
-/* Command modes (flags of Hello, Command). */
+/* Command modes (the low byte of the flags of Hello, Command). */
 #define INVAR_LINK_TORQUE 0
 #define INVAR_LINK_POSITION 1
 #define INVAR_LINK_VELOCITY 2
+#define INVAR_LINK_MODE_BITS 0xff
+/* Above the mode: the host's commands carry a force on the tool (3 values after the n). */
+#define INVAR_LINK_TOOL_FORCE 0x100
 
 /* The header, as it lies in a message (no padding: every field on its natural alignment). */
 typedef struct InvarLinkHeader {
@@ -65,7 +68,7 @@ typedef struct InvarLinkHeader {
   uint16_t kind;     /* INVAR_LINK_HELLO … INVAR_LINK_BYE */
   uint32_t length;   /* the whole message, header included, in bytes */
   uint16_t joints;   /* n, at most INVAR_LINK_MAX_JOINTS */
-  uint16_t flags;    /* State, Welcome: INVAR_LINK_CARRIES_*; Hello, Command: the mode */
+  uint16_t flags;    /* State, Welcome: INVAR_LINK_CARRIES_*; Hello, Command: the mode | INVAR_LINK_TOOL_FORCE */
   uint64_t seq;      /* a state's number; a command repeats its state's */
   double time;       /* s: a state's time; a command repeats its state's */
 } InvarLinkHeader;
@@ -137,7 +140,8 @@ static inline int invar_link_read_header(const uint8_t *buf, size_t len, InvarLi
       values = invar_link_state_values(h->joints, h->flags);
       break;
     case INVAR_LINK_COMMAND:
-      values = h->joints;
+      if (h->flags & ~(INVAR_LINK_MODE_BITS | INVAR_LINK_TOOL_FORCE)) return -6;
+      values = h->joints + ((h->flags & INVAR_LINK_TOOL_FORCE) ? 3 : 0);
       break;
     default:
       values = 0;

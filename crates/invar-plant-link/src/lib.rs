@@ -13,7 +13,7 @@
 //! let mut buf = [0u8; MAX_MESSAGE];
 //! let mut values = [0.0; invar_plant_link::MAX_JOINTS];
 //! values[..3].copy_from_slice(&[0.5, -1.0, 2.0]);
-//! let cmd = Message::Command(Command { seq: 7, time: 0.0035, mode: CommandMode::Torque, joints: 3, values });
+//! let cmd = Message::Command(Command { seq: 7, time: 0.0035, mode: CommandMode::Torque, joints: 3, values, tool_force: None });
 //! let n = cmd.encode(&mut buf).unwrap();
 //! assert_eq!(n, 32 + 3 * 8);
 //! assert_eq!(Message::decode(&buf[..n]).unwrap(), cmd);
@@ -24,6 +24,6 @@ mod transport;
 
 pub use message::{
     Command, CommandMode, HEADER_BYTES, Hello, Kind, LinkError, MAGIC, MAX_JOINTS, MAX_MESSAGE, Message, State,
-    VERSION, Welcome, carries,
+    TOOL_FORCE, VERSION, Welcome, carries,
 };
 pub use transport::{Endpoint, EndpointAddress, TransportError};

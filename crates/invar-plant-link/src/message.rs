@@ -7,7 +7,7 @@
 //! | 6 | 2 | kind (u16, [`Kind`]) |
 //! | 8 | 4 | length of the whole message in bytes (u32) |
 //! | 12 | 2 | joints n (u16, ≤ [`MAX_JOINTS`]) |
-//! | 14 | 2 | flags (u16: what a state carries, [`carries`]; a command's or hello's [`CommandMode`]) |
+//! | 14 | 2 | flags (u16: what a state carries, [`carries`]; a command's or hello's [`CommandMode`] in the low byte, [`TOOL_FORCE`] above it) |
 //! | 16 | 8 | seq (u64) |
 //! | 24 | 8 | time (f64, s: the plant's time at the state; a command repeats its state's) |
 
@@ -23,6 +23,14 @@ pub const MAX_JOINTS: usize = MAX_DOF;
 pub const HEADER_BYTES: usize = 32;
 /// Bytes of the largest message: a state with everything, at [`MAX_JOINTS`] joints.
 pub const MAX_MESSAGE: usize = HEADER_BYTES + 8 * (3 * MAX_JOINTS + 3 + 7 * (MAX_JOINTS + 1));
+
+/// Bit of a [`Hello`]'s and a [`Command`]'s flags, above the mode: the host's commands carry a
+/// force on the tool (3 values after the n, N, world frame), to apply at the tool point over
+/// the step (what an operator pushes with, in a haptic scene).
+pub const TOOL_FORCE: u16 = 1 << 8;
+
+/// The bits of a [`Hello`]'s and a [`Command`]'s flags that hold the [`CommandMode`].
+const MODE_BITS: u16 = 0x00ff;
 
 /// Bits of a [`State`]'s flags: which optional fields follow the joint positions, in this order.
 pub mod carries {
@@ -92,6 +100,8 @@ pub struct Hello {
     pub dt: f64,
     /// What the host's commands will be.
     pub mode: CommandMode,
+    /// Whether they carry a force on the tool ([`TOOL_FORCE`]).
+    pub tool_force: bool,
 }
 
 /// Plant → host, the answer to [`Hello`].
@@ -139,6 +149,9 @@ pub struct Command {
     pub joints: usize,
     /// One value per joint (`joints` used).
     pub values: [f64; MAX_JOINTS],
+    /// The force on the tool to apply over the step (N, world frame), when the session's Hello
+    /// said so ([`TOOL_FORCE`]).
+    pub tool_force: Option<[f64; 3]>,
 }
 
 /// One message of the protocol.
@@ -185,8 +198,8 @@ pub enum LinkError {
     /// An unknown kind.
     #[error("unknown message kind {0}")]
     Kind(u16),
-    /// An unknown command mode.
-    #[error("unknown command mode {0}")]
+    /// An unknown command mode, or a command's flags with bits this version does not define.
+    #[error("command flags {0:#06x}: an unknown mode or bits this version does not define")]
     Mode(u16),
     /// State flags naming fields this version does not define.
     #[error("state flags {0:#06x} name fields this version does not define")]
@@ -302,7 +315,13 @@ impl Message {
     /// The header's joints, flags, seq and time, and the payload's length in values.
     fn header_fields(&self) -> (usize, u16, u64, f64, usize) {
         match self {
-            Message::Hello(h) => (h.joints, h.mode as u16, 0, 0.0, 1),
+            Message::Hello(h) => (
+                h.joints,
+                h.mode as u16 | if h.tool_force { TOOL_FORCE } else { 0 },
+                0,
+                0.0,
+                1,
+            ),
             Message::Welcome(w) => (w.joints, w.carries, 0, 0.0, 1),
             Message::State(s) => {
                 let flags = s.qd.map_or(0, |_| carries::VELOCITY)
@@ -311,7 +330,16 @@ impl Message {
                     | s.poses.map_or(0, |_| carries::POSES);
                 (s.joints, flags, s.seq, s.time, state_values(s.joints, flags))
             }
-            Message::Command(c) => (c.joints, c.mode as u16, c.seq, c.time, c.joints),
+            Message::Command(c) => {
+                let force = c.tool_force.map_or(0, |_| TOOL_FORCE);
+                (
+                    c.joints,
+                    c.mode as u16 | force,
+                    c.seq,
+                    c.time,
+                    c.joints + 3 * (force != 0) as usize,
+                )
+            }
             Message::Bye { seq } => (0, 0, *seq, 0.0, 0),
         }
     }
@@ -359,7 +387,12 @@ impl Message {
                     }
                 }
             }
-            Message::Command(c) => w.put_all(&c.values[..c.joints]),
+            Message::Command(c) => {
+                w.put_all(&c.values[..c.joints]);
+                if let Some(f) = &c.tool_force {
+                    w.put_all(f);
+                }
+            }
             Message::Bye { .. } => {}
         }
         debug_assert_eq!(w.at, len);
@@ -402,7 +435,7 @@ impl Message {
                 }
                 state_values(joints, flags)
             }
-            Kind::Command => joints,
+            Kind::Command => joints + if flags & TOOL_FORCE != 0 { 3 } else { 0 },
             Kind::Bye => 0,
         };
         let expected = HEADER_BYTES + 8 * values;
@@ -421,13 +454,19 @@ impl Message {
                 value: time,
             });
         }
-        let mode = || CommandMode::from_raw(flags).ok_or(LinkError::Mode(flags));
+        let mode = || {
+            if flags & !(MODE_BITS | TOOL_FORCE) != 0 {
+                return Err(LinkError::Mode(flags));
+            }
+            CommandMode::from_raw(flags & MODE_BITS).ok_or(LinkError::Mode(flags))
+        };
         let mut r = Reader { buf, at: HEADER_BYTES };
         Ok(match kind {
             Kind::Hello => Message::Hello(Hello {
                 joints,
                 dt: r.get("dt")?,
                 mode: mode()?,
+                tool_force: flags & TOOL_FORCE != 0,
             }),
             Kind::Welcome => {
                 if flags & !carries::ALL != 0 {
@@ -476,14 +515,23 @@ impl Message {
                 Message::State(s)
             }
             Kind::Command => {
+                let mode = mode()?;
                 let mut values = [0.0; MAX_JOINTS];
                 r.get_into("values", &mut values[..joints])?;
+                let tool_force = if flags & TOOL_FORCE != 0 {
+                    let mut f = [0.0; 3];
+                    r.get_into("tool_force", &mut f)?;
+                    Some(f)
+                } else {
+                    None
+                };
                 Message::Command(Command {
                     seq,
                     time,
-                    mode: mode()?,
+                    mode,
                     joints,
                     values,
+                    tool_force,
                 })
             }
             Kind::Bye => Message::Bye { seq },

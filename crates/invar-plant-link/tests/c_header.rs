@@ -34,7 +34,8 @@ int main(int argc, char **argv) {
   }
   printf("kind %u seq %llu mode %u n %u time %.17g", (unsigned)h.kind, (unsigned long long)h.seq,
          (unsigned)h.flags, (unsigned)h.joints, h.time);
-  for (unsigned i = 0; i < h.joints; i++) printf(" %.17g", invar_link_get(buf, i));
+  unsigned count = h.joints + ((h.kind == INVAR_LINK_COMMAND && (h.flags & INVAR_LINK_TOOL_FORCE)) ? 3 : 0);
+  for (unsigned i = 0; i < count; i++) printf(" %.17g", invar_link_get(buf, i));
   printf("\n");
   return 0;
 }
@@ -108,6 +109,7 @@ fn the_c_header_and_the_library_agree_both_ways() {
         mode: CommandMode::Velocity,
         joints: 4,
         values,
+        tool_force: None,
     });
     let mut buf = [0u8; MAX_MESSAGE];
     let n = cmd.encode(&mut buf).unwrap();
@@ -121,6 +123,23 @@ fn the_c_header_and_the_library_agree_both_ways() {
     assert_eq!(fields[9].parse::<f64>().unwrap(), 61.7305, "{text}");
     let got: Vec<f64> = fields[10..].iter().map(|v| v.parse().unwrap()).collect();
     assert_eq!(got, values[..4].to_vec(), "{text}");
+    // With a force on the tool: the flag above the mode, three values after the joints'.
+    let forced = Message::Command(Command {
+        seq: 5,
+        time: 0.0025,
+        mode: CommandMode::Torque,
+        joints: 2,
+        values,
+        tool_force: Some([1.5, -2.0, 0.25]),
+    });
+    let m = forced.encode(&mut buf).unwrap();
+    assert_eq!(m, 32 + 8 * 5);
+    let text = String::from_utf8(run_probe(&exe, None, &buf[..m])).unwrap();
+    let fields: Vec<&str> = text.split_whitespace().collect();
+    assert_eq!(&fields[4..8], &["mode", "256", "n", "2"], "{text}");
+    let got: Vec<f64> = fields[10..].iter().map(|v| v.parse().unwrap()).collect();
+    assert_eq!(got, [values[0], values[1], 1.5, -2.0, 0.25], "{text}");
+    let n = cmd.encode(&mut buf).unwrap();
     // Corrupted: another version, a length that does not match the joints, unknown state flags.
     let mut bad = buf[..n].to_vec();
     bad[4] = 2;

@@ -78,11 +78,13 @@ fn the_other_kinds_round_trip() {
             joints: 7,
             dt: 5e-4,
             mode: CommandMode::Torque,
+            tool_force: false,
         }),
         Message::Hello(Hello {
             joints: 6,
             dt: 1e-3,
             mode: CommandMode::Velocity,
+            tool_force: false,
         }),
         Message::Welcome(Welcome {
             joints: 7,
@@ -95,6 +97,7 @@ fn the_other_kinds_round_trip() {
             mode: CommandMode::Position,
             joints: 7,
             values,
+            tool_force: None,
         }),
         Message::Bye { seq: 30_000 },
     ] {
@@ -125,6 +128,7 @@ fn a_command_is_the_documented_bytes() {
         mode: CommandMode::Torque,
         joints: 2,
         values,
+        tool_force: None,
     });
     let mut buf = [0u8; MAX_MESSAGE];
     let n = m.encode(&mut buf).unwrap();
@@ -186,6 +190,7 @@ fn bad_bytes_are_refused_with_why() {
         mode: CommandMode::Torque,
         joints: 1,
         values: [0.0; MAX_JOINTS],
+        tool_force: None,
     });
     let n = c.encode(&mut buf).unwrap();
     buf[14..16].copy_from_slice(&7u16.to_le_bytes());
@@ -238,6 +243,7 @@ fn session(plant_at: &EndpointAddress) {
         joints: 3,
         dt: 5e-4,
         mode: CommandMode::Torque,
+        tool_force: false,
     });
     host.send(&hello).unwrap();
     let wait = Some(Duration::from_secs(5));
@@ -265,6 +271,7 @@ fn session(plant_at: &EndpointAddress) {
             mode: CommandMode::Torque,
             joints: 3,
             values,
+            tool_force: None,
         });
         host.send(&c).unwrap();
         assert_eq!(plant.recv(wait).unwrap(), Some(c));
@@ -285,4 +292,47 @@ fn a_session_over_a_unix_socket() {
 #[test]
 fn a_session_over_udp_on_loopback() {
     session(&"udp:127.0.0.1:0".parse().unwrap());
+}
+
+#[test]
+fn a_command_with_a_force_on_the_tool_carries_it_after_the_joints() {
+    let mut values = [0.0; MAX_JOINTS];
+    values[..3].copy_from_slice(&[0.5, -1.0, 2.0]);
+    let c = Message::Command(Command {
+        seq: 11,
+        time: 0.0055,
+        mode: CommandMode::Torque,
+        joints: 3,
+        values,
+        tool_force: Some([3.0, -4.5, 0.125]),
+    });
+    let mut buf = [0u8; MAX_MESSAGE];
+    let n = c.encode(&mut buf).unwrap();
+    // The flag (bit 8) above the mode, three more values: 32 + 8 · (3 + 3) bytes.
+    assert_eq!(n, 80);
+    assert_eq!(u16::from_le_bytes([buf[14], buf[15]]), 0x0100);
+    assert_eq!(f64::from_le_bytes(buf[56..64].try_into().unwrap()), 3.0);
+    assert_eq!(f64::from_le_bytes(buf[72..80].try_into().unwrap()), 0.125);
+    assert_eq!(Message::decode(&buf[..n]).unwrap(), c);
+    // A Hello says the commands will carry it.
+    let h = Message::Hello(Hello {
+        joints: 3,
+        dt: 5e-4,
+        mode: CommandMode::Velocity,
+        tool_force: true,
+    });
+    let k = h.encode(&mut buf).unwrap();
+    assert_eq!(u16::from_le_bytes([buf[14], buf[15]]), 0x0102);
+    assert_eq!(Message::decode(&buf[..k]).unwrap(), h);
+    // Without the three values the length is wrong; an undefined bit is refused.
+    let n = c.encode(&mut buf).unwrap();
+    buf[8..12].copy_from_slice(&56u32.to_le_bytes());
+    assert!(matches!(
+        Message::decode(&buf[..56]),
+        Err(LinkError::Length { expected: 80, .. })
+    ));
+    let n2 = c.encode(&mut buf).unwrap();
+    assert_eq!(n, n2);
+    buf[15] |= 0x02;
+    assert!(matches!(Message::decode(&buf[..n]), Err(LinkError::Mode(0x0300))));
 }

@@ -94,7 +94,9 @@ fn results(mut r: serde_json::Value) -> serde_json::Value {
 #[test]
 fn shipped_scenes_against_a_separate_plant_server_report_as_in_process() {
     let dir = scratch_dir();
-    for name in ["trajectory_supervision", "panda_workspace"] {
+    // Fig. 1 on the ViSHaRD3, the Panda on its joints, and Fig. 6 with the operator's force
+    // carried by the commands.
+    for name in ["trajectory_supervision", "panda_workspace", "haptic_rendering"] {
         let scene = shipped(name);
         let socket = socket_path(name);
         let server = serve(&scene, &socket, &[]);
@@ -114,6 +116,7 @@ fn shipped_scenes_against_a_separate_plant_server_report_as_in_process() {
         );
         assert!(inside["plant"].is_null());
         assert!(inside["ticks"].as_u64().unwrap() >= 20_000);
+        assert!(inside["faults"].as_array().unwrap().is_empty());
         assert_eq!(results(inside), results(outside), "{name}: the reports differ");
     }
 }
@@ -199,6 +202,7 @@ fn a_separate_plant_server_serves_a_shipped_scene() {
         joints: 3,
         dt: 0.0005,
         mode: CommandMode::Torque,
+        tool_force: false,
     }))
     .unwrap();
     let wait = Some(Duration::from_secs(20));
@@ -217,6 +221,7 @@ fn a_separate_plant_server_serves_a_shipped_scene() {
             mode: CommandMode::Torque,
             joints: 3,
             values: [0.0; MAX_JOINTS],
+            tool_force: None,
         }))
         .unwrap();
     }

@@ -34,6 +34,8 @@ pub(crate) struct Connect<'a> {
     pub(crate) max_missed: u64,
     /// What the commands carry.
     pub(crate) mode: CommandMode,
+    /// Whether the commands carry a force on the tool (the scene's operators push).
+    pub(crate) tool_force: bool,
 }
 
 /// What one step brought.
@@ -67,6 +69,10 @@ pub struct External {
     /// The next command's values, in `mode`.
     values: [f64; MAX_JOINTS],
     mode: CommandMode,
+    /// The force on the tool the next command carries (with operators), and the one the last
+    /// carried.
+    force: Option<[f64; 3]>,
+    sent_force: [f64; 3],
     deadline: Duration,
     timeout: Duration,
     max_missed: u64,
@@ -106,6 +112,7 @@ impl External {
                 joints: n,
                 dt: c.dt,
                 mode: c.mode,
+                tool_force: c.tool_force,
             }))
             .map_err(|e| link(e.to_string()))?;
         let welcome = match endpoint.recv(Some(c.timeout)).map_err(|e| link(e.to_string()))? {
@@ -156,6 +163,8 @@ impl External {
             chain: c.chain.clone(),
             values: [0.0; MAX_JOINTS],
             mode: c.mode,
+            force: c.tool_force.then_some([0.0; 3]),
+            sent_force: [0.0; 3],
             deadline: c.deadline,
             timeout: c.timeout,
             max_missed: c.max_missed,
@@ -222,11 +231,13 @@ impl External {
             mode: self.mode,
             joints: self.n,
             values: self.values,
+            tool_force: self.force,
         });
         if let Err(e) = self.endpoint.send(&command) {
             return self.end(e.to_string());
         }
         let sent = Instant::now();
+        self.sent_force = self.force.unwrap_or_default();
         self.response_us
             .record(sent.saturating_duration_since(self.received).as_secs_f64() * 1e6);
         let mut waits = 0;
@@ -337,6 +348,14 @@ impl External {
         }
     }
 
+    /// The force on the tool the next command carries (N, world frame); nothing when the
+    /// session carries none.
+    pub(crate) fn set_tool_force(&mut self, force: [f64; 3]) {
+        if let Some(f) = &mut self.force {
+            *f = force;
+        }
+    }
+
     /// What the commands carry.
     pub fn mode(&self) -> CommandMode {
         self.mode
@@ -375,9 +394,11 @@ impl External {
         }
     }
 
-    /// The force on the tool at the last state (zero if the plant sends none).
+    /// The force on the tool at the last state: the plant's measurement when its states carry
+    /// one, else the force the last command carried (zero without operators), as the rapier
+    /// plant gives the force applied.
     pub fn tool_force(&self) -> Vector3<f64> {
-        self.state.force.map_or(Vector3::zeros(), Vector3::from)
+        Vector3::from(self.state.force.unwrap_or(self.sent_force))
     }
 
     /// World pose of chain body `b` at the last state.

@@ -149,11 +149,12 @@ impl Plant {
         }
     }
 
-    /// The force on the tool over the next step (rapier only: scenes with operators are
-    /// refused for an external plant, whose protocol carries no force to apply).
+    /// The force on the tool over the next step: rapier's, or carried by the next command
+    /// to an external plant (a session opened for the scene's operators).
     pub(crate) fn set_tool_force(&mut self, force: Vector3<f64>) {
-        if let Plant::Rapier(p) = self {
-            p.set_tool_force(force);
+        match self {
+            Plant::Rapier(p) => p.set_tool_force(force),
+            Plant::External(e) => e.set_tool_force(force.into()),
         }
     }
 

@@ -11,9 +11,10 @@
 
 use super::build;
 use crate::error::HostError;
-use crate::scene::{Kind, Scene};
+use crate::scene::Scene;
 use invar_plant::Plant;
 use invar_plant_link::{CommandMode, Endpoint, MAX_JOINTS, Message, State, TransportError, Welcome, carries};
+use nalgebra::Vector3;
 use std::time::{Duration, Instant};
 
 /// How long a server waits for the host.
@@ -96,17 +97,11 @@ fn state_of(plant: &Plant, n: usize, seq: u64) -> State {
 }
 
 /// Serves the plant of `scene` to one host over `endpoint` (bound by the caller), until the
-/// host's Bye. Refuses a scene with operator plugins (they act on the plant between its steps,
-/// which the protocol does not carry yet) and a host whose joint count, tick or command mode
-/// differs from the scene's; ends with an error when the host is silent for `options.idle`.
+/// host's Bye. Refuses a host whose joint count, tick or command mode differs from the scene's;
+/// ends with an error when the host is silent for `options.idle`. A command's force on the tool
+/// (the host's operators) is applied over its step at the tool point.
 pub fn serve_plant(scene: &Scene, endpoint: &mut Endpoint, options: &ServeOptions) -> Result<Served, HostError> {
     let f = &scene.file;
-    if f.plugins.iter().any(|p| p.kind.get_ref().0 == Kind::Operator) {
-        return Err(link(
-            endpoint,
-            "the scene has operator plugins, which act on the plant between its steps: plant-server does not run them",
-        ));
-    }
     let (mut plant, substeps, n) = build::plant(scene)?;
     let wait = Some(options.idle);
 
@@ -200,7 +195,7 @@ pub fn serve_plant(scene: &Scene, endpoint: &mut Endpoint, options: &ServeOption
                             ),
                         ));
                     }
-                    command = Some(c.values);
+                    command = Some((c.values, c.tool_force));
                     heard = Instant::now();
                     if step_at.is_none() {
                         break;
@@ -228,8 +223,9 @@ pub fn serve_plant(scene: &Scene, endpoint: &mut Endpoint, options: &ServeOption
             }
         }
         match command {
-            Some(values) => {
+            Some((values, force)) => {
                 plant.set_torques(&values[..n]);
+                plant.set_tool_force(force.map_or(Vector3::zeros(), Vector3::from));
                 served.ticks += 1;
             }
             // The last torques held, as a real arm's driver holds them.

@@ -2,7 +2,7 @@
 //! (`invar_host::serve_plant`; the separate process is `invar-cli`'s `plant_server_cli.rs`).
 //! After missed states the host brakes the arm to rest; poses a plant does not send come from
 //! the URDF and give the in-process clearance; a plant that does not match the scene, or is
-//! not there, is refused with why, as are keys and plugins an external plant cannot take.
+//! not there, is refused with why, as are keys and options an external plant cannot take.
 
 use crate::common::scratch_dir;
 use invar_host::{Override, RunOptions, Scene, ServeOptions, Served, Simulation, serve_plant};
@@ -218,14 +218,8 @@ fn a_plant_that_does_not_match_the_scene_is_refused_with_why() {
 }
 
 #[test]
-fn what_an_external_plant_cannot_take_is_refused_where_it_is_written() {
+fn what_an_external_plant_cannot_take_is_refused_with_why() {
     let address = socket();
-    // An operator acts on the plant between its steps: not over the protocol.
-    let message = refusal(&against(&shipped("haptic_rendering"), &address, &[]).unwrap());
-    assert!(
-        message.contains("operator plugin") && message.contains("plant.kind = \"rapier\""),
-        "{message}"
-    );
     // --realtime paces the in-process plant only.
     let scene = against(&shipped("trajectory_supervision"), &address, &[]).unwrap();
     let realtime = RunOptions {

@@ -68,6 +68,7 @@ fn hello(joints: usize) -> Message {
         joints,
         dt: 0.0005,
         mode: CommandMode::Torque,
+        tool_force: false,
     })
 }
 
@@ -127,6 +128,7 @@ fn a_served_plant_steps_as_the_plant_built_in_process() {
             mode: CommandMode::Torque,
             joints: 3,
             values,
+            tool_force: None,
         }))
         .unwrap();
         reference.set_torques(&values[..3]);
@@ -143,6 +145,7 @@ fn a_served_plant_steps_as_the_plant_built_in_process() {
         mode: CommandMode::Torque,
         joints: 3,
         values: [0.0; MAX_JOINTS],
+        tool_force: None,
     }))
     .unwrap();
     host.send(&Message::Bye { seq: 400 }).unwrap();
@@ -160,6 +163,7 @@ fn a_host_that_does_not_match_the_scene_is_told_and_named() {
                 joints: 3,
                 dt: 0.001,
                 mode: CommandMode::Torque,
+                tool_force: false,
             }),
             "the host ticks every 0.001 s, the scene every 0.0005 s",
         ),
@@ -168,6 +172,7 @@ fn a_host_that_does_not_match_the_scene_is_told_and_named() {
                 joints: 3,
                 dt: 0.0005,
                 mode: CommandMode::Position,
+                tool_force: false,
             }),
             "Position commands: plant-server takes torques",
         ),
@@ -204,13 +209,57 @@ fn a_silent_host_ends_the_session_with_what_was_awaited() {
 }
 
 #[test]
-fn a_scene_with_an_operator_is_refused() {
-    let path = format!("{}/../../scenes/haptic_rendering.toml", env!("CARGO_MANIFEST_DIR"));
-    let scene = Scene::load(&path).unwrap();
+fn a_command_s_force_on_the_tool_moves_the_plant_as_in_process() {
     let address = socket();
-    let server = serve(scene, &address, Duration::from_secs(1));
-    let e = server.join().unwrap().unwrap_err();
-    assert!(e.contains("operator plugins"), "{e}");
+    let server = serve(scene(), &address, Duration::from_secs(10));
+    let mut host = Endpoint::connect(&address).unwrap();
+    host.send(&Message::Hello(Hello {
+        joints: 3,
+        dt: 0.0005,
+        mode: CommandMode::Torque,
+        tool_force: true,
+    }))
+    .unwrap();
+    assert!(matches!(host.recv(WAIT).unwrap(), Some(Message::Welcome(_))));
+    let robot = Robot::from_urdf_file(vishard3()).unwrap();
+    let chain = robot.chain(&ChainSpec::default()).unwrap();
+    let options = PlantOptions {
+        dt: 0.0005,
+        friction: Some(vec![0.0; 3]),
+        ..PlantOptions::default()
+    };
+    let mut reference = Plant::from_chain(&robot, &chain, &options).unwrap();
+    reference.set_state(&Q0, &[0.0; 3]).unwrap();
+    let mut still = Plant::from_chain(&robot, &chain, &options).unwrap();
+    still.set_state(&Q0, &[0.0; 3]).unwrap();
+    for tick in 0..200u64 {
+        let s = next_state(&mut host);
+        assert_eq!(&s.q[..3], reference.q(), "tick {tick}");
+        // An operator's push, turning as it goes.
+        let t = tick as f64 * 0.0005;
+        let force = [20.0 * (10.0 * t).cos(), 5.0, -20.0 * (10.0 * t).sin()];
+        host.send(&Message::Command(Command {
+            seq: s.seq,
+            time: s.time,
+            mode: CommandMode::Torque,
+            joints: 3,
+            values: [0.0; MAX_JOINTS],
+            tool_force: Some(force),
+        }))
+        .unwrap();
+        reference.set_tool_force(nalgebra::Vector3::from(force));
+        reference.step();
+        still.step();
+    }
+    let last = next_state(&mut host);
+    assert_eq!(&last.q[..3], reference.q());
+    // The push moved the arm: unpushed, it would be elsewhere.
+    let apart = (0..3)
+        .map(|k| (reference.q()[k] - still.q()[k]).abs())
+        .fold(0.0, f64::max);
+    assert!(apart > 1e-3, "{apart}");
+    host.send(&Message::Bye { seq: 200 }).unwrap();
+    server.join().unwrap().unwrap();
 }
 
 #[test]
@@ -240,6 +289,7 @@ fn a_paced_plant_steps_on_its_own_clock_and_holds_the_last_command() {
                 mode: CommandMode::Torque,
                 joints: 3,
                 values: [0.1; MAX_JOINTS],
+                tool_force: None,
             }))
             .unwrap();
         }

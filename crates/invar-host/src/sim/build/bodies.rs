@@ -113,6 +113,10 @@ pub(super) fn connect(scene: &Scene, arm: &Arm) -> Result<External, HostError> {
         deadline: Duration::from_secs_f64(p.deadline_ms.map_or(10.0 * f.dt, |ms| ms * 1e-3)),
         timeout: Duration::from_secs_f64(p.timeout_s.unwrap_or(1.0)),
         max_missed: p.max_missed.unwrap_or(3).into(),
+        tool_force: f
+            .plugins
+            .iter()
+            .any(|p| p.kind.get_ref().0 == crate::scene::Kind::Operator),
         mode: match p.command.unwrap_or(PlantCommand::Torque) {
             PlantCommand::Torque => CommandMode::Torque,
             PlantCommand::Position => CommandMode::Position,

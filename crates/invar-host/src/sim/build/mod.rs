@@ -179,8 +179,7 @@ fn check_prediction(scene: &Scene) -> Result<(), HostError> {
     })
 }
 
-/// What an external plant cannot take: operators (they act on the plant between its steps,
-/// which the protocol does not carry) and `--realtime` (the plant paces the loop).
+/// What an external plant cannot take: `--realtime` (the plant paces the loop).
 fn check_external(scene: &Scene, options: &RunOptions) -> Result<(), HostError> {
     let f = &scene.file;
     let p = &f.plant;
@@ -199,16 +198,6 @@ fn check_external(scene: &Scene, options: &RunOptions) -> Result<(), HostError> 
             );
         }
         return Ok(());
-    }
-    if let Some(p) = f.plugins.iter().find(|p| p.kind.get_ref().0 == Kind::Operator) {
-        return Err(HostError::Scene {
-            at: scene.location(p.kind.span().start),
-            message: format!(
-                "operator plugin `{}`: an operator acts on the plant between its steps, which the \
-                 external-plant protocol does not carry; run it on plant.kind = \"rapier\"",
-                p.name.as_deref().unwrap_or(p.path.get_ref())
-            ),
-        });
     }
     if options.realtime {
         return Err(HostError::Scene {
