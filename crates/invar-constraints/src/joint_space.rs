@@ -97,28 +97,58 @@ impl ToolOnJoints {
         }
         // ∇²h J, when h is curved in x (a plane's rows skip the product).
         let curved = di.hessian[..3].iter().any(|r| r[..3].iter().any(|&e| e != 0.0));
-        let mut hj = [[0.0; 3]; MAX_INPUTS];
-        if curved {
+        let hj = curved.then(|| {
+            let mut hj = [[0.0; 3]; MAX_INPUTS];
             for j in 0..n {
                 for r in 0..3 {
                     hj[j][r] = (0..3).map(|c| di.hessian[r][c] * self.columns[j][c]).sum();
                 }
             }
-        }
+            hj
+        });
         let k = inputs.min(n);
+        let terms = HessianTerms {
+            axes: &self.turning_axes,
+            columns: &self.columns,
+            turned: &turned,
+            hj: hj.as_ref(),
+        };
+        // Rows to the width a reader's copy takes (`AbiRow::hessian_width`), not the capacity,
+        // each a loop of known length.
+        match AbiRow::hessian_width(k) {
+            4 => terms.write::<4>(out, k),
+            8 => terms.write::<8>(out, k),
+            _ => terms.write::<MAX_INPUTS>(out, k),
+        }
+    }
+}
+
+/// What a mapped row's Hessian in q is made of: zᵢ · (Jⱼ × w), plus Jᵢ · (∇²h Jⱼ) when h is
+/// curved in x.
+struct HessianTerms<'a> {
+    axes: &'a [[f64; 3]; MAX_INPUTS],
+    columns: &'a [[f64; 3]; MAX_INPUTS],
+    turned: &'a [[f64; 3]; MAX_INPUTS],
+    hj: Option<&'a [[f64; 3]; MAX_INPUTS]>,
+}
+
+impl HessianTerms<'_> {
+    /// Rows 0..k of `out`'s Hessian over a width of `W` ≥ k: zeros first (rows of known length,
+    /// plain stores), then the symmetric k × k block, each entry computed once (j ≥ i).
+    fn write<const W: usize>(&self, out: &mut AbiRow, k: usize) {
+        for h in &mut out.hessian[..k] {
+            let h: &mut [f64; W] = (&mut h[..W]).try_into().expect("W ≤ MAX_INPUTS");
+            *h = [0.0; W];
+        }
         for i in 0..k {
-            let zi = &self.turning_axes[i];
+            let zi = &self.axes[i];
             for j in i..k {
-                let mut v = dot(zi, &turned[j]);
-                if curved {
+                let mut v = dot(zi, &self.turned[j]);
+                if let Some(hj) = self.hj {
                     v += dot(&self.columns[i], &hj[j]);
                 }
                 out.hessian[i][j] = v;
                 out.hessian[j][i] = v;
-            }
-            // Zeros to the width a reader's copy takes (`AbiRow::hessian_width`), not the capacity.
-            for e in &mut out.hessian[i][k..AbiRow::hessian_width(k)] {
-                *e = 0.0;
             }
         }
     }

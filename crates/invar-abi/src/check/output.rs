@@ -70,6 +70,27 @@ fn check<N: core::fmt::Display>(name: impl Fn() -> N, v: &[f64], limit: f64, key
     }
 }
 
+/// Whether the used block of `r`'s Hessian (`inputs` × `inputs`) lies within ±`limit`: each
+/// used row checked over the fixed width [`AbiRow::hessian_width`] (a loop of known length
+/// unrolls and vectorises), the entries beyond `inputs` masked out (they are nobody's).
+fn hessian_inside(r: &AbiRow, inputs: usize, limit: f64) -> bool {
+    fn block<const W: usize>(r: &AbiRow, inputs: usize, limit: f64) -> bool {
+        let mut ok = true;
+        for h in &r.hessian[..inputs] {
+            let h: &[f64; W] = h[..W].try_into().expect("W ≤ MAX_INPUTS");
+            for (j, &x) in h.iter().enumerate() {
+                ok &= inside(x, limit) | (j >= inputs);
+            }
+        }
+        ok
+    }
+    match AbiRow::hessian_width(inputs) {
+        4 => block::<4>(r, inputs, limit),
+        8 => block::<8>(r, inputs, limit),
+        _ => block::<MAX_INPUTS>(r, inputs, limit),
+    }
+}
+
 /// What is wrong with row `i`, if anything, for a supervised system of `inputs` inputs.
 fn row_fault(r: &AbiRow, i: usize, inputs: usize, limit: f64) -> Result<(), String> {
     let d = r.degree as usize;
@@ -100,11 +121,7 @@ fn row_fault(r: &AbiRow, i: usize, inputs: usize, limit: f64) -> Result<(), Stri
         ));
     }
     // The used block in one branch-free pass (every row, every tick); a failure is then located.
-    if r.has_hessian == 1
-        && !r.hessian[..inputs].iter().fold(true, |ok, h| {
-            h[..inputs].iter().fold(ok, |ok, &x| ok & inside(x, limit))
-        })
-    {
+    if r.has_hessian == 1 && !hessian_inside(r, inputs, limit) {
         for (k, h) in r.hessian[..inputs].iter().enumerate() {
             check(|| format!("row {i} hessian[{k}]"), &h[..inputs], limit, "row")?;
         }
