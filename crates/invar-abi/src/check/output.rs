@@ -297,4 +297,39 @@ mod tests {
             None
         );
     }
+
+    #[test]
+    fn a_hessian_is_checked_over_its_used_block_only() {
+        // 7 inputs: rows are read over a width of 8; the eighth column and the eighth row are
+        // nobody's.
+        for (inputs, width) in [(3, 4), (7, 8), (12, 16)] {
+            let mut f = Frame::new(inputs as u32, inputs as u32, Supervised::Joints, 0.001);
+            f.row_count = 1;
+            f.rows[0] = AbiRow {
+                y: [-0.1, 0.0, 0.0],
+                degree: 2,
+                gamma: -10.0,
+                has_hessian: 1,
+                ..AbiRow::EMPTY
+            };
+            let slot = RowSlot { offset: 0, count: 1 };
+            let fault = |f: &Frame| output_fault(f, PluginKind::Constraint, slot, &OutputLimits::DEFAULT);
+            assert_eq!(fault(&f), None);
+            let r = &mut f.rows[0];
+            r.hessian[0][inputs] = f64::NAN;
+            r.hessian[inputs - 1][width - 1] = 1e300;
+            r.hessian[inputs][0] = f64::NAN;
+            assert_eq!(fault(&f), None, "{inputs} inputs: beyond the used block");
+            f.rows[0].hessian[inputs - 1][inputs - 1] = f64::NAN;
+            let e = fault(&f).unwrap();
+            assert!(
+                e.contains(&format!("row 0 hessian[{}]", inputs - 1)) && e.contains("not finite"),
+                "{e}"
+            );
+            f.rows[0].hessian[inputs - 1][inputs - 1] = 0.0;
+            f.rows[0].hessian[1][0] = -1e300;
+            let e = fault(&f).unwrap();
+            assert!(e.contains("row 0 hessian[1][0]") && e.contains("[limits] row"), "{e}");
+        }
+    }
 }
