@@ -4,29 +4,53 @@
 use crate::report::Fidelity;
 use crate::scene::{PlantCommand, PlantKind, SceneFile, VelocitySensing};
 
+/// The chain's URDF values the label compares with: each joint's dry friction and viscous
+/// damping.
+pub(crate) struct UrdfJoints<'a> {
+    pub(crate) friction: &'a [f64],
+    pub(crate) damping: &'a [f64],
+}
+
 /// The loop of scene `f`, built with `velocity` sensing; `operator`: an operator plugin acts
 /// on the arm.
-pub(crate) fn fidelity(f: &SceneFile, velocity: VelocitySensing, urdf_friction: &[f64], operator: bool) -> Fidelity {
+pub(crate) fn fidelity(f: &SceneFile, velocity: VelocitySensing, urdf: &UrdfJoints<'_>, operator: bool) -> Fidelity {
     let mut idealisations = Vec::new();
     let mut modelled = Vec::new();
     let m = &f.model;
+    // The damping the model assumes (the URDF's, scaled) against the plant's (the scene's, else
+    // the URDF's): one figure for both, so that equal values are no error.
+    let damping_scale = m.damping_scale.unwrap_or(1.0);
+    let plant_damping = f.plant.damping.as_deref().unwrap_or(urdf.damping);
+    let damping_gap = plant_damping
+        .iter()
+        .zip(urdf.damping)
+        .map(|(p, u)| (p - u * damping_scale).abs())
+        .fold(0.0, f64::max);
     let scales = [
         ("mass", m.mass_scale.unwrap_or(1.0)),
         ("inertia", m.inertia_scale.unwrap_or(1.0)),
-        ("damping", m.damping_scale.unwrap_or(1.0)),
     ];
     let mut errors: Vec<String> = scales
         .iter()
         .filter(|(_, s)| *s != 1.0)
         .map(|(what, s)| format!("model {what} ×{s}"))
         .collect();
-    let model_factors = errors.join(", ");
-    let friction = f.plant.friction.as_deref().unwrap_or(urdf_friction);
+    // The model's own factors on the URDF, for an external plant's label.
+    let mut factors = errors.clone();
+    if damping_scale != 1.0 {
+        factors.push(format!("model damping ×{damping_scale}"));
+    }
+    let model_factors = factors.join(", ");
+    let friction = f.plant.friction.as_deref().unwrap_or(urdf.friction);
     if let Some(worst) = friction.iter().copied().reduce(f64::max).filter(|v| *v > 0.0) {
         errors.push(format!("dry friction up to {worst} N·m not in the model"));
     }
-    if f.plant.damping.is_some() {
-        errors.push("plant damping differs from the model's".into());
+    if damping_gap > 0.0 {
+        errors.push(if f.plant.damping.is_some() {
+            format!("plant damping differs from the model's (by up to {damping_gap} N·m·s/rad)")
+        } else {
+            format!("model damping ×{damping_scale}")
+        });
     }
     if m.armature.is_some() && m.armature != f.plant.armature {
         errors.push("armature differs from the model's".into());

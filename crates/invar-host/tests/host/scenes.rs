@@ -535,3 +535,29 @@ fn cbf_and_exact_modes_keep_their_documented_figures() {
         exact.max_violation_m
     );
 }
+
+#[test]
+fn the_label_compares_the_plant_s_damping_with_the_model_s() {
+    let label = |sets: &[&str]| {
+        let overrides: Vec<invar_host::Override> = sets.iter().map(|s| s.parse().unwrap()).collect();
+        let scene = invar_host::Scene::load_with(scene("trajectory_supervision.toml"), &overrides).unwrap();
+        let sim = invar_host::Simulation::new(&scene, &RunOptions::default()).unwrap();
+        sim.fidelity().label()
+    };
+    // The ViSHaRD3's URDF damps every joint by 0.05 N·m·s/rad; the model takes it × damping_scale.
+    for same in [
+        &["plant.damping=[0.0, 0.0, 0.0]", "model.damping_scale=0.0"][..],
+        &["plant.damping=[0.05, 0.05, 0.05]"][..],
+        &[][..],
+    ] {
+        let l = label(same);
+        assert!(l.contains("exact model") && !l.contains("damping"), "{same:?}: {l}");
+    }
+    let l = label(&["plant.damping=[0.2, 0.05, 0.05]"]);
+    assert!(
+        l.contains("plant damping differs from the model's (by up to 0.15"),
+        "{l}"
+    );
+    let l = label(&["model.damping_scale=2.0"]);
+    assert!(l.contains("model damping ×2") && !l.contains("exact model"), "{l}");
+}

@@ -49,10 +49,14 @@ impl Simulation {
         let mut sensors = sensors::build(scene, &initial)?;
         check_prediction(scene)?;
         let urdf_friction: Vec<f64> = arm.joints.iter().map(|j| j.friction).collect();
+        let urdf_damping: Vec<f64> = arm.joints.iter().map(|j| j.damping).collect();
         let fidelity = crate::measure::fidelity::fidelity(
             f,
             sensors.velocity_sensing,
-            &urdf_friction,
+            &crate::measure::fidelity::UrdfJoints {
+                friction: &urdf_friction,
+                damping: &urdf_damping,
+            },
             f.plugins.iter().any(|p| p.kind.get_ref().0 == Kind::Operator),
         );
         let plugins = plugins::load(scene, options, &arm.joints, &torque_limits)?;
