@@ -20,7 +20,7 @@ Usage (never needed by the tests or CI; the venv is tools/speed-vs-mujoco.sh's):
     tools/.venv-mujoco/bin/python tools/mujoco_plant.py scenes/trajectory_supervision.toml \\
         --listen unix:/tmp/invar-mujoco.sock &
     target/release/invar run scenes/trajectory_supervision.toml \\
-        --set plant.kind='"external"' --set plant.address='"unix:/tmp/invar-mujoco.sock"'
+        --set plant.kind=external --set plant.address=unix:/tmp/invar-mujoco.sock
 """
 
 import argparse
