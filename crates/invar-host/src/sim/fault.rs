@@ -105,6 +105,8 @@ impl Simulation {
         };
         let tick = self.frame.tick;
         let message = match exchange {
+            // Said once: a caller that steps on after the end hears nothing more.
+            Exchange::Ended if self.run.plant_ended => return,
             Exchange::Ended => format!(
                 "{}: the run ends at tick {tick}",
                 e.ended().unwrap_or("the session ended")
@@ -123,6 +125,7 @@ impl Simulation {
             }
             Exchange::Next { .. } => return,
         };
+        self.run.plant_ended |= exchange == Exchange::Ended;
         tracing::error!(tick, "plant: {message}");
         self.run.faults.push(crate::report::Fault {
             tick,

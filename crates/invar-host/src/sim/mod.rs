@@ -158,6 +158,8 @@ pub(crate) struct RunState {
     pub(crate) braking: bool,
     /// The tick from which the host brakes for an external plant's missed states.
     pub(crate) plant_braking: Option<u64>,
+    /// The external plant's session ended (reported once).
+    pub(crate) plant_ended: bool,
     /// The sense phase writes the actuators' bounds on u: some plugin reads
     /// [`invar_abi::fields::ACTUATION`], or the built-in supervisor stands in. Run state, so
     /// that a snapshot from before a supervisor's fault restores it.

@@ -356,3 +356,48 @@ fn an_arm_that_takes_positions_or_velocities_is_supervised_through_the_model() {
         assert!(supervised.faults.is_empty(), "{:?}", supervised.faults);
     }
 }
+
+#[test]
+fn a_plant_that_says_bye_ends_the_run_once_however_often_it_is_stepped() {
+    use invar_plant_link::{MAX_JOINTS, State};
+    let address = socket();
+    let mut plant = Endpoint::bind(&address).unwrap();
+    let server = std::thread::spawn(move || {
+        let wait = Some(Duration::from_secs(60));
+        assert!(matches!(plant.recv(wait).unwrap(), Some(Message::Hello(_))));
+        let welcome = Welcome {
+            joints: 3,
+            dt: 0.0005,
+            carries: carries::VELOCITY,
+        };
+        plant.send(&Message::Welcome(welcome)).unwrap();
+        let mut s = State {
+            seq: 0,
+            time: 0.0,
+            joints: 3,
+            q: [0.0; MAX_JOINTS],
+            qd: Some([0.0; MAX_JOINTS]),
+            effort: None,
+            force: None,
+            poses: None,
+        };
+        s.q[..3].copy_from_slice(&[0.7, 0.8, -1.8]);
+        plant.send(&Message::State(s)).unwrap();
+        assert!(matches!(plant.recv(wait).unwrap(), Some(Message::Command(_))));
+        plant.send(&Message::Bye { seq: 0 }).unwrap();
+    });
+    let scene = against(&shipped("trajectory_supervision"), &address, &[]).unwrap();
+    let mut sim = Simulation::new(&scene, &options()).unwrap();
+    for _ in 0..5 {
+        sim.step();
+    }
+    server.join().unwrap();
+    let report = sim.report(0.0);
+    assert_eq!(report.faults.len(), 1, "{:?}", report.faults);
+    let m = &report.faults[0].message;
+    assert!(
+        m.contains("ended the session (Bye) after state 0") && m.contains("the run ends at tick 0"),
+        "{m}"
+    );
+    assert_eq!(report.ticks, 0);
+}

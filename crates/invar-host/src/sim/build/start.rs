@@ -79,6 +79,7 @@ pub(super) fn run_state(
         faults: Vec::new(),
         unattributed_reported: false,
         plant_braking: None,
+        plant_ended: false,
         braking: false,
         // The actuation bounds cost a torque map per tick: only for a plugin that reads them.
         writes_actuation: slots.iter().any(|s| s.instance.reads & fields::ACTUATION != 0),
