@@ -129,7 +129,9 @@ fn a_plant_server_that_stops_answering_is_named_and_the_arm_braked() {
     // torques held), then answering again.
     let socket = socket_path("silent");
     let server = serve(&scene, &socket, &["--silent", "4000:200"]);
-    let set = external(&socket, 5.0, 60.0);
+    // A deadline no stall of a loaded machine reaches three times in a row before the silence
+    // (which the sequence numbers count, whatever the deadline).
+    let set = external(&socket, 300.0, 60.0);
     let set: Vec<&str> = set.iter().map(String::as_str).collect();
     let r = run(&scene, &dir.join("silent.json"), &set);
     let served = server.wait_with_output().unwrap();
@@ -155,10 +157,10 @@ fn a_plant_server_that_stops_answering_is_named_and_the_arm_braked() {
         r["max_violation_m"]
     );
 
-    // Silent for good: the run ends at the timeout, saying so.
+    // Silent for good: the run ends at the timeout (2 s), saying so.
     let socket = socket_path("gone");
     let mut server = serve(&scene, &socket, &["--silent", "4000:100000000"]);
-    let set = external(&socket, 5.0, 0.5);
+    let set = external(&socket, 300.0, 2.0);
     let set: Vec<&str> = set.iter().map(String::as_str).collect();
     let r = run(&scene, &dir.join("gone.json"), &set);
     let _ = server.kill();

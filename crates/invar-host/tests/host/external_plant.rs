@@ -69,10 +69,11 @@ fn after_missed_states_the_host_brakes_the_arm_to_rest() {
     // In process: the arm still moves a second after tick 4000.
     let (free, _) = speeds(Simulation::new(&Scene::load(&path).unwrap(), &options()).unwrap());
     // Against a plant that sends no state for states 4000 to 4199 (stepping them under the
-    // last torques held), with a deadline of 5 ms and three misses allowed.
+    // last torques held), three misses allowed; the sequence numbers count the 200 whatever
+    // the deadline, set where no stall of a loaded machine reaches it three times in a row.
     let address = socket();
     let server = serve(&path, &address, Some((4000, 200)));
-    let scene = against(&path, &address, &["plant.deadline_ms=5", "plant.timeout_s=60"]).unwrap();
+    let scene = against(&path, &address, &["plant.deadline_ms=300", "plant.timeout_s=60"]).unwrap();
     let (braked, report) = speeds(Simulation::new(&scene, &options()).unwrap());
     let served = server.join().unwrap().unwrap();
     assert_eq!(served.silent_states, 200);
@@ -386,7 +387,12 @@ fn a_plant_that_says_bye_ends_the_run_once_however_often_it_is_stepped() {
         assert!(matches!(plant.recv(wait).unwrap(), Some(Message::Command(_))));
         plant.send(&Message::Bye { seq: 0 }).unwrap();
     });
-    let scene = against(&shipped("trajectory_supervision"), &address, &[]).unwrap();
+    let scene = against(
+        &shipped("trajectory_supervision"),
+        &address,
+        &["plant.deadline_ms=2000", "plant.timeout_s=60"],
+    )
+    .unwrap();
     let mut sim = Simulation::new(&scene, &options()).unwrap();
     for _ in 0..5 {
         sim.step();
