@@ -74,6 +74,20 @@ fn hello(joints: usize) -> Message {
 
 const WAIT: Option<Duration> = Some(Duration::from_secs(10));
 
+/// The scene's plant built here from its values (the URDF's damping, no friction), at Q0.
+fn scene_plant() -> Plant {
+    let robot = Robot::from_urdf_file(vishard3()).unwrap();
+    let chain = robot.chain(&ChainSpec::default()).unwrap();
+    let options = PlantOptions {
+        dt: 0.0005,
+        friction: Some(vec![0.0; 3]),
+        ..PlantOptions::default()
+    };
+    let mut plant = Plant::from_chain(&robot, &chain, &options).unwrap();
+    plant.set_state(&Q0, &[0.0; 3]).unwrap();
+    plant
+}
+
 fn next_state(host: &mut Endpoint) -> State {
     match host.recv(WAIT).unwrap() {
         Some(Message::State(s)) => s,
@@ -94,16 +108,7 @@ fn a_served_plant_steps_as_the_plant_built_in_process() {
         }
         m => panic!("a welcome expected, got {m:?}"),
     }
-    // The same plant, built here from the scene's values: the URDF's damping, no friction.
-    let robot = Robot::from_urdf_file(vishard3()).unwrap();
-    let chain = robot.chain(&ChainSpec::default()).unwrap();
-    let options = PlantOptions {
-        dt: 0.0005,
-        friction: Some(vec![0.0; 3]),
-        ..PlantOptions::default()
-    };
-    let mut reference = Plant::from_chain(&robot, &chain, &options).unwrap();
-    reference.set_state(&Q0, &[0.0; 3]).unwrap();
+    let mut reference = scene_plant();
     let target = [0.2, 1.1, -1.2];
     for tick in 0..400u64 {
         let s = next_state(&mut host);
@@ -221,17 +226,7 @@ fn a_command_s_force_on_the_tool_moves_the_plant_as_in_process() {
     }))
     .unwrap();
     assert!(matches!(host.recv(WAIT).unwrap(), Some(Message::Welcome(_))));
-    let robot = Robot::from_urdf_file(vishard3()).unwrap();
-    let chain = robot.chain(&ChainSpec::default()).unwrap();
-    let options = PlantOptions {
-        dt: 0.0005,
-        friction: Some(vec![0.0; 3]),
-        ..PlantOptions::default()
-    };
-    let mut reference = Plant::from_chain(&robot, &chain, &options).unwrap();
-    reference.set_state(&Q0, &[0.0; 3]).unwrap();
-    let mut still = Plant::from_chain(&robot, &chain, &options).unwrap();
-    still.set_state(&Q0, &[0.0; 3]).unwrap();
+    let (mut reference, mut still) = (scene_plant(), scene_plant());
     for tick in 0..200u64 {
         let s = next_state(&mut host);
         assert_eq!(&s.q[..3], reference.q(), "tick {tick}");
