@@ -269,9 +269,10 @@ fn a_paced_plant_steps_on_its_own_clock_and_holds_the_last_command() {
     let scene = scene();
     let server = std::thread::spawn(move || serve_plant(&scene, &mut endpoint, &options).map_err(|e| e.to_string()));
     let mut host = Endpoint::connect(&address).unwrap();
+    // Before the Hello: the plant's clock starts after it, with its first state.
+    let start = std::time::Instant::now();
     host.send(&hello(3)).unwrap();
     assert!(matches!(host.recv(WAIT).unwrap(), Some(Message::Welcome(_))));
-    let start = std::time::Instant::now();
     // Every state arrives, numbered in order, though only the even ones are answered: the
     // plant does not wait for a command.
     for tick in 0..=200u64 {
@@ -289,8 +290,8 @@ fn a_paced_plant_steps_on_its_own_clock_and_holds_the_last_command() {
             .unwrap();
         }
     }
-    // 200 steps of 0.5 ms on the plant's clock: never faster than the wall clock.
-    assert!(start.elapsed() >= Duration::from_millis(99), "{:?}", start.elapsed());
+    // State 200 leaves 200 steps of 0.5 ms after the plant's clock started: never sooner.
+    assert!(start.elapsed() >= Duration::from_millis(100), "{:?}", start.elapsed());
     host.send(&Message::Bye { seq: 200 }).unwrap();
     let served = server.join().unwrap().unwrap();
     // The 100 odd states had no command by their step (the last one held); an even one's may
