@@ -349,6 +349,9 @@ pub struct ExternalPlantReport {
     /// The largest difference between the plant's first joint positions and the scene's
     /// `initial_q` (rad or m); the run starts where the plant is.
     pub start_offset: f64,
+    /// Position or velocity commands with some joint held at the URDF's speed limit or
+    /// position range before they were sent.
+    pub clamped_commands: u64,
     /// The tick from which the host braked for missed states, if it did.
     pub braked_from_tick: Option<u64>,
     /// Why the session ended before the run's duration, if it did.

@@ -78,6 +78,11 @@ pub struct External {
     max_missed: u64,
     /// The largest difference between the plant's first q and the scene's `initial_q`.
     start_offset: f64,
+    /// Per joint, the URDF's position range and speed limit, within which position and
+    /// velocity commands are held.
+    limits: [(f64, f64, f64); MAX_JOINTS],
+    /// Position or velocity commands with some joint held at its limit.
+    clamped: u64,
     states: u64,
     missed: u64,
     waits: u64,
@@ -169,6 +174,14 @@ impl External {
             timeout: c.timeout,
             max_missed: c.max_missed,
             start_offset: 0.0,
+            limits: std::array::from_fn(|k| match c.chain.joints.get(k) {
+                Some(&j) => {
+                    let l = &c.robot.joints[j].limits;
+                    (l.lower, l.upper, l.velocity)
+                }
+                None => (f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY),
+            }),
+            clamped: 0,
             states: 1,
             missed: 0,
             waits: 0,
@@ -337,15 +350,33 @@ impl External {
 
     /// The next command of a position or velocity mode: from the sensed (`q`, `q̇`) and the
     /// acceleration `qdd` the torques give, one tick of semi-implicit Euler (q̇ + q̈ dt, then
-    /// q + that · dt).
+    /// q + that · dt), held within the URDF's speed limit and position range (a velocity such
+    /// that the next position stays in the range; a command held is counted:
+    /// [`External::clamped`]).
     pub(crate) fn set_motion(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], dt: f64) {
+        let mut held = false;
         for k in 0..self.n {
-            let v = qd[k] + qdd[k] * dt;
-            self.values[k] = match self.mode {
-                CommandMode::Velocity => v,
-                _ => q[k] + v * dt,
+            let (lower, upper, speed) = self.limits[k];
+            let free = qd[k] + qdd[k] * dt;
+            let v = if speed > 0.0 { free.clamp(-speed, speed) } else { free };
+            let (value, unheld) = match self.mode {
+                // A speed that keeps the next position within the range, too.
+                CommandMode::Velocity if lower <= upper => (v.clamp((lower - q[k]) / dt, (upper - q[k]) / dt), free),
+                CommandMode::Velocity => (v, free),
+                // A range that is not one (NaN) is left alone; the URDF's reader refuses those.
+                _ if lower <= upper => ((q[k] + v * dt).clamp(lower, upper), q[k] + free * dt),
+                _ => (q[k] + v * dt, q[k] + free * dt),
             };
+            held |= value != unheld;
+            self.values[k] = value;
         }
+        self.clamped += u64::from(held);
+    }
+
+    /// Position or velocity commands with some joint held at the URDF's speed limit or
+    /// position range.
+    pub fn clamped(&self) -> u64 {
+        self.clamped
     }
 
     /// The force on the tool the next command carries (N, world frame); nothing when the

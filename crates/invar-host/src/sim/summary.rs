@@ -208,6 +208,7 @@ impl Simulation {
                 round_trip_us: e.round_trip_us().percentiles(),
                 response_us: e.response_us().percentiles(),
                 start_offset: e.start_offset(),
+                clamped_commands: e.clamped(),
                 braked_from_tick: self.run.plant_braking,
                 ended: e.ended().map(String::from),
             }),

@@ -407,3 +407,64 @@ fn a_plant_that_says_bye_ends_the_run_once_however_often_it_is_stepped() {
     );
     assert_eq!(report.ticks, 0);
 }
+
+#[test]
+fn position_and_velocity_commands_are_held_within_the_urdf_s_limits() {
+    // A joint PD driving the shoulder past its upper limit (1.4 rad) with gains that ask for
+    // more than its 8 rad/s, unsupervised: what an arm that takes positions or velocities gets
+    // is held at the URDF's range and speed.
+    let path = scratch_dir().join("beyond.toml");
+    std::fs::write(
+        &path,
+        format!(
+            r#"robot = "{}"
+dt = 0.0005
+duration = 1.0
+initial_q = [0.7, 0.8, -1.8]
+[plant]
+friction = [0.0, 0.0, 0.0]
+[control]
+supervised = "joints"
+[[plugins]]
+kind = "nominal"
+path = "invar_plugin_joint_pd"
+[plugins.config]
+kp = 4000.0
+target = [0.7, 2.0, -1.8]
+[[plugins]]
+kind = "supervisor"
+path = "invar_plugin_passthrough"
+"#,
+            crate::common::urdf()
+        ),
+    )
+    .unwrap();
+    for command in ["position", "velocity"] {
+        let address = socket();
+        let plant = ideal_motion_plant(&address, [0.7, 0.8, -1.8], 0.0005);
+        let mode = format!("plant.command=\"{command}\"");
+        let scene = against(
+            &path,
+            &address,
+            &[&mode, "plant.deadline_ms=2000", "plant.timeout_s=60"],
+        )
+        .unwrap();
+        let report = Simulation::new(&scene, &options()).unwrap().run(|_, _| {});
+        assert_eq!(plant.join().unwrap(), 2000);
+        let session = report.plant.as_ref().unwrap();
+        assert!(session.clamped_commands > 100, "{command}: {session:?}");
+        // The shoulder reaches its limit and stops there; no joint beyond its speed.
+        let shoulder = report.joint_limits.iter().find(|j| j.joint == "shoulder").unwrap();
+        assert_eq!(shoulder.max_position_excess, Some(0.0), "{command}: {shoulder:?}");
+        assert!(
+            report.max_joint_speed_fraction <= 1.0 + 1e-12,
+            "{command}: {}",
+            report.max_joint_speed_fraction
+        );
+        assert!(
+            report.max_joint_speed_fraction > 0.99,
+            "{command}: the speed limit bound: {}",
+            report.max_joint_speed_fraction
+        );
+    }
+}
