@@ -30,7 +30,7 @@ impl Bound {
     }
 
     /// The bound's sphere, if it is bounded (a box's circumscribed one).
-    fn sphere(&self) -> Option<(Vector3<f64>, f64)> {
+    pub(crate) fn sphere(&self) -> Option<(Vector3<f64>, f64)> {
         match self {
             Bound::Sphere(c, r) => Some((*c, *r)),
             Bound::Cuboid(h) => Some((Vector3::zeros(), h.norm())),

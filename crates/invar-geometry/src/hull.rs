@@ -1,17 +1,8 @@
-//! Faster distance queries for the shapes collision rows use: a convex hull whose support
-//! point is found by hill climbing over its vertex graph (parry's visits every vertex), within
-//! one query from where the previous support point was, and a direct GJK call for each pair of
-//! supported kinds, started along the normal the caller's previous query of the pair found, or
-//! else along the line between the shapes' centres.
+//! A convex hull whose support point is found by hill climbing over its vertex graph (parry's
+//! visits every vertex), from where the previous support point was.
 
-use crate::convert::{pose_to_parry, vec_from_parry};
-use crate::distance::Witness;
-use nalgebra::Isometry3;
-use parry3d_f64::math::{Pose, Vector};
-use parry3d_f64::query::Contact;
-use parry3d_f64::query::contact::{contact_halfspace_support_map, contact_support_map_support_map_with_params};
-use parry3d_f64::query::gjk::{GJKResult, VoronoiSimplex};
-use parry3d_f64::shape::{ConvexPolyhedron, HalfSpace, Shape, SupportMap};
+use parry3d_f64::math::Vector;
+use parry3d_f64::shape::{ConvexPolyhedron, SupportMap};
 use std::cell::Cell;
 
 /// A convex hull with its vertex adjacency: the support point in a direction is found by
@@ -27,7 +18,7 @@ pub struct Hull {
     /// The vertices extreme along ±x, ±y, ±z: the walk's starting candidates.
     starts: [u32; 6],
     /// The centre of its bounding box (local): where a query's first direction starts from.
-    centre: Vector,
+    pub(crate) centre: Vector,
 }
 
 impl Hull {
@@ -73,11 +64,11 @@ impl Hull {
         }
     }
 
-    /// The vertex best along `dir` among `from` (if any) and the six extremes.
-    fn start(&self, dir: Vector, from: Option<u32>) -> (usize, f64) {
+    /// The vertex best along `dir` among the six extremes.
+    fn start(&self, dir: Vector) -> (usize, f64) {
         let mut best = self.starts[0] as usize;
         let mut best_dot = self.points[best].dot(dir);
-        for &s in self.starts[1..].iter().chain(from.as_ref()) {
+        for &s in &self.starts[1..] {
             let d = self.points[s as usize].dot(dir);
             if d > best_dot {
                 (best, best_dot) = (s as usize, d);
@@ -104,16 +95,41 @@ impl Hull {
     }
 }
 
-/// A hull's support map for one query: each walk may start where the previous one ended (the
-/// directions GJK asks for turn little from one iteration to the next).
-struct Walk<'a> {
+/// A hull's support map for one query: each walk starts where the previous one ended (the
+/// directions GJK asks for turn little from one iteration, or one tick, to the next), the
+/// first from a given vertex or else from the best extreme. Climbing from any vertex ends at
+/// the support point, so the start only shortens the walk.
+pub(crate) struct Walk<'a> {
     hull: &'a Hull,
     last: Cell<Option<u32>>,
 }
 
+impl<'a> Walk<'a> {
+    /// A walk over `hull` whose first climb starts at vertex `from` ([`NO_VERTEX`] or a vertex
+    /// the hull does not have: from the extremes).
+    pub(crate) fn new(hull: &'a Hull, from: u32) -> Walk<'a> {
+        Walk {
+            hull,
+            last: Cell::new(((from as usize) < hull.points.len()).then_some(from)),
+        }
+    }
+
+    /// The vertex the last climb ended at ([`NO_VERTEX`] before the first).
+    pub(crate) fn last(&self) -> u32 {
+        self.last.get().unwrap_or(NO_VERTEX)
+    }
+}
+
+/// No vertex: a walk with nowhere to start from.
+pub(crate) const NO_VERTEX: u32 = u32::MAX;
+
 impl SupportMap for Walk<'_> {
     fn local_support_point(&self, dir: Vector) -> Vector {
-        let best = self.hull.climb(dir, self.hull.start(dir, self.last.get()));
+        let from = match self.last.get() {
+            Some(v) => (v as usize, self.hull.points[v as usize].dot(dir)),
+            None => self.hull.start(dir),
+        };
+        let best = self.hull.climb(dir, from);
         self.last.set(Some(best as u32));
         self.hull.points[best]
     }
@@ -121,142 +137,6 @@ impl SupportMap for Walk<'_> {
 
 impl SupportMap for Hull {
     fn local_support_point(&self, dir: Vector) -> Vector {
-        self.points[self.climb(dir, self.start(dir, None))]
+        self.points[self.climb(dir, self.start(dir))]
     }
-}
-
-/// A shape for the fast queries: a support map (a hull, a ball, a box, …) or a half-space.
-#[derive(Clone)]
-pub enum Convex {
-    /// A hull with hill-climbing support.
-    Hull(Hull),
-    /// A half-space.
-    HalfSpace(HalfSpace),
-    /// Any other convex shape parry gives a support map for.
-    Other(parry3d_f64::shape::SharedShape),
-}
-
-impl Convex {
-    /// The fast form of `shape`, if it is convex.
-    pub fn of(shape: &parry3d_f64::shape::SharedShape) -> Option<Convex> {
-        if let Some(p) = shape.as_convex_polyhedron() {
-            Some(Convex::Hull(Hull::new(p)))
-        } else if let Some(h) = shape.as_halfspace() {
-            Some(Convex::HalfSpace(*h))
-        } else {
-            shape.as_support_map().map(|_| Convex::Other(shape.clone()))
-        }
-    }
-
-    /// A point inside the shape (local), if it is bounded: the origin of a query's first
-    /// direction.
-    fn centre(&self) -> Vector {
-        match self {
-            Convex::Hull(h) => h.centre,
-            Convex::HalfSpace(_) => Vector::ZERO,
-            Convex::Other(s) => s.compute_local_bounding_sphere().center(),
-        }
-    }
-}
-
-/// `c`'s support map for one query.
-enum Support<'a> {
-    Walk(Walk<'a>),
-    Map(&'a dyn SupportMap),
-}
-
-impl<'a> Support<'a> {
-    fn of(c: &'a Convex) -> Option<Support<'a>> {
-        match c {
-            Convex::Hull(hull) => Some(Support::Walk(Walk {
-                hull,
-                last: Cell::new(None),
-            })),
-            Convex::HalfSpace(_) => None,
-            Convex::Other(s) => s.as_support_map().map(Support::Map),
-        }
-    }
-}
-
-impl SupportMap for Support<'_> {
-    fn local_support_point(&self, dir: Vector) -> Vector {
-        match self {
-            Support::Walk(w) => w.local_support_point(dir),
-            Support::Map(m) => m.local_support_point(dir),
-        }
-    }
-}
-
-/// As [`crate::closest`], for two [`Convex`] shapes: GJK (EPA when they penetrate) on their
-/// support maps, or the half-space formula. GJK starts along `normal` (world, from `b` toward
-/// `a`: a previous [`Witness::normal`] of the pair), else along the line between the shapes'
-/// centres.
-pub fn closest_convex(
-    a: &Convex,
-    pa: &Isometry3<f64>,
-    b: &Convex,
-    pb: &Isometry3<f64>,
-    max_distance: f64,
-    normal: Option<&nalgebra::Vector3<f64>>,
-) -> Option<Witness> {
-    let (pa_, pb_) = (pose_to_parry(pa), pose_to_parry(pb));
-    let witness = |c: Contact, p1: &Pose, p2: &Pose| Witness {
-        distance: c.dist,
-        point1: vec_from_parry(p1 * c.point1),
-        point2: vec_from_parry(p2 * c.point2),
-        normal: -vec_from_parry(p1.rotation * c.normal1),
-    };
-    match (a, b) {
-        (Convex::HalfSpace(h), other) => {
-            let g = Support::of(other)?;
-            let c = contact_halfspace_support_map(&pa_.inv_mul(&pb_), h, &g, max_distance)?;
-            Some(witness(c, &pa_, &pb_))
-        }
-        (other, Convex::HalfSpace(h)) => {
-            let g = Support::of(other)?;
-            let c = contact_halfspace_support_map(&pb_.inv_mul(&pa_), h, &g, max_distance)?;
-            let w = witness(c, &pb_, &pa_);
-            Some(Witness {
-                distance: w.distance,
-                point1: w.point2,
-                point2: w.point1,
-                normal: -w.normal,
-            })
-        }
-        (x, y) => {
-            let pos12 = pa_.inv_mul(&pb_);
-            let (g1, g2) = (Support::of(x)?, Support::of(y)?);
-            let dir = match normal {
-                Some(n) => crate::convert::vec_to_parry(&(pa.rotation.inverse() * -n)).try_normalize(),
-                None => (pos12 * y.centre() - x.centre()).try_normalize(),
-            };
-            let c = support_maps(&pos12, &g1, &g2, max_distance, dir)?;
-            Some(witness(c, &pa_, &pb_))
-        }
-    }
-}
-
-/// parry's `contact_support_map_support_map` with a first direction (`None`: parry's own).
-fn support_maps(
-    pos12: &Pose,
-    g1: &dyn SupportMap,
-    g2: &dyn SupportMap,
-    prediction: f64,
-    dir: Option<Vector>,
-) -> Option<Contact> {
-    let mut simplex = VoronoiSimplex::new();
-    match contact_support_map_support_map_with_params(pos12, g1, g2, prediction, &mut simplex, dir) {
-        GJKResult::ClosestPoints(point1, point2_1, normal1) => {
-            let dist = (point2_1 - point1).dot(normal1);
-            let point2 = pos12.inverse_transform_point(point2_1);
-            let normal2 = pos12.rotation.inverse() * -normal1;
-            Some(Contact::new(point1, point2, normal1, normal2, dist))
-        }
-        _ => None,
-    }
-}
-
-/// Whether `shape` is one [`Convex::of`] accepts.
-pub fn is_convex(shape: &dyn Shape) -> bool {
-    shape.as_convex_polyhedron().is_some() || shape.as_halfspace().is_some() || shape.as_support_map().is_some()
 }

@@ -61,19 +61,35 @@ pub fn point_jacobian(frame: &Frame, body: usize, p: &[f64; 3], prismatic: &[boo
     out
 }
 
-/// J̇ₚq̇ of the world point `p` fixed to body `body`: its acceleration at q̈ = 0.
-pub fn point_jdot_qdot(frame: &Frame, body: usize, p: &[f64; 3], prismatic: &[bool; MAX_DOF]) -> [f64; 3] {
+/// A point fixed to a body, to first order in the joints: what a distance row needs of it.
+#[derive(Debug, Clone, Copy)]
+pub struct PointMotion {
+    /// The joints that move it: `columns[..moving]` are in use, the rest are zero.
+    pub moving: usize,
+    /// Its Jacobian's columns, one per joint.
+    pub columns: [[f64; 3]; MAX_DOF],
+    /// Its velocity J q̇.
+    pub velocity: [f64; 3],
+    /// J̇q̇: its acceleration at q̈ = 0.
+    pub jdot_qdot: [f64; 3],
+}
+
+/// The Jacobian, velocity and J̇q̇ of the world point `p` fixed to body `body`, its columns
+/// computed once for all three.
+#[inline]
+pub fn point_motion(frame: &Frame, body: usize, p: &[f64; 3], prismatic: &[bool; MAX_DOF]) -> PointMotion {
     let n = moving(frame, body);
     let cols = columns(frame, body, p, prismatic);
     let qd = &frame.qd;
-    // Σⱼ q̇ⱼ (ωⱼ × Jⱼ + zⱼ × Σ_{i>j} q̇ᵢ Jᵢ), with ωⱼ = Σ_{i≤j, revolute} q̇ᵢ zᵢ.
-    let mut omega = [0.0; 3];
-    let mut later = [0.0; 3];
-    for c in cols.iter().take(n).enumerate().map(|(i, c)| c.map(|v| v * qd[i])) {
+    let mut velocity = [0.0; 3];
+    for (c, q) in cols.iter().zip(qd).take(n) {
         for r in 0..3 {
-            later[r] += c[r];
+            velocity[r] += c[r] * q;
         }
     }
+    // Σⱼ q̇ⱼ (ωⱼ × Jⱼ + zⱼ × Σ_{i>j} q̇ᵢ Jᵢ), with ωⱼ = Σ_{i≤j, revolute} q̇ᵢ zᵢ.
+    let mut omega = [0.0; 3];
+    let mut later = velocity;
     let mut out = [0.0; 3];
     for j in 0..n {
         let z = &frame.joint_axis[j];
@@ -92,7 +108,17 @@ pub fn point_jdot_qdot(frame: &Frame, body: usize, p: &[f64; 3], prismatic: &[bo
             out[r] += qd[j] * (a[r] + b[r]);
         }
     }
-    out
+    PointMotion {
+        moving: n,
+        columns: cols,
+        velocity,
+        jdot_qdot: out,
+    }
+}
+
+/// J̇ₚq̇ of the world point `p` fixed to body `body`: its acceleration at q̈ = 0.
+pub fn point_jdot_qdot(frame: &Frame, body: usize, p: &[f64; 3], prismatic: &[bool; MAX_DOF]) -> [f64; 3] {
+    point_motion(frame, body, p, prismatic).jdot_qdot
 }
 
 /// The curvature Σₖ wₖ ∂²pₖ/∂qᵢ∂qⱼ of wᵀp(q) for the world point `p` fixed to body `body`

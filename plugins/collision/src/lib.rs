@@ -16,15 +16,20 @@
 //! of convex shapes, which makes dropping it conservative there; zero against flat faces) is
 //! left out; rotation of the obstacles is not modelled (they translate).
 //!
-//! The distances come from GJK on the shapes' support maps, a hull's found by hill climbing
-//! over its vertex graph (`invar_geometry::closest_convex`), each query started along the
-//! normal the same shape's previous query found (kept as the plugin's state, in snapshots
-//! too); the host measures them again with parry's own queries on the plant's true poses.
+//! The distances come from GJK on the shapes' support maps (`invar_geometry::closest_convex`):
+//! a hull's found by hill climbing over its vertex graph from the vertex the previous query
+//! ended at, a ball's or capsule's on its core point or segment, each query started from the
+//! simplex the same shapes' previous query ended with. The host measures the distances again
+//! with parry's own queries on the plant's true poses.
 //!
 //! A pair farther than `d_safe + activation` writes an inactive row (y = −activation, a = 0), so
-//! the row count is fixed and nothing allocates per tick. Each tick computes every body's pose
-//! and every obstacle's once, whatever the number of pairs they take part in; a pair whose
-//! bounding spheres are out of reach costs those two lookups and one comparison.
+//! the row count is fixed and nothing allocates per tick. Each tick computes every shape's pose
+//! and every obstacle's once, and how far each may have moved since the previous tick; each
+//! combination of shapes keeps a floor under its distance (its last distance, queried up to
+//! 0.1 m beyond reach, or its bounds' gap), lowered each tick by the two shapes' motion. While
+//! the floor is beyond reach the combination costs a subtraction and a comparison; otherwise
+//! its bounding volumes are compared before any query. Starts, floors and the poses they are
+//! measured from are the plugin's state, kept in snapshots too.
 //!
 //! ```toml
 //! [plugins.config]
@@ -44,7 +49,6 @@ use invar_geometry::{BodyShapes, Obstacle, World};
 use invar_sdk::kinematics::prismatic_joints;
 use invar_sdk::state::{StateReader, StateWriter};
 use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, Supervised, fields};
-use nalgebra::Vector3;
 use pairs::{Other, Pair};
 use query::Scratch;
 use std::cell::RefCell;
@@ -110,32 +114,22 @@ fn checked(c: &Config) -> Result<f64, invar_sdk::Error> {
 }
 
 impl Constraint for Collision {
-    /// The state is where each pair's next GJK queries start (their last witness normals): it
-    /// changes a distance only within GJK's tolerance, and a snapshot keeps it so that a
-    /// restored run repeats bit for bit.
+    /// The state is where each pair's next GJK queries start (their last simplices, normals
+    /// and hull vertices), each combination's distance floor, and the poses its shapes' motion
+    /// is measured from: it changes a distance only within GJK's tolerance, and a snapshot
+    /// keeps it so that a restored run repeats bit for bit.
     fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
         let scratch = self
             .scratch
             .try_borrow()
             .map_err(|_| Some("state saved during a tick".to_string()))?;
-        let mut w = StateWriter::new(out);
-        for n in scratch.normals.iter().flatten() {
-            match n {
-                Some(v) => w.u64(1).f64(v.x).f64(v.y).f64(v.z),
-                None => w.u64(0),
-            };
-        }
+        scratch.save(&mut StateWriter::new(out));
         Ok(())
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), Option<String>> {
         let mut r = StateReader::new(bytes);
-        for n in self.scratch.get_mut().normals.iter_mut().flatten() {
-            *n = match r.u64()? {
-                0 => None,
-                _ => Some(Vector3::new(r.f64()?, r.f64()?, r.f64()?)),
-            };
-        }
+        self.scratch.get_mut().load(&mut r)?;
         r.finish()
     }
 
@@ -192,7 +186,7 @@ impl Constraint for Collision {
     fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), invar_sdk::Error> {
         let reach = self.d_safe + self.activation;
         let mut scratch = self.scratch.try_borrow_mut().map_err(|_| "rows re-entered")?;
-        scratch.start(f, &self.obstacles);
+        scratch.start(f, &self.shapes, &self.obstacles);
         for (p, (pair, row)) in self.pairs.iter().zip(out.iter_mut()).enumerate() {
             // Every field a supervisor reads (the Hessian is not: `has_hessian` is 0); out of
             // reach, the row stays inactive.
@@ -204,7 +198,7 @@ impl Constraint for Collision {
             row.gamma = self.gamma;
             row.scale = 1.0;
             row.y = [-self.activation, 0.0, 0.0];
-            let Some(w) = scratch.nearest(f, &self.shapes, &self.obstacles, pair, p, reach) else {
+            let Some(w) = scratch.nearest(&self.shapes, &self.obstacles, pair, p, reach) else {
                 continue;
             };
             let other = match &pair.other {

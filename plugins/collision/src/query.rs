@@ -1,28 +1,46 @@
 //! The distance of a pair at one tick: its nearest two shapes, found with lower bounds first
-//! and GJK started where the same shapes' last query ended.
+//! and GJK started where the same shapes' last query ended. A combination of shapes keeps a
+//! floor, a lower bound on its distance that falls each tick by how far its two shapes may
+//! have moved: while the floor is beyond reach, the combination costs no query and no bound.
 
 use crate::pairs::{Other, Pair};
 use invar_geometry::parry::shape::SharedShape;
-use invar_geometry::{BodyShape, BodyShapes, Bound, Convex, Obstacle, Witness, closest, closest_convex, gap};
+use invar_geometry::{
+    BodyShape, BodyShapes, Bound, Convex, Obstacle, Warm, Witness, closest, closest_convex, gap, moved,
+};
 use invar_sdk::Frame;
-use invar_sdk::abi::MAX_BODIES;
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use invar_sdk::state::{StateReader, StateWriter};
+use nalgebra::{Isometry3, Matrix3, Quaternion, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 /// An obstacle at the frame's time: pose, velocity and acceleration.
 pub(crate) type ObstacleState = (Isometry3<f64>, Vector3<f64>, Vector3<f64>);
 
+/// Queries look this far beyond a pair's reach (m): a combination found farther than the
+/// reach, but within this, keeps its distance as its floor, and later ticks skip it until it
+/// may have come within reach.
+const LOOKAHEAD: f64 = 0.1;
+
+/// Taken off every distance a floor is set from (m): GJK's tolerance, with room to spare.
+const FLOOR_MARGIN: f64 = 1e-9;
+
 /// What a tick computes once and every pair reads, and what one tick leaves for the next.
 pub(crate) struct Scratch {
-    /// Per chain body, whether its shapes' poses are this tick's (computed when a pair first
-    /// needs them).
-    fresh: [bool; MAX_BODIES],
+    /// Whether the poses below are a previous call's (else no shape's motion is known).
+    placed: bool,
     /// Per chain body, its shapes' world poses.
     shapes: Vec<Vec<Isometry3<f64>>>,
+    /// Per chain body, per shape, how far it may have moved since the previous call (m).
+    shape_moves: Vec<Vec<f64>>,
     /// Per obstacle the set uses, its state at the frame's time.
     pub(crate) obstacles: Vec<ObstacleState>,
-    /// Per pair, per combination of its shapes (row-major, the link's first), the normal of
-    /// its last witness: where the next query's GJK starts. The set's state.
-    pub(crate) normals: Vec<Vec<Option<Vector3<f64>>>>,
+    /// Per obstacle, how far it may have moved since the previous call (m).
+    obstacle_moves: Vec<f64>,
+    /// Per pair, per combination of its shapes (row-major, the link's first), where its last
+    /// query ended: where the next one's GJK starts.
+    warm: Vec<Vec<Warm>>,
+    /// Per pair, per combination, a lower bound on its distance at the latest poses (m; −∞
+    /// when none is known).
+    floors: Vec<Vec<f64>>,
     /// Per combination of the pair at hand, the lower bound on its distance.
     gaps: Vec<f64>,
 }
@@ -60,40 +78,53 @@ fn body_pose(f: &Frame, b: usize) -> Isometry3<f64> {
     )
 }
 
+/// Moves `at` to `new`, giving how far a shape of bound `bound` may have moved (infinite when
+/// `known` is false: no previous pose).
+fn move_to(at: &mut Isometry3<f64>, new: Isometry3<f64>, bound: &Bound, known: bool) -> f64 {
+    let m = if known { moved(bound, at, &new) } else { f64::INFINITY };
+    *at = new;
+    m
+}
+
 impl Scratch {
     /// Room for `pairs` over `shapes` and `obstacles`.
     pub(crate) fn new(shapes: &BodyShapes, obstacles: usize, pairs: &[Pair]) -> Scratch {
         let combinations = |p: &Pair| p.shapes.len() * p.other_shapes();
         Scratch {
-            fresh: [false; MAX_BODIES],
+            placed: false,
             shapes: shapes
                 .bodies
                 .iter()
                 .map(|b| vec![Isometry3::identity(); b.len()])
                 .collect(),
+            shape_moves: shapes.bodies.iter().map(|b| vec![f64::INFINITY; b.len()]).collect(),
             obstacles: vec![(Isometry3::identity(), Vector3::zeros(), Vector3::zeros()); obstacles],
-            normals: pairs.iter().map(|p| vec![None; combinations(p)]).collect(),
+            obstacle_moves: vec![f64::INFINITY; obstacles],
+            warm: pairs.iter().map(|p| vec![Warm::NONE; combinations(p)]).collect(),
+            floors: pairs.iter().map(|p| vec![f64::NEG_INFINITY; combinations(p)]).collect(),
             gaps: vec![0.0; pairs.iter().map(combinations).max().unwrap_or(0)],
         }
     }
 
-    /// Starts a tick at frame `f`: every obstacle's state; the bodies' poses as pairs need them.
-    pub(crate) fn start(&mut self, f: &Frame, obstacles: &[Obstacle]) {
-        self.fresh = [false; MAX_BODIES];
-        for (state, obstacle) in self.obstacles.iter_mut().zip(obstacles) {
-            *state = obstacle.at(f.time);
-        }
-    }
-
-    /// Makes body `b`'s shape poses this tick's.
-    fn place(&mut self, f: &Frame, shapes: &BodyShapes, b: usize) {
-        if !self.fresh[b] {
-            let body = body_pose(f, b);
-            for (at, shape) in self.shapes[b].iter_mut().zip(&shapes.bodies[b]) {
-                *at = body * shape.local;
+    /// Starts a call at frame `f`: every shape's pose and every obstacle's state, and how far
+    /// each moved since the previous call.
+    pub(crate) fn start(&mut self, f: &Frame, shapes: &BodyShapes, obstacles: &[Obstacle]) {
+        let known = self.placed;
+        for (b, (poses, moves)) in self.shapes.iter_mut().zip(&mut self.shape_moves).enumerate() {
+            if poses.is_empty() {
+                continue;
             }
-            self.fresh[b] = true;
+            let body = body_pose(f, b);
+            for ((at, m), shape) in poses.iter_mut().zip(moves.iter_mut()).zip(&shapes.bodies[b]) {
+                *m = move_to(at, body * shape.local, &shape.bound, known);
+            }
         }
+        for ((state, m), obstacle) in self.obstacles.iter_mut().zip(&mut self.obstacle_moves).zip(obstacles) {
+            let (at, v, a) = obstacle.at(f.time);
+            *m = move_to(&mut state.0, at, &obstacle.bound, known);
+            (state.1, state.2) = (v, a);
+        }
+        self.placed = true;
     }
 
     /// The witness of pair `p` (`pairs[p]`) closer than `reach` (m): point1 on the pair's link,
@@ -103,26 +134,25 @@ impl Scratch {
     /// queried at all.
     pub(crate) fn nearest(
         &mut self,
-        f: &Frame,
         shapes: &BodyShapes,
         obstacles: &[Obstacle],
         pair: &Pair,
         p: usize,
         reach: f64,
     ) -> Option<Witness> {
-        self.place(f, shapes, pair.body);
-        if let Other::Link { body, .. } = &pair.other {
-            self.place(f, shapes, *body);
-        }
         let Scratch {
             shapes: placed,
+            shape_moves,
             obstacles: states,
-            normals,
+            obstacle_moves,
+            warm,
+            floors,
             gaps,
             ..
         } = self;
-        let normals = &mut normals[p];
-        let (link_shapes, link_at) = (&shapes.bodies[pair.body], &placed[pair.body]);
+        let (warm, floors) = (&mut warm[p], &mut floors[p]);
+        let (link_shapes, link_at, link_moves) =
+            (&shapes.bodies[pair.body], &placed[pair.body], &shape_moves[pair.body]);
         let link = |i: usize| Placed::body(&link_shapes[pair.shapes[i]], &link_at[pair.shapes[i]]);
         let other = |j: usize| match &pair.other {
             Other::Obstacle(o) => Placed {
@@ -134,14 +164,26 @@ impl Scratch {
             Other::Link { body, shapes: idx } => Placed::body(&shapes.bodies[*body][idx[j]], &placed[*body][idx[j]]),
         };
         let (na, nb) = (pair.shapes.len(), pair.other_shapes());
-        // Combination k = i · nb + j: link shape i against the other side's shape j.
+        // Combination k = i · nb + j: link shape i against the other side's shape j. Its lower
+        // bound: the floor less the two shapes' motion, and, unless that is beyond reach
+        // already, the bounds' gap.
+        let other_moved = |j: usize| match &pair.other {
+            Other::Obstacle(o) => obstacle_moves[*o],
+            Other::Link { body, shapes: idx } => shape_moves[*body][idx[j]],
+        };
         let mut first = None;
         let mut k = 0;
         for i in 0..na {
-            let a = link(i);
+            let moved = link_moves[pair.shapes[i]];
             for j in 0..nb {
-                let b = other(j);
-                gaps[k] = gap(a.bound, a.at, b.bound, b.at);
+                let floor = floors[k] - (moved + other_moved(j));
+                gaps[k] = if floor > reach {
+                    floor
+                } else {
+                    let (a, b) = (link(i), other(j));
+                    gap(a.bound, a.at, b.bound, b.at).max(floor)
+                };
+                floors[k] = gaps[k];
                 if gaps[k] <= reach && first.is_none_or(|(_, _, best)| gaps[k] < best) {
                     first = Some((i, j, gaps[k]));
                 }
@@ -158,16 +200,75 @@ impl Scratch {
             }
             let (a, b) = (link(i), other(j));
             let w = match (a.convex, b.convex) {
-                (Some(ca), Some(cb)) => closest_convex(ca, a.at, cb, b.at, reach, normals[k].as_ref()),
-                _ => closest(&*a.shape.0, a.at, &*b.shape.0, b.at, reach),
+                (Some(ca), Some(cb)) => closest_convex(ca, a.at, cb, b.at, reach + LOOKAHEAD, &mut warm[k]),
+                _ => closest(&*a.shape.0, a.at, &*b.shape.0, b.at, reach + LOOKAHEAD),
             };
-            if let Some(w) = w {
-                normals[k] = Some(w.normal);
-                if nearest.is_none_or(|n| w.distance < n.distance) {
-                    nearest = Some(w);
-                }
+            let Some(w) = w else { continue };
+            floors[k] = floors[k].max(w.distance - FLOOR_MARGIN);
+            if w.distance <= reach && nearest.is_none_or(|n| w.distance < n.distance) {
+                nearest = Some(w);
             }
         }
         nearest
+    }
+
+    /// Writes what the next call starts from: each combination's GJK start and floor, and the
+    /// poses the shapes' motion is measured from.
+    pub(crate) fn save(&self, w: &mut StateWriter) {
+        for start in self.warm.iter().flatten() {
+            for v in start.values() {
+                w.f64(v);
+            }
+        }
+        for &floor in self.floors.iter().flatten() {
+            w.f64(floor);
+        }
+        w.u64(u64::from(self.placed));
+        for at in self.shapes.iter().flatten().chain(self.obstacles.iter().map(|s| &s.0)) {
+            let (t, q) = (at.translation.vector, at.rotation.coords);
+            for v in [t.x, t.y, t.z, q.x, q.y, q.z, q.w] {
+                w.f64(v);
+            }
+        }
+    }
+
+    /// Reads what [`Scratch::save`] wrote, refusing numbers that are not a start, a floor or a
+    /// pose.
+    pub(crate) fn load(&mut self, r: &mut StateReader) -> Result<(), Option<String>> {
+        for start in self.warm.iter_mut().flatten() {
+            let mut v = [0.0; Warm::VALUES];
+            for x in &mut v {
+                *x = r.f64()?;
+            }
+            *start = Warm::from_values(&v).ok_or_else(|| Some("a GJK start out of range".to_string()))?;
+        }
+        for floor in self.floors.iter_mut().flatten() {
+            *floor = r.f64()?;
+            if floor.is_nan() || *floor == f64::INFINITY {
+                return Err(Some(format!("a distance floor of {floor} m")));
+            }
+        }
+        self.placed = match r.u64()? {
+            0 => false,
+            1 => true,
+            n => return Err(Some(format!("a placed flag of {n}"))),
+        };
+        let Scratch { shapes, obstacles, .. } = self;
+        for at in shapes
+            .iter_mut()
+            .flatten()
+            .chain(obstacles.iter_mut().map(|s| &mut s.0))
+        {
+            let mut v = [0.0; 7];
+            for x in &mut v {
+                *x = r.f64()?;
+            }
+            let q = Quaternion::new(v[6], v[3], v[4], v[5]);
+            if v.iter().any(|x| !x.is_finite()) || (q.norm() - 1.0).abs() > 1e-6 {
+                return Err(Some("a shape's pose that is not one".to_string()));
+            }
+            *at = Isometry3::from_parts(Translation3::new(v[0], v[1], v[2]), UnitQuaternion::new_unchecked(q));
+        }
+        Ok(())
     }
 }

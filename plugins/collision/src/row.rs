@@ -2,7 +2,7 @@
 //! of the witness points taken as material points for the instant.
 
 use invar_geometry::Witness;
-use invar_sdk::kinematics::{point_jacobian, point_jdot_qdot};
+use invar_sdk::kinematics::{PointMotion, dot, point_motion};
 use invar_sdk::{AbiRow, Frame, MAX_DOF};
 use nalgebra::Vector3;
 
@@ -14,23 +14,8 @@ pub(crate) enum Motion {
     Body(usize),
 }
 
-/// The velocity (J q̇), Jacobian columns and J̇q̇ of `p` fixed to `body`.
-fn point(
-    f: &Frame,
-    body: usize,
-    p: &Vector3<f64>,
-    prismatic: &[bool; MAX_DOF],
-) -> (Vector3<f64>, [Vector3<f64>; MAX_DOF], Vector3<f64>) {
-    let p: [f64; 3] = (*p).into();
-    let j = point_jacobian(f, body, &p, prismatic);
-    let cols: [Vector3<f64>; MAX_DOF] = std::array::from_fn(|k| Vector3::new(j[0][k], j[1][k], j[2][k]));
-    let n = (f.dof as usize).min(MAX_DOF);
-    let v = (0..n).map(|k| cols[k] * f.qd[k]).sum();
-    (v, cols, Vector3::from(point_jdot_qdot(f, body, &p, prismatic)))
-}
-
 /// Writes the row of a pair at `distance` `w` into `row` (whose degree, unit, γ and scale are
-/// set): the link is chain body `body`, the other side moves as `other`.
+/// set, and whose `a` is zero): the link is chain body `body`, the other side moves as `other`.
 pub(crate) fn write(
     row: &mut AbiRow,
     f: &Frame,
@@ -40,21 +25,25 @@ pub(crate) fn write(
     other: Motion,
     prismatic: &[bool; MAX_DOF],
 ) {
-    let n = (f.dof as usize).min(MAX_DOF);
-    let (v_p, cols, acc_p) = point(f, body, &w.point1, prismatic);
+    let normal: [f64; 3] = w.normal.into();
+    let link = point_motion(f, body, &w.point1.into(), prismatic);
     let (v_o, acc_o) = match other {
-        Motion::Given(v, a) => (v, a),
+        Motion::Given(v, a) => (v.into(), a.into()),
         Motion::Body(b) => {
-            let (v, cols_o, acc) = point(f, b, &w.point2, prismatic);
-            for k in 0..n {
-                row.a[k] += w.normal.dot(&cols_o[k]);
-            }
-            (v, acc)
+            let o = point_motion(f, b, &w.point2.into(), prismatic);
+            add_columns(row, &normal, &o, 1.0);
+            (o.velocity, o.jdot_qdot)
         }
     };
-    for k in 0..n {
-        row.a[k] -= w.normal.dot(&cols[k]);
+    add_columns(row, &normal, &link, -1.0);
+    let relative = |p: [f64; 3], o: [f64; 3]| [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
+    row.y = [d_safe - w.distance, -dot(&normal, &relative(link.velocity, v_o)), 0.0];
+    row.b = -dot(&normal, &relative(link.jdot_qdot, acc_o));
+}
+
+/// Adds `sign` nᵀJ of the point `p` to the row's `a`, over the joints that move it.
+fn add_columns(row: &mut AbiRow, n: &[f64; 3], p: &PointMotion, sign: f64) {
+    for (a, c) in row.a.iter_mut().zip(&p.columns).take(p.moving) {
+        *a += sign * dot(n, c);
     }
-    row.y = [d_safe - w.distance, -w.normal.dot(&(v_p - v_o)), 0.0];
-    row.b = -w.normal.dot(&(acc_p - acc_o));
 }

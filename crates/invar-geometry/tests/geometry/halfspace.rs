@@ -85,7 +85,7 @@ fn the_fast_queries_agree_with_parry_s() {
     for shapes in &world.bodies.bodies {
         for s in shapes {
             let a = s.convex.as_ref().expect("link shapes are convex");
-            assert!(matches!(a, Convex::Hull(_) | Convex::Other(_)));
+            assert!(matches!(a, Convex::Hull(_) | Convex::Rounded { .. } | Convex::Other(_)));
             for o in &world.obstacles {
                 let b = o.convex.as_ref().unwrap();
                 for _ in 0..50 {
@@ -98,7 +98,8 @@ fn the_fast_queries_agree_with_parry_s() {
                         3.0 * rnd(),
                     );
                     let (op, _, _) = o.at(0.0);
-                    let fast = closest_convex(a, &at, b, &op, 0.5, None);
+                    let mut cold = invar_geometry::Warm::NONE;
+                    let fast = closest_convex(a, &at, b, &op, 0.5, &mut cold);
                     let slow = closest(&*s.shape.0, &at, &*o.shape.0, &op, 0.5);
                     match (fast, slow) {
                         (Some(f), Some(w)) => {

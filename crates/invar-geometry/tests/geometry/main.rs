@@ -2,3 +2,5 @@
 
 mod halfspace;
 mod obstacles;
+mod travel;
+mod warm;
