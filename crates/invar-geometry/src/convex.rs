@@ -270,12 +270,12 @@ pub fn closest_convex(
                     &mut simplex,
                 ) {
                     Gjk::Beyond => return None,
-                    Gjk::Found(mut c) if c.dist > CORE_CONTACT => {
-                        c.point1 += c.normal1 * r1;
-                        c.point2 += c.normal2 * r2;
-                        c.dist -= r1 + r2;
-                        Some(c)
-                    }
+                    Gjk::Found(c) if c.dist > CORE_CONTACT => Some(Near {
+                        point1: c.point1 + c.normal1 * r1,
+                        point2: c.point2 - c.normal1 * r2,
+                        normal1: c.normal1,
+                        dist: c.dist - r1 - r2,
+                    }),
                     Gjk::Found(_) | Gjk::Inside => None,
                 }
             } else {
@@ -298,12 +298,17 @@ pub fn closest_convex(
                         Gjk::Inside => {
                             let (point1, point2_1, normal1) = EPA::new().closest_points(&pos12, &g1, &g2, &simplex)?;
                             vertices = [g1.vertex(), g2.vertex()];
-                            contact(&pos12, point1, point2_1, normal1)
+                            Near::new(point1, point2_1, normal1)
                         }
                     }
                 }
             };
-            let w = witness(c, &pa_, &pb_);
+            let w = Witness {
+                distance: c.dist,
+                point1: vec_from_parry(pa_ * c.point1),
+                point2: vec_from_parry(pa_ * c.point2),
+                normal: -vec_from_parry(pa_.rotation * c.normal1),
+            };
             keep(warm, &simplex, &pos12, cores, w.normal);
             warm.vertices = vertices;
             return Some(w);
@@ -319,7 +324,7 @@ enum Gjk {
     /// The shapes are farther apart than asked.
     Beyond,
     /// The closest points (the simplex holds what GJK ended with).
-    Found(Contact),
+    Found(Near),
     /// The shapes overlap: the simplex encloses the origin (EPA's start).
     Inside,
 }
@@ -354,19 +359,34 @@ fn gjk_from(
         simplex.reset(CsoPoint::from_shapes(pos12, g1, g2, dir.unwrap_or(Vector::X)));
     }
     match gjk::closest_points(pos12, g1, g2, max_distance, true, simplex) {
-        GJKResult::ClosestPoints(p1, p2, n) => Gjk::Found(contact(pos12, p1, p2, n)),
+        GJKResult::ClosestPoints(p1, p2, n) => Gjk::Found(Near::new(p1, p2, n)),
         GJKResult::Intersection => Gjk::Inside,
         _ => Gjk::Beyond,
     }
 }
 
-/// The contact of GJK's or EPA's closest points (`point2_1` in the first shape's frame, the
-/// normal out of the first shape).
-fn contact(pos12: &Pose, point1: Vector, point2_1: Vector, normal1: Vector) -> Contact {
-    let dist = (point2_1 - point1).dot(normal1);
-    let point2 = pos12.inverse_transform_point(point2_1);
-    let normal2 = pos12.rotation.inverse() * -normal1;
-    Contact::new(point1, point2, normal1, normal2, dist)
+/// GJK's or EPA's closest points, all in the first shape's frame.
+struct Near {
+    /// On the first shape.
+    point1: Vector,
+    /// On the second shape.
+    point2: Vector,
+    /// Out of the first shape, toward the second.
+    normal1: Vector,
+    /// The signed distance along `normal1`.
+    dist: f64,
+}
+
+impl Near {
+    /// From the points and the normal.
+    fn new(point1: Vector, point2: Vector, normal1: Vector) -> Near {
+        Near {
+            point1,
+            point2,
+            normal1,
+            dist: (point2 - point1).dot(normal1),
+        }
+    }
 }
 
 /// Keeps the answer's `simplex` (of the cores when `cores`) and `normal` in `warm`.

@@ -46,7 +46,7 @@ mod query;
 mod row;
 
 use invar_geometry::{BodyShapes, Obstacle, World};
-use invar_sdk::kinematics::prismatic_joints;
+use invar_sdk::kinematics::{ChainMotion, prismatic_joints};
 use invar_sdk::state::{StateReader, StateWriter};
 use invar_sdk::{AbiRow, Constraint, ConstraintPlugin, Context, Frame, MAX_DOF, Supervised, fields};
 use pairs::{Other, Pair};
@@ -187,6 +187,8 @@ impl Constraint for Collision {
         let reach = self.d_safe + self.activation;
         let mut scratch = self.scratch.try_borrow_mut().map_err(|_| "rows re-entered")?;
         scratch.start(f, &self.shapes, &self.obstacles);
+        // The chain's motion, once the first row in reach needs it.
+        let mut motion = None;
         for (p, (pair, row)) in self.pairs.iter().zip(out.iter_mut()).enumerate() {
             // Every field a supervisor reads (the Hessian is not: `has_hessian` is 0); out of
             // reach, the row stays inactive.
@@ -208,7 +210,8 @@ impl Constraint for Collision {
                 }
                 Other::Link { body, .. } => row::Motion::Body(*body),
             };
-            row::write(row, f, self.d_safe, &w, pair.body, other, &self.prismatic);
+            let motion = motion.get_or_insert_with(|| ChainMotion::new(f, &self.prismatic));
+            row::write(row, f, motion, self.d_safe, &w, pair.body, other, &self.prismatic);
         }
         Ok(())
     }

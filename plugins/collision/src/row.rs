@@ -2,7 +2,7 @@
 //! of the witness points taken as material points for the instant.
 
 use invar_geometry::Witness;
-use invar_sdk::kinematics::{PointMotion, dot, point_motion};
+use invar_sdk::kinematics::{ChainMotion, PointRates, add_projected_jacobian, dot};
 use invar_sdk::{AbiRow, Frame, MAX_DOF};
 use nalgebra::Vector3;
 
@@ -15,10 +15,13 @@ pub(crate) enum Motion {
 }
 
 /// Writes the row of a pair at `distance` `w` into `row` (whose degree, unit, γ and scale are
-/// set, and whose `a` is zero): the link is chain body `body`, the other side moves as `other`.
+/// set, and whose `a` is zero): the link is chain body `body`, the other side moves as `other`;
+/// `motion` is the chain's at `f`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn write(
     row: &mut AbiRow,
     f: &Frame,
+    motion: &ChainMotion,
     d_safe: f64,
     w: &Witness,
     body: usize,
@@ -26,24 +29,25 @@ pub(crate) fn write(
     prismatic: &[bool; MAX_DOF],
 ) {
     let normal: [f64; 3] = w.normal.into();
-    let link = point_motion(f, body, &w.point1.into(), prismatic);
-    let (v_o, acc_o) = match other {
-        Motion::Given(v, a) => (v.into(), a.into()),
+    let (p, n) = (w.point1.into(), row.a.len());
+    let link = motion.point(f, body, &p);
+    add_projected_jacobian(f, body, &p, &normal, -1.0, prismatic, &mut row.a[..n]);
+    let other = match other {
+        Motion::Given(v, a) => PointRates {
+            velocity: v.into(),
+            jdot_qdot: a.into(),
+        },
         Motion::Body(b) => {
-            let o = point_motion(f, b, &w.point2.into(), prismatic);
-            add_columns(row, &normal, &o, 1.0);
-            (o.velocity, o.jdot_qdot)
+            let p = w.point2.into();
+            add_projected_jacobian(f, b, &p, &normal, 1.0, prismatic, &mut row.a[..n]);
+            motion.point(f, b, &p)
         }
     };
-    add_columns(row, &normal, &link, -1.0);
     let relative = |p: [f64; 3], o: [f64; 3]| [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
-    row.y = [d_safe - w.distance, -dot(&normal, &relative(link.velocity, v_o)), 0.0];
-    row.b = -dot(&normal, &relative(link.jdot_qdot, acc_o));
-}
-
-/// Adds `sign` nᵀJ of the point `p` to the row's `a`, over the joints that move it.
-fn add_columns(row: &mut AbiRow, n: &[f64; 3], p: &PointMotion, sign: f64) {
-    for (a, c) in row.a.iter_mut().zip(&p.columns).take(p.moving) {
-        *a += sign * dot(n, c);
-    }
+    row.y = [
+        d_safe - w.distance,
+        -dot(&normal, &relative(link.velocity, other.velocity)),
+        0.0,
+    ];
+    row.b = -dot(&normal, &relative(link.jdot_qdot, other.jdot_qdot));
 }
