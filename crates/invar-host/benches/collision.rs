@@ -10,58 +10,15 @@
 //! - `scenes/panda_self_collision.toml`, the arm's 36 pairs of its own links, from t = 0.3 s
 //!   (the fingers near panda_link2, the rows binding).
 
+#[path = "../tests/support/panda_collision.rs"]
+mod panda_collision;
+
 use criterion::{Criterion, criterion_group, criterion_main};
-use invar_host::{RunOptions, Scene, Simulation};
 use invar_plugin_collision::{Collision, Config};
-use invar_sdk::abi::{AbiRow, CreateInfo, Frame, MAX_DOF, MAX_ROWS};
-use invar_sdk::{Constraint, Context, Supervised};
+use invar_sdk::Constraint;
+use invar_sdk::abi::{AbiRow, Frame, MAX_ROWS};
+use panda_collision::{frames, own_links, set};
 use std::hint::black_box;
-
-unsafe extern "C" fn no_log(_: *mut std::ffi::c_void, _: u32, _: *const u8, _: usize) {}
-
-/// Scene `name`'s text and path, and 200 consecutive frames from tick `from`.
-fn frames(name: &str, from: usize) -> (String, String, Vec<Frame>) {
-    let path = format!("{}/../../scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    let scene = Scene::load(&path).unwrap();
-    let mut sim = Simulation::new(&scene, &RunOptions::default()).unwrap();
-    for _ in 0..from {
-        sim.step();
-    }
-    let frames = (0..200)
-        .map(|_| {
-            sim.step();
-            *sim.frame()
-        })
-        .collect();
-    (text, path, frames)
-}
-
-/// The set of `config` on the Panda of the scene `text` at `path`.
-fn set(text: &str, path: &str, config: Config) -> Collision {
-    let info = CreateInfo {
-        dt: 0.0005,
-        dof: 7,
-        inputs: 7,
-        supervised: Supervised::Joints as u32,
-        row_offset: 0,
-        joint_lower: [-3.0; MAX_DOF],
-        joint_upper: [3.0; MAX_DOF],
-        joint_velocity: [2.0; MAX_DOF],
-        joint_effort: [87.0; MAX_DOF],
-        joint_prismatic: [0; MAX_DOF],
-        log: no_log,
-        log_context: std::ptr::null_mut(),
-        scene: text.as_ptr(),
-        scene_len: text.len(),
-        scene_path: path.as_ptr(),
-        scene_path_len: path.len(),
-    };
-    // SAFETY: the scene pointers are `text` and `path`, alive for the call (the set copies
-    // what it keeps).
-    let ctx = unsafe { Context::new(info) };
-    Collision::create(config, &ctx).unwrap()
-}
 
 /// Benchmarks `set`'s rows over `frames`, cycling.
 fn cycle(c: &mut Criterion, label: &str, set: &Collision, frames: &[Frame]) {
@@ -104,7 +61,7 @@ fn bench(c: &mut Criterion) {
         obstacles: None,
         self_collision: None,
     };
-    let (text, path, near) = frames("panda_obstacles", 3300);
+    let (text, path, near) = frames("panda_obstacles", 3300, 200);
     // The same ticks with the arm 10 m up: every link far from the table, the box and the ball.
     let far: Vec<Frame> = near
         .iter()
@@ -121,16 +78,8 @@ fn bench(c: &mut Criterion) {
         assert_eq!(set.row_names().len(), 24);
         cycle(c, &format!("8 links x 3 obstacles, {label}"), &set, frames);
     }
-    let (text, path, folding) = frames("panda_self_collision", 600);
-    let own = Config {
-        d_safe: 0.01,
-        gamma: -5.0,
-        activation: Some(0.1),
-        links: None,
-        obstacles: None,
-        self_collision: Some(true),
-    };
-    let set = set(&text, &path, own);
+    let (text, path, folding) = frames("panda_self_collision", 600, 200);
+    let set = set(&text, &path, own_links());
     assert_eq!(set.row_names().len(), 36);
     cycle(c, "36 pairs of the arm's own links, folding", &set, &folding);
 }
