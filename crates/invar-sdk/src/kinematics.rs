@@ -77,23 +77,6 @@ pub struct PointRates {
     pub jdot_qdot: [f64; 3],
 }
 
-/// Adds `s` nᵀJ of the world point `p` fixed to body `body` to `a` (one entry per joint that
-/// moves the body; the rest are left): the row a distance along the unit `n` gets from `p`,
-/// without storing J.
-pub fn add_projected_jacobian(
-    frame: &Frame,
-    body: usize,
-    p: &[f64; 3],
-    n: &[f64; 3],
-    s: f64,
-    prismatic: &[bool; MAX_DOF],
-    a: &mut [f64],
-) {
-    for (k, a) in a.iter_mut().enumerate().take(moving(frame, body)) {
-        *a += s * dot(n, &column(frame, k, p, prismatic));
-    }
-}
-
 /// The chain's motion at one frame, per body b (moved by joints 0 … b − 1): its angular
 /// velocity ω, the term c with v(p) = ω × p + c for every world point p fixed to it, and their
 /// rates at q̈ = 0, from one pass over the joints. A point's velocity and J̇q̇ then cost a few
@@ -112,6 +95,10 @@ pub struct ChainMotion {
     omega_rate: [[f64; 3]; MAX_BODIES],
     /// Per body, ċ at q̈ = 0.
     offset_rate: [[f64; 3]; MAX_BODIES],
+    /// Per joint, oₖ × zₖ (revolute) or zero (prismatic).
+    moment: [[f64; 3]; MAX_DOF],
+    /// Per joint, whether it is prismatic.
+    prismatic: [bool; MAX_DOF],
 }
 
 /// a + s b.
@@ -132,6 +119,8 @@ impl ChainMotion {
             offset: [[0.0; 3]; MAX_BODIES],
             omega_rate: [[0.0; 3]; MAX_BODIES],
             offset_rate: [[0.0; 3]; MAX_BODIES],
+            moment: [[0.0; 3]; MAX_DOF],
+            prismatic: *prismatic,
         };
         let n = (frame.dof as usize).min(MAX_DOF);
         for k in 0..n {
@@ -147,7 +136,8 @@ impl ChainMotion {
                 let o_rate = add(&cross(&w, o), &c);
                 m.omega[k + 1] = add_scaled(&w, q, z);
                 m.omega_rate[k + 1] = add_scaled(&m.omega_rate[k], q, &z_rate);
-                m.offset[k + 1] = add_scaled(&c, q, &cross(o, z));
+                m.moment[k] = cross(o, z);
+                m.offset[k + 1] = add_scaled(&c, q, &m.moment[k]);
                 let rate = add(&cross(&o_rate, z), &cross(o, &z_rate));
                 m.offset_rate[k + 1] = add_scaled(&m.offset_rate[k], q, &rate);
             }
@@ -166,6 +156,31 @@ impl ChainMotion {
             &self.offset_rate[b],
         );
         PointRates { velocity, jdot_qdot }
+    }
+
+    /// Adds `s` nᵀJ of the world point `p` fixed to body `body` to `a` (one entry per joint
+    /// that moves the body; the rest are left): the row a distance along the unit `n` gets
+    /// from `p`, without storing J. For a revolute joint nᵀ(zₖ × (p − oₖ)) = zₖ · (p × n) +
+    /// n · (oₖ × zₖ), two dot products with p × n formed once.
+    pub fn add_projected_jacobian(
+        &self,
+        frame: &Frame,
+        body: usize,
+        p: &[f64; 3],
+        n: &[f64; 3],
+        s: f64,
+        a: &mut [f64],
+    ) {
+        let m = cross(p, n);
+        for (k, a) in a.iter_mut().enumerate().take(moving(frame, body)) {
+            let z = &frame.joint_axis[k];
+            let along = if self.prismatic[k] {
+                dot(z, n)
+            } else {
+                dot(z, &m) + dot(n, &self.moment[k])
+            };
+            *a += s * along;
+        }
     }
 }
 
@@ -345,10 +360,11 @@ mod tests {
         let (q, qd) = ([0.4, -0.9, 0.15, 1.3], [0.7, -1.1, 0.4, 1.6]);
         for body in 1..=4 {
             let (f, p) = spatial(q, qd, body);
-            let m = ChainMotion::new(&f, &prismatic).point(&f, body, &p);
+            let motion = ChainMotion::new(&f, &prismatic);
+            let m = motion.point(&f, body, &p);
             let n = [0.48, -0.6, 0.64];
             let mut projected = [0.5; 6];
-            add_projected_jacobian(&f, body, &p, &n, -2.0, &prismatic, &mut projected);
+            motion.add_projected_jacobian(&f, body, &p, &n, -2.0, &mut projected);
             assert!(
                 projected[body..].iter().all(|&x| x == 0.5),
                 "joints that do not move the body: {projected:?}"

@@ -211,7 +211,7 @@ impl Constraint for Collision {
                 Other::Link { body, .. } => row::Motion::Body(*body),
             };
             let motion = motion.get_or_insert_with(|| ChainMotion::new(f, &self.prismatic));
-            row::write(row, f, motion, self.d_safe, &w, pair.body, other, &self.prismatic);
+            row::write(row, f, motion, self.d_safe, &w, pair.body, other);
         }
         Ok(())
     }

@@ -171,34 +171,38 @@ impl Scratch {
             Other::Obstacle(o) => obstacle_moves[*o],
             Other::Link { body, shapes: idx } => shape_moves[*body][idx[j]],
         };
-        let mut first = None;
+        let mut first: Option<(usize, f64)> = None;
         let mut k = 0;
         for i in 0..na {
             let moved = link_moves[pair.shapes[i]];
             for j in 0..nb {
                 let floor = floors[k] - (moved + other_moved(j));
-                gaps[k] = if floor > reach {
+                let lower = if floor > reach {
                     floor
                 } else {
                     let (a, b) = (link(i), other(j));
                     gap(a.bound, a.at, b.bound, b.at).max(floor)
                 };
-                floors[k] = gaps[k];
-                if gaps[k] <= reach && first.is_none_or(|(_, _, best)| gaps[k] < best) {
-                    first = Some((i, j, gaps[k]));
+                (gaps[k], floors[k]) = (lower, lower);
+                if lower <= reach && first.is_none_or(|(_, best)| lower < best) {
+                    first = Some((k, lower));
                 }
                 k += 1;
             }
         }
-        let (fi, fj, _) = first?;
+        let (first, _) = first?;
         let mut nearest: Option<Witness> = None;
-        let all = (0..na).flat_map(|i| (0..nb).map(move |j| (i, j)));
-        for (i, j) in std::iter::once((fi, fj)).chain(all.filter(|&c| c != (fi, fj))) {
-            let k = i * nb + j;
+        for step in 0..na * nb {
+            // The combination with the nearest bounds first, then the others in order.
+            let k = match step {
+                0 => first,
+                s if s <= first => s - 1,
+                s => s,
+            };
             if gaps[k] > nearest.map_or(reach, |w| w.distance.min(reach)) {
                 continue;
             }
-            let (a, b) = (link(i), other(j));
+            let (a, b) = (link(k / nb), other(k % nb));
             let w = match (a.convex, b.convex) {
                 (Some(ca), Some(cb)) => closest_convex(ca, a.at, cb, b.at, reach + LOOKAHEAD, &mut warm[k]),
                 _ => closest(&*a.shape.0, a.at, &*b.shape.0, b.at, reach + LOOKAHEAD),

@@ -2,8 +2,8 @@
 //! of the witness points taken as material points for the instant.
 
 use invar_geometry::Witness;
-use invar_sdk::kinematics::{ChainMotion, PointRates, add_projected_jacobian, dot};
-use invar_sdk::{AbiRow, Frame, MAX_DOF};
+use invar_sdk::kinematics::{ChainMotion, PointRates, dot};
+use invar_sdk::{AbiRow, Frame};
 use nalgebra::Vector3;
 
 /// How the other side of a pair moves at its witness point.
@@ -17,7 +17,6 @@ pub(crate) enum Motion {
 /// Writes the row of a pair at `distance` `w` into `row` (whose degree, unit, γ and scale are
 /// set, and whose `a` is zero): the link is chain body `body`, the other side moves as `other`;
 /// `motion` is the chain's at `f`.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn write(
     row: &mut AbiRow,
     f: &Frame,
@@ -26,12 +25,11 @@ pub(crate) fn write(
     w: &Witness,
     body: usize,
     other: Motion,
-    prismatic: &[bool; MAX_DOF],
 ) {
     let normal: [f64; 3] = w.normal.into();
     let (p, n) = (w.point1.into(), row.a.len());
     let link = motion.point(f, body, &p);
-    add_projected_jacobian(f, body, &p, &normal, -1.0, prismatic, &mut row.a[..n]);
+    motion.add_projected_jacobian(f, body, &p, &normal, -1.0, &mut row.a[..n]);
     let other = match other {
         Motion::Given(v, a) => PointRates {
             velocity: v.into(),
@@ -39,7 +37,7 @@ pub(crate) fn write(
         },
         Motion::Body(b) => {
             let p = w.point2.into();
-            add_projected_jacobian(f, b, &p, &normal, 1.0, prismatic, &mut row.a[..n]);
+            motion.add_projected_jacobian(f, b, &p, &normal, 1.0, &mut row.a[..n]);
             motion.point(f, b, &p)
         }
     };
