@@ -1,7 +1,9 @@
 //! The distance between the robot and the scene's obstacles, and between the arm's own links
 //! (`[self_collision]`), measured on the plant's true link poses after every plant step with
 //! parry3d, independently of any constraint plugin: per chain body and obstacle, and per pair
-//! of links, its minimum over the run; and the deepest contact rapier found. The plant is given
+//! of links, its minimum over the run; and the deepest contact rapier found. A pair of shapes
+//! is queried only when its bounds' gap (a lower bound on its distance) is below the pair's
+//! minimum so far: the minima are those of querying every pair every step. The plant is given
 //! as what is measured of it: its time, its bodies' poses and its deepest contact.
 
 use invar_geometry::{BodyShapes, Obstacle, SelfPair, closest, gap};
@@ -30,7 +32,7 @@ pub(crate) struct ClearanceStats {
     pub(crate) max_penetration: Option<f64>,
 }
 
-/// Beyond this distance (m) a pair is still measured exactly: every pair, every step.
+/// The queries' reach (m): within it a distance is measured exactly.
 const FAR: f64 = 1e3;
 
 impl Clearance {
@@ -77,16 +79,22 @@ impl Clearance {
         penetration: Option<f64>,
         stats: &mut ClearanceStats,
     ) {
+        // A shape whose bounds are no nearer the obstacle than the pair's minimum so far cannot
+        // lower it and is not queried.
         for (p, (b, o, _)) in self.pairs.iter().enumerate() {
             let body = body_pose(*b);
             let (pose, _, _) = self.obstacles[*o].at(t);
             let obstacle = &self.obstacles[*o];
             for s in &self.bodies.bodies[*b] {
                 let at = body * s.local;
+                let min = &mut stats.min[p];
+                if gap(&s.bound, &at, &obstacle.bound, &pose) >= min.0 {
+                    continue;
+                }
                 if let Some(w) = closest(&*s.shape.0, &at, &*obstacle.shape.0, &pose, FAR)
-                    && w.distance < stats.min[p].0
+                    && w.distance < min.0
                 {
-                    stats.min[p] = (w.distance, t);
+                    *min = (w.distance, t);
                 }
             }
         }
