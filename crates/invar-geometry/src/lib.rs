@@ -36,5 +36,5 @@ pub use obstacle::{Obstacle, ObstacleSpec};
 pub use parry3d_f64 as parry;
 pub use self_pairs::{SelfCollisionSpec, SelfPair, self_pairs};
 pub use shape::shape_for;
-pub use travel::moved;
+pub use travel::{body_moved, moved, reach_from_origin};
 pub use world::{World, WorldTables};

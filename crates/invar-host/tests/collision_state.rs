@@ -1,5 +1,5 @@
 //! The collision set keeps state from tick to tick (each query's GJK start, each combination's
-//! distance floor, the poses its shapes' motion is measured from). Its rows along a run agree
+//! distance floor, the placements its shapes' motion is measured from). Its rows along a run agree
 //! with the same set's rows computed from no state at every tick (every floor unknown, every
 //! query cold): the same pairs in reach, the same distances. Its own test binary: the plugin
 //! linked as a library brings its allocation counter.

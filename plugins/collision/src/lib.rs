@@ -23,13 +23,15 @@
 //! with parry's own queries on the plant's true poses.
 //!
 //! A pair farther than `d_safe + activation` writes an inactive row (y = −activation, a = 0), so
-//! the row count is fixed and nothing allocates per tick. Each tick computes every shape's pose
-//! and every obstacle's once, and how far each may have moved since the previous tick; each
-//! combination of shapes keeps a floor under its distance (its last distance, queried up to
-//! 0.1 m beyond reach, or its bounds' gap), lowered each tick by the two shapes' motion. While
-//! the floor is beyond reach the combination costs a subtraction and a comparison; otherwise
-//! its bounding volumes are compared before any query. Starts, floors and the poses they are
-//! measured from are the plugin's state, kept in snapshots too.
+//! the row count is fixed and nothing allocates per tick. Each tick computes how far each link's
+//! shapes may have moved since the previous tick, from the link's placement in the two frames
+//! (`invar_geometry::body_moved`), and every obstacle's pose and motion; each combination of
+//! shapes keeps a floor under its distance (its last distance, queried up to 0.1 m beyond
+//! reach, or its bounds' gap), lowered each tick by the two shapes' motion. While the floor is
+//! beyond reach the combination costs a subtraction and a comparison (and its link's shapes
+//! are not even posed); otherwise its bounding volumes are compared before any query. Starts,
+//! floors and the placements they are measured from are the plugin's state, kept in snapshots
+//! too.
 //!
 //! ```toml
 //! [plugins.config]
@@ -115,8 +117,8 @@ fn checked(c: &Config) -> Result<f64, invar_sdk::Error> {
 
 impl Constraint for Collision {
     /// The state is where each pair's next GJK queries start (their last simplices, normals
-    /// and hull vertices), each combination's distance floor, and the poses its shapes' motion
-    /// is measured from: it changes a distance only within GJK's tolerance, and a snapshot
+    /// and hull vertices), each combination's distance floor, and the placements its shapes'
+    /// motion is measured from: it changes a distance only within GJK's tolerance, and a snapshot
     /// keeps it so that a restored run repeats bit for bit.
     fn save_state(&self, out: &mut Vec<u8>) -> Result<(), Option<String>> {
         let scratch = self
@@ -186,7 +188,7 @@ impl Constraint for Collision {
     fn rows(&self, f: &Frame, out: &mut [AbiRow]) -> Result<(), invar_sdk::Error> {
         let reach = self.d_safe + self.activation;
         let mut scratch = self.scratch.try_borrow_mut().map_err(|_| "rows re-entered")?;
-        scratch.start(f, &self.shapes, &self.obstacles);
+        scratch.start(f, &self.obstacles);
         // The chain's motion, once the first row in reach needs it.
         let mut motion = None;
         for (p, (pair, row)) in self.pairs.iter().zip(out.iter_mut()).enumerate() {
@@ -200,7 +202,7 @@ impl Constraint for Collision {
             row.gamma = self.gamma;
             row.scale = 1.0;
             row.y = [-self.activation, 0.0, 0.0];
-            let Some(w) = scratch.nearest(&self.shapes, &self.obstacles, pair, p, reach) else {
+            let Some(w) = scratch.nearest(f, &self.shapes, &self.obstacles, pair, p, reach) else {
                 continue;
             };
             let other = match &pair.other {

@@ -1,12 +1,16 @@
 //! The distance of a pair at one tick: its nearest two shapes, found with lower bounds first
 //! and GJK started where the same shapes' last query ended. A combination of shapes keeps a
 //! floor, a lower bound on its distance that falls each tick by how far its two shapes may
-//! have moved: while the floor is beyond reach, the combination costs no query and no bound.
+//! have moved (for a link's shapes, from its body's placement in the frame, before and now):
+//! while the floor is beyond reach, the combination costs no query and no bound, and a body
+//! none of whose combinations comes within reach is not even placed (its shapes' world poses
+//! are made only for the bodies a query or a bound needs).
 
 use crate::pairs::{Other, Pair};
 use invar_geometry::parry::shape::SharedShape;
 use invar_geometry::{
-    BodyShape, BodyShapes, Bound, Convex, Obstacle, Warm, Witness, closest, closest_convex, gap, moved,
+    BodyShape, BodyShapes, Bound, Convex, Obstacle, Warm, Witness, body_moved, closest, closest_convex, gap, moved,
+    reach_from_origin,
 };
 use invar_sdk::Frame;
 use invar_sdk::state::{StateReader, StateWriter};
@@ -25,10 +29,19 @@ const FLOOR_MARGIN: f64 = 1e-9;
 
 /// What a tick computes once and every pair reads, and what one tick leaves for the next.
 pub(crate) struct Scratch {
-    /// Whether the poses below are a previous call's (else no shape's motion is known).
+    /// Whether the placements below are a previous call's (else no shape's motion is known).
     placed: bool,
-    /// Per chain body, its shapes' world poses.
+    /// The calls so far: which call a body's shape poses were made in.
+    calls: u64,
+    /// Per chain body, its placement in the previous call's frame (origin, rotation row by row):
+    /// what its motion is measured from.
+    bodies_at: Vec<([f64; 3], [[f64; 3]; 3])>,
+    /// Per chain body, per shape, how far from the body's origin it reaches (m).
+    reaches: Vec<Vec<f64>>,
+    /// Per chain body, its shapes' world poses, made in call `posed[b]` (lazily: only for a
+    /// body a bound or a query needs).
     shapes: Vec<Vec<Isometry3<f64>>>,
+    posed: Vec<u64>,
     /// Per chain body, per shape, how far it may have moved since the previous call (m).
     shape_moves: Vec<Vec<f64>>,
     /// Per obstacle the set uses, its state at the frame's time.
@@ -78,25 +91,26 @@ fn body_pose(f: &Frame, b: usize) -> Isometry3<f64> {
     )
 }
 
-/// Moves `at` to `new`, giving how far a shape of bound `bound` may have moved (infinite when
-/// `known` is false: no previous pose).
-fn move_to(at: &mut Isometry3<f64>, new: Isometry3<f64>, bound: &Bound, known: bool) -> f64 {
-    let m = if known { moved(bound, at, &new) } else { f64::INFINITY };
-    *at = new;
-    m
-}
-
 impl Scratch {
     /// Room for `pairs` over `shapes` and `obstacles`.
     pub(crate) fn new(shapes: &BodyShapes, obstacles: usize, pairs: &[Pair]) -> Scratch {
         let combinations = |p: &Pair| p.shapes.len() * p.other_shapes();
+        let bodies = shapes.bodies.len();
         Scratch {
             placed: false,
+            calls: 0,
+            bodies_at: vec![([0.0; 3], [[0.0; 3]; 3]); bodies],
+            reaches: shapes
+                .bodies
+                .iter()
+                .map(|b| b.iter().map(|s| reach_from_origin(&s.bound, &s.local)).collect())
+                .collect(),
             shapes: shapes
                 .bodies
                 .iter()
                 .map(|b| vec![Isometry3::identity(); b.len()])
                 .collect(),
+            posed: vec![0; bodies],
             shape_moves: shapes.bodies.iter().map(|b| vec![f64::INFINITY; b.len()]).collect(),
             obstacles: vec![(Isometry3::identity(), Vector3::zeros(), Vector3::zeros()); obstacles],
             obstacle_moves: vec![f64::INFINITY; obstacles],
@@ -106,25 +120,55 @@ impl Scratch {
         }
     }
 
-    /// Starts a call at frame `f`: every shape's pose and every obstacle's state, and how far
-    /// each moved since the previous call.
-    pub(crate) fn start(&mut self, f: &Frame, shapes: &BodyShapes, obstacles: &[Obstacle]) {
+    /// Starts a call at frame `f`: how far each body's shapes and each obstacle moved since
+    /// the previous call (from the bodies' placements in the two frames), every obstacle's
+    /// state. No shape is posed yet.
+    pub(crate) fn start(&mut self, f: &Frame, obstacles: &[Obstacle]) {
         let known = self.placed;
-        for (b, (poses, moves)) in self.shapes.iter_mut().zip(&mut self.shape_moves).enumerate() {
-            if poses.is_empty() {
+        self.calls += 1;
+        for (b, ((at, moves), reaches)) in self
+            .bodies_at
+            .iter_mut()
+            .zip(&mut self.shape_moves)
+            .zip(&self.reaches)
+            .enumerate()
+        {
+            if moves.is_empty() {
                 continue;
             }
-            let body = body_pose(f, b);
-            for ((at, m), shape) in poses.iter_mut().zip(moves.iter_mut()).zip(&shapes.bodies[b]) {
-                *m = move_to(at, body * shape.local, &shape.bound, known);
+            let now = (f.body_position[b], f.body_rotation[b]);
+            let (translation, turn) = if known {
+                body_moved(&at.0, &at.1, &now.0, &now.1)
+            } else {
+                (f64::INFINITY, f64::INFINITY)
+            };
+            *at = now;
+            for (m, r) in moves.iter_mut().zip(reaches) {
+                *m = translation + r * turn;
             }
         }
         for ((state, m), obstacle) in self.obstacles.iter_mut().zip(&mut self.obstacle_moves).zip(obstacles) {
             let (at, v, a) = obstacle.at(f.time);
-            *m = move_to(&mut state.0, at, &obstacle.bound, known);
-            (state.1, state.2) = (v, a);
+            *m = if known {
+                moved(&obstacle.bound, &state.0, &at)
+            } else {
+                f64::INFINITY
+            };
+            *state = (at, v, a);
         }
         self.placed = true;
+    }
+
+    /// Makes body `b`'s shapes' world poses from frame `f`, once per call.
+    fn pose(&mut self, f: &Frame, shapes: &BodyShapes, b: usize) {
+        if self.posed[b] == self.calls {
+            return;
+        }
+        self.posed[b] = self.calls;
+        let body = body_pose(f, b);
+        for (at, shape) in self.shapes[b].iter_mut().zip(&shapes.bodies[b]) {
+            *at = body * shape.local;
+        }
     }
 
     /// The witness of pair `p` (`pairs[p]`) closer than `reach` (m): point1 on the pair's link,
@@ -134,25 +178,32 @@ impl Scratch {
     /// queried at all.
     pub(crate) fn nearest(
         &mut self,
+        f: &Frame,
         shapes: &BodyShapes,
         obstacles: &[Obstacle],
         pair: &Pair,
         p: usize,
         reach: f64,
     ) -> Option<Witness> {
+        // Each combination's floor less the two shapes' motion: a pair whose every combination
+        // stays beyond reach costs no pose, no bound and no query.
+        if !self.lower_floors(pair, p, reach) {
+            return None;
+        }
+        self.pose(f, shapes, pair.body);
+        if let Other::Link { body, .. } = &pair.other {
+            self.pose(f, shapes, *body);
+        }
         let Scratch {
             shapes: placed,
-            shape_moves,
             obstacles: states,
-            obstacle_moves,
             warm,
             floors,
             gaps,
             ..
         } = self;
         let (warm, floors) = (&mut warm[p], &mut floors[p]);
-        let (link_shapes, link_at, link_moves) =
-            (&shapes.bodies[pair.body], &placed[pair.body], &shape_moves[pair.body]);
+        let (link_shapes, link_at) = (&shapes.bodies[pair.body], &placed[pair.body]);
         let link = |i: usize| Placed::body(&link_shapes[pair.shapes[i]], &link_at[pair.shapes[i]]);
         let other = |j: usize| match &pair.other {
             Other::Obstacle(o) => Placed {
@@ -165,29 +216,19 @@ impl Scratch {
         };
         let (na, nb) = (pair.shapes.len(), pair.other_shapes());
         // Combination k = i · nb + j: link shape i against the other side's shape j. Its lower
-        // bound: the floor less the two shapes' motion, and, unless that is beyond reach
-        // already, the bounds' gap.
-        let other_moved = |j: usize| match &pair.other {
-            Other::Obstacle(o) => obstacle_moves[*o],
-            Other::Link { body, shapes: idx } => shape_moves[*body][idx[j]],
-        };
+        // bound: its lowered floor, and, unless that is beyond reach already, the bounds' gap.
         let mut first: Option<(usize, f64)> = None;
-        let mut k = 0;
-        for i in 0..na {
-            let moved = link_moves[pair.shapes[i]];
-            for j in 0..nb {
-                let floor = floors[k] - (moved + other_moved(j));
-                let lower = if floor > reach {
-                    floor
-                } else {
-                    let (a, b) = (link(i), other(j));
-                    gap(a.bound, a.at, b.bound, b.at).max(floor)
-                };
-                (gaps[k], floors[k]) = (lower, lower);
-                if lower <= reach && first.is_none_or(|(_, best)| lower < best) {
-                    first = Some((k, lower));
-                }
-                k += 1;
+        for k in 0..na * nb {
+            let floor = floors[k];
+            let lower = if floor > reach {
+                floor
+            } else {
+                let (a, b) = (link(k / nb), other(k % nb));
+                gap(a.bound, a.at, b.bound, b.at).max(floor)
+            };
+            (gaps[k], floors[k]) = (lower, lower);
+            if lower <= reach && first.is_none_or(|(_, best)| lower < best) {
+                first = Some((k, lower));
             }
         }
         let (first, _) = first?;
@@ -216,8 +257,25 @@ impl Scratch {
         nearest
     }
 
+    /// Lowers each of pair `p`'s combination floors by how far its two shapes may have moved
+    /// since the previous call; whether any is now within `reach`.
+    fn lower_floors(&mut self, pair: &Pair, p: usize, reach: f64) -> bool {
+        let nb = pair.other_shapes();
+        let link_moves = &self.shape_moves[pair.body];
+        let mut any = false;
+        for (k, floor) in self.floors[p].iter_mut().enumerate() {
+            let other = match &pair.other {
+                Other::Obstacle(o) => self.obstacle_moves[*o],
+                Other::Link { body, shapes: idx } => self.shape_moves[*body][idx[k % nb]],
+            };
+            *floor -= link_moves[pair.shapes[k / nb]] + other;
+            any |= *floor <= reach;
+        }
+        any
+    }
+
     /// Writes what the next call starts from: each combination's GJK start and floor, and the
-    /// poses the shapes' motion is measured from.
+    /// placements the bodies' and obstacles' motion is measured from.
     pub(crate) fn save(&self, w: &mut StateWriter) {
         for start in self.warm.iter().flatten() {
             for v in start.values() {
@@ -228,7 +286,12 @@ impl Scratch {
             w.f64(floor);
         }
         w.u64(u64::from(self.placed));
-        for at in self.shapes.iter().flatten().chain(self.obstacles.iter().map(|s| &s.0)) {
+        for (o, r) in &self.bodies_at {
+            for v in o.iter().chain(r.iter().flatten()) {
+                w.f64(*v);
+            }
+        }
+        for at in self.obstacles.iter().map(|s| &s.0) {
             let (t, q) = (at.translation.vector, at.rotation.coords);
             for v in [t.x, t.y, t.z, q.x, q.y, q.z, q.w] {
                 w.f64(v);
@@ -257,12 +320,15 @@ impl Scratch {
             1 => true,
             n => return Err(Some(format!("a placed flag of {n}"))),
         };
-        let Scratch { shapes, obstacles, .. } = self;
-        for at in shapes
-            .iter_mut()
-            .flatten()
-            .chain(obstacles.iter_mut().map(|s| &mut s.0))
-        {
+        for (o, rot) in &mut self.bodies_at {
+            for v in o.iter_mut().chain(rot.iter_mut().flatten()) {
+                *v = r.f64()?;
+                if !v.is_finite() {
+                    return Err(Some("a body's placement that is not one".to_string()));
+                }
+            }
+        }
+        for at in self.obstacles.iter_mut().map(|s| &mut s.0) {
             let mut v = [0.0; 7];
             for x in &mut v {
                 *x = r.f64()?;
