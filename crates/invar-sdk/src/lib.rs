@@ -62,11 +62,13 @@ macro_rules! default_state_methods {
 pub mod config_key;
 mod error;
 pub mod harness;
+mod heap;
 mod kinds;
 pub mod shim;
 pub mod state;
 
 pub use error::Error;
+pub use heap::array_on_heap;
 pub use invar_abi as abi;
 pub use invar_abi::{
     AbiRow, CreateInfo, Frame, MAX_BODIES, MAX_DOF, MAX_INPUTS, MAX_ROWS, PluginKind, RowSlot, Status, Supervised,

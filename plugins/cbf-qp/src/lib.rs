@@ -38,7 +38,7 @@ impl SupervisorKind for CbfQp {
         .map_err(|e| format!("alpha: {e}"))?;
         Ok(CbfQp {
             supervisor,
-            rows: Box::new([Row::new1(0.0, &[0.0], 0.0); MAX_ROWS]),
+            rows: invar_sdk::array_on_heap(Row::new1(0.0, &[0.0], 0.0)),
         })
     }
 

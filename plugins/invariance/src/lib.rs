@@ -183,7 +183,7 @@ impl SupervisorKind for Invariance {
         };
         Ok(Invariance {
             supervisor: build(&config, ctx.info().dt, ctx.inputs())?,
-            rows: Box::new([Row::new1(0.0, &[0.0], 0.0); MAX_ROWS]),
+            rows: invar_sdk::array_on_heap(Row::new1(0.0, &[0.0], 0.0)),
             margin,
             limits: config
                 .actuator_limits

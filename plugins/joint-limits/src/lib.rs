@@ -25,8 +25,9 @@ pub struct Limits {
     velocity: [f64; MAX_DOF],
     /// The rows that exist, as indices into the 4-per-joint layout ([`JointLimits::kept`]).
     kept: Vec<usize>,
-    /// The rows before conversion, kept so that no tick initialises them afresh.
-    scratch: RefCell<[Row; 4 * MAX_DOF]>,
+    /// The rows before conversion, kept so that no tick initialises them afresh; on the heap
+    /// (64 rows with their Hessians, about 150 KB, never built on a caller's stack).
+    scratch: RefCell<Box<[Row; 4 * MAX_DOF]>>,
 }
 
 fn invert3(j: &[[f64; MAX_DOF]; 6]) -> Option<[[f64; 3]; 3]> {
@@ -91,7 +92,7 @@ impl Constraint for Limits {
             lower: info.joint_lower,
             upper: info.joint_upper,
             velocity: info.joint_velocity,
-            scratch: RefCell::new([Row::new1(0.0, &[0.0], 0.0); 4 * MAX_DOF]),
+            scratch: RefCell::new(invar_sdk::array_on_heap(Row::new1(0.0, &[0.0], 0.0))),
         })
     }
 

@@ -44,7 +44,7 @@ impl Plugin for Faulty {
         Ok(Faulty {
             faults,
             supervisor,
-            rows: Box::new([Row::new1(-1.0, &[0.0], 0.0); MAX_ROWS]),
+            rows: invar_sdk::array_on_heap(Row::new1(-1.0, &[0.0], 0.0)),
         })
     }
 
