@@ -54,8 +54,6 @@ pub(crate) struct Scratch {
     /// Per pair, per combination, a lower bound on its distance at the latest poses (m; −∞
     /// when none is known).
     floors: Vec<Vec<f64>>,
-    /// Per combination of the pair at hand, the lower bound on its distance.
-    gaps: Vec<f64>,
 }
 
 /// A shape at its world pose this tick.
@@ -116,7 +114,6 @@ impl Scratch {
             obstacle_moves: vec![f64::INFINITY; obstacles],
             warm: pairs.iter().map(|p| vec![Warm::NONE; combinations(p)]).collect(),
             floors: pairs.iter().map(|p| vec![f64::NEG_INFINITY; combinations(p)]).collect(),
-            gaps: vec![0.0; pairs.iter().map(combinations).max().unwrap_or(0)],
         }
     }
 
@@ -195,15 +192,14 @@ impl Scratch {
             self.pose(f, shapes, *body);
         }
         let Scratch {
-            shapes: placed,
+            shapes: poses,
             obstacles: states,
             warm,
             floors,
-            gaps,
             ..
         } = self;
         let (warm, floors) = (&mut warm[p], &mut floors[p]);
-        let (link_shapes, link_at) = (&shapes.bodies[pair.body], &placed[pair.body]);
+        let (link_shapes, link_at) = (&shapes.bodies[pair.body], &poses[pair.body]);
         let link = |i: usize| Placed::body(&link_shapes[pair.shapes[i]], &link_at[pair.shapes[i]]);
         let other = |j: usize| match &pair.other {
             Other::Obstacle(o) => Placed {
@@ -212,23 +208,19 @@ impl Scratch {
                 convex: obstacles[*o].convex.as_ref(),
                 at: &states[*o].0,
             },
-            Other::Link { body, shapes: idx } => Placed::body(&shapes.bodies[*body][idx[j]], &placed[*body][idx[j]]),
+            Other::Link { body, shapes: idx } => Placed::body(&shapes.bodies[*body][idx[j]], &poses[*body][idx[j]]),
         };
         let (na, nb) = (pair.shapes.len(), pair.other_shapes());
         // Combination k = i · nb + j: link shape i against the other side's shape j. Its lower
         // bound: its lowered floor, and, unless that is beyond reach already, the bounds' gap.
         let mut first: Option<(usize, f64)> = None;
-        for k in 0..na * nb {
-            let floor = floors[k];
-            let lower = if floor > reach {
-                floor
-            } else {
+        for (k, floor) in floors.iter_mut().enumerate() {
+            if *floor <= reach {
                 let (a, b) = (link(k / nb), other(k % nb));
-                gap(a.bound, a.at, b.bound, b.at).max(floor)
-            };
-            (gaps[k], floors[k]) = (lower, lower);
-            if lower <= reach && first.is_none_or(|(_, best)| lower < best) {
-                first = Some((k, lower));
+                *floor = gap(a.bound, a.at, b.bound, b.at).max(*floor);
+            }
+            if *floor <= reach && first.is_none_or(|(_, best)| *floor < best) {
+                first = Some((k, *floor));
             }
         }
         let (first, _) = first?;
@@ -240,7 +232,8 @@ impl Scratch {
                 s if s <= first => s - 1,
                 s => s,
             };
-            if gaps[k] > nearest.map_or(reach, |w| w.distance.min(reach)) {
+            // The floor as the bounds left it: this combination is not raised before its query.
+            if floors[k] > nearest.map_or(reach, |w| w.distance.min(reach)) {
                 continue;
             }
             let (a, b) = (link(k / nb), other(k % nb));
