@@ -75,50 +75,75 @@ impl ToolOnJoints {
     /// inputs (as [`invar_supervisor::abi::row_into_abi`] would write the mapped row; `unit` and
     /// `scale` are left for the caller).
     pub fn write_row(&self, row: &Row, out: &mut AbiRow, inputs: usize) {
-        let n = self.n;
         let w = [row.a[0], row.a[1], row.a[2]];
         out.y = row.y;
         out.degree = u32::from(row.degree);
         out.gamma = row.gamma;
-        out.a = [0.0; invar_sdk::abi::MAX_INPUTS];
-        for j in 0..n {
-            out.a[j] = dot(&w, &self.columns[j]);
-        }
-        out.b = row.b + dot(&w, &self.jdot_qdot);
+        self.write_gain(&w, row.b, out);
         let Some(di) = &row.double_integrator else {
             out.has_hessian = 0;
             return;
         };
-        out.has_hessian = 1;
-        // Curvature: wᵀ ∂Jⱼ/∂qᵢ = wᵀ(zᵢ × Jⱼ) = zᵢ · (Jⱼ × w) for i ≤ j (zᵢ = 0 for a prismatic i).
-        let mut turned = [[0.0; 3]; MAX_INPUTS];
-        for j in 0..n {
-            turned[j] = cross(&self.columns[j], &w);
-        }
         // ∇²h J, when h is curved in x (a plane's rows skip the product).
         let curved = di.hessian[..3].iter().any(|r| r[..3].iter().any(|&e| e != 0.0));
         let hj = curved.then(|| {
             let mut hj = [[0.0; 3]; MAX_INPUTS];
-            for j in 0..n {
+            for j in 0..self.n {
                 for r in 0..3 {
                     hj[j][r] = (0..3).map(|c| di.hessian[r][c] * self.columns[j][c]).sum();
                 }
             }
             hj
         });
-        let k = inputs.min(n);
+        self.write_hessian(&w, hj.as_ref(), out, inputs);
+    }
+
+    /// Writes the plane row nᵀx − d ≤ 0 at the tool (`y` its value nᵀx − d, `velocity` the
+    /// tool's, braking `gamma`) into `out` as a row on the joints' double integrator: the
+    /// same bits as [`ToolOnJoints::write_row`] of the plane's Cartesian row
+    /// ([`Row::set_plane`]), without building that row.
+    pub fn write_plane(
+        &self,
+        normal: &[f64; 3],
+        y: f64,
+        velocity: &[f64; 3],
+        gamma: f64,
+        out: &mut AbiRow,
+        inputs: usize,
+    ) {
+        out.y = [y, dot(normal, velocity), 0.0];
+        out.degree = 2;
+        out.gamma = gamma;
+        self.write_gain(normal, 0.0, out);
+        self.write_hessian(normal, None, out, inputs);
+    }
+
+    /// a = Jᵀw and b = b_x + wᵀJ̇q̇ of a row whose Cartesian gradient is `w`.
+    #[inline(always)]
+    fn write_gain(&self, w: &[f64; 3], b: f64, out: &mut AbiRow) {
+        out.a = [0.0; invar_sdk::abi::MAX_INPUTS];
+        for j in 0..self.n {
+            out.a[j] = dot(w, &self.columns[j]);
+        }
+        out.b = b + dot(w, &self.jdot_qdot);
+    }
+
+    /// The Hessian in q of a row whose Cartesian gradient is `w`, with ∇²h J (`hj`) when h is
+    /// curved in x, to the width a reader's copy takes (`AbiRow::hessian_width`), not the
+    /// capacity, each row a loop of known length.
+    #[inline(always)]
+    fn write_hessian(&self, w: &[f64; 3], hj: Option<&[[f64; 3]; MAX_INPUTS]>, out: &mut AbiRow, inputs: usize) {
+        out.has_hessian = 1;
+        let k = inputs.min(self.n);
         let terms = HessianTerms {
             axes: &self.turning_axes,
             columns: &self.columns,
-            turned: &turned,
-            hj: hj.as_ref(),
+            hj,
         };
-        // Rows to the width a reader's copy takes (`AbiRow::hessian_width`), not the capacity,
-        // each a loop of known length.
         match AbiRow::hessian_width(k) {
-            4 => terms.write::<4>(out, k),
-            8 => terms.write::<8>(out, k),
-            _ => terms.write::<MAX_INPUTS>(out, k),
+            4 => terms.write::<4>(w, out, k),
+            8 => terms.write::<8>(w, out, k),
+            _ => terms.write::<MAX_INPUTS>(w, out, k),
         }
     }
 }
@@ -128,14 +153,20 @@ impl ToolOnJoints {
 struct HessianTerms<'a> {
     axes: &'a [[f64; 3]; MAX_INPUTS],
     columns: &'a [[f64; 3]; MAX_INPUTS],
-    turned: &'a [[f64; 3]; MAX_INPUTS],
     hj: Option<&'a [[f64; 3]; MAX_INPUTS]>,
 }
 
 impl HessianTerms<'_> {
     /// Rows 0..k of `out`'s Hessian over a width of `W` ≥ k: zeros first (rows of known length,
     /// plain stores), then the symmetric k × k block, each entry computed once (j ≥ i).
-    fn write<const W: usize>(&self, out: &mut AbiRow, k: usize) {
+    #[inline(always)]
+    fn write<const W: usize>(&self, w: &[f64; 3], out: &mut AbiRow, k: usize) {
+        // Curvature: wᵀ ∂Jⱼ/∂qᵢ = wᵀ(zᵢ × Jⱼ) = zᵢ · (Jⱼ × w) for i ≤ j (zᵢ = 0 for a prismatic
+        // i). Held over the width W, not the capacity: a few stores, no `memset` per row.
+        let mut turned = [[0.0; 3]; W];
+        for (t, c) in turned.iter_mut().zip(self.columns).take(k) {
+            *t = cross(c, w);
+        }
         for h in &mut out.hessian[..k] {
             let h: &mut [f64; W] = (&mut h[..W]).try_into().expect("W ≤ MAX_INPUTS");
             *h = [0.0; W];
@@ -143,7 +174,7 @@ impl HessianTerms<'_> {
         for i in 0..k {
             let zi = &self.axes[i];
             for j in i..k {
-                let mut v = dot(zi, &self.turned[j]);
+                let mut v = dot(zi, &turned[j]);
                 if let Some(hj) = self.hj {
                     v += dot(&self.columns[i], &hj[j]);
                 }
@@ -297,5 +328,50 @@ mod tests {
             .map(|(i, j)| qd[i] * out.hessian[i][j] * qd[j])
             .sum();
         assert!((out.b - qhq).abs() < 1e-5, "b {} against q̇ᵀHq̇ {qhq}", out.b);
+    }
+
+    #[test]
+    fn a_mapped_plane_has_the_value_rate_gradient_hessian_and_drift_of_h_of_q() {
+        let (q, qd) = ([-0.2, 0.9, -0.04, 0.3, 1.2], [-0.7, 0.4, 0.3, -1.1, 0.6]);
+        let f = frame(&q, &qd);
+        let v: Vector3<f64> = (0..5)
+            .map(|k| Vector3::new(f.jacobian[0][k], f.jacobian[1][k], f.jacobian[2][k]) * qd[k])
+            .sum();
+        let n = Vector3::new(0.3, -0.5, 0.8).normalize();
+        let h = |q: &[f64; 5]| n.dot(&kinematics(q).2) - 0.4;
+        let mut out = AbiRow::EMPTY;
+        let tool = ToolOnJoints::new(&f, &std::array::from_fn(|k| k < 5 && PRISMATIC[k]));
+        tool.write_plane(&n.into(), h(&q), &v.into(), -7.0, &mut out, 5);
+        assert_eq!((out.degree, out.has_hessian, out.gamma), (2, 1, -7.0));
+        assert_eq!(out.y[0], h(&q));
+        // ẏ = d/ds h(q + s q̇) at s = 0, by central differences.
+        let e = 1e-4;
+        let along = |s: f64| h(&std::array::from_fn(|k| q[k] + s * qd[k]));
+        let rate = (along(e) - along(-e)) / (2.0 * e);
+        assert!((out.y[1] - rate).abs() < 1e-7, "ẏ {} against {rate}", out.y[1]);
+        for i in 0..5 {
+            let (mut a, mut b) = (q, q);
+            a[i] += e;
+            b[i] -= e;
+            let grad = (h(&a) - h(&b)) / (2.0 * e);
+            assert!((out.a[i] - grad).abs() < 1e-6, "∂h/∂q{i}: {} against {grad}", out.a[i]);
+            for j in 0..5 {
+                let at = |si: f64, sj: f64| {
+                    let mut x = q;
+                    x[i] += si * e;
+                    x[j] += sj * e;
+                    h(&x)
+                };
+                let hess = (at(1.0, 1.0) - at(1.0, -1.0) - at(-1.0, 1.0) + at(-1.0, -1.0)) / (4.0 * e * e);
+                assert!(
+                    (out.hessian[i][j] - hess).abs() < 1e-5,
+                    "∂²h/∂q{i}∂q{j}: {} against {hess}",
+                    out.hessian[i][j]
+                );
+            }
+        }
+        // A plane is linear in x: ÿ at q̈ = 0 is d²/ds² h(q + s q̇).
+        let curvature = (along(e) - 2.0 * along(0.0) + along(-e)) / (e * e);
+        assert!((out.b - curvature).abs() < 1e-4, "b {} against {curvature}", out.b);
     }
 }

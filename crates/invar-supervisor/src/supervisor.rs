@@ -734,7 +734,15 @@ fn check_row(i: usize, r: &Row, m: usize) -> Result<(), SupervisorError> {
         });
     }
     let d = r.degree as usize;
-    if r.y[..d].iter().chain(&r.a[..m]).any(|v| !v.is_finite()) || !r.b.is_finite() || !r.gamma.is_finite() {
+    // Branch-free over fixed lengths (every row, every step): no iterator chain.
+    let finite =
+        r.y.iter()
+            .enumerate()
+            .fold(true, |ok, (j, v)| ok & (v.is_finite() | (j >= d)))
+            & r.a[..m].iter().fold(true, |ok, v| ok & v.is_finite())
+            & r.b.is_finite()
+            & r.gamma.is_finite();
+    if !finite {
         return Err(SupervisorError::NonFinite("constraint row"));
     }
     if d >= 2 && r.gamma >= 0.0 {

@@ -85,10 +85,12 @@ impl Constraint for Halfspaces {
         let mut row = self.scratch.try_borrow_mut().map_err(|_| "rows re-entered")?;
         for (o, (n, d)) in out.iter_mut().zip(&self.planes) {
             let y = n[0] * p[0] + n[1] * p[1] + n[2] * p[2] - d;
-            row.set_plane(y, n, &v, self.gamma);
             match &tool {
-                Some(tool) => tool.write_row(&row, o, inputs),
-                None => invar_supervisor::abi::row_into_abi(&row, o, inputs),
+                Some(tool) => tool.write_plane(n, y, &v, self.gamma, o, inputs),
+                None => {
+                    row.set_plane(y, n, &v, self.gamma);
+                    invar_supervisor::abi::row_into_abi(&row, o, inputs)
+                }
             }
             o.unit = invar_sdk::abi::units::METRE;
             o.scale = 1.0;

@@ -70,24 +70,69 @@ fn check<N: core::fmt::Display>(name: impl Fn() -> N, v: &[f64], limit: f64, key
     }
 }
 
-/// Whether the used block of `r`'s Hessian (`inputs` × `inputs`) lies within ±`limit`: each
-/// used row checked over the fixed width [`AbiRow::hessian_width`] (a loop of known length
-/// unrolls and vectorises), the entries beyond `inputs` masked out (they are nobody's).
-fn hessian_inside(r: &AbiRow, inputs: usize, limit: f64) -> bool {
-    fn block<const W: usize>(r: &AbiRow, inputs: usize, limit: f64) -> bool {
-        let mut ok = true;
-        for h in &r.hessian[..inputs] {
-            let h: &[f64; W] = h[..W].try_into().expect("W ≤ MAX_INPUTS");
-            for (j, &x) in h.iter().enumerate() {
-                ok &= inside(x, limit) | (j >= inputs);
+/// Per lane of `W` entries, whether an entry was not a number within ±limit (NaN and ±∞
+/// among them). Lanes at or beyond the inputs in use are masked to zero (they are nobody's).
+/// Element-wise over arrays of known length, so that it vectorises.
+struct Lanes<const W: usize> {
+    keep: [u64; W],
+    flagged: [u64; W],
+    limit: f64,
+}
+
+impl<const W: usize> Lanes<W> {
+    #[inline(always)]
+    fn new(inputs: usize, limit: f64) -> Self {
+        Lanes {
+            keep: core::array::from_fn(|j| if j < inputs { u64::MAX } else { 0 }),
+            flagged: [0; W],
+            limit,
+        }
+    }
+
+    /// Takes in the first `W` entries of `v`.
+    #[inline(always)]
+    fn add(&mut self, v: &[f64]) {
+        let v: &[f64; W] = v[..W].try_into().expect("W entries");
+        for j in 0..W {
+            let x = f64::from_bits(v[j].to_bits() & self.keep[j]);
+            self.flagged[j] |= u64::from(!inside(x, self.limit));
+        }
+    }
+
+    /// Whether no entry taken in was flagged.
+    #[inline(always)]
+    fn clear(&self) -> bool {
+        self.flagged.iter().fold(0, |acc, f| acc | f) == 0
+    }
+}
+
+/// Whether row `r` is well formed for `inputs` inputs, in one branch-free pass over its used
+/// entries (every row, every tick): what [`row_fault`] checks, without locating a failure.
+#[inline(always)]
+fn row_sound(r: &AbiRow, inputs: usize, limit: f64) -> bool {
+    fn at<const W: usize>(r: &AbiRow, inputs: usize, limit: f64) -> bool {
+        let d = r.degree as usize;
+        let mut ok = (1..=3).contains(&d) & (r.has_hessian <= 1) & (r.unit <= units::OTHER);
+        ok &= (r.scale >= 0.0) & (r.scale <= limit);
+        ok &= inside(r.b, limit) & inside(r.gamma, limit);
+        for (j, &y) in r.y.iter().enumerate() {
+            ok &= inside(y, limit) | (j >= d);
+        }
+        ok &= (d < 2) | (r.gamma < 0.0);
+        let mut lanes = Lanes::<W>::new(inputs, limit);
+        lanes.add(&r.a);
+        if r.has_hessian == 1 {
+            for h in &r.hessian[..inputs] {
+                lanes.add(h);
             }
         }
-        ok
+        ok & lanes.clear()
     }
+    const _: () = assert!(units::NONE == 0 && units::METRE == 1 && units::RADIAN == 2 && units::OTHER == 3);
     match AbiRow::hessian_width(inputs) {
-        4 => block::<4>(r, inputs, limit),
-        8 => block::<8>(r, inputs, limit),
-        _ => block::<MAX_INPUTS>(r, inputs, limit),
+        4 => at::<4>(r, inputs, limit),
+        8 => at::<8>(r, inputs, limit),
+        _ => at::<MAX_INPUTS>(r, inputs, limit),
     }
 }
 
@@ -120,8 +165,7 @@ fn row_fault(r: &AbiRow, i: usize, inputs: usize, limit: f64) -> Result<(), Stri
             r.gamma
         ));
     }
-    // The used block in one branch-free pass (every row, every tick); a failure is then located.
-    if r.has_hessian == 1 && !hessian_inside(r, inputs, limit) {
+    if r.has_hessian == 1 {
         for (k, h) in r.hessian[..inputs].iter().enumerate() {
             check(|| format!("row {i} hessian[{k}]"), &h[..inputs], limit, "row")?;
         }
@@ -165,10 +209,14 @@ pub fn output_fault(frame: &Frame, kind: PluginKind, slot: RowSlot, limits: &Out
         ),
         PluginKind::Constraint => {
             let (o, c) = (slot.offset as usize, slot.count as usize);
-            frame.rows[o..o + c]
-                .iter()
-                .enumerate()
-                .try_for_each(|(i, r)| row_fault(r, o + i, m, limits.row))
+            frame.rows[o..o + c].iter().enumerate().try_for_each(|(i, r)| {
+                // The sound row in one pass; a fault is then located and named.
+                if row_sound(r, m, limits.row) {
+                    Ok(())
+                } else {
+                    row_fault(r, o + i, m, limits.row)
+                }
+            })
         }
         PluginKind::Supervisor => {
             let rows = frame.row_count as usize;
@@ -283,6 +331,64 @@ mod tests {
             output_fault(&f, PluginKind::Constraint, ROWS, &OutputLimits::DEFAULT),
             None
         );
+    }
+
+    #[test]
+    fn the_one_pass_check_and_the_naming_check_agree() {
+        // Every spoiler alone, at each width class, on a row with and without a Hessian: the
+        // one-pass check fails exactly where the naming check names a fault.
+        type Spoil = fn(&mut AbiRow, usize);
+        let spoilers: [Spoil; 16] = [
+            |_, _| {},
+            |r, _| r.degree = 4,
+            |r, _| r.has_hessian = 2,
+            |r, _| r.unit = 4,
+            |r, _| r.scale = -1.0,
+            |r, _| r.scale = f64::NAN,
+            |r, _| r.y[1] = f64::INFINITY,
+            |r, _| r.y[2] = f64::NAN,
+            |r, m| r.a[m - 1] = 2e9,
+            |r, m| r.a[m] = f64::NAN,
+            |r, _| r.b = f64::NAN,
+            |r, _| r.gamma = 0.0,
+            |r, _| r.gamma = -2e9,
+            |r, m| r.hessian[m - 1][0] = f64::NAN,
+            |r, m| r.hessian[0][m] = f64::NAN,
+            |r, m| r.hessian[m][m - 1] = f64::INFINITY,
+        ];
+        for m in [3, 7, 12] {
+            for hessian in [0, 1] {
+                for (k, spoil) in spoilers.iter().enumerate() {
+                    let mut r = AbiRow {
+                        y: [-0.1, 0.2, 0.0],
+                        degree: 2,
+                        gamma: -10.0,
+                        has_hessian: hessian,
+                        ..AbiRow::EMPTY
+                    };
+                    r.a[..m].fill(0.5);
+                    spoil(&mut r, m);
+                    let named = row_fault(&r, 0, m, 1e9).is_err();
+                    assert_eq!(
+                        !row_sound(&r, m, 1e9),
+                        named,
+                        "{m} inputs, Hessian {hessian}, spoiler {k}"
+                    );
+                }
+            }
+        }
+        // At the limit itself: inside; just beyond it: a fault.
+        let mut f = frame();
+        f.rows[1].a[0] = 1e9;
+        f.rows[1].has_hessian = 1;
+        f.rows[1].hessian[2][1] = -1e9;
+        assert!(row_sound(&f.rows[1], 3, 1e9));
+        assert_eq!(
+            output_fault(&f, PluginKind::Constraint, ROWS, &OutputLimits::DEFAULT),
+            None
+        );
+        f.rows[1].hessian[2][1] = -1.000_000_1e9;
+        assert!(output_fault(&f, PluginKind::Constraint, ROWS, &OutputLimits::DEFAULT).is_some());
     }
 
     #[test]
