@@ -208,6 +208,29 @@ fn cholesky(m: &SMatrix<f64, MAX_DOF, MAX_DOF>, n: usize) -> Option<[[f64; MAX_D
 /// torque is still clamped): rounding, not saturation.
 pub const SATURATION_TOLERANCE: f64 = 1e-9;
 
+/// Joint `k`'s unsaturated torque τₖ = (M q̈)ₖ + nₖ [− (Jᵀ f̂)ₖ] [+ Dₖ q̇ₖ] given (M q̈)ₖ = `mq`,
+/// as [`computed_torque`] and [`resolve`] compute it (the same operations in the same order).
+#[inline]
+pub fn torque_from(
+    model: &Model,
+    dynamics: &Dynamics,
+    qd: &[f64],
+    k: usize,
+    mq: f64,
+    force: Option<&Vector3<f64>>,
+    options: &RacOptions,
+) -> f64 {
+    // M q̈ + n − Jᵀ f
+    let mut t = mq + dynamics.bias[k];
+    if let Some(f) = force {
+        t -= dynamics.jacobian.fixed_columns::<1>(k).dot(f);
+    }
+    if options.compensate_damping {
+        t += model.damping()[k] * qd[k];
+    }
+    t
+}
+
 /// τ = M q̈ + n [+ D q̇] [− Jᵀ f̂], saturated, into `out`.
 fn torques(
     model: &Model,
@@ -219,7 +242,6 @@ fn torques(
     out: &mut RacOutput,
 ) {
     let n = model.dof();
-    let j = &dynamics.jacobian;
     out.saturated = false;
     // M q̈ over the joints in use (the capacity is MAX_DOF), column by column as nalgebra's
     // product sums (the same bits), so that it vectorises over the rows.
@@ -241,14 +263,7 @@ fn torques(
     }
     // The entries beyond the joints in use stay as they are.
     for k in 0..n {
-        // M q̈ + n − Jᵀ f
-        let mut t = mq[k] + dynamics.bias[k];
-        if let Some(f) = force {
-            t -= j.fixed_columns::<1>(k).dot(f);
-        }
-        if options.compensate_damping {
-            t += model.damping()[k] * qd[k];
-        }
+        let t = torque_from(model, dynamics, qd, k, mq[k], force, options);
         out.tau_unsaturated[k] = t;
         out.qdd[k] = qdd[k];
         let lim = options.torque_limits[k];

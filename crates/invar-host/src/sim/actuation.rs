@@ -17,7 +17,7 @@ pub(crate) use limits::{ActuatorLimits, TorqueMap};
 
 use crate::scene::Supervised;
 use invar_abi::{MAX_DOF, MAX_INPUTS};
-use invar_model::rac::{RacOptions, RacOutput, computed_torque, resolve};
+use invar_model::rac::{RacOptions, RacOutput, computed_torque, resolve, torque_from};
 use invar_model::{Dynamics, Model};
 use nalgebra::Vector3;
 
@@ -104,6 +104,21 @@ impl Actuation {
             g: [[0.0; MAX_INPUTS]; MAX_DOF],
             c,
         };
+        if let Actuation::Joints = self {
+            // Computed torque: the torque at a unit input eⱼ is joint k's torque with
+            // (M eⱼ)ₖ = Mₖⱼ (the product sums Mₖⱼ with zeros), through the same operations
+            // (`torque_from`), without a product and a saturation per input. Beyond the joints
+            // both probes' torques are zero, and so is the map.
+            let n = model.dof().min(m);
+            for j in 0..n {
+                for k in 0..n {
+                    let mq = dynamics.mass_matrix[(k, j)];
+                    let t = torque_from(model, dynamics, cmd.qd, k, mq, cmd.force, options);
+                    map.g[k][j] = t - c[k];
+                }
+            }
+            return map;
+        }
         for j in 0..m {
             let mut e = [0.0; MAX_INPUTS];
             e[j] = 1.0;
@@ -192,6 +207,36 @@ mod tests {
         };
         let u = [0.0; 3];
         let joints = Actuation::Joints.torque_map(&model, &d, &command(&u, &qd), &options, &reference);
+        // The joints' map is the torques at each unit input less those at zero, as `actuate`
+        // computes them (through the product M q̈), to the bit, also with a force compensated
+        // and damping: the map takes no product.
+        let f = Vector3::new(2.0, -1.5, 0.7);
+        let compensating = RacOptions {
+            compensate_damping: true,
+            ..RacOptions::default()
+        };
+        for (force, options) in [(None, &options), (Some(&f), &compensating)] {
+            let cmd = Command {
+                force,
+                ..command(&u, &qd)
+            };
+            let map = Actuation::Joints.torque_map(&model, &d, &cmd, options, &reference);
+            let at = |e: &[f64]| {
+                let (mut r, mut out) = (reference, RacOutput::default());
+                Actuation::Joints.actuate(&model, &d, &Command { u: e, ..cmd }, options, &mut r, &mut out);
+                out.tau_unsaturated
+            };
+            let c = at(&[0.0; 3]);
+            for j in 0..3 {
+                let mut e = [0.0; 3];
+                e[j] = 1.0;
+                let t = at(&e);
+                for k in 0..3 {
+                    assert_eq!(map.g[k][j], t[k] - c[k], "G[{k}][{j}] with force {force:?}");
+                }
+            }
+            assert_eq!(map.c, c);
+        }
         // Tool: τ = M J⁻¹ (u − J̇q̇) + …, so G = M J⁻¹, computed here by inverting J directly.
         let tool = Actuation::Tool.torque_map(&model, &d, &command(&u, &qd), &options, &reference);
         let j = Matrix3::from_fn(|r, c| d.jacobian[(r, c)]);
