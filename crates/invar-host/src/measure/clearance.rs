@@ -2,11 +2,12 @@
 //! (`[self_collision]`), measured on the plant's true link poses after every plant step with
 //! parry3d, independently of any constraint plugin: per chain body and obstacle, and per pair
 //! of links, its minimum over the run; and the deepest contact rapier found. A pair of shapes
-//! is queried only when its bounds' gap (a lower bound on its distance) is below the pair's
-//! minimum so far: the minima are those of querying every pair every step. The plant is given
-//! as what is measured of it: its time, its bodies' poses and its deepest contact.
+//! is queried only when two lower bounds on its distance are below the pair's minimum so far:
+//! its bounds' gap, and its last measured distance less how far either shape may have moved
+//! since (its [`Floor`]). The minima are those of querying every pair every step. The plant is
+//! given as what is measured of it: its time, its bodies' poses and its deepest contact.
 
-use invar_geometry::{BodyShapes, Obstacle, SelfPair, closest, gap};
+use invar_geometry::{BodyShapes, Bound, Obstacle, SelfPair, closest, gap, moved};
 use nalgebra::Isometry3;
 
 /// The geometry measured: the bodies with collision shapes, the obstacles, the arm's pairs.
@@ -17,7 +18,51 @@ pub(crate) struct Clearance {
     pairs: Vec<(usize, usize, String)>,
     /// The arm's own pairs of links (empty without `[self_collision]`).
     self_pairs: Vec<SelfPair>,
+    /// Per measured pair, the index of its first shape's [`Floor`] in [`ClearanceStats::floors`].
+    floor_start: Vec<usize>,
+    /// Per pair of links, the index of its first pair of shapes' [`Floor`] in
+    /// [`ClearanceStats::self_floors`].
+    self_floor_start: Vec<usize>,
 }
+
+/// A pair of shapes' last measured distance and the poses it was measured at: the distance
+/// now is at least that less how far each shape may have moved since
+/// ([`invar_geometry::moved`]; a signed distance between convex shapes changes by no more than
+/// their points move), and less [`FLOOR_MARGIN`]. What is queried depends on it, not what is
+/// measured.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Floor {
+    /// The last distance measured (m); −∞ before the first query.
+    distance: f64,
+    /// The first shape's pose then.
+    first: Isometry3<f64>,
+    /// The second shape's pose then.
+    second: Isometry3<f64>,
+}
+
+impl Floor {
+    /// Not measured yet: no bound.
+    fn none() -> Floor {
+        Floor {
+            distance: f64::NEG_INFINITY,
+            first: Isometry3::identity(),
+            second: Isometry3::identity(),
+        }
+    }
+
+    /// A lower bound on the distance between the shapes bounded by `b1` at `p1` and `b2` at
+    /// `p2`.
+    fn bound(&self, b1: &Bound, p1: &Isometry3<f64>, b2: &Bound, p2: &Isometry3<f64>) -> f64 {
+        if self.distance == f64::NEG_INFINITY {
+            return f64::NEG_INFINITY;
+        }
+        self.distance - moved(b1, &self.first, p1) - moved(b2, &self.second, p2) - FLOOR_MARGIN
+    }
+}
+
+/// Taken off every [`Floor`] (m): far above the queries' rounding, far below any figure
+/// reported, so that a query skipped by a floor could not have lowered a minimum.
+const FLOOR_MARGIN: f64 = 1e-9;
 
 /// The measured figures (part of the run's state, so that snapshots restore them).
 #[derive(Debug, Clone, Default)]
@@ -26,6 +71,10 @@ pub(crate) struct ClearanceStats {
     pub(crate) min: Vec<(f64, f64)>,
     /// Per pair of the arm's own links: the same.
     pub(crate) self_min: Vec<(f64, f64)>,
+    /// Per measured pair and shape of its body, the shape's [`Floor`] against the obstacle.
+    pub(crate) floors: Vec<Floor>,
+    /// Per pair of links and pair of their shapes, its [`Floor`].
+    pub(crate) self_floors: Vec<Floor>,
     /// Plant steps that ended with a link touching or penetrating an obstacle.
     pub(crate) contact_steps: u64,
     /// The deepest penetration rapier reported (m).
@@ -47,16 +96,26 @@ impl Clearance {
             return None;
         }
         let mut pairs = Vec::new();
+        let (mut floor_start, mut floors) = (Vec::new(), 0);
         for (b, shapes) in bodies.bodies.iter().enumerate() {
             if let Some(first) = shapes.first() {
                 for o in 0..obstacles.len() {
                     pairs.push((b, o, first.link.clone()));
+                    floor_start.push(floors);
+                    floors += shapes.len();
                 }
             }
+        }
+        let (mut self_floor_start, mut self_floors) = (Vec::new(), 0);
+        for pair in &self_pairs {
+            self_floor_start.push(self_floors);
+            self_floors += pair.shapes[0].len() * pair.shapes[1].len();
         }
         let stats = ClearanceStats {
             min: vec![(f64::INFINITY, 0.0); pairs.len()],
             self_min: vec![(f64::INFINITY, 0.0); self_pairs.len()],
+            floors: vec![Floor::none(); floors],
+            self_floors: vec![Floor::none(); self_floors],
             ..ClearanceStats::default()
         };
         Some((
@@ -65,6 +124,8 @@ impl Clearance {
                 obstacles,
                 pairs,
                 self_pairs,
+                floor_start,
+                self_floor_start,
             },
             stats,
         ))
@@ -79,22 +140,32 @@ impl Clearance {
         penetration: Option<f64>,
         stats: &mut ClearanceStats,
     ) {
-        // A shape whose bounds are no nearer the obstacle than the pair's minimum so far cannot
-        // lower it and is not queried.
+        // A shape no nearer the obstacle than the pair's minimum so far, by its floor or its
+        // bounds, cannot lower it and is not queried.
         for (p, (b, o, _)) in self.pairs.iter().enumerate() {
             let body = body_pose(*b);
             let (pose, _, _) = self.obstacles[*o].at(t);
             let obstacle = &self.obstacles[*o];
-            for s in &self.bodies.bodies[*b] {
+            for (k, s) in self.bodies.bodies[*b].iter().enumerate() {
                 let at = body * s.local;
                 let min = &mut stats.min[p];
-                if gap(&s.bound, &at, &obstacle.bound, &pose) >= min.0 {
+                let floor = &mut stats.floors[self.floor_start[p] + k];
+                if gap(&s.bound, &at, &obstacle.bound, &pose) >= min.0
+                    || floor.bound(&s.bound, &at, &obstacle.bound, &pose) >= min.0
+                {
                     continue;
                 }
-                if let Some(w) = closest(&*s.shape.0, &at, &*obstacle.shape.0, &pose, FAR)
-                    && w.distance < min.0
+                // Beyond the queries' reach, the distance is at least that reach.
+                let found = closest(&*s.shape.0, &at, &*obstacle.shape.0, &pose, FAR).map(|w| w.distance);
+                *floor = Floor {
+                    distance: found.unwrap_or(FAR),
+                    first: at,
+                    second: pose,
+                };
+                if let Some(d) = found
+                    && d < min.0
                 {
-                    *min = (w.distance, t);
+                    *min = (d, t);
                 }
             }
         }
@@ -113,22 +184,32 @@ impl Clearance {
         }
         let mut poses: [Option<Isometry3<f64>>; invar_abi::MAX_BODIES] = [None; invar_abi::MAX_BODIES];
         let mut pose = |b: usize| *poses[b].get_or_insert_with(|| body_pose(b));
-        for (pair, min) in self.self_pairs.iter().zip(stats.self_min.iter_mut()) {
+        for (q, (pair, min)) in self.self_pairs.iter().zip(stats.self_min.iter_mut()).enumerate() {
             let [ba, bb] = pair.bodies;
             let (pa, pb) = (pose(ba), pose(bb));
+            let mut floors = stats.self_floors[self.self_floor_start[q]..].iter_mut();
             for &i in &pair.shapes[0] {
                 let a = &self.bodies.bodies[ba][i];
                 let at_a = pa * a.local;
                 for &j in &pair.shapes[1] {
+                    let floor = floors.next().expect("a floor per pair of shapes");
                     let b = &self.bodies.bodies[bb][j];
                     let at_b = pb * b.local;
-                    if gap(&a.bound, &at_a, &b.bound, &at_b) >= min.0 {
+                    if gap(&a.bound, &at_a, &b.bound, &at_b) >= min.0
+                        || floor.bound(&a.bound, &at_a, &b.bound, &at_b) >= min.0
+                    {
                         continue;
                     }
-                    if let Some(w) = closest(&*a.shape.0, &at_a, &*b.shape.0, &at_b, FAR)
-                        && w.distance < min.0
+                    let found = closest(&*a.shape.0, &at_a, &*b.shape.0, &at_b, FAR).map(|w| w.distance);
+                    *floor = Floor {
+                        distance: found.unwrap_or(FAR),
+                        first: at_a,
+                        second: at_b,
+                    };
+                    if let Some(d) = found
+                        && d < min.0
                     {
-                        *min = (w.distance, t);
+                        *min = (d, t);
                     }
                 }
             }

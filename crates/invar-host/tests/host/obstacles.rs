@@ -205,3 +205,48 @@ fn bad_obstacles_and_pairs_are_located_errors() {
         "{e}"
     );
 }
+
+/// The host skips a shape's query when its bounds or its last distance less both shapes'
+/// motion since show it cannot lower the pair's minimum; the minima and their times must be
+/// those of querying every shape of every pair after every step, as done here beside the run
+/// with the same queries on the plant's poses.
+#[test]
+fn the_clearance_minima_are_those_of_querying_every_shape_every_step() {
+    let scene = Scene::load(shipped("panda_obstacles")).unwrap();
+    let options = RunOptions {
+        duration: Some(3.0),
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(&scene, &options).unwrap();
+    let (bodies, obstacles) = sim.obstacle_geometry().map(|(b, o)| (b.clone(), o.to_vec())).unwrap();
+    // Per body with shapes and obstacle, in the report's order: the minimum and when.
+    let pairs: Vec<(usize, usize)> = (0..bodies.bodies.len())
+        .filter(|&b| !bodies.bodies[b].is_empty())
+        .flat_map(|b| (0..obstacles.len()).map(move |o| (b, o)))
+        .collect();
+    let mut minima = vec![(f64::INFINITY, 0.0); pairs.len()];
+    let mut lowered = 0;
+    for _ in 0..sim.total_ticks() {
+        sim.step();
+        let (t, plant) = (sim.plant().time(), sim.plant());
+        for (&(b, o), min) in pairs.iter().zip(&mut minima) {
+            let (pose, _, _) = obstacles[o].at(t);
+            for s in &bodies.bodies[b] {
+                let at = plant.body_pose(b) * s.local;
+                if let Some(w) = invar_geometry::closest(&*s.shape.0, &at, &*obstacles[o].shape.0, &pose, 1e3)
+                    && w.distance < min.0
+                {
+                    *min = (w.distance, t);
+                    lowered += 1;
+                }
+            }
+        }
+    }
+    // The minima went down many times along the run: a check that cannot only see the first.
+    assert!(lowered > 100, "{lowered}");
+    let report = sim.report(0.0);
+    assert_eq!(report.clearance.len(), pairs.len());
+    for (c, (d, at)) in report.clearance.iter().zip(&minima) {
+        assert_eq!((c.min_distance_m, c.at_s), (*d, *at), "{}/{}", c.link, c.obstacle);
+    }
+}

@@ -110,3 +110,56 @@ fn a_bad_self_collision_table_is_a_located_error() {
         "{e}"
     );
 }
+
+/// As for the obstacles (`obstacles.rs`): the minima of the arm's own pairs, and when they
+/// were reached, are those of querying every pair of the two links' shapes after every step.
+#[test]
+fn the_self_minima_are_those_of_querying_every_pair_of_shapes_every_step() {
+    let scene = Scene::load(shipped("panda_self_collision")).unwrap();
+    let options = RunOptions {
+        duration: Some(1.5),
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(&scene, &options).unwrap();
+    let bodies = sim.obstacle_geometry().map(|(b, _)| b.clone()).unwrap();
+    let pairs: Vec<[String; 2]> = sim.report(0.0).self_clearance.into_iter().map(|c| c.links).collect();
+    // Each link's body and its shapes there.
+    let shapes_of = |link: &str| -> (usize, Vec<usize>) {
+        let b = (0..bodies.bodies.len())
+            .find(|&b| bodies.bodies[b].iter().any(|s| s.link == link))
+            .unwrap();
+        (
+            b,
+            (0..bodies.bodies[b].len())
+                .filter(|&i| bodies.bodies[b][i].link == link)
+                .collect(),
+        )
+    };
+    let links: Vec<[(usize, Vec<usize>); 2]> = pairs.iter().map(|[a, b]| [shapes_of(a), shapes_of(b)]).collect();
+    let mut minima = vec![(f64::INFINITY, 0.0); pairs.len()];
+    let mut lowered = 0;
+    for _ in 0..sim.total_ticks() {
+        sim.step();
+        let (t, plant) = (sim.plant().time(), sim.plant());
+        for ([(ba, sa), (bb, sb)], min) in links.iter().zip(&mut minima) {
+            for &i in sa {
+                let a = &bodies.bodies[*ba][i];
+                for &j in sb {
+                    let b = &bodies.bodies[*bb][j];
+                    let (pa, pb) = (plant.body_pose(*ba) * a.local, plant.body_pose(*bb) * b.local);
+                    if let Some(w) = invar_geometry::closest(&*a.shape.0, &pa, &*b.shape.0, &pb, 1e3)
+                        && w.distance < min.0
+                    {
+                        *min = (w.distance, t);
+                        lowered += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(lowered > 100, "{lowered}");
+    let report = sim.report(0.0);
+    for (c, (d, at)) in report.self_clearance.iter().zip(&minima) {
+        assert_eq!((c.min_distance_m, c.at_s), (*d, *at), "{:?}", c.links);
+    }
+}
