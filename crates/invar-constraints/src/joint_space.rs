@@ -286,6 +286,32 @@ mod tests {
         (p - Vector3::new(0.1, 0.2, 0.5)).norm_squared() - 0.04
     }
 
+    /// `out`'s gradient and Hessian against central differences of `h` itself at `q`.
+    fn assert_gradient_and_hessian(out: &AbiRow, q: &[f64; 5], h: impl Fn(&[f64; 5]) -> f64) {
+        let e = 1e-4;
+        for i in 0..5 {
+            let (mut a, mut b) = (*q, *q);
+            a[i] += e;
+            b[i] -= e;
+            let grad = (h(&a) - h(&b)) / (2.0 * e);
+            assert!((out.a[i] - grad).abs() < 1e-6, "∂h/∂q{i}: {} against {grad}", out.a[i]);
+            for j in 0..5 {
+                let at = |si: f64, sj: f64| {
+                    let mut x = *q;
+                    x[i] += si * e;
+                    x[j] += sj * e;
+                    h(&x)
+                };
+                let hess = (at(1.0, 1.0) - at(1.0, -1.0) - at(-1.0, 1.0) + at(-1.0, -1.0)) / (4.0 * e * e);
+                assert!(
+                    (out.hessian[i][j] - hess).abs() < 1e-5,
+                    "∂²h/∂q{i}∂q{j}: {} against {hess}",
+                    out.hessian[i][j]
+                );
+            }
+        }
+    }
+
     #[test]
     fn a_mapped_row_has_the_gradient_hessian_and_drift_of_h_of_q() {
         let (q, qd) = ([0.4, -0.6, 0.07, 1.1, -0.3], [0.5, -0.8, 0.2, 0.9, -1.3]);
@@ -299,28 +325,7 @@ mod tests {
         ToolOnJoints::new(&f, &std::array::from_fn(|k| k < 5 && PRISMATIC[k])).write_row(&row, &mut out, 5);
         assert_eq!(out.has_hessian, 1);
         // The gradient and Hessian of h(q) by central differences of h itself.
-        let e = 1e-4;
-        for i in 0..5 {
-            let (mut a, mut b) = (q, q);
-            a[i] += e;
-            b[i] -= e;
-            let grad = (h_of_q(&a) - h_of_q(&b)) / (2.0 * e);
-            assert!((out.a[i] - grad).abs() < 1e-6, "∂h/∂q{i}: {} against {grad}", out.a[i]);
-            for j in 0..5 {
-                let at = |si: f64, sj: f64| {
-                    let mut x = q;
-                    x[i] += si * e;
-                    x[j] += sj * e;
-                    h_of_q(&x)
-                };
-                let hess = (at(1.0, 1.0) - at(1.0, -1.0) - at(-1.0, 1.0) + at(-1.0, -1.0)) / (4.0 * e * e);
-                assert!(
-                    (out.hessian[i][j] - hess).abs() < 1e-5,
-                    "∂²h/∂q{i}∂q{j}: {} against {hess}",
-                    out.hessian[i][j]
-                );
-            }
-        }
+        assert_gradient_and_hessian(&out, &q, h_of_q);
         // At q̈ = 0, ÿ = d²/ds² h(q + s q̇) = q̇ᵀ H_q q̇ (J̇q̇ is the second derivative of x along that
         // line): the drift b must equal it.
         let qhq: f64 = (0..5)
@@ -349,27 +354,7 @@ mod tests {
         let along = |s: f64| h(&std::array::from_fn(|k| q[k] + s * qd[k]));
         let rate = (along(e) - along(-e)) / (2.0 * e);
         assert!((out.y[1] - rate).abs() < 1e-7, "ẏ {} against {rate}", out.y[1]);
-        for i in 0..5 {
-            let (mut a, mut b) = (q, q);
-            a[i] += e;
-            b[i] -= e;
-            let grad = (h(&a) - h(&b)) / (2.0 * e);
-            assert!((out.a[i] - grad).abs() < 1e-6, "∂h/∂q{i}: {} against {grad}", out.a[i]);
-            for j in 0..5 {
-                let at = |si: f64, sj: f64| {
-                    let mut x = q;
-                    x[i] += si * e;
-                    x[j] += sj * e;
-                    h(&x)
-                };
-                let hess = (at(1.0, 1.0) - at(1.0, -1.0) - at(-1.0, 1.0) + at(-1.0, -1.0)) / (4.0 * e * e);
-                assert!(
-                    (out.hessian[i][j] - hess).abs() < 1e-5,
-                    "∂²h/∂q{i}∂q{j}: {} against {hess}",
-                    out.hessian[i][j]
-                );
-            }
-        }
+        assert_gradient_and_hessian(&out, &q, h);
         // A plane is linear in x: ÿ at q̈ = 0 is d²/ds² h(q + s q̇).
         let curvature = (along(e) - 2.0 * along(0.0) + along(-e)) / (e * e);
         assert!((out.b - curvature).abs() < 1e-4, "b {} against {curvature}", out.b);

@@ -7,7 +7,8 @@
 //! since (its [`Floor`]). The minima are those of querying every pair every step. The plant is
 //! given as what is measured of it: its time, its bodies' poses and its deepest contact.
 
-use invar_geometry::{BodyShapes, Bound, Obstacle, SelfPair, closest, gap, moved};
+use invar_geometry::parry::shape::Shape;
+use invar_geometry::{BodyShape, BodyShapes, Bound, Obstacle, SelfPair, closest, gap, moved};
 use nalgebra::Isometry3;
 
 /// The geometry measured: the bodies with collision shapes, the obstacles, the arm's pairs.
@@ -57,6 +58,45 @@ impl Floor {
             return f64::NEG_INFINITY;
         }
         self.distance - moved(b1, &self.first, p1) - moved(b2, &self.second, p2) - FLOOR_MARGIN
+    }
+}
+
+/// A shape where it is now: its parry shape, its bound and its pose.
+struct Placed<'a> {
+    shape: &'a dyn Shape,
+    bound: &'a Bound,
+    at: Isometry3<f64>,
+}
+
+impl Placed<'_> {
+    /// A body's shape `s` with the body at `body`.
+    fn of<'a>(s: &'a BodyShape, body: &Isometry3<f64>) -> Placed<'a> {
+        Placed {
+            shape: &*s.shape.0,
+            bound: &s.bound,
+            at: body * s.local,
+        }
+    }
+}
+
+/// Lowers `min` (a distance and when) to the distance between `a` and `b` at time `t` where
+/// that is below it, querying only when neither their bounds' gap nor `floor` shows that it
+/// cannot be; a query renews `floor`.
+fn lower(min: &mut (f64, f64), floor: &mut Floor, t: f64, a: &Placed, b: &Placed) {
+    if gap(a.bound, &a.at, b.bound, &b.at) >= min.0 || floor.bound(a.bound, &a.at, b.bound, &b.at) >= min.0 {
+        return;
+    }
+    // Beyond the queries' reach, the distance is at least that reach.
+    let found = closest(a.shape, &a.at, b.shape, &b.at, FAR).map(|w| w.distance);
+    *floor = Floor {
+        distance: found.unwrap_or(FAR),
+        first: a.at,
+        second: b.at,
+    };
+    if let Some(d) = found
+        && d < min.0
+    {
+        *min = (d, t);
     }
 }
 
@@ -140,33 +180,20 @@ impl Clearance {
         penetration: Option<f64>,
         stats: &mut ClearanceStats,
     ) {
-        // A shape no nearer the obstacle than the pair's minimum so far, by its floor or its
-        // bounds, cannot lower it and is not queried.
+        // A shape no nearer the obstacle than the pair's minimum so far, by its bounds or its
+        // floor, cannot lower it and is not queried (`lower`).
         for (p, (b, o, _)) in self.pairs.iter().enumerate() {
             let body = body_pose(*b);
             let (pose, _, _) = self.obstacles[*o].at(t);
             let obstacle = &self.obstacles[*o];
+            let other = Placed {
+                shape: &*obstacle.shape.0,
+                bound: &obstacle.bound,
+                at: pose,
+            };
             for (k, s) in self.bodies.bodies[*b].iter().enumerate() {
-                let at = body * s.local;
-                let min = &mut stats.min[p];
                 let floor = &mut stats.floors[self.floor_start[p] + k];
-                if gap(&s.bound, &at, &obstacle.bound, &pose) >= min.0
-                    || floor.bound(&s.bound, &at, &obstacle.bound, &pose) >= min.0
-                {
-                    continue;
-                }
-                // Beyond the queries' reach, the distance is at least that reach.
-                let found = closest(&*s.shape.0, &at, &*obstacle.shape.0, &pose, FAR).map(|w| w.distance);
-                *floor = Floor {
-                    distance: found.unwrap_or(FAR),
-                    first: at,
-                    second: pose,
-                };
-                if let Some(d) = found
-                    && d < min.0
-                {
-                    *min = (d, t);
-                }
+                lower(&mut stats.min[p], floor, t, &Placed::of(s, &body), &other);
             }
         }
         self.measure_self(t, &body_pose, stats);
@@ -176,8 +203,8 @@ impl Clearance {
         }
     }
 
-    /// The arm's own pairs, on the plant's poses now: a pair of shapes whose bounds are no
-    /// nearer than the pair's minimum so far cannot lower it and is not queried.
+    /// The arm's own pairs, on the plant's poses now: a pair of shapes no nearer than the pair's
+    /// minimum so far, by its bounds or its floor, cannot lower it and is not queried.
     fn measure_self(&self, t: f64, body_pose: &impl Fn(usize) -> Isometry3<f64>, stats: &mut ClearanceStats) {
         if self.self_pairs.is_empty() {
             return;
@@ -189,28 +216,10 @@ impl Clearance {
             let (pa, pb) = (pose(ba), pose(bb));
             let mut floors = stats.self_floors[self.self_floor_start[q]..].iter_mut();
             for &i in &pair.shapes[0] {
-                let a = &self.bodies.bodies[ba][i];
-                let at_a = pa * a.local;
+                let a = Placed::of(&self.bodies.bodies[ba][i], &pa);
                 for &j in &pair.shapes[1] {
                     let floor = floors.next().expect("a floor per pair of shapes");
-                    let b = &self.bodies.bodies[bb][j];
-                    let at_b = pb * b.local;
-                    if gap(&a.bound, &at_a, &b.bound, &at_b) >= min.0
-                        || floor.bound(&a.bound, &at_a, &b.bound, &at_b) >= min.0
-                    {
-                        continue;
-                    }
-                    let found = closest(&*a.shape.0, &at_a, &*b.shape.0, &at_b, FAR).map(|w| w.distance);
-                    *floor = Floor {
-                        distance: found.unwrap_or(FAR),
-                        first: at_a,
-                        second: at_b,
-                    };
-                    if let Some(d) = found
-                        && d < min.0
-                    {
-                        *min = (d, t);
-                    }
+                    lower(min, floor, t, &a, &Placed::of(&self.bodies.bodies[bb][j], &pb));
                 }
             }
         }
