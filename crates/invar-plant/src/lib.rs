@@ -18,5 +18,6 @@
 mod convert;
 mod plant;
 pub mod sensors;
+mod separation;
 
 pub use plant::{Plant, PlantError, PlantOptions, PlantState};

@@ -1,6 +1,7 @@
 //! The rapier multibody built from a [`SerialChain`], and its step.
 
 use crate::convert::{pose_from_rapier, pose_to_rapier, vec_from_rapier, vec_to_rapier, x_to};
+use crate::separation::{LOOKAHEAD, REACH_MARGIN, Separation};
 use invar_robot::{Geometry, Joint, MAX_DOF, Robot, RobotError, SerialChain};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
@@ -52,8 +53,11 @@ pub struct PlantOptions {
     /// contact-free chain; see the crate README for the measured trade-off.
     pub solver_iterations: usize,
     /// Step the multibody alone (`Multibody::step_unconstrained`, rapier's pipeline skipped)
-    /// wherever that is the pipeline's step bit for bit; `false` runs the whole pipeline every
-    /// step (for checking the two against each other).
+    /// wherever that is the pipeline's step: inside the joints' stops and, among obstacles,
+    /// while no link is within contact reach of one. Bit for bit the pipeline's run, except
+    /// that in contact rapier's narrow phase may hold its pairs in another order (they entered
+    /// it at other times), which can change the last bits. `false` runs the whole pipeline
+    /// every step (for checking the two against each other).
     pub direct_steps: bool,
 }
 
@@ -114,10 +118,18 @@ pub struct Plant {
     /// The deepest penetration between a link and an obstacle after the last step (m; 0
     /// when touching, `None` without contact).
     penetration: Option<f64>,
+    /// With obstacles: whether the links are out of contact reach of them.
+    separation: Option<Separation>,
+    /// rapier's last pipeline step left no contact point between a link and an obstacle, so
+    /// that its narrow phase holds nothing a later step would take over (warm starts).
+    contacts_clear: bool,
+    /// Direct steps have moved the links and the obstacles since the last pipeline step
+    /// without rapier's colliders and kinematic bodies ([`Plant::sync_colliders`]).
+    colliders_stale: bool,
     /// Joint k's hard stops (±∞ without).
     stops: [(f64, f64); MAX_DOF],
     /// Whether a step may be the multibody's own: the options allow it (one solver iteration,
-    /// no dry friction); obstacles and joints at their stops are checked per step.
+    /// no dry friction); contacts and joints at their stops are checked per step.
     direct: bool,
     /// Steps taken by the multibody alone.
     direct_count: u64,
@@ -178,6 +190,10 @@ impl Plant {
         world.gravity = vec_to_rapier(&options.gravity);
         world.integration_parameters.dt = options.dt;
         world.integration_parameters.num_solver_iterations = options.solver_iterations;
+        // rapier's contact recycling keeps a pair's contacts, not recomputed, while the pair's
+        // relative pose drifts less than 5 cm (2 cm without contacts): contacts that lag the
+        // links and depend on the narrow phase's history. The plant recomputes them every step.
+        world.integration_parameters.contact_recycling = false;
 
         let bodies = insert_bodies(&mut world, robot, chain)?;
         let Inserted {
@@ -218,6 +234,9 @@ impl Plant {
             joint_names: joints.iter().map(|j| j.name.clone()).collect(),
             obstacles: Vec::new(),
             penetration: None,
+            separation: None,
+            contacts_clear: true,
+            colliders_stale: false,
             stops,
             // Dry friction is a velocity constraint in rapier's solver at every step.
             direct: options.direct_steps && options.solver_iterations == 1 && friction.iter().all(|&f| f == 0.0),
@@ -433,6 +452,8 @@ impl Plant {
                 self.world.insert_collider(collider, Some(self.bodies[b]));
             }
         }
+        let moving = |b: usize| b < self.bodies.len() && self.world.bodies[self.bodies[b]].is_dynamic();
+        self.separation = Some(Separation::new(bodies, moving, obstacles));
         for o in obstacles {
             let (pose, _, _) = o.at(self.time);
             let builder = if o.motion.moves() {
@@ -468,17 +489,20 @@ impl Plant {
         }
     }
 
-    /// The deepest link–obstacle contact rapier found in the last step.
-    fn deepest_contact(&self) -> Option<f64> {
+    /// The deepest link–obstacle contact rapier found in the last step, and whether it found
+    /// no contact point at all (within its prediction distance).
+    fn contacts(&self) -> (Option<f64>, bool) {
         if self.obstacles.is_empty() {
-            return None;
+            return (None, true);
         }
-        let mut deepest: Option<f64> = None;
+        let (mut deepest, mut clear): (Option<f64>, bool) = (None, true);
         for pair in self.world.narrow_phase.contact_pairs() {
-            if !pair.has_any_active_contact() {
-                continue;
-            }
+            let active = pair.has_any_active_contact();
             for m in pair.manifolds() {
+                clear &= m.points.is_empty();
+                if !active {
+                    continue;
+                }
                 for c in &m.points {
                     if c.dist <= 0.0 {
                         deepest = Some(deepest.map_or(-c.dist, |d: f64| d.max(-c.dist)));
@@ -486,7 +510,58 @@ impl Plant {
                 }
             }
         }
-        deepest
+        (deepest, clear)
+    }
+
+    /// Nearer than this (m), a link and an obstacle may make a contact: rapier's prediction
+    /// distance and [`REACH_MARGIN`].
+    fn contact_reach(&self) -> f64 {
+        self.world.integration_parameters.prediction_distance() + REACH_MARGIN
+    }
+
+    /// The chain bodies' poses as rapier holds them.
+    fn body_poses(&self) -> [Isometry3<f64>; MAX_DOF + 1] {
+        let mut poses = [Isometry3::identity(); MAX_DOF + 1];
+        for (pose, &h) in poses.iter_mut().zip(&self.bodies) {
+            *pose = pose_from_rapier(self.world.bodies[h].position());
+        }
+        poses
+    }
+
+    /// Before a pipeline step that follows direct ones: the moving obstacles where they are
+    /// now, set from outside, so that rapier takes their velocity from where they are to where
+    /// the step sends them. The links' colliders are where the last pipeline step left them,
+    /// at least [`LOOKAHEAD`] beyond every obstacle's contact reach; rapier moves them to the
+    /// links at the end of this step, as it always does. Its narrow phase finds no contact
+    /// there, and none where the links are if they too are out of reach now (every shape moved
+    /// less than [`LOOKAHEAD`] in the last step): then the step is the pipeline's bit for bit.
+    /// Otherwise the colliders are put where the links are from outside (a collider at its
+    /// body's pose times its pose on the body), which gives the same contacts, though rapier's
+    /// narrow phase may then order them differently.
+    fn sync_colliders(&mut self) {
+        for (h, o) in &self.obstacles {
+            if o.motion.moves() {
+                let pose = pose_to_rapier(&o.at(self.time).0);
+                self.world.bodies[*h].set_position(pose, true);
+            }
+        }
+        self.colliders_stale = false;
+        let (reach, poses) = (self.contact_reach(), self.body_poses());
+        if let Some(separation) = &mut self.separation
+            && separation.apart(reach, self.time, &poses)
+        {
+            return;
+        }
+        for &h in &self.bodies {
+            let rb = &self.world.bodies[h];
+            let pose = *rb.position();
+            for &c in rb.colliders() {
+                let co = &mut self.world.colliders[c];
+                if let Some(local) = co.position_wrt_parent().copied() {
+                    co.set_position(pose * local);
+                }
+            }
+        }
     }
 
     /// Advances the simulation by one step of [`Plant::dt`] under the current torques and force.
@@ -526,9 +601,6 @@ impl Plant {
             rb.add_torque((p - com).cross(f), false);
         }
         let before = self.qd;
-        if !self.obstacles.is_empty() {
-            self.place_obstacles(self.time + self.dt(), true);
-        }
         if self.direct_step_is_exact() {
             let gravity = self.world.gravity;
             let dt = self.world.integration_parameters.dt;
@@ -540,14 +612,23 @@ impl Plant {
             self.constraint_mass_current = mb.step_unconstrained(&mut self.world.bodies, gravity, dt, self.last_direct);
             self.direct_count += 1;
             self.last_direct = true;
+            self.colliders_stale = !self.obstacles.is_empty();
+            // Out of reach (`direct_step_is_exact`): nothing touches.
+            self.penetration = None;
         } else {
+            if self.colliders_stale {
+                self.sync_colliders();
+            }
+            if !self.obstacles.is_empty() {
+                self.place_obstacles(self.time + self.dt(), true);
+            }
             self.world.step();
             self.changed = false;
             self.last_direct = false;
             self.constraint_mass_current = true;
+            (self.penetration, self.contacts_clear) = self.contacts();
         }
         self.read_state();
-        self.penetration = self.deepest_contact();
         let dt = self.dt();
         for k in 0..self.n {
             self.qdd[k] = (self.qd[k] - before[k]) / dt;
@@ -555,16 +636,30 @@ impl Plant {
         self.time += dt;
     }
 
-    /// Whether this step, taken by the multibody alone, is the pipeline's bit for bit: the
-    /// options allow it, nothing else is in the world, the last change from outside has been
-    /// through a pipeline step, and every joint is inside its stops
-    /// (rapier's limit constraint acts only on a joint found beyond a stop at the step's start;
-    /// inside, its impulse is bounded to zero).
-    fn direct_step_is_exact(&self) -> bool {
-        self.direct
-            && !self.changed
-            && self.obstacles.is_empty()
-            && (0..self.n).all(|k| self.q[k] >= self.stops[k].0 && self.q[k] <= self.stops[k].1)
+    /// Whether this step, taken by the multibody alone, is the pipeline's: the options allow
+    /// it, the last change from outside has been through a pipeline step, every joint is
+    /// inside its stops (rapier's limit constraint acts only on a joint found beyond a stop at
+    /// the step's start; inside, its impulse is bounded to zero), and with obstacles, rapier's
+    /// last pipeline step found no contact point and every link is [`LOOKAHEAD`] beyond its
+    /// contact reach of every obstacle now (its narrow phase would find no contact: no contact
+    /// constraint).
+    fn direct_step_is_exact(&mut self) -> bool {
+        if !self.direct
+            || self.changed
+            || !(0..self.n).all(|k| self.q[k] >= self.stops[k].0 && self.q[k] <= self.stops[k].1)
+        {
+            return false;
+        }
+        if self.separation.is_none() {
+            return true;
+        }
+        if !self.contacts_clear {
+            return false;
+        }
+        let (reach, poses) = (self.contact_reach() + LOOKAHEAD, self.body_poses());
+        self.separation
+            .as_mut()
+            .is_some_and(|s| s.apart(reach, self.time, &poses))
     }
 
     /// Steps taken by the multibody alone, rapier's pipeline skipped

@@ -7,8 +7,7 @@
 //! since (its [`Floor`]). The minima are those of querying every pair every step. The plant is
 //! given as what is measured of it: its time, its bodies' poses and its deepest contact.
 
-use invar_geometry::parry::shape::Shape;
-use invar_geometry::{BodyShape, BodyShapes, Bound, Obstacle, SelfPair, closest, gap, moved};
+use invar_geometry::{BodyShapes, Floor, Obstacle, Placed, SelfPair, closest, gap};
 use nalgebra::Isometry3;
 
 /// The geometry measured: the bodies with collision shapes, the obstacles, the arm's pairs.
@@ -26,83 +25,22 @@ pub(crate) struct Clearance {
     self_floor_start: Vec<usize>,
 }
 
-/// A pair of shapes' last measured distance and the poses it was measured at: the distance
-/// now is at least that less how far each shape may have moved since
-/// ([`invar_geometry::moved`]; a signed distance between convex shapes changes by no more than
-/// their points move), and less [`FLOOR_MARGIN`]. What is queried depends on it, not what is
-/// measured.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Floor {
-    /// The last distance measured (m); −∞ before the first query.
-    distance: f64,
-    /// The first shape's pose then.
-    first: Isometry3<f64>,
-    /// The second shape's pose then.
-    second: Isometry3<f64>,
-}
-
-impl Floor {
-    /// Not measured yet: no bound.
-    fn none() -> Floor {
-        Floor {
-            distance: f64::NEG_INFINITY,
-            first: Isometry3::identity(),
-            second: Isometry3::identity(),
-        }
-    }
-
-    /// A lower bound on the distance between the shapes bounded by `b1` at `p1` and `b2` at
-    /// `p2`.
-    fn bound(&self, b1: &Bound, p1: &Isometry3<f64>, b2: &Bound, p2: &Isometry3<f64>) -> f64 {
-        if self.distance == f64::NEG_INFINITY {
-            return f64::NEG_INFINITY;
-        }
-        self.distance - moved(b1, &self.first, p1) - moved(b2, &self.second, p2) - FLOOR_MARGIN
-    }
-}
-
-/// A shape where it is now: its parry shape, its bound and its pose.
-struct Placed<'a> {
-    shape: &'a dyn Shape,
-    bound: &'a Bound,
-    at: Isometry3<f64>,
-}
-
-impl Placed<'_> {
-    /// A body's shape `s` with the body at `body`.
-    fn of<'a>(s: &'a BodyShape, body: &Isometry3<f64>) -> Placed<'a> {
-        Placed {
-            shape: &*s.shape.0,
-            bound: &s.bound,
-            at: body * s.local,
-        }
-    }
-}
-
 /// Lowers `min` (a distance and when) to the distance between `a` and `b` at time `t` where
 /// that is below it, querying only when neither their bounds' gap nor `floor` shows that it
 /// cannot be; a query renews `floor`.
 fn lower(min: &mut (f64, f64), floor: &mut Floor, t: f64, a: &Placed, b: &Placed) {
-    if gap(a.bound, &a.at, b.bound, &b.at) >= min.0 || floor.bound(a.bound, &a.at, b.bound, &b.at) >= min.0 {
+    if gap(a.bound, &a.at, b.bound, &b.at) >= min.0 || floor.bound(a, b) >= min.0 {
         return;
     }
     // Beyond the queries' reach, the distance is at least that reach.
     let found = closest(a.shape, &a.at, b.shape, &b.at, FAR).map(|w| w.distance);
-    *floor = Floor {
-        distance: found.unwrap_or(FAR),
-        first: a.at,
-        second: b.at,
-    };
+    floor.renew(found.unwrap_or(FAR), a, b);
     if let Some(d) = found
         && d < min.0
     {
         *min = (d, t);
     }
 }
-
-/// Taken off every [`Floor`] (m): far above the queries' rounding, far below any figure
-/// reported, so that a query skipped by a floor could not have lowered a minimum.
-const FLOOR_MARGIN: f64 = 1e-9;
 
 /// The measured figures (part of the run's state, so that snapshots restore them).
 #[derive(Debug, Clone, Default)]
@@ -184,13 +122,7 @@ impl Clearance {
         // floor, cannot lower it and is not queried (`lower`).
         for (p, (b, o, _)) in self.pairs.iter().enumerate() {
             let body = body_pose(*b);
-            let (pose, _, _) = self.obstacles[*o].at(t);
-            let obstacle = &self.obstacles[*o];
-            let other = Placed {
-                shape: &*obstacle.shape.0,
-                bound: &obstacle.bound,
-                at: pose,
-            };
+            let other = Placed::obstacle(&self.obstacles[*o], t);
             for (k, s) in self.bodies.bodies[*b].iter().enumerate() {
                 let floor = &mut stats.floors[self.floor_start[p] + k];
                 lower(&mut stats.min[p], floor, t, &Placed::of(s, &body), &other);

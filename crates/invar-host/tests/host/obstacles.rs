@@ -81,12 +81,12 @@ fn every_supervised_pair_keeps_its_distance_on_the_true_poses_and_the_passthroug
         .map(|c| c.min_distance_m)
         .fold(f64::INFINITY, f64::min);
     assert!(worst < 0.0, "the unsupervised hand does not reach the box: {worst}");
-    // The penetration is in the headline figure (documented: 0.93 mm deep), not only in the
+    // The penetration is in the headline figure (documented: 0.17 mm deep), not only in the
     // clearance table.
     assert_eq!(p.min_clearance_m, Some(worst));
     assert_eq!(p.max_violation_m, -worst, "rows: {}", p.max_violation_rows_m);
     assert!(
-        p.max_violation_m > 0.93e-3 / 3.0 && p.max_violation_m < 0.93e-3 * 3.0,
+        p.max_violation_m > 1.7e-4 / 3.0 && p.max_violation_m < 1.7e-4 * 3.0,
         "{}",
         p.max_violation_m
     );

@@ -1,8 +1,9 @@
 //! The multibody's own step (`PlantOptions::direct_steps`, rapier's pipeline skipped) against
 //! rapier's whole pipeline: the same run, bit for bit, on the ViSHaRD3 and the Panda, along
 //! motions that drive joints into their stops (where the plant must fall back to the pipeline)
-//! and with a force at the tool.
+//! and with a force at the tool; and among obstacles, out of rapier's contact reach.
 
+use invar_geometry::{BodyShapes, Obstacle, ObstacleSpec};
 use invar_plant::{Plant, PlantOptions};
 use invar_robot::{ChainSpec, Robot, SerialChain};
 
@@ -162,4 +163,121 @@ fn friction_and_several_solver_iterations_keep_the_pipeline() {
         }
         assert_eq!(plant.direct_steps(), 0);
     }
+}
+
+/// The obstacles of `scenes/panda_obstacles.toml` (the table, the box, the ball crossing at
+/// 0.5 m/s), the ball's path starting at `ball`.
+fn scene_obstacles(ball: [f64; 3]) -> Vec<Obstacle> {
+    #[derive(serde::Deserialize)]
+    struct Obstacles {
+        obstacles: Vec<ObstacleSpec>,
+    }
+    let text = format!(
+        r#"
+        [[obstacles]]
+        name = "table"
+        shape = "halfspace"
+        normal = [0.0, 0.0, 1.0]
+        position = [0.0, 0.0, -0.005]
+        [[obstacles]]
+        name = "box"
+        shape = "box"
+        size = [0.16, 0.30, 0.20]
+        position = [0.50, 0.0, 0.10]
+        [[obstacles]]
+        name = "ball"
+        shape = "sphere"
+        radius = 0.06
+        position = {ball:?}
+        velocity = [0.0, 0.5, 0.0]
+    "#
+    );
+    let specs: Obstacles = toml::from_str(&text).unwrap();
+    specs
+        .obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, s)| Obstacle::new(s, i, std::path::Path::new(".")).unwrap())
+        .collect()
+}
+
+/// What [`among_obstacles`] saw.
+#[derive(Debug)]
+struct Contacts {
+    /// Steps the direct plant took directly.
+    direct: u64,
+    /// Steps in contact (a penetration reported), the deepest penetration (m).
+    contact_steps: usize,
+    deepest: f64,
+}
+
+/// The Panda among `obstacles` for `steps` steps, its joints driven by a PD from "ready"
+/// towards `target` (reached in 2 s) and held there, once with direct steps and once through
+/// the pipeline only: every step's joint state and body poses compared bit for bit.
+fn among_obstacles(obstacles: &[Obstacle], target: [f64; 7], steps: usize) -> Contacts {
+    let (robot, chain) = panda();
+    let shapes = BodyShapes::new(&robot, &chain).unwrap();
+    let n = chain.dof();
+    let options = |direct_steps| PlantOptions {
+        friction: Some(vec![0.0; n]),
+        direct_steps,
+        ..PlantOptions::default()
+    };
+    let mut direct = Plant::from_chain(&robot, &chain, &options(true)).unwrap();
+    let mut pipeline = Plant::from_chain(&robot, &chain, &options(false)).unwrap();
+    let ready = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    for plant in [&mut direct, &mut pipeline] {
+        plant.add_obstacles(&shapes, obstacles);
+        plant.set_state(&ready, &[0.0; 7]).unwrap();
+    }
+    let (mut contact_steps, mut deepest) = (0, 0.0f64);
+    for step in 0..steps {
+        let s = (step as f64 * direct.dt() / 2.0).min(1.0);
+        for plant in [&mut direct, &mut pipeline] {
+            let tau: Vec<f64> = (0..n)
+                .map(|k| 200.0 * (ready[k] + s * (target[k] - ready[k]) - plant.q()[k]) - 20.0 * plant.qd()[k])
+                .collect();
+            plant.set_torques(&tau);
+            plant.step();
+        }
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        assert!(same(direct.q(), pipeline.q()), "step {step}: q differs");
+        assert!(same(direct.qd(), pipeline.qd()), "step {step}: q̇ differs");
+        for b in 0..=n {
+            assert_eq!(direct.body_pose(b), pipeline.body_pose(b), "step {step}: body {b}");
+        }
+        assert_eq!(direct.penetration(), pipeline.penetration(), "step {step}");
+        if let Some(d) = pipeline.penetration() {
+            contact_steps += 1;
+            deepest = deepest.max(d);
+        }
+    }
+    assert_eq!(pipeline.direct_steps(), 0);
+    let seen = Contacts {
+        direct: direct.direct_steps(),
+        contact_steps,
+        deepest,
+    };
+    eprintln!("{seen:?} of {steps} steps");
+    seen
+}
+
+/// Out of rapier's contact reach the plant steps the multibody alone, and the run is the
+/// pipeline's bit for bit, contacts included: the hand pressed onto the box, and the ball
+/// swept through the resting arm (a moving obstacle set where it is when the pipeline takes
+/// over again).
+#[test]
+fn among_obstacles_the_direct_steps_leave_the_run_bit_for_bit_the_same() {
+    // Measured: 3067 direct steps of 8000; 4560 steps in contact, 3.37e-4 m deep.
+    let pressed = among_obstacles(
+        &scene_obstacles([0.42, -0.90, 0.62]),
+        [0.0, 0.35, 0.0, -1.75, 0.0, 2.1, 0.785],
+        8000,
+    );
+    assert!(pressed.direct > 1000, "{pressed:?}");
+    assert!(pressed.contact_steps > 1000 && pressed.deepest > 1e-4, "{pressed:?}");
+    let ready = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    let struck = among_obstacles(&scene_obstacles([0.30, -0.90, 0.48]), ready, 6000);
+    assert!(struck.direct > 1000, "{struck:?}");
+    assert!(struck.contact_steps > 10, "{struck:?}");
 }

@@ -1,0 +1,141 @@
+//! Whether any of the robot's moving links can touch an obstacle in the next step: rapier's
+//! narrow phase makes a contact only between shapes nearer than its prediction distance, so
+//! while every link shape is farther than that from every obstacle, the step has no contact
+//! constraint and the multibody's own step is the pipeline's. Each pair of a link shape and an
+//! obstacle keeps a [`Floor`] and is queried (parry's `distance`) only when its floor and its
+//! bounds' gap do not already show it to be out of reach; and while nothing has moved further
+//! than the pairs' room beyond their reach at the last check, no pair is looked at.
+
+use invar_geometry::parry::query;
+use invar_geometry::{
+    BodyShape, BodyShapes, Bound, Floor, Obstacle, Placed, gap, moved, pose_to_parry, reach_from_origin,
+};
+use invar_robot::MAX_DOF;
+use nalgebra::{Isometry3, Vector3};
+
+/// Added to rapier's prediction distance (m) for a pair's contact reach: far above the
+/// queries' rounding (a distance computed by parry's GJK here and by rapier's contact
+/// manifolds there), far below the distances a supervised arm keeps.
+pub(crate) const REACH_MARGIN: f64 = 1e-4;
+
+/// How much farther than its contact reach every pair must be for a direct step (m): room for
+/// the step after it, so that the pipeline step that follows direct ones finds every pair
+/// still out of reach wherever a shape moves less than this in one step (see
+/// `Plant::sync_colliders`).
+pub(crate) const LOOKAHEAD: f64 = 5e-3;
+
+/// The moving links' shapes, the obstacles, and a [`Floor`] per pair of them.
+pub(crate) struct Separation {
+    /// Per shape, its chain body (a moving one) and the shape.
+    shapes: Vec<(usize, BodyShape)>,
+    /// Per chain body with shapes in [`Separation::shapes`]: the body, and a sphere about its
+    /// origin holding all its shapes.
+    spans: Vec<(usize, Bound)>,
+    obstacles: Vec<Obstacle>,
+    /// The obstacles' poses at the time asked (kept, so that asking allocates nothing).
+    placed: Vec<Isometry3<f64>>,
+    /// `floors[s * obstacles.len() + o]`: shape s against obstacle o.
+    floors: Vec<Floor>,
+    /// The last check that went through every pair: a lower bound on every pair's distance
+    /// then (m; −∞ when that check found a pair within reach), and where the bodies and the
+    /// obstacles were.
+    checked: f64,
+    checked_bodies: [Isometry3<f64>; MAX_DOF + 1],
+    checked_obstacles: Vec<Isometry3<f64>>,
+}
+
+impl Separation {
+    /// The shapes of the bodies for which `moving(b)` holds, against every obstacle.
+    pub(crate) fn new(bodies: &BodyShapes, moving: impl Fn(usize) -> bool, obstacles: &[Obstacle]) -> Separation {
+        let shapes: Vec<(usize, BodyShape)> = bodies
+            .bodies
+            .iter()
+            .enumerate()
+            .filter(|(b, _)| moving(*b))
+            .flat_map(|(b, shapes)| shapes.iter().map(move |s| (b, s.clone())))
+            .collect();
+        let mut spans: Vec<(usize, Bound)> = Vec::new();
+        for (b, s) in &shapes {
+            let r = reach_from_origin(&s.bound, &s.local);
+            match spans.iter_mut().find(|(c, _)| c == b) {
+                Some((_, Bound::Sphere(_, radius))) => *radius = radius.max(r),
+                _ => spans.push((*b, Bound::Sphere(Vector3::zeros(), r))),
+            }
+        }
+        Separation {
+            floors: vec![Floor::none(); shapes.len() * obstacles.len()],
+            spans,
+            shapes,
+            obstacles: obstacles.to_vec(),
+            placed: vec![Isometry3::identity(); obstacles.len()],
+            checked: f64::NEG_INFINITY,
+            checked_bodies: [Isometry3::identity(); MAX_DOF + 1],
+            checked_obstacles: vec![Isometry3::identity(); obstacles.len()],
+        }
+    }
+
+    /// Whether every moving shape is at least `reach` (m) from every obstacle with chain body
+    /// b at `poses[b]` and the obstacles where they are at time `t`. A pair that cannot be
+    /// shown that far apart (nearer, or a pair of shapes parry cannot measure) answers `false`.
+    /// While the bodies and the obstacles have moved less since the last check through every
+    /// pair than every pair's distance then exceeded `reach`, no pair is looked at.
+    pub(crate) fn apart(&mut self, reach: f64, t: f64, poses: &[Isometry3<f64>; MAX_DOF + 1]) -> bool {
+        for (at, o) in self.placed.iter_mut().zip(&self.obstacles) {
+            *at = o.at(t).0;
+        }
+        if self.checked > f64::NEG_INFINITY {
+            let bodies = (self.spans.iter())
+                .map(|(b, span)| moved(span, &self.checked_bodies[*b], &poses[*b]))
+                .fold(0.0, f64::max);
+            let obstacles = (self.obstacles.iter().zip(&self.checked_obstacles).zip(&self.placed))
+                .map(|((o, then), now)| moved(&o.bound, then, now))
+                .fold(0.0, f64::max);
+            if self.checked - bodies - obstacles >= reach {
+                return true;
+            }
+        }
+        self.checked = self.check(reach, poses);
+        self.checked_bodies = *poses;
+        self.checked_obstacles.copy_from_slice(&self.placed);
+        self.checked >= reach
+    }
+
+    /// Every pair at the obstacles' `placed` poses: a lower bound on the smallest distance
+    /// (m), −∞ as soon as a pair is found within `reach`.
+    fn check(&mut self, reach: f64, poses: &[Isometry3<f64>; MAX_DOF + 1]) -> f64 {
+        let m = self.obstacles.len();
+        let mut least = f64::INFINITY;
+        for (s, (b, shape)) in self.shapes.iter().enumerate() {
+            let link = Placed::of(shape, &poses[*b]);
+            for (o, (obstacle, at)) in self.obstacles.iter().zip(&self.placed).enumerate() {
+                let other = Placed {
+                    shape: &*obstacle.shape.0,
+                    bound: &obstacle.bound,
+                    at: *at,
+                };
+                let floor = &mut self.floors[s * m + o];
+                let mut bound = gap(link.bound, &link.at, other.bound, &other.at);
+                if bound < reach {
+                    bound = bound.max(floor.bound(&link, &other));
+                }
+                if bound < reach {
+                    let Ok(query::ShapeDistance { distance, .. }) = query::distance(
+                        &pose_to_parry(&link.at),
+                        link.shape,
+                        &pose_to_parry(&other.at),
+                        other.shape,
+                    ) else {
+                        return f64::NEG_INFINITY;
+                    };
+                    floor.renew(distance, &link, &other);
+                    if distance < reach {
+                        return f64::NEG_INFINITY;
+                    }
+                    bound = distance;
+                }
+                least = least.min(bound);
+            }
+        }
+        least
+    }
+}
