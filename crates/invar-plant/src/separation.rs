@@ -139,3 +139,99 @@ impl Separation {
         least
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use invar_geometry::ObstacleSpec;
+    use invar_robot::{ChainSpec, Robot};
+
+    /// Along a motion of the Panda that sweeps its hand over and into a box, past a ball and
+    /// above the table, `apart` answers what querying every pair with parry at every step
+    /// answers, though it looks at the pairs at only some of the steps.
+    #[test]
+    fn apart_is_every_pair_queried_at_every_step() {
+        let robot = Robot::from_urdf_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../robots/example-robot-data/robots/panda_description/urdf/panda.urdf"
+        ))
+        .unwrap();
+        let chain = robot
+            .chain(&ChainSpec {
+                tool: Some("panda_hand".into()),
+                ..ChainSpec::default()
+            })
+            .unwrap();
+        let shapes = BodyShapes::new(&robot, &chain).unwrap();
+        #[derive(serde::Deserialize)]
+        struct Specs {
+            obstacles: Vec<ObstacleSpec>,
+        }
+        let specs: Specs = toml::from_str(
+            r#"
+            [[obstacles]]
+            name = "table"
+            shape = "halfspace"
+            normal = [0.0, 0.0, 1.0]
+            position = [0.0, 0.0, -0.005]
+            [[obstacles]]
+            name = "box"
+            shape = "box"
+            size = [0.16, 0.30, 0.20]
+            position = [0.50, 0.0, 0.10]
+            [[obstacles]]
+            name = "ball"
+            shape = "sphere"
+            radius = 0.06
+            position = [0.42, -0.90, 0.50]
+            velocity = [0.0, 0.5, 0.0]
+            "#,
+        )
+        .unwrap();
+        let obstacles: Vec<Obstacle> = (specs.obstacles.iter().enumerate())
+            .map(|(i, s)| Obstacle::new(s, i, std::path::Path::new(".")).unwrap())
+            .collect();
+        let mut separation = Separation::new(&shapes, |b| b > 0, &obstacles);
+        let (ready, low) = (
+            [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+            [0.0, 0.35, 0.0, -1.75, 0.0, 2.1, 0.785],
+        );
+        let reach = 0.0201 + LOOKAHEAD;
+        let (steps, dt) = (8000, 0.0005);
+        let (mut near, mut looked) = (0, 0);
+        for step in 0..steps {
+            let t = step as f64 * dt;
+            // Down to below the box's top and back, twice, with a turn of the base.
+            let s = 0.5 - 0.5 * (std::f64::consts::PI * t / 2.0).cos();
+            let mut q: Vec<f64> = (0..7).map(|k| ready[k] + s * (low[k] - ready[k])).collect();
+            q[0] = 0.4 * (0.7 * t).sin();
+            let mut poses = [Isometry3::identity(); MAX_DOF + 1];
+            chain.body_poses(&robot, &q, &mut poses);
+            let least = (shapes.bodies.iter().enumerate().skip(1))
+                .flat_map(|(b, list)| list.iter().map(move |s| (b, s)))
+                .flat_map(|(b, s)| obstacles.iter().map(move |o| (b, s, o)))
+                .map(|(b, s, o)| {
+                    let (link, other) = (Placed::of(s, &poses[b]), Placed::obstacle(o, t));
+                    query::distance(
+                        &pose_to_parry(&link.at),
+                        link.shape,
+                        &pose_to_parry(&other.at),
+                        other.shape,
+                    )
+                    .unwrap()
+                    .distance
+                })
+                .fold(f64::INFINITY, f64::min);
+            let before = separation.checked_bodies;
+            let apart = separation.apart(reach, t, &poses);
+            looked += usize::from(separation.checked_bodies != before);
+            near += usize::from(least < reach);
+            if (least - reach).abs() > 1e-9 {
+                assert_eq!(apart, least >= reach, "step {step}: nearest pair {least} m");
+            }
+        }
+        eprintln!("{near} of {steps} steps within reach; every pair looked at in {looked}");
+        assert!(near > steps / 10 && near < steps * 9 / 10, "{near}");
+        assert!(looked < steps - near, "{looked}");
+    }
+}

@@ -75,10 +75,21 @@ fn words_mut(frame: &mut Frame) -> &mut [u64] {
     unsafe { core::slice::from_raw_parts_mut(frame as *mut Frame as *mut u64, Frame::HEAD_BYTES / 8) }
 }
 
-/// Whether two word slices differ (branch-free over the slice, so it vectorises).
+/// Whether two word slices differ: branch-free, four words at a time into four
+/// accumulators (a single one makes every word wait for the last, and does not vectorise).
 #[inline]
 fn differ(a: &[u64], b: &[u64]) -> bool {
-    a.iter().zip(b).fold(0u64, |acc, (x, y)| acc | (x ^ y)) != 0
+    let (mut wide, mut rest) = ([0u64; 4], 0u64);
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        rest |= x ^ y;
+    }
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            wide[l] |= x[l] ^ y[l];
+        }
+    }
+    (wide[0] | wide[1] | wide[2] | wide[3] | rest) != 0
 }
 
 /// Whether two heads differ in any of the word ranges `ranges`.
@@ -196,7 +207,13 @@ fn same_row(a: &AbiRow, b: &AbiRow, inputs: usize) -> bool {
 fn row_xor<const W: usize>(x: &[u64], y: &[u64], k: usize, hessian: bool) -> u64 {
     let xor = |s: usize| -> u64 {
         match (x[s..].first_chunk::<W>(), y[s..].first_chunk::<W>()) {
-            (Some(p), Some(q)) => p.iter().zip(q).fold(0, |acc, (p, q)| acc | (p ^ q)),
+            (Some(p), Some(q)) => {
+                let mut wide = [0u64; 4];
+                for i in 0..W {
+                    wide[i % 4] |= p[i] ^ q[i];
+                }
+                wide[0] | wide[1] | wide[2] | wide[3]
+            }
             _ => 1,
         }
     };
