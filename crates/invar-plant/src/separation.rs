@@ -143,7 +143,7 @@ impl Separation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use invar_geometry::ObstacleSpec;
+    use invar_geometry::World;
     use invar_robot::{ChainSpec, Robot};
 
     /// Along a motion of the Panda that sweeps its hand over and into a box, past a ball and
@@ -163,34 +163,16 @@ mod tests {
             })
             .unwrap();
         let shapes = BodyShapes::new(&robot, &chain).unwrap();
-        #[derive(serde::Deserialize)]
-        struct Specs {
-            obstacles: Vec<ObstacleSpec>,
-        }
-        let specs: Specs = toml::from_str(
-            r#"
-            [[obstacles]]
-            name = "table"
-            shape = "halfspace"
-            normal = [0.0, 0.0, 1.0]
-            position = [0.0, 0.0, -0.005]
-            [[obstacles]]
-            name = "box"
-            shape = "box"
-            size = [0.16, 0.30, 0.20]
-            position = [0.50, 0.0, 0.10]
-            [[obstacles]]
-            name = "ball"
-            shape = "sphere"
-            radius = 0.06
-            position = [0.42, -0.90, 0.50]
-            velocity = [0.0, 0.5, 0.0]
-            "#,
-        )
-        .unwrap();
-        let obstacles: Vec<Obstacle> = (specs.obstacles.iter().enumerate())
-            .map(|(i, s)| Obstacle::new(s, i, std::path::Path::new(".")).unwrap())
-            .collect();
+        // The obstacles of `scenes/panda_obstacles.toml`, the ball's path lowered to the hand's.
+        let path = std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenes/panda_obstacles.toml"
+        ));
+        let mut obstacles = World::from_scene(&std::fs::read_to_string(path).unwrap(), path)
+            .unwrap()
+            .obstacles;
+        let ball = obstacles.iter_mut().find(|o| o.name == "ball").unwrap();
+        ball.pose.translation.vector = Vector3::new(0.42, -0.90, 0.50);
         let mut separation = Separation::new(&shapes, |b| b > 0, &obstacles);
         let (ready, low) = (
             [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],

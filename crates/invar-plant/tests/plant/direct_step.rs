@@ -3,9 +3,11 @@
 //! motions that drive joints into their stops (where the plant must fall back to the pipeline)
 //! and with a force at the tool; and among obstacles, out of rapier's contact reach.
 
-use invar_geometry::{BodyShapes, Obstacle, ObstacleSpec};
+use invar_geometry::{BodyShapes, Obstacle, World};
 use invar_plant::{Plant, PlantOptions};
 use invar_robot::{ChainSpec, Robot, SerialChain};
+use nalgebra::Vector3;
+use std::path::Path;
 
 fn vishard3() -> (Robot, SerialChain) {
     let robot = Robot::from_urdf_file(concat!(
@@ -168,37 +170,16 @@ fn friction_and_several_solver_iterations_keep_the_pipeline() {
 /// The obstacles of `scenes/panda_obstacles.toml` (the table, the box, the ball crossing at
 /// 0.5 m/s), the ball's path starting at `ball`.
 fn scene_obstacles(ball: [f64; 3]) -> Vec<Obstacle> {
-    #[derive(serde::Deserialize)]
-    struct Obstacles {
-        obstacles: Vec<ObstacleSpec>,
-    }
-    let text = format!(
-        r#"
-        [[obstacles]]
-        name = "table"
-        shape = "halfspace"
-        normal = [0.0, 0.0, 1.0]
-        position = [0.0, 0.0, -0.005]
-        [[obstacles]]
-        name = "box"
-        shape = "box"
-        size = [0.16, 0.30, 0.20]
-        position = [0.50, 0.0, 0.10]
-        [[obstacles]]
-        name = "ball"
-        shape = "sphere"
-        radius = 0.06
-        position = {ball:?}
-        velocity = [0.0, 0.5, 0.0]
-    "#
-    );
-    let specs: Obstacles = toml::from_str(&text).unwrap();
-    specs
-        .obstacles
-        .iter()
-        .enumerate()
-        .map(|(i, s)| Obstacle::new(s, i, std::path::Path::new(".")).unwrap())
-        .collect()
+    let path = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/panda_obstacles.toml"
+    ));
+    let mut obstacles = World::from_scene(&std::fs::read_to_string(path).unwrap(), path)
+        .unwrap()
+        .obstacles;
+    let moving = obstacles.iter_mut().find(|o| o.name == "ball").unwrap();
+    moving.pose.translation.vector = Vector3::from(ball);
+    obstacles
 }
 
 /// What [`among_obstacles`] saw.
